@@ -1,0 +1,44 @@
+# One set-up for everything: a virtual environment in .venv with the pinned requirements and
+# the companion package installed in editable mode. The stamp file makes a second `make book`
+# or `make test` skip the installation; it is redone only when the requirements change.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+NBVAL  := --nbval --nbval-current-env --nbval-sanitize-with book/nbval_sanitize.cfg
+
+.PHONY: setup book test notebooks lab bench clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+# The HTML book in _build/html. Notebooks are rendered from their committed outputs, which
+# `make test` re-executes and compares (nbval), so the pages show what the current code prints.
+book: $(STAMP)
+	rm -rf _build/html _build/.doctrees
+	$(BIN)/jupyter-book build . -W -n --keep-going
+
+# Unit tests, then every notebook re-executed and compared cell by cell with its stored output.
+test: $(STAMP)
+	$(BIN)/python -m pytest $(NBVAL) --doctest-modules companion tests book
+
+# Re-execute every notebook in place (run this after any change a page depends on).
+notebooks: $(STAMP)
+	$(BIN)/python tools/run_notebooks.py book/*.ipynb
+
+lab: $(STAMP)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-lab.txt
+	$(BIN)/jupyter lab book
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_planning.py
+
+clean:
+	rm -rf _build .pytest_cache
+	find . -name __pycache__ -not -path './$(VENV)/*' -prune -exec rm -rf {} +
+	rm -rf $(VENV)

@@ -1,0 +1,45 @@
+# Jupyter Book 1.x configuration (https://jupyterbook.org/en/stable/customize/config.html)
+title: Imitation Learning and Inverse Reinforcement Learning
+author: The companion authors
+copyright: "2026"
+logo: ""
+
+# Only the pages listed in _toc.yml are built (README, tests and .venv are not pages).
+only_build_toc_files: true
+exclude_patterns: [".venv/**", "_build/**", ".pytest_cache/**", "**/.ipynb_checkpoints", "tests/**", "companion/**", "benchmarks/**", "tools/**", "README.md", "*.egg-info/**"]
+
+# Pages are rendered from their committed outputs. Those outputs are what the current code
+# prints: `make test` re-executes every notebook and compares each cell (nbval), and
+# `make notebooks` rewrites them. No execution cache keyed on cell text is involved.
+execute:
+  execute_notebooks: "off"
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - colon_fence
+    - dollarmath
+    - deflist
+
+bibtex_bibfiles:
+  - book/references.bib
+
+latex:
+  latex_documents:
+    targetname: book.tex
+
+html:
+  use_repository_button: false
+  use_issues_button: false
+  home_page_in_navbar: true
+
+sphinx:
+  config:
+    numfig: true
+    math_numfig: true
+    math_eqref_format: "({number})"
+    numfig_secnum_depth: 1
+    bibtex_reference_style: author_year
+    nb_render_markdown_format: myst
+    html_show_copyright: false
+    suppress_warnings: []

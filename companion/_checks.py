@@ -1,0 +1,105 @@
+"""Argument checks shared by the public functions.
+
+Every public function validates at the door and raises ``ValueError`` or ``TypeError``
+naming the argument and what was expected, so that a reader who scales an example up and
+passes something odd gets a sentence instead of a broadcasting error three calls deeper.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+
+def check_int(value, name, *, low=None, high=None):
+    """Return ``value`` as a Python int, checking ``low <= value <= high``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
+    value = int(value)
+    if low is not None and value < low:
+        raise ValueError(f"{name} must be >= {low}, got {value}")
+    if high is not None and value > high:
+        raise ValueError(f"{name} must be <= {high}, got {value}")
+    return value
+
+
+def check_real(value, name, *, low=None, high=None, low_open=False, high_open=False):
+    """Return ``value`` as a float in the given (closed or open) interval."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if low is not None and (value < low or (low_open and value == low)):
+        raise ValueError(f"{name} must be {'>' if low_open else '>='} {low}, got {value}")
+    if high is not None and (value > high or (high_open and value == high)):
+        raise ValueError(f"{name} must be {'<' if high_open else '<='} {high}, got {value}")
+    return value
+
+
+def check_gamma(gamma, name="gamma"):
+    """A discount factor in [0, 1)."""
+    return check_real(gamma, name, low=0.0, high=1.0, high_open=True)
+
+
+def check_probability(p, name):
+    """A probability in [0, 1]."""
+    return check_real(p, name, low=0.0, high=1.0)
+
+
+def as_float_array(x, name, *, ndim=None, shape=None, finite=True):
+    """Convert to a float array, checking dimension, shape and finiteness."""
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be numeric array-like: {exc}") from None
+    if ndim is not None and arr.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
+    if shape is not None and arr.shape != tuple(shape):
+        raise ValueError(f"{name} must have shape {tuple(shape)}, got {arr.shape}")
+    if finite and not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must contain only finite values")
+    return arr
+
+
+def as_index_array(x, name, *, n=None, ndim=None, allow_empty=True):
+    """Convert to an int64 array of indices in ``[0, n)``."""
+    arr = np.asarray(x)
+    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or arr.size == 0):
+        if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
+            arr = arr.astype(np.int64)
+        else:
+            raise TypeError(f"{name} must hold integer indices, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64, copy=False)
+    if ndim is not None and arr.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
+    if not allow_empty and arr.size == 0:
+        raise ValueError(f"{name} must not be empty")
+    if n is not None and arr.size and (arr.min() < 0 or arr.max() >= n):
+        raise ValueError(f"{name} must hold indices in [0, {n}), got values in [{arr.min()}, {arr.max()}]")
+    return arr
+
+
+def check_distribution(p, name, *, axis=-1, atol=1e-8):
+    """Check non-negative entries that sum to one along ``axis``."""
+    arr = as_float_array(p, name)
+    if np.any(arr < 0):
+        raise ValueError(f"{name} must be non-negative")
+    sums = arr.sum(axis=axis)
+    if not np.allclose(sums, 1.0, atol=atol, rtol=0):
+        worst = float(np.max(np.abs(sums - 1.0)))
+        raise ValueError(f"{name} must sum to one along axis {axis} (largest deviation {worst:.3g})")
+    return arr
+
+
+def check_rng(rng, name="rng"):
+    """Accept anything with ``random()`` and ``integers(n)``; ints seed numpy's Generator."""
+    if rng is None or isinstance(rng, numbers.Integral) and not isinstance(rng, bool):
+        return np.random.default_rng(rng)
+    if callable(getattr(rng, "random", None)) and callable(getattr(rng, "integers", None)):
+        return rng
+    raise TypeError(
+        f"{name} must be None, an int seed, a numpy Generator or an object with "
+        f"random() and integers(n) (such as companion.rstats.RRandom), got {type(rng).__name__}"
+    )

@@ -1,0 +1,126 @@
+"""Measuring policies by what they achieve, not by how closely they copy.
+
+The book's refrain is that action accuracy on the expert's own states is a proxy; the task is
+measured by rolling the policy out. :func:`evaluate_policy` does that *exactly*: instead of
+sampling episodes it propagates success probabilities and expected discounted returns backwards
+over the step cap, for every start state at once (``max_steps`` sparse matrix-vector products).
+On a deterministic world with a deterministic policy this is the same as running one episode
+from each start, which is what the source chapter does; with slip or a stochastic policy it is
+the expectation that Monte-Carlo episodes would only estimate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import as_index_array, check_int, check_real
+from .mdp import TabularMDP, as_policy_matrix
+
+__all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy"]
+
+
+@dataclass(frozen=True)
+class PolicyEvaluation:
+    """Task performance of a policy from a set of start states.
+
+    Attributes
+    ----------
+    starts : ndarray of int
+        The start states.
+    success : ndarray of float
+        Probability of reaching a goal within the step cap, per start.
+    returns : ndarray of float
+        Expected discounted return ``sum_t gamma^t r_{t+1}`` within the cap, per start.
+    """
+
+    starts: np.ndarray
+    success: np.ndarray
+    returns: np.ndarray
+
+    @property
+    def success_rate(self):
+        """Mean success probability over the start states."""
+        return float(np.mean(self.success))
+
+    @property
+    def mean_return(self):
+        """Mean discounted return over the start states."""
+        return float(np.mean(self.returns))
+
+
+def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
+    """Success rate and discounted return of ``policy`` from each start state, exactly.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        Success means entering one of ``mdp.goals``.
+    policy : array (S,) or (S, A)
+        An action per state or a stochastic policy.
+    starts : array of int, optional
+        Start states; by default every non-terminal state (the source chapter's protocol,
+        which exposes the states the demonstrations never covered).
+    max_steps : int, default 50
+        Episode length cap.
+    gamma : float in [0, 1], optional
+        Discount of the return; defaults to ``mdp.gamma``. ``gamma=1`` gives the undiscounted
+        finite-horizon total, as in the horizon-``T`` cost analyses of behavioural cloning.
+
+    Returns
+    -------
+    PolicyEvaluation
+
+    Notes
+    -----
+    With ``h`` steps left, ``R_h = r_pi + gamma P_pi R_{h-1}`` and
+    ``G_h = goal + (1 - goal) P_pi G_{h-1}``, where ``P_pi`` has zero rows for terminal states
+    (nothing happens after the end) and ``R_0 = G_0 - goal = 0``.
+
+    Examples
+    --------
+    >>> from companion.gridworld import GridWorld
+    >>> from companion.planning import value_iteration
+    >>> world = GridWorld()
+    >>> ev = evaluate_policy(world, value_iteration(world).policy)
+    >>> ev.success_rate, round(ev.mean_return, 3)
+    (1.0, 8.246)
+    """
+    if not isinstance(mdp, TabularMDP):
+        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+    max_steps = check_int(max_steps, "max_steps", low=0)
+    g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
+    pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
+    if starts is None:
+        starts = mdp.nonterminal_states
+    starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
+
+    p_pi = mdp.policy_matrix(pi)                      # terminal rows are zero
+    live = ~mdp.terminal
+    r_pi = np.where(live, np.sum(pi * mdp.reward, axis=1), 0.0)
+    goal = mdp.goals.astype(float)
+    ret = np.zeros(mdp.n_states)
+    succ = goal.copy()
+    for _ in range(max_steps):
+        ret = r_pi + g * (p_pi @ ret)
+        succ = goal + (1.0 - goal) * (p_pi @ succ)
+    return PolicyEvaluation(starts=starts, success=succ[starts], returns=ret[starts])
+
+
+def action_accuracy(policy, states, actions):
+    """Fraction of ``(state, action)`` pairs on which a deterministic policy agrees.
+
+    This is the *proxy* metric: how well a clone copies the labels it was trained on.
+
+    Examples
+    --------
+    >>> action_accuracy([1, 0, 3], states=[0, 1, 2, 2], actions=[1, 0, 3, 2])
+    0.75
+    """
+    pol = as_index_array(policy, "policy", ndim=1)
+    states = as_index_array(states, "states", n=pol.size, ndim=1, allow_empty=False)
+    actions = as_index_array(actions, "actions", ndim=1)
+    if actions.shape != states.shape:
+        raise ValueError(f"actions must have the same length as states ({states.size}), got {actions.size}")
+    return float(np.mean(pol[states] == actions))

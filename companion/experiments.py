@@ -1,0 +1,104 @@
+"""Repeatable experiments that several pages and tests share.
+
+A page shows the result of an experiment; a test asserts the claim the page makes about it.
+Both call the same function here, so the claim that is tested is the one that is printed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import as_index_array, check_int, check_probability
+from .cloning import BehaviouralCloning
+from .demos import collect_demonstrations
+from .evaluation import action_accuracy, evaluate_policy
+from .mdp import TabularMDP
+
+__all__ = ["CloningSweep", "cloning_sweep"]
+
+
+@dataclass(frozen=True)
+class CloningSweep:
+    """Results of :func:`cloning_sweep`; arrays are indexed ``[setting, seed]``.
+
+    Attributes
+    ----------
+    n_episodes : ndarray (n_settings,)
+    seeds : ndarray (n_seeds,)
+    success, returns : ndarray
+        The clone's success rate and mean discounted return over every non-terminal start.
+    accuracy : ndarray
+        Action accuracy on the demonstrated pairs (the proxy).
+    n_pairs, n_distinct : ndarray of int
+        Size and state coverage of each demonstration set.
+    expert_success, expert_return : float
+        The expert's figures, for reference.
+    """
+
+    n_episodes: np.ndarray
+    seeds: np.ndarray
+    success: np.ndarray
+    returns: np.ndarray
+    accuracy: np.ndarray
+    n_pairs: np.ndarray
+    n_distinct: np.ndarray
+    expert_success: float
+    expert_return: float
+
+
+def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max_steps=50,
+                  classifier=None):
+    """Clone ``expert`` from demonstration sets of several sizes, over many seeds.
+
+    For every size in ``n_episodes`` and every seed, demonstrations are drawn with numpy's
+    ``Generator`` seeded by ``(seed, size)`` (independent streams), a
+    :class:`~companion.cloning.BehaviouralCloning` policy is fitted, and it is evaluated from
+    every non-terminal start with :func:`~companion.evaluation.evaluate_policy`.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    expert : array of int (S,)
+    features : array (S, k)
+    n_episodes : sequence of int
+        Demonstration set sizes (episodes).
+    seeds : sequence of int
+    epsilon : float, default 0.15
+        The demonstrator's exploration rate.
+    max_steps : int, default 50
+        Step cap of demonstrations and of evaluation.
+    classifier : optional
+        Passed to :class:`BehaviouralCloning` (default: R-style one-vs-rest logistic regression).
+
+    Returns
+    -------
+    CloningSweep
+    """
+    if not isinstance(mdp, TabularMDP):
+        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+    sizes = as_index_array(n_episodes, "n_episodes", ndim=1, allow_empty=False)
+    if sizes.min() < 1:
+        raise ValueError("n_episodes must hold positive episode counts")
+    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    epsilon = check_probability(epsilon, "epsilon")
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    expert = as_index_array(expert, "expert", n=mdp.n_actions, ndim=1)
+
+    shape = (sizes.size, seeds.size)
+    success, returns, accuracy = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    n_pairs, n_distinct = np.zeros(shape, dtype=np.int64), np.zeros(shape, dtype=np.int64)
+    for i, n_eps in enumerate(sizes):
+        for j, seed in enumerate(seeds):
+            rng = np.random.default_rng([int(seed), int(n_eps)])
+            demos = collect_demonstrations(mdp, expert, int(n_eps), rng, epsilon=epsilon,
+                                           max_steps=max_steps)
+            bc = BehaviouralCloning(features, classifier).fit(demos)
+            ev = evaluate_policy(mdp, bc.policy_, max_steps=max_steps)
+            success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
+            accuracy[i, j] = action_accuracy(bc.policy_, demos.states, demos.actions)
+            n_pairs[i, j], n_distinct[i, j] = demos.n_pairs, demos.distinct_states().size
+    ev_expert = evaluate_policy(mdp, expert, max_steps=max_steps)
+    return CloningSweep(sizes, seeds, success, returns, accuracy, n_pairs, n_distinct,
+                        ev_expert.success_rate, ev_expert.mean_return)

@@ -1,0 +1,286 @@
+"""A finite Markov decision process stored the sparse way.
+
+The book's examples are small, but readers scale them up, so the transition model is kept as a
+*successor table*: for every state-action pair a short, fixed-length list of possible next
+states and their probabilities (``next_states`` and ``probs``, both of shape ``(S, A, K)``).
+A deterministic gridworld has ``K = 1``; a slippery one ``K = 3``. Memory therefore grows with
+states x actions x successors, never with states squared, and every Bellman backup is a single
+gather-and-sum over that table (see :meth:`TabularMDP.expect`).
+
+This mirrors the "state-action pair" formulation of QuantEcon's ``DiscreteDP``; the reward
+convention follows the book's source chapter, where the reward is received on *entering* a
+state (``rewards`` of shape ``(S,)``), and a general ``(S, A)`` reward is accepted as well.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+
+from ._checks import (
+    as_float_array,
+    as_index_array,
+    check_distribution,
+    check_gamma,
+    check_int,
+)
+
+__all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy"]
+
+
+class TabularMDP:
+    """A finite MDP ``(S, A, P, R, gamma)`` with terminal states and a start distribution.
+
+    Parameters
+    ----------
+    next_states : array_like of int, shape (S, A) or (S, A, K)
+        Successor states of each state-action pair. A 2-D table means deterministic moves.
+    rewards : array_like of float, shape (S,) or (S, A)
+        Either the reward for *entering* each state (the source chapter's convention: the
+        reward of a move is ``rewards[s']``) or the expected reward of taking ``a`` in ``s``.
+    gamma : float
+        Discount factor in [0, 1).
+    probs : array_like of float, shape (S, A, K), optional
+        Probabilities of the successors; each ``probs[s, a]`` sums to one. Defaults to ones
+        (only valid when ``K == 1``).
+    terminal : array_like, optional
+        Boolean mask of shape (S,) or a list of terminal state indices. An episode ends on
+        entering a terminal state; planners give terminal states a fixed value.
+    start : int or array_like of float, default 0
+        A start state, or a start distribution of shape (S,).
+    goals : array_like, optional
+        States that count as *success* when reached (boolean mask or indices); used by
+        :func:`companion.evaluation.evaluate_policy`. Defaults to none.
+    action_names : sequence of str, optional
+        Names of the actions, for printing and plotting.
+
+    Attributes
+    ----------
+    n_states, n_actions, n_successors : int
+    next_states : ndarray of int64, shape (S, A, K)
+    probs : ndarray of float, shape (S, A, K)
+    reward : ndarray, shape (S, A)
+        Expected immediate reward ``r(s, a)``.
+    state_reward : ndarray of shape (S,) or None
+        The entering-state reward, when the MDP was built from one.
+    terminal, goals : ndarray of bool, shape (S,)
+    start_dist : ndarray of float, shape (S,)
+
+    Examples
+    --------
+    A two-state chain: action 1 moves from state 0 to the rewarding terminal state 1.
+
+    >>> mdp = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1])
+    >>> mdp.reward
+    array([[0., 1.],
+           [1., 1.]])
+    """
+
+    def __init__(self, next_states, rewards, gamma, *, probs=None, terminal=None, start=0,
+                 goals=None, action_names=None):
+        nxt = np.asarray(next_states)
+        if nxt.ndim == 2:
+            nxt = nxt[:, :, None]
+        if nxt.ndim != 3:
+            raise ValueError(f"next_states must have shape (S, A) or (S, A, K), got {nxt.shape}")
+        n_states, n_actions, n_succ = nxt.shape
+        if n_states < 1 or n_actions < 1 or n_succ < 1:
+            raise ValueError(f"next_states must be non-empty in every dimension, got {nxt.shape}")
+        self.next_states = as_index_array(nxt, "next_states", n=n_states)
+        self.n_states, self.n_actions, self.n_successors = n_states, n_actions, n_succ
+
+        if probs is None:
+            if n_succ != 1:
+                raise ValueError("probs is required when next_states lists more than one successor")
+            probs = np.ones(nxt.shape)
+        probs = as_float_array(probs, "probs", shape=nxt.shape)
+        self.probs = check_distribution(probs, "probs", axis=-1)
+
+        self.gamma = check_gamma(gamma)
+
+        rewards = as_float_array(rewards, "rewards")
+        if rewards.shape == (n_states,):
+            self.state_reward = rewards.copy()
+            # Expected reward of entering the successor: sum_k P_k R(s'_k).
+            self.reward = self.expect(rewards)
+        elif rewards.shape == (n_states, n_actions):
+            self.state_reward = None
+            self.reward = rewards.copy()
+        else:
+            raise ValueError(
+                f"rewards must have shape (S,) = ({n_states},) or (S, A) = ({n_states}, {n_actions}), "
+                f"got {rewards.shape}"
+            )
+
+        self.terminal = _as_mask(terminal, n_states, "terminal")
+        self.goals = _as_mask(goals, n_states, "goals")
+
+        if np.ndim(start) == 0:
+            s0 = check_int(start.item() if isinstance(start, np.ndarray) else start, "start",
+                           low=0, high=n_states - 1)
+            self.start_dist = np.zeros(n_states)
+            self.start_dist[s0] = 1.0
+        else:
+            self.start_dist = check_distribution(
+                as_float_array(start, "start", shape=(n_states,)), "start")
+        if action_names is None:
+            action_names = [str(a) for a in range(n_actions)]
+        if len(action_names) != n_actions:
+            raise ValueError(f"action_names must have {n_actions} entries, got {len(action_names)}")
+        self.action_names = tuple(str(a) for a in action_names)
+
+    # ------------------------------------------------------------------ basic queries
+    @property
+    def is_deterministic(self):
+        """True when every state-action pair has a single successor with probability one."""
+        return bool(np.all(self.probs.max(axis=-1) == 1.0))
+
+    @property
+    def start_state(self):
+        """The start state when the start distribution is a point mass, else None."""
+        nz = np.flatnonzero(self.start_dist)
+        return int(nz[0]) if nz.size == 1 else None
+
+    @property
+    def nonterminal_states(self):
+        """Indices of the states that are not terminal."""
+        return np.flatnonzero(~self.terminal)
+
+    def expect(self, values):
+        """Expected value of ``values[s']`` after each state-action pair.
+
+        ``values`` has shape (S,) and the result (S, A); with a leading batch dimension,
+        ``values`` of shape (B, S) gives (B, S, A). This gather-and-sum is the inner loop of
+        every planner in the package and costs O(S A K).
+        """
+        values = np.asarray(values, dtype=float)
+        return np.sum(self.probs * values[..., self.next_states], axis=-1)
+
+    def successor_distribution(self, state, action):
+        """The next-state distribution of one state-action pair as a dense vector (S,)."""
+        s = check_int(state, "state", low=0, high=self.n_states - 1)
+        a = check_int(action, "action", low=0, high=self.n_actions - 1)
+        out = np.zeros(self.n_states)
+        np.add.at(out, self.next_states[s, a], self.probs[s, a])
+        return out
+
+    def sample_next(self, state, action, rng):
+        """Draw a successor of ``(state, action)``.
+
+        A deterministic move draws no random number, so a seeded stream is consumed only by
+        genuine randomness (this keeps runs on :class:`companion.rstats.RRandom` in step with
+        the source chapter's R code).
+        """
+        p = self.probs[state, action]
+        k = _draw_index(p, rng)
+        return int(self.next_states[state, action, k])
+
+    def sample_start(self, rng):
+        """Draw a start state (no random number is used for a point-mass start)."""
+        return _draw_index(self.start_dist, rng)
+
+    # ------------------------------------------------------------------ derived objects
+    def with_rewards(self, rewards):
+        """A copy of this MDP with other rewards (same dynamics), e.g. a learned reward."""
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        TabularMDP._set_rewards(new, rewards)
+        return new
+
+    def _set_rewards(self, rewards):
+        rewards = as_float_array(rewards, "rewards")
+        if rewards.shape == (self.n_states,):
+            self.state_reward, self.reward = rewards.copy(), self.expect(rewards)
+        elif rewards.shape == (self.n_states, self.n_actions):
+            self.state_reward, self.reward = None, rewards.copy()
+        else:
+            raise ValueError(f"rewards must have shape ({self.n_states},) or "
+                             f"({self.n_states}, {self.n_actions}), got {rewards.shape}")
+
+    def policy_matrix(self, policy):
+        """The state-to-state transition matrix under ``policy`` as a sparse CSR matrix.
+
+        Rows of terminal states are zero: nothing follows the end of an episode.
+        """
+        pi = as_policy_matrix(policy, self.n_states, self.n_actions)
+        weights = pi[:, :, None] * self.probs * (~self.terminal)[:, None, None]
+        rows = np.broadcast_to(np.arange(self.n_states)[:, None, None], weights.shape)
+        keep = weights.ravel() != 0          # store only the moves the policy can make
+        mat = sparse.coo_matrix((weights.ravel()[keep],
+                                 (rows.ravel()[keep], self.next_states.ravel()[keep])),
+                                shape=(self.n_states, self.n_states))
+        return mat.tocsr()
+
+    def to_dense(self):
+        """Dense transition array ``P[s, a, s']``: for tests and tiny MDPs only."""
+        dense = np.zeros((self.n_states, self.n_actions, self.n_states))
+        s_idx, a_idx, _ = np.indices(self.next_states.shape)
+        np.add.at(dense, (s_idx, a_idx, self.next_states), self.probs)
+        return dense
+
+    def __repr__(self):
+        kind = "deterministic" if self.is_deterministic else f"stochastic, K={self.n_successors}"
+        return (f"{type(self).__name__}(n_states={self.n_states}, n_actions={self.n_actions}, "
+                f"{kind}, gamma={self.gamma}, n_terminal={int(self.terminal.sum())})")
+
+
+def _draw_index(p, rng):
+    """Index drawn from probabilities ``p`` by inversion; no draw for a point mass.
+
+    The uniform is scaled by the total (probabilities may sum to 1 within rounding) and the
+    result is clipped to the last non-zero entry, so an impossible outcome is never returned.
+    """
+    nz = np.flatnonzero(p)
+    if nz.size == 1:
+        return int(nz[0])
+    cdf = np.cumsum(p)
+    k = int(np.searchsorted(cdf, rng.random() * cdf[-1], side="right"))
+    return int(min(k, nz[-1]))
+
+
+def _as_mask(x, n, name):
+    if x is None:
+        return np.zeros(n, dtype=bool)
+    arr = np.asarray(x)
+    if arr.dtype == bool:
+        if arr.shape != (n,):
+            raise ValueError(f"{name} as a boolean mask must have shape ({n},), got {arr.shape}")
+        return arr.copy()
+    idx = as_index_array(arr.reshape(-1), name, n=n)
+    mask = np.zeros(n, dtype=bool)
+    mask[idx] = True
+    return mask
+
+
+def is_deterministic_policy(policy):
+    """True for a 1-D array of action indices (one action per state)."""
+    return np.ndim(policy) == 1
+
+
+def as_policy_matrix(policy, n_states, n_actions):
+    """Return ``policy`` as an (S, A) matrix of action probabilities.
+
+    Parameters
+    ----------
+    policy : array_like
+        Either an int array of shape (S,) (one action per state) or a stochastic policy of
+        shape (S, A) whose rows sum to one.
+    n_states, n_actions : int
+
+    Examples
+    --------
+    >>> as_policy_matrix([1, 0], 2, 2)
+    array([[0., 1.],
+           [1., 0.]])
+    """
+    if np.ndim(policy) == 1:
+        acts = as_index_array(policy, "policy", n=n_actions, ndim=1)
+        if acts.shape != (n_states,):
+            raise ValueError(f"policy must have one action per state, shape ({n_states},), "
+                             f"got {acts.shape}")
+        mat = np.zeros((n_states, n_actions))
+        mat[np.arange(n_states), acts] = 1.0
+        return mat
+    mat = as_float_array(policy, "policy", shape=(n_states, n_actions))
+    return check_distribution(mat, "policy", axis=1)
+

@@ -1,0 +1,209 @@
+"""State visitation, occupancy measures and feature expectations.
+
+Inverse RL and adversarial imitation compare policies through *where they go*, not through the
+actions they pick. This module computes those quantities exactly on a
+:class:`~companion.mdp.TabularMDP`:
+
+- the discounted state visitation ``D(s) = sum_t gamma^t Pr(s_t = s)``, over a finite horizon
+  by a forward pass, or over an infinite horizon by one sparse linear solve;
+- the state-action occupancy ``rho(s, a) = sum_t gamma^t Pr(s_t = s, a_t = a)``;
+- feature expectations ``mu(pi) = sum_s D(s) phi(s)`` (Abbeel & Ng 2004), exactly or
+  estimated from trajectories.
+
+Conventions, shared by every IRL method in the package. A trajectory is the sequence of states
+``s_0, ..., s_T`` *including* the state it ends in (a terminal state entered, or the state
+reached when the step cap ``T`` is hit). A terminal state is counted at the step it is entered
+and then the episode stops: its mass leaves the system. Forward passes over ``H`` steps count
+``s_0`` to ``s_H``, i.e. ``H + 1`` time steps. Policies may be stationary, ``(S,)`` or
+``(S, A)``, or time-varying, ``(H, S, A)`` with ``pi[t]`` used at step ``t``.
+
+Every pass is a gather/scatter over the successor table (``O(S A K)`` per step), so memory stays
+proportional to states x actions x successors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import identity
+from scipy.sparse.linalg import spsolve
+
+from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
+from .mdp import TabularMDP, as_policy_matrix
+
+__all__ = [
+    "state_visitation",
+    "state_action_occupancy",
+    "feature_expectations",
+    "empirical_feature_expectations",
+    "trajectory_states",
+]
+
+
+def _check_mdp(mdp):
+    if not isinstance(mdp, TabularMDP):
+        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+    return mdp
+
+
+def _gamma(mdp, gamma, horizon):
+    if gamma is None:
+        return mdp.gamma
+    # gamma = 1 is allowed for finite horizons only (the sums are then finite).
+    return check_real(gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+
+
+def _start(mdp, start):
+    if start is None:
+        return mdp.start_dist
+    if np.ndim(start) == 0:
+        s0 = check_int(start, "start", low=0, high=mdp.n_states - 1)
+        out = np.zeros(mdp.n_states)
+        out[s0] = 1.0
+        return out
+    return check_distribution(as_float_array(start, "start", shape=(mdp.n_states,)), "start")
+
+
+def _policy_sequence(mdp, policy, horizon):
+    """Return a function t -> (S, A) policy matrix, validating ``policy`` once."""
+    if np.ndim(policy) == 3:
+        pis = as_float_array(policy, "policy")
+        if pis.shape[1:] != (mdp.n_states, mdp.n_actions):
+            raise ValueError(f"a time-varying policy must have shape (H, {mdp.n_states}, "
+                             f"{mdp.n_actions}), got {pis.shape}")
+        if horizon is None:
+            raise ValueError("a time-varying policy (H, S, A) needs a finite horizon")
+        if pis.shape[0] < horizon:
+            raise ValueError(f"policy covers {pis.shape[0]} steps, fewer than horizon={horizon}")
+        check_distribution(pis, "policy", axis=2)
+        return lambda t: pis[t], True
+    pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
+    return lambda t: pi, False
+
+
+def _flow(mdp, d, pi):
+    """One forward step: mass at the next time step, from mass ``d`` acting with ``pi``."""
+    w = (d * ~mdp.terminal)[:, None, None] * pi[:, :, None] * mdp.probs
+    return np.bincount(mdp.next_states.ravel(), weights=w.ravel(), minlength=mdp.n_states)
+
+
+def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_step=False):
+    """Expected discounted number of visits to each state, ``D(s) = sum_t gamma^t Pr(s_t = s)``.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    policy : array (S,), (S, A) or (H, S, A)
+    horizon : int, optional
+        Number of steps ``H``; time steps ``0..H`` are counted. ``None`` means an infinite
+        horizon (then ``gamma < 1`` and the policy must be stationary).
+    gamma : float, optional
+        Discount; defaults to ``mdp.gamma``. ``gamma = 1`` is allowed with a finite horizon.
+    start : int or array (S,), optional
+        Start state or distribution (default ``mdp.start_dist``).
+    per_step : bool, default False
+        With a finite horizon, also return the undiscounted ``Pr(s_t = s)`` as (H+1, S).
+
+    Returns
+    -------
+    ndarray (S,), or ``(D, per_step_array)`` when ``per_step`` is True.
+
+    Examples
+    --------
+    Without terminal states the mass is conserved, so the visitation sums to
+    ``(1 - gamma^(H+1)) / (1 - gamma)``:
+
+    >>> from companion.gridworld import GridWorld
+    >>> grid = GridWorld((3, 3), traps=[])
+    >>> no_ends = TabularMDP(grid.next_states, grid.state_reward, 0.9)   # no terminal states
+    >>> d = state_visitation(no_ends, np.full((9, 4), 0.25), horizon=10)
+    >>> round(float(d.sum()), 12) == round((1 - 0.9 ** 11) / (1 - 0.9), 12)
+    True
+    """
+    _check_mdp(mdp)
+    if horizon is not None:
+        horizon = check_int(horizon, "horizon", low=0)
+    g = _gamma(mdp, gamma, horizon)
+    d0 = _start(mdp, start)
+    pi_at, varying = _policy_sequence(mdp, policy, horizon)
+
+    if horizon is None:
+        # D = rho0 + gamma P_pi^T D, with terminal rows of P_pi zero.
+        a = identity(mdp.n_states, format="csr") - g * mdp.policy_matrix(pi_at(0)).T
+        d = np.asarray(spsolve(a.tocsc(), d0), dtype=float)
+        if per_step:
+            raise ValueError("per_step needs a finite horizon")
+        return d
+
+    d_t = d0.copy()
+    total = d_t.copy()
+    steps = [d_t] if per_step else None
+    disc = 1.0
+    for t in range(horizon):
+        d_t = _flow(mdp, d_t, pi_at(t))
+        disc *= g
+        total += disc * d_t
+        if per_step:
+            steps.append(d_t)
+    return (total, np.array(steps)) if per_step else total
+
+
+def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None):
+    """``rho(s, a) = sum_t gamma^t Pr(s_t = s, a_t = a)`` over non-terminal states, (S, A).
+
+    Actions are taken only in non-terminal states, so terminal rows are zero; with a finite
+    horizon ``H`` the actions at steps ``0..H-1`` are counted.
+    """
+    _check_mdp(mdp)
+    if horizon is not None:
+        horizon = check_int(horizon, "horizon", low=0)
+    g = _gamma(mdp, gamma, horizon)
+    pi_at, varying = _policy_sequence(mdp, policy, horizon)
+    live = (~mdp.terminal)[:, None]
+    if horizon is None:
+        d = state_visitation(mdp, pi_at(0), gamma=g, start=start)
+        return d[:, None] * pi_at(0) * live
+    d_t = _start(mdp, start).copy()
+    rho = np.zeros((mdp.n_states, mdp.n_actions))
+    disc = 1.0
+    for t in range(horizon):
+        pi = pi_at(t)
+        rho += disc * d_t[:, None] * pi * live
+        d_t = _flow(mdp, d_t, pi)
+        disc *= g
+    return rho
+
+
+def feature_expectations(mdp, policy, phi, *, horizon=None, gamma=None, start=None):
+    """Exact ``mu(pi) = E[sum_t gamma^t phi(s_t)] = phi^T D``; ``phi`` has shape (S, k).
+
+    A mixture of policies (one drawn per episode) has the mixture of their feature
+    expectations, so ``sum_j lambda_j * feature_expectations(mdp, pi_j, phi)`` is exact.
+    """
+    _check_mdp(mdp)
+    phi = as_float_array(phi, "phi", ndim=2)
+    if phi.shape[0] != mdp.n_states:
+        raise ValueError(f"phi must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
+    return state_visitation(mdp, policy, horizon=horizon, gamma=gamma, start=start) @ phi
+
+
+def trajectory_states(trajectory):
+    """States ``s_0..s_T`` of a :class:`~companion.demos.Trajectory`, final state included."""
+    return np.append(trajectory.states, trajectory.final_state).astype(np.int64)
+
+
+def empirical_feature_expectations(trajectories, phi, gamma):
+    """Monte-Carlo estimate ``(1/m) sum_i sum_t gamma^t phi(s_t^(i))`` from trajectories.
+
+    Uses the convention of :func:`feature_expectations` (final states included), so the
+    estimate is unbiased for the exact value with ``horizon`` equal to the step cap.
+    """
+    trajectories = list(trajectories)
+    if not trajectories:
+        raise ValueError("trajectories must not be empty")
+    phi = as_float_array(phi, "phi", ndim=2)
+    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    total = np.zeros(phi.shape[1])
+    for traj in trajectories:
+        states = as_index_array(trajectory_states(traj), "trajectory states", n=phi.shape[0])
+        total += (g ** np.arange(states.size)) @ phi[states]
+    return total / len(trajectories)

@@ -1,0 +1,95 @@
+"""Small helpers for printing results on the pages: rounded, stable text.
+
+Pages print rounded numbers (never raw float reprs), so that the stored outputs nbval compares
+are the figures a reader sees, and a markdown table renders as a real table in the HTML book
+and in Jupyter alike.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["markdown_table", "text_table", "r_matrix"]
+
+
+def _cell(value, digits):
+    if isinstance(value, (bool, np.bool_)):
+        return str(bool(value))
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return f"{float(value):.{digits}f}"
+    return str(value)
+
+
+def _rows(headers, rows, digits):
+    headers = [str(h) for h in headers]
+    if not headers:
+        raise ValueError("headers must not be empty")
+    body = []
+    for i, row in enumerate(rows):
+        row = list(row)
+        if len(row) != len(headers):
+            raise ValueError(f"rows[{i}] has {len(row)} cells, expected {len(headers)}")
+        body.append([_cell(v, digits) for v in row])
+    return headers, body
+
+
+def markdown_table(headers, rows, *, digits=3):
+    """A GitHub/MyST markdown table; numbers rounded to ``digits`` decimals.
+
+    Examples
+    --------
+    >>> print(markdown_table(["Policy", "Success"], [["Expert", 1.0]]))
+    | Policy | Success |
+    |:--|--:|
+    | Expert | 1.000 |
+    """
+    headers, body = _rows(headers, rows, digits)
+    align = ["--:" if body and all(_is_number(r[j]) for r in body) else ":--" for j in range(len(headers))]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "|".join(align) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in body]
+    return "\n".join(lines)
+
+
+def text_table(headers, rows, *, digits=3):
+    """A plain-text table with aligned columns (for ``print``)."""
+    headers, body = _rows(headers, rows, digits)
+    widths = [max(len(h), *(len(r[j]) for r in body)) if body else len(h) for j, h in enumerate(headers)]
+    def fmt(cells):
+        return "  ".join(c.rjust(w) if _is_number(c) else c.ljust(w) for c, w in zip(cells, widths)).rstrip()
+    return "\n".join([fmt(headers)] + [fmt(r) for r in body])
+
+
+def r_matrix(matrix):
+    """Format an integer matrix the way R's ``print(matrix)`` does.
+
+    Examples
+    --------
+    >>> print(r_matrix([[2, 2], [4, 2]]))
+         [,1] [,2]
+    [1,]    2    2
+    [2,]    4    2
+    """
+    m = np.asarray(matrix)
+    if m.ndim != 2:
+        raise ValueError(f"matrix must be 2-dimensional, got shape {m.shape}")
+    cells = [[str(v) for v in row] for row in m.tolist()]
+    col_heads = [f"[,{j + 1}]" for j in range(m.shape[1])]
+    row_heads = [f"[{i + 1},]" for i in range(m.shape[0])]
+    widths = [max(len(col_heads[j]), *(len(r[j]) for r in cells)) for j in range(m.shape[1])]
+    pad = max(len(h) for h in row_heads)
+    lines = [" " * pad + "".join(" " + h.rjust(w) for h, w in zip(col_heads, widths))]
+    for head, row in zip(row_heads, cells):
+        lines.append(head.ljust(pad) + "".join(" " + c.rjust(w) for c, w in zip(row, widths)))
+    return "\n".join(lines)
+
+
+def _is_number(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -1,0 +1,65 @@
+"""The claims the gridworld demo page makes about its seed sweep, re-checked on other seeds.
+
+The page runs 200 seeds (0-199); here 60 different seeds (1000-1059) must lead to the same
+conclusions, so that they are properties of the method and not of one lucky draw.
+"""
+
+import numpy as np
+import pytest
+
+from companion.experiments import cloning_sweep
+from companion.features import row_col_onehot
+from companion.gridworld import source_gridworld
+from companion.planning import value_iteration
+
+BUDGETS = [5, 10, 20, 40, 80, 160]
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    return cloning_sweep(world, expert, row_col_onehot(world), BUDGETS, seeds=range(1000, 1060),
+                         epsilon=0.15, max_steps=50)
+
+
+def test_more_data_raises_mean_success(sweep):
+    mean = sweep.success.mean(axis=1)
+    assert mean[BUDGETS.index(160)] > mean[BUDGETS.index(10)] + 0.05
+    assert mean[BUDGETS.index(40)] > mean[BUDGETS.index(10)]
+
+
+def test_more_data_removes_bad_draws(sweep):
+    q10 = np.quantile(sweep.success, 0.1, axis=1)
+    assert q10[BUDGETS.index(40)] > q10[BUDGETS.index(10)] + 0.1
+
+
+def test_gap_does_not_close(sweep):
+    # At the largest budget the clones stay below the expert and almost none matches it.
+    big = sweep.success[BUDGETS.index(160)]
+    assert sweep.expert_success == 1.0
+    assert big.mean() < sweep.expert_success - 0.05
+    assert np.mean(big == 1.0) <= 0.05
+    assert np.mean(np.isclose(big, 21 / 23)) >= 0.9
+
+
+def test_action_accuracy_is_blind_to_task_success(sweep):
+    acc = sweep.accuracy.mean(axis=1)
+    succ = sweep.success.mean(axis=1)
+    assert acc.max() - acc.min() < 0.02              # the proxy barely moves ...
+    assert succ.max() - succ.min() > 0.05            # ... while the task measure does
+    assert np.all((acc > 0.85) & (acc < 0.92))
+
+
+def test_sweep_validates_arguments():
+    world = source_gridworld()
+    expert = value_iteration(world).policy
+    phi = row_col_onehot(world)
+    with pytest.raises(ValueError, match="n_episodes"):
+        cloning_sweep(world, expert, phi, [0, 5], seeds=[0])
+    with pytest.raises(ValueError, match="seeds"):
+        cloning_sweep(world, expert, phi, [5], seeds=[])
+    with pytest.raises(ValueError, match="epsilon"):
+        cloning_sweep(world, expert, phi, [5], seeds=[0], epsilon=2.0)
+    with pytest.raises(TypeError, match="mdp"):
+        cloning_sweep("world", expert, phi, [5], seeds=[0])

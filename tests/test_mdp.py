@@ -1,0 +1,299 @@
+"""Tests for companion.mdp: the sparse TabularMDP type and policy matrices."""
+
+import numpy as np
+import pytest
+from scipy import sparse
+
+from companion.mdp import TabularMDP, as_policy_matrix, is_deterministic_policy
+
+
+def chain():
+    """Three states in a row; action 0 = left, 1 = right; state 2 is a terminal goal.
+
+    Entering-state rewards are [-1, -1, 5].
+    """
+    next_states = [[0, 1], [0, 2], [1, 2]]
+    return TabularMDP(next_states, rewards=[-1.0, -1.0, 5.0], gamma=0.9, terminal=[2], goals=[2])
+
+
+def stochastic_pair():
+    """Two states, two actions, two successors each (with a duplicate successor)."""
+    next_states = [[[0, 1], [1, 1]],
+                   [[0, 0], [0, 1]]]
+    probs = [[[0.25, 0.75], [0.5, 0.5]],
+             [[0.5, 0.5], [0.1, 0.9]]]
+    return TabularMDP(next_states, rewards=[1.0, 3.0], gamma=0.5, probs=probs)
+
+
+# ---------------------------------------------------------------------- construction
+
+
+def test_docstring_example_reward_of_entering():
+    mdp = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1])
+    np.testing.assert_array_equal(mdp.reward, [[0.0, 1.0], [1.0, 1.0]])
+    np.testing.assert_array_equal(mdp.state_reward, [0.0, 1.0])
+    np.testing.assert_array_equal(mdp.terminal, [False, True])
+
+
+def test_attributes_of_a_deterministic_mdp():
+    mdp = chain()
+    assert (mdp.n_states, mdp.n_actions, mdp.n_successors) == (3, 2, 1)
+    assert mdp.next_states.shape == (3, 2, 1)
+    assert mdp.next_states.dtype == np.int64
+    np.testing.assert_array_equal(mdp.probs, np.ones((3, 2, 1)))
+    assert mdp.is_deterministic
+    assert mdp.start_state == 0
+    np.testing.assert_array_equal(mdp.start_dist, [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(mdp.nonterminal_states, [0, 1])
+    np.testing.assert_array_equal(mdp.goals, [False, False, True])
+    assert mdp.action_names == ("0", "1")
+    assert mdp.gamma == 0.9
+
+
+def test_stochastic_expected_reward_and_flags():
+    mdp = stochastic_pair()
+    # r(s, a) = sum_k p_k R(s'_k) with R = [1, 3]
+    expected = [[0.25 * 1 + 0.75 * 3, 0.5 * 3 + 0.5 * 3],
+                [0.5 * 1 + 0.5 * 1, 0.1 * 1 + 0.9 * 3]]
+    np.testing.assert_allclose(mdp.reward, expected)
+    assert not mdp.is_deterministic
+    assert mdp.n_successors == 2
+    assert "stochastic, K=2" in repr(mdp)
+
+
+def test_state_action_rewards_are_kept_as_given():
+    r = np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
+    mdp = TabularMDP([[0, 1], [0, 2], [1, 2]], rewards=r, gamma=0.9)
+    assert mdp.state_reward is None
+    np.testing.assert_array_equal(mdp.reward, r)
+    r[0, 0] = 99.0                      # the MDP holds a copy
+    assert mdp.reward[0, 0] == 1.0
+
+
+def test_start_distribution_and_masks():
+    mdp = TabularMDP([[0, 1], [0, 2], [1, 2]], rewards=[0, 0, 1], gamma=0.5,
+                     start=[0.5, 0.5, 0.0], terminal=np.array([False, False, True]),
+                     goals=np.array([False, False, True]), action_names=["left", "right"])
+    assert mdp.start_state is None
+    np.testing.assert_array_equal(mdp.start_dist, [0.5, 0.5, 0.0])
+    np.testing.assert_array_equal(mdp.terminal, [False, False, True])
+    assert mdp.action_names == ("left", "right")
+
+
+def test_repr_mentions_size():
+    assert repr(chain()) == ("TabularMDP(n_states=3, n_actions=2, deterministic, gamma=0.9, "
+                             "n_terminal=1)")
+
+
+OK = dict(next_states=[[0, 1], [0, 2], [1, 2]], rewards=[0.0, 0.0, 1.0], gamma=0.9)
+
+
+@pytest.mark.parametrize("override, exc, argname", [
+    (dict(next_states=[0, 1, 2]), ValueError, "next_states"),                  # 1-D
+    (dict(next_states=np.zeros((3, 2, 1, 1), int)), ValueError, "next_states"),  # 4-D
+    (dict(next_states=np.zeros((0, 2), int)), ValueError, "next_states"),
+    (dict(next_states=[[0, 1], [0, 3], [1, 2]]), ValueError, "next_states"),   # 3 >= S
+    (dict(next_states=[[0, 1], [0, -1], [1, 2]]), ValueError, "next_states"),  # negative
+    (dict(next_states=[[0, 1.5], [0, 2], [1, 2]]), TypeError, "next_states"),  # not integer
+    (dict(probs=np.full((3, 2, 1), 0.9)), ValueError, "probs"),                # sums to 0.9
+    (dict(probs=np.ones((3, 2, 2))), ValueError, "probs"),                     # wrong shape
+    (dict(next_states=np.zeros((3, 2, 2), int),
+          probs=np.broadcast_to([1.5, -0.5], (3, 2, 2))), ValueError, "probs"),  # negative
+    (dict(next_states=np.zeros((3, 2, 2), int)), ValueError, "probs"),         # K > 1, no probs
+    (dict(gamma=1.0), ValueError, "gamma"),
+    (dict(gamma=-0.1), ValueError, "gamma"),
+    (dict(gamma=1.5), ValueError, "gamma"),
+    (dict(gamma="0.9"), TypeError, "gamma"),
+    (dict(rewards=[0.0, 1.0]), ValueError, "rewards"),
+    (dict(rewards=np.zeros((3, 3))), ValueError, "rewards"),
+    (dict(rewards=[0.0, np.nan, 1.0]), ValueError, "rewards"),
+    (dict(terminal=[3]), ValueError, "terminal"),
+    (dict(terminal=[-1]), ValueError, "terminal"),
+    (dict(terminal=np.array([True, False])), ValueError, "terminal"),          # mask too short
+    (dict(goals=[5]), ValueError, "goals"),
+    (dict(start=3), ValueError, "start"),
+    (dict(start=-1), ValueError, "start"),
+    (dict(start=0.0), TypeError, "start"),
+    (dict(start=[0.5, 0.4, 0.0]), ValueError, "start"),                        # sums to 0.9
+    (dict(start=[1.5, -0.5, 0.0]), ValueError, "start"),                       # negative
+    (dict(start=[0.5, 0.5]), ValueError, "start"),                             # wrong length
+    (dict(action_names=["left"]), ValueError, "action_names"),
+    (dict(action_names=["a", "b", "c"]), ValueError, "action_names"),
+])
+def test_construction_rejects_bad_input_naming_the_argument(override, exc, argname):
+    kwargs = {**OK, **override}
+    with pytest.raises(exc, match=argname):
+        TabularMDP(**kwargs)
+
+
+# ---------------------------------------------------------------------- queries
+
+
+def test_expect_shapes_and_values():
+    mdp = stochastic_pair()
+    v = np.array([10.0, 20.0])
+    out = mdp.expect(v)
+    assert out.shape == (2, 2)
+    np.testing.assert_allclose(out, [[0.25 * 10 + 0.75 * 20, 20.0],
+                                     [10.0, 0.1 * 10 + 0.9 * 20]])
+    batch = np.array([[10.0, 20.0], [1.0, 0.0], [0.0, 0.0]])
+    out_b = mdp.expect(batch)
+    assert out_b.shape == (3, 2, 2)
+    for b in range(3):
+        np.testing.assert_allclose(out_b[b], mdp.expect(batch[b]))
+    np.testing.assert_allclose(out_b[1], [[0.25, 0.0], [1.0, 0.1]])
+
+
+def test_expect_matches_dense_contraction():
+    mdp = stochastic_pair()
+    v = np.array([-2.0, 7.0])
+    np.testing.assert_allclose(mdp.expect(v), mdp.to_dense() @ v)
+
+
+def test_successor_distribution_adds_duplicate_successors():
+    mdp = stochastic_pair()
+    np.testing.assert_allclose(mdp.successor_distribution(0, 0), [0.25, 0.75])
+    np.testing.assert_allclose(mdp.successor_distribution(0, 1), [0.0, 1.0])   # 1 listed twice
+    np.testing.assert_allclose(mdp.successor_distribution(1, 0), [1.0, 0.0])   # 0 listed twice
+    with pytest.raises(ValueError, match="state"):
+        mdp.successor_distribution(2, 0)
+    with pytest.raises(ValueError, match="action"):
+        mdp.successor_distribution(0, 2)
+
+
+def test_to_dense_rows_are_distributions():
+    mdp = stochastic_pair()
+    dense = mdp.to_dense()
+    assert dense.shape == (2, 2, 2)
+    np.testing.assert_allclose(dense.sum(axis=-1), np.ones((2, 2)))
+    for s in range(2):
+        for a in range(2):
+            np.testing.assert_allclose(dense[s, a], mdp.successor_distribution(s, a))
+
+
+def test_sample_next_deterministic_uses_no_random_numbers():
+    class NoDraws:
+        def random(self):
+            raise AssertionError("a deterministic move must not draw")
+
+        def integers(self, n):
+            raise AssertionError("a deterministic move must not draw")
+
+    mdp = chain()
+    assert mdp.sample_next(0, 1, NoDraws()) == 1
+    assert mdp.sample_next(1, 1, NoDraws()) == 2
+    assert mdp.sample_start(NoDraws()) == 0
+
+
+def test_sample_next_frequencies_match_probs():
+    mdp = stochastic_pair()
+    rng = np.random.default_rng(0)
+    n = 20_000
+    draws = np.array([mdp.sample_next(1, 1, rng) for _ in range(n)])
+    freq1 = np.mean(draws == 1)
+    assert abs(freq1 - 0.9) < 3 * np.sqrt(0.9 * 0.1 / n) + 1e-3
+
+
+def test_sample_start_frequencies_match_start_dist():
+    mdp = TabularMDP([[0], [1], [2]], rewards=[0, 0, 0], gamma=0.5, start=[0.2, 0.0, 0.8])
+    rng = np.random.default_rng(1)
+    draws = np.array([mdp.sample_start(rng) for _ in range(10_000)])
+    assert not np.any(draws == 1)                     # zero-probability start never drawn
+    assert abs(np.mean(draws == 0) - 0.2) < 0.015
+
+
+def test_with_rewards_copies_dynamics_and_changes_rewards():
+    mdp = stochastic_pair()
+    new = mdp.with_rewards([0.0, 1.0])
+    assert type(new) is type(mdp)
+    np.testing.assert_array_equal(new.next_states, mdp.next_states)
+    np.testing.assert_array_equal(new.probs, mdp.probs)
+    np.testing.assert_allclose(new.state_reward, [0.0, 1.0])
+    np.testing.assert_allclose(new.reward, mdp.expect(np.array([0.0, 1.0])))
+    np.testing.assert_allclose(mdp.state_reward, [1.0, 3.0])      # original untouched
+    sa = new.with_rewards(np.arange(4.0).reshape(2, 2))
+    assert sa.state_reward is None
+    np.testing.assert_array_equal(sa.reward, [[0.0, 1.0], [2.0, 3.0]])
+    with pytest.raises(ValueError, match="rewards"):
+        mdp.with_rewards([1.0, 2.0, 3.0])
+
+
+# ---------------------------------------------------------------------- policies
+
+
+def test_policy_matrix_is_sparse_with_zero_terminal_rows():
+    mdp = chain()
+    p = mdp.policy_matrix([1, 1, 0])
+    assert sparse.issparse(p)
+    dense = p.toarray()
+    np.testing.assert_array_equal(dense, [[0, 1, 0], [0, 0, 1], [0, 0, 0]])
+    assert p.nnz <= mdp.n_states * mdp.n_actions * mdp.n_successors
+
+
+def test_policy_matrix_stochastic_policy():
+    mdp = stochastic_pair()
+    pi = np.array([[0.5, 0.5], [1.0, 0.0]])
+    dense = mdp.policy_matrix(pi).toarray()
+    expected = np.einsum("sa,sat->st", pi, mdp.to_dense())
+    np.testing.assert_allclose(dense, expected)
+    np.testing.assert_allclose(dense.sum(axis=1), [1.0, 1.0])
+
+
+def test_as_policy_matrix_from_actions():
+    np.testing.assert_array_equal(as_policy_matrix([1, 0], 2, 2), [[0.0, 1.0], [1.0, 0.0]])
+    np.testing.assert_array_equal(as_policy_matrix(np.array([2.0, 0.0]), 2, 3),
+                                  [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+
+
+def test_as_policy_matrix_stochastic_passes_through():
+    pi = [[0.25, 0.75], [1.0, 0.0]]
+    np.testing.assert_array_equal(as_policy_matrix(pi, 2, 2), pi)
+
+
+@pytest.mark.parametrize("policy, exc", [
+    ([0, 2], ValueError),                       # action out of range
+    ([0, -1], ValueError),
+    ([0, 1, 1], ValueError),                    # wrong length
+    ([0.5, 0.5], TypeError),                    # 1-D but not integers
+    ([[0.5, 0.4], [1.0, 0.0]], ValueError),     # row does not sum to one
+    ([[1.5, -0.5], [1.0, 0.0]], ValueError),    # negative probability
+    ([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]], ValueError),   # wrong shape
+    (np.zeros((2, 2, 1)), ValueError),
+])
+def test_as_policy_matrix_errors_name_policy(policy, exc):
+    with pytest.raises(exc, match="policy"):
+        as_policy_matrix(policy, 2, 2)
+
+
+def test_is_deterministic_policy():
+    assert is_deterministic_policy([0, 1, 2])
+    assert not is_deterministic_policy([[0.5, 0.5]])
+
+
+class ConstantStream:
+    """A duck-typed rng whose random() always returns the same number."""
+
+    def __init__(self, u):
+        self.u = u
+
+    def random(self):
+        return self.u
+
+    def integers(self, n):
+        return 0
+
+
+def test_sample_next_never_returns_a_zero_probability_successor():
+    # state 0's successors: 0 w.p. 0.5, 1 w.p. 0.5 - 1e-8, 2 w.p. 0 (accepted: the row sums to
+    # one within check_distribution's 1e-8); a draw above the cumulative sum must not pick 2
+    probs = np.array([[[0.5, 0.5 - 1e-8, 0.0]], [[1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]]])
+    mdp = TabularMDP(np.array([[[0, 1, 2]], [[1, 1, 1]], [[2, 2, 2]]]), rewards=[0.0, 0.0, 0.0],
+                     gamma=0.5, probs=probs)
+    assert mdp.successor_distribution(0, 0)[2] == 0.0
+    assert mdp.sample_next(0, 0, ConstantStream(1 - 1e-9)) != 2
+
+
+def test_sample_start_never_returns_a_zero_probability_state():
+    mdp = TabularMDP([[0], [1], [2]], rewards=[0.0, 0.0, 0.0], gamma=0.5,
+                     start=[0.5, 0.5 - 1e-8, 0.0])
+    assert mdp.sample_start(ConstantStream(1 - 1e-9)) != 2

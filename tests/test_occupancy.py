@@ -1,0 +1,145 @@
+"""State visitation, occupancy and feature expectations: oracles that cannot be tuned."""
+
+import numpy as np
+import pytest
+
+from companion.demos import collect_demonstrations
+from companion.gridworld import GridWorld
+from companion.mdp import TabularMDP
+from companion.occupancy import (empirical_feature_expectations, feature_expectations,
+                                 state_action_occupancy, state_visitation, trajectory_states)
+from companion.planning import value_iteration
+
+
+def random_mdp(seed, n_states=6, n_actions=3, k=2, n_terminal=0, gamma=0.9):
+    rng = np.random.default_rng(seed)
+    nxt = rng.integers(0, n_states, size=(n_states, n_actions, k))
+    probs = rng.dirichlet(np.ones(k), size=(n_states, n_actions))
+    return TabularMDP(nxt, rng.normal(size=n_states), gamma, probs=probs,
+                      terminal=list(range(n_states - n_terminal, n_states)) if n_terminal else None,
+                      start=rng.dirichlet(np.ones(n_states)))
+
+
+def random_policy(seed, s, a):
+    return np.random.default_rng(seed).dirichlet(np.ones(a), size=s)
+
+
+def dense_visitation(mdp, pi, horizon, gamma):
+    """Reference: dense matrices, a plain loop over time."""
+    p = mdp.to_dense()
+    live = (~mdp.terminal).astype(float)
+    p_pi = np.einsum("sa,sat->st", pi, p) * live[:, None]
+    d, total = mdp.start_dist.copy(), mdp.start_dist.copy()
+    for t in range(1, horizon + 1):
+        d = d @ p_pi
+        total += gamma ** t * d
+    return total
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("gamma", [1.0, 0.9])
+def test_mass_conserved_without_terminals(seed, gamma):
+    mdp = random_mdp(seed)
+    pi = random_policy(seed, mdp.n_states, mdp.n_actions)
+    h = 15
+    d = state_visitation(mdp, pi, horizon=h, gamma=gamma)
+    expected = h + 1 if gamma == 1.0 else (1 - gamma ** (h + 1)) / (1 - gamma)
+    assert d.sum() == pytest.approx(expected, abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_sparse_equals_dense_with_terminals(seed):
+    mdp = random_mdp(seed, n_states=7, n_terminal=2)
+    pi = random_policy(seed + 100, mdp.n_states, mdp.n_actions)
+    for gamma in (1.0, 0.8):
+        np.testing.assert_allclose(state_visitation(mdp, pi, horizon=12, gamma=gamma),
+                                   dense_visitation(mdp, pi, 12, gamma), atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_infinite_horizon_is_the_limit(seed):
+    mdp = random_mdp(seed, n_terminal=1, gamma=0.7)
+    pi = random_policy(seed, mdp.n_states, mdp.n_actions)
+    np.testing.assert_allclose(state_visitation(mdp, pi),
+                               state_visitation(mdp, pi, horizon=200), atol=1e-10)
+
+
+def test_time_varying_policy_matches_stationary_when_constant():
+    mdp = random_mdp(3)
+    pi = random_policy(3, mdp.n_states, mdp.n_actions)
+    stacked = np.broadcast_to(pi, (10, *pi.shape))
+    np.testing.assert_allclose(state_visitation(mdp, stacked, horizon=10),
+                               state_visitation(mdp, pi, horizon=10), atol=1e-14)
+
+
+def test_per_step_rows_are_distributions_without_terminals():
+    mdp = random_mdp(4)
+    pi = random_policy(4, mdp.n_states, mdp.n_actions)
+    total, steps = state_visitation(mdp, pi, horizon=6, gamma=1.0, per_step=True)
+    assert steps.shape == (7, mdp.n_states)
+    np.testing.assert_allclose(steps.sum(axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(steps.sum(axis=0), total, atol=1e-12)
+
+
+def test_occupancy_marginal_and_value_identity():
+    # sum_a rho(s, a) r(s, a) is the policy's discounted return: the occupancy "is" the value.
+    mdp = random_mdp(5, n_terminal=1, gamma=0.9)
+    pi = random_policy(5, mdp.n_states, mdp.n_actions)
+    rho = state_action_occupancy(mdp, pi, horizon=40, gamma=0.9)
+    assert np.all(rho[mdp.terminal] == 0)
+    from companion.evaluation import evaluate_policy
+    ev = evaluate_policy(mdp, pi, starts=np.arange(mdp.n_states), max_steps=40)
+    assert np.sum(rho * mdp.reward) == pytest.approx(mdp.start_dist @ ev.returns, abs=1e-10)
+
+
+def test_gridworld_expert_visitation_counts_the_path():
+    world = GridWorld()
+    expert = value_iteration(world).policy
+    d = state_visitation(world, expert, horizon=50, gamma=1.0)
+    # Down the left column, along the bottom row, into the goal: 9 cells, once each.
+    assert d.sum() == pytest.approx(9.0)
+    assert d[world.to_state(4, 4)] == pytest.approx(1.0)
+    assert d[world.to_state(0, 4)] == 0.0
+
+
+def test_empirical_matches_exact_on_average():
+    world = GridWorld(slip=0.2)
+    expert = value_iteration(world).policy
+    phi = np.eye(world.n_states)
+    demos = collect_demonstrations(world, expert, 4000, rng=7, max_steps=30)
+    est = empirical_feature_expectations(demos.trajectories, phi, world.gamma)
+    exact = feature_expectations(world, expert, phi, horizon=30)
+    assert np.max(np.abs(est - exact)) < 0.05
+    assert trajectory_states(demos.trajectories[0])[-1] == demos.trajectories[0].final_state
+
+
+def test_mixture_feature_expectations_are_linear():
+    mdp = random_mdp(6, n_terminal=1)
+    phi = np.random.default_rng(0).normal(size=(mdp.n_states, 3))
+    pa, pb = random_policy(1, 6, 3), random_policy(2, 6, 3)
+    mix = 0.3 * feature_expectations(mdp, pa, phi) + 0.7 * feature_expectations(mdp, pb, phi)
+    # Mixing per episode is linear in mu; mixing per state (0.3 pa + 0.7 pb) is not, in general.
+    per_state = feature_expectations(mdp, 0.3 * pa + 0.7 * pb, phi)
+    assert mix.shape == (3,)
+    assert not np.allclose(mix, per_state)
+
+
+def test_bad_input():
+    mdp = random_mdp(0)
+    pi = random_policy(0, 6, 3)
+    with pytest.raises(ValueError, match="gamma"):
+        state_visitation(mdp, pi, gamma=1.0)              # infinite horizon needs gamma < 1
+    with pytest.raises(ValueError, match="horizon"):
+        state_visitation(mdp, pi, horizon=-1)
+    with pytest.raises(ValueError, match="policy"):
+        state_visitation(mdp, np.ones((6, 3)), horizon=3)  # rows do not sum to one
+    with pytest.raises(ValueError, match="horizon"):
+        state_visitation(mdp, np.broadcast_to(pi, (4, 6, 3)))
+    with pytest.raises(ValueError, match="policy"):
+        state_visitation(mdp, np.broadcast_to(pi, (2, 6, 3)), horizon=5)
+    with pytest.raises(ValueError, match="phi"):
+        feature_expectations(mdp, pi, np.ones((5, 2)))
+    with pytest.raises(ValueError, match="trajectories"):
+        empirical_feature_expectations([], np.ones((6, 2)), 0.9)
+    with pytest.raises(TypeError, match="mdp"):
+        state_visitation("mdp", pi)

@@ -1,0 +1,308 @@
+"""Tests for companion.planning: value iteration, greedy policies, exact policy evaluation."""
+
+import numpy as np
+import pytest
+
+from companion.evaluation import evaluate_policy
+from companion.gridworld import GridWorld, source_gridworld
+from companion.mdp import TabularMDP
+from companion.planning import (
+    ValueIterationResult,
+    greedy_policy,
+    policy_evaluation,
+    q_values,
+    terminal_values,
+    value_iteration,
+)
+
+# The source chapter's expert, printed 1-based (1 up, 2 down, 3 left, 4 right).
+SOURCE_POLICY_1BASED = np.array([[2, 2, 2, 2, 2],
+                                 [2, 2, 4, 2, 2],
+                                 [2, 2, 2, 2, 2],
+                                 [2, 2, 2, 2, 2],
+                                 [4, 4, 4, 4, 2]])
+
+# From the start the expert goes down 4 times and right 4 times: 7 step rewards, then the goal.
+START_RETURN = sum(0.95 ** t * -0.1 for t in range(7)) + 0.95 ** 7 * 10
+
+
+# ---------------------------------------------------------------------- the source world
+
+
+@pytest.mark.parametrize("terminal_value", ["reward", 0, 0.0])
+def test_source_expert_policy(terminal_value):
+    world = GridWorld()
+    res = value_iteration(world, terminal_value=terminal_value, tol=1e-8)
+    assert isinstance(res, ValueIterationResult)
+    assert res.converged
+    np.testing.assert_array_equal(world.as_grid(res.policy) + 1, SOURCE_POLICY_1BASED)
+    assert res.policy.shape == (25,)
+
+
+def test_source_gridworld_function_gives_same_expert():
+    res = value_iteration(source_gridworld(), terminal_value="reward")
+    np.testing.assert_array_equal(res.policy.reshape(5, 5) + 1, SOURCE_POLICY_1BASED)
+
+
+def test_source_start_values_by_hand():
+    world = GridWorld()
+    v0 = value_iteration(world, terminal_value=0, tol=1e-12).values
+    assert v0[0] == pytest.approx(START_RETURN, abs=1e-9)
+    assert v0[24] == 0.0 and v0[12] == 0.0
+    # the source convention adds the goal's own reward, discounted once more
+    vr = value_iteration(world, terminal_value="reward", tol=1e-12).values
+    assert vr[0] == pytest.approx(START_RETURN + 0.95 ** 8 * 10, abs=1e-9)
+    assert vr[24] == 10.0 and vr[12] == -10.0
+    # one step from the goal: enter it (+10) and, under the source convention, stand in it
+    assert vr[19] == pytest.approx(10 + 0.95 * 10, abs=1e-9)
+
+
+def test_source_expert_evaluation():
+    world = GridWorld()
+    expert = value_iteration(world, terminal_value="reward", tol=1e-8).policy
+    ev = evaluate_policy(world, expert)
+    assert ev.starts.size == 23
+    np.testing.assert_array_equal(ev.starts, np.setdiff1d(np.arange(25), [12, 24]))
+    assert ev.success_rate == 1.0
+    np.testing.assert_array_equal(ev.success, np.ones(23))
+    assert ev.mean_return == pytest.approx(8.245594203, abs=1e-8)
+    assert ev.returns[0] == pytest.approx(START_RETURN, abs=1e-12)
+
+
+def test_value_iteration_hits_max_iter():
+    res = value_iteration(GridWorld(), max_iter=1)
+    assert res.n_iter == 1 and not res.converged
+    # after one sweep from zero, every non-terminal value is the best immediate reward
+    assert res.values[19] == 10.0 and res.values[0] == -0.1
+
+
+def test_initial_values_do_not_change_the_fixed_point():
+    world = GridWorld(slip=0.1)
+    a = value_iteration(world, tol=1e-12)
+    b = value_iteration(world, tol=1e-12, initial_values=np.full(25, 50.0))
+    np.testing.assert_allclose(a.values, b.values, atol=1e-9)
+    np.testing.assert_array_equal(a.policy, b.policy)
+
+
+# ---------------------------------------------------------------------- several worlds
+
+WORLDS = {
+    "source": lambda: GridWorld(),
+    "slip": lambda: GridWorld(slip=0.2),
+    "walls": lambda: GridWorld.from_map(["S..#.",
+                                         ".#...",
+                                         ".#X#.",
+                                         "...#.",
+                                         "#...G"]),
+    "walls+slip": lambda: GridWorld.from_map(["S..#.",
+                                              ".#...",
+                                              ".#X#.",
+                                              "...#.",
+                                              "#...G"], slip=0.3, gamma=0.9),
+    "two goals": lambda: GridWorld((4, 6), goals=[(0, 5), (3, 0)], traps=[(1, 2), (2, 3)],
+                                   slip=0.1),
+}
+
+
+@pytest.mark.parametrize("name", sorted(WORLDS))
+@pytest.mark.parametrize("terminal_value", [0.0, "reward"])
+def test_policy_evaluation_of_vi_policy_equals_vi_values(name, terminal_value):
+    world = WORLDS[name]()
+    res = value_iteration(world, terminal_value=terminal_value, tol=1e-10)
+    assert res.converged
+    v = policy_evaluation(world, res.policy, terminal_value=terminal_value)
+    assert v.shape == (world.n_states,)
+    np.testing.assert_allclose(v, res.values, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(WORLDS))
+def test_bellman_residual_is_tiny(name):
+    world = WORLDS[name]()
+    res = value_iteration(world, tol=1e-10)
+    q = q_values(world, res.values)
+    np.testing.assert_allclose(q, res.q, atol=1e-12)
+    residual = np.abs(q.max(axis=1) - res.values)[~world.terminal]
+    assert residual.max() < 1e-9
+    # the greedy policy attains the maximum of q
+    np.testing.assert_allclose(q[np.arange(world.n_states), res.policy], q.max(axis=1))
+
+
+@pytest.mark.parametrize("name", sorted(WORLDS))
+def test_optimal_values_dominate_other_policies(name):
+    world = WORLDS[name]()
+    v_star = value_iteration(world, tol=1e-10).values
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        policy = rng.integers(0, 4, world.n_states)
+        v = policy_evaluation(world, policy)
+        assert np.all(v <= v_star + 1e-8)
+
+
+def test_long_horizon_evaluate_policy_matches_policy_evaluation():
+    world = GridWorld(slip=0.2)
+    policy = value_iteration(world).policy
+    v = policy_evaluation(world, policy)
+    ev = evaluate_policy(world, policy, max_steps=800)
+    np.testing.assert_allclose(ev.returns, v[ev.starts], atol=1e-9)
+
+
+# ---------------------------------------------------------------------- brute force
+
+
+def random_mdp(seed):
+    """A small random MDP with K successors per pair (duplicates allowed)."""
+    rng = np.random.default_rng(seed)
+    S = int(rng.integers(2, 8))
+    A = int(rng.integers(2, 4))
+    K = int(rng.integers(2, 4))
+    next_states = rng.integers(0, S, size=(S, A, K))
+    probs = rng.dirichlet(np.ones(K), size=(S, A))
+    if rng.random() < 0.5:
+        rewards = rng.normal(size=S)
+    else:
+        rewards = rng.normal(size=(S, A))
+    terminal = np.flatnonzero(rng.random(S) < 0.3)
+    gamma = float(rng.uniform(0.3, 0.95))
+    return TabularMDP(next_states, rewards, gamma, probs=probs, terminal=terminal)
+
+
+def dense_reward(mdp, P):
+    if mdp.state_reward is not None:
+        return P @ mdp.state_reward                 # reward on entering the successor
+    return mdp.reward
+
+
+def dense_value_iteration(mdp, fixed, tol=1e-13):
+    P = mdp.to_dense()
+    R = dense_reward(mdp, P)
+    v = np.zeros(mdp.n_states)
+    for _ in range(100_000):
+        q = R + mdp.gamma * np.einsum("sat,t->sa", P, v)
+        v_new = np.where(mdp.terminal, fixed, q.max(axis=1))
+        if np.max(np.abs(v_new - v)) < tol:
+            return v_new
+        v = v_new
+    raise AssertionError("dense value iteration did not converge")
+
+
+def dense_policy_evaluation(mdp, pi, fixed):
+    P = mdp.to_dense()
+    R = dense_reward(mdp, P)
+    P_pi = np.einsum("sa,sat->st", pi, P)
+    P_pi[mdp.terminal] = 0.0
+    r_pi = np.where(mdp.terminal, fixed, np.sum(pi * R, axis=1))
+    return np.linalg.solve(np.eye(mdp.n_states) - mdp.gamma * P_pi, r_pi)
+
+
+SEEDS = range(25)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_value_iteration_matches_dense_brute_force(seed):
+    mdp = random_mdp(seed)
+    fixed = np.where(mdp.terminal, 1.5, 0.0)
+    res = value_iteration(mdp, tol=1e-13, terminal_value=1.5)
+    assert res.converged
+    np.testing.assert_allclose(res.values, dense_value_iteration(mdp, fixed), atol=1e-8)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_policy_evaluation_matches_dense_solve(seed):
+    mdp = random_mdp(seed)
+    rng = np.random.default_rng(1000 + seed)
+    fixed = rng.normal(size=mdp.n_states)
+    # deterministic policy
+    acts = rng.integers(0, mdp.n_actions, mdp.n_states)
+    pi_det = np.eye(mdp.n_actions)[acts]
+    np.testing.assert_allclose(policy_evaluation(mdp, acts, terminal_value=fixed),
+                               dense_policy_evaluation(mdp, pi_det, np.where(mdp.terminal, fixed, 0)),
+                               atol=1e-8)
+    # stochastic policy
+    pi = rng.dirichlet(np.ones(mdp.n_actions), size=mdp.n_states)
+    np.testing.assert_allclose(policy_evaluation(mdp, pi, terminal_value=fixed),
+                               dense_policy_evaluation(mdp, pi, np.where(mdp.terminal, fixed, 0)),
+                               atol=1e-8)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_dense_transition_array_matches_successor_tables(seed):
+    mdp = random_mdp(seed)
+    P = mdp.to_dense()
+    np.testing.assert_allclose(P.sum(axis=-1), 1.0, atol=1e-12)
+    for s in range(mdp.n_states):
+        for a in range(mdp.n_actions):
+            np.testing.assert_allclose(P[s, a], mdp.successor_distribution(s, a))
+    np.testing.assert_allclose(dense_reward(mdp, P), mdp.reward, atol=1e-12)
+
+
+def test_policy_evaluation_of_a_two_state_chain_by_hand():
+    # state 0 loops on itself with reward -1 (action 0) or moves to terminal 1 with reward 0
+    mdp = TabularMDP([[0, 1], [1, 1]], rewards=np.array([[-1.0, 0.0], [0.0, 0.0]]), gamma=0.5,
+                     terminal=[1])
+    # looping forever: -1 / (1 - 0.5) = -2
+    np.testing.assert_allclose(policy_evaluation(mdp, [0, 0]), [-2.0, 0.0])
+    np.testing.assert_allclose(policy_evaluation(mdp, [1, 0]), [0.0, 0.0])
+    # half-half: V = 0.5 * (-1 + 0.5 V) + 0.5 * 0  =>  V = -0.5 / 0.75
+    np.testing.assert_allclose(policy_evaluation(mdp, [[0.5, 0.5], [1.0, 0.0]]),
+                               [-0.5 / 0.75, 0.0])
+    np.testing.assert_allclose(policy_evaluation(mdp, [0, 0], terminal_value=4.0), [-2.0, 4.0])
+
+
+def test_single_state_mdp():
+    mdp = TabularMDP([[0]], [1.0], 0.5)
+    np.testing.assert_allclose(policy_evaluation(mdp, [0]), [2.0])
+    np.testing.assert_allclose(value_iteration(mdp, tol=1e-12).values, [2.0], atol=1e-11)
+
+
+# ---------------------------------------------------------------------- small functions
+
+
+def test_greedy_policy_ties_go_to_lowest_index():
+    np.testing.assert_array_equal(greedy_policy([[1.0, 1.0, 0.0], [0.0, 2.0, 2.0]]), [0, 1])
+    with pytest.raises(ValueError, match="q"):
+        greedy_policy([1.0, 2.0])
+
+
+def test_terminal_values():
+    world = GridWorld()
+    tv = terminal_values(world, "reward")
+    expected = np.zeros(25)
+    expected[24], expected[12] = 10.0, -10.0
+    np.testing.assert_array_equal(tv, expected)
+    expected = np.zeros(25)
+    expected[[12, 24]] = 3.0
+    np.testing.assert_array_equal(terminal_values(world, 3.0), expected)
+    np.testing.assert_array_equal(terminal_values(world, np.arange(25.0)),
+                                  np.where(world.terminal, np.arange(25.0), 0.0))
+
+
+def test_q_values_replaces_terminal_entries():
+    world = GridWorld()
+    v = np.full(25, 100.0)
+    q = q_values(world, v, terminal_value=0.0)
+    assert q[19, 1] == 10.0                         # into the goal: terminal value 0, not 100
+    assert q[0, 1] == pytest.approx(-0.1 + 0.95 * 100)
+
+
+@pytest.mark.parametrize("call, exc, argname", [
+    (lambda w: terminal_values(w, "goal"), ValueError, "terminal_value"),
+    (lambda w: terminal_values(w, np.zeros(3)), ValueError, "terminal_value"),
+    (lambda w: terminal_values(w, np.inf), ValueError, "terminal_value"),
+    (lambda w: value_iteration(w, tol=0.0), ValueError, "tol"),
+    (lambda w: value_iteration(w, max_iter=0), ValueError, "max_iter"),
+    (lambda w: value_iteration(w, max_iter=2.5), TypeError, "max_iter"),
+    (lambda w: value_iteration(w, initial_values=np.zeros(3)), ValueError, "initial_values"),
+    (lambda w: value_iteration("world"), TypeError, "mdp"),
+    (lambda w: policy_evaluation(w, np.zeros(3, int)), ValueError, "policy"),
+    (lambda w: policy_evaluation(object(), [0]), TypeError, "mdp"),
+    (lambda w: q_values(w, np.zeros(3)), ValueError, "values"),
+])
+def test_planning_errors(call, exc, argname):
+    with pytest.raises(exc, match=argname):
+        call(GridWorld())
+
+
+def test_reward_terminal_value_needs_state_rewards():
+    mdp = TabularMDP([[0, 1], [1, 1]], rewards=np.zeros((2, 2)), gamma=0.5, terminal=[1])
+    with pytest.raises(ValueError, match="terminal_value"):
+        value_iteration(mdp, terminal_value="reward")
