@@ -21,6 +21,7 @@ $(STAMP): requirements.txt pyproject.toml
 # `make test` re-executes and compares (nbval), so the pages show what the current code prints.
 book: $(STAMP)
 	rm -rf _build/html _build/.doctrees
+	$(BIN)/python tools/vendor_mathjax.py _build/mathjax_static/mathjax
 	$(BIN)/jupyter-book build . -W -n --keep-going
 
 # Unit tests, then every notebook re-executed and compared cell by cell with its stored output.

@@ -43,3 +43,6 @@ sphinx:
     nb_render_markdown_format: myst
     html_show_copyright: false
     suppress_warnings: []
+    # MathJax is served from the book itself (see tools/vendor_mathjax.py), not from a CDN.
+    html_static_path: ["_build/mathjax_static"]
+    mathjax_path: "mathjax/tex-mml-chtml.js"
