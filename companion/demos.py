@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._checks import as_index_array, check_int, check_probability, check_rng
-from .mdp import TabularMDP, as_policy_matrix
+from .mdp import as_policy_matrix, check_mdp
 
 __all__ = ["Trajectory", "Demonstrations", "rollout", "collect_demonstrations", "make_actor"]
 
@@ -175,13 +175,14 @@ def rollout(mdp, policy, rng=None, *, start=None, epsilon=0.0, max_steps=50):
     >>> len(traj), traj.final_state, traj.terminated
     (8, 24, True)
     """
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
-    rng = check_rng(rng)
-    epsilon = check_probability(epsilon, "epsilon")
-    max_steps = check_int(max_steps, "max_steps", low=0)
-    act = make_actor(policy, mdp.n_states, mdp.n_actions)
+    rng, epsilon, max_steps, act = _rollout_args(mdp, policy, rng, epsilon, max_steps)
     return _rollout(mdp, act, rng, start, epsilon, max_steps)
+
+
+def _rollout_args(mdp, policy, rng, epsilon, max_steps):
+    check_mdp(mdp)
+    return (check_rng(rng), check_probability(epsilon, "epsilon"),
+            check_int(max_steps, "max_steps", low=0), make_actor(policy, mdp.n_states, mdp.n_actions))
 
 
 def _rollout(mdp, act, rng, start, epsilon, max_steps):
@@ -220,12 +221,7 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
     >>> demos.n_episodes
     5
     """
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
-    rng = check_rng(rng)
-    epsilon = check_probability(epsilon, "epsilon")
-    max_steps = check_int(max_steps, "max_steps", low=0)
-    act = make_actor(policy, mdp.n_states, mdp.n_actions)
+    rng, epsilon, max_steps, act = _rollout_args(mdp, policy, rng, epsilon, max_steps)
     trajs = [_rollout(mdp, act, rng, start, epsilon, max_steps) for _ in range(n_episodes)]
     return Demonstrations.from_trajectories(trajs)

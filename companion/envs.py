@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._checks import check_int
-from .mdp import TabularMDP
+from .mdp import check_mdp
 
 __all__ = ["TabularEnv"]
 
@@ -34,8 +34,7 @@ class TabularEnv:
     metadata = {"render_modes": ["ansi"]}
 
     def __init__(self, mdp, *, max_steps=None):
-        if not isinstance(mdp, TabularMDP):
-            raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+        check_mdp(mdp)
         self.mdp = mdp
         self.max_steps = None if max_steps is None else check_int(max_steps, "max_steps", low=1)
         self.n_observations, self.n_actions = mdp.n_states, mdp.n_actions

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._checks import as_index_array, check_int, check_real
-from .mdp import TabularMDP, as_policy_matrix
+from .mdp import as_policy_matrix, check_mdp
 
 __all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy"]
 
@@ -87,8 +87,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     >>> ev.success_rate, round(ev.mean_return, 3)
     (1.0, 8.246)
     """
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+    check_mdp(mdp)
     max_steps = check_int(max_steps, "max_steps", low=0)
     g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
     pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)

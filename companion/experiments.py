@@ -14,7 +14,7 @@ from ._checks import as_index_array, check_int, check_probability
 from .cloning import BehaviouralCloning
 from .demos import collect_demonstrations
 from .evaluation import action_accuracy, evaluate_policy
-from .mdp import TabularMDP
+from .mdp import check_mdp
 
 __all__ = ["CloningSweep", "cloning_sweep"]
 
@@ -76,8 +76,7 @@ def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max
     -------
     CloningSweep
     """
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+    check_mdp(mdp)
     sizes = as_index_array(n_episodes, "n_episodes", ndim=1, allow_empty=False)
     if sizes.min() < 1:
         raise ValueError("n_episodes must hold positive episode counts")

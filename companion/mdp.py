@@ -25,7 +25,7 @@ from ._checks import (
     check_int,
 )
 
-__all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy"]
+__all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy", "check_mdp"]
 
 
 class TabularMDP:
@@ -284,3 +284,9 @@ def as_policy_matrix(policy, n_states, n_actions):
     mat = as_float_array(policy, "policy", shape=(n_states, n_actions))
     return check_distribution(mat, "policy", axis=1)
 
+
+def check_mdp(mdp, name="mdp"):
+    """Raise TypeError unless ``mdp`` is a :class:`TabularMDP`; return it."""
+    if not isinstance(mdp, TabularMDP):
+        raise TypeError(f"{name} must be a TabularMDP, got {type(mdp).__name__}")
+    return mdp

@@ -28,7 +28,7 @@ from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
 from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
-from .mdp import TabularMDP, as_policy_matrix
+from .mdp import TabularMDP, as_policy_matrix, check_mdp
 
 __all__ = [
     "state_visitation",
@@ -38,11 +38,6 @@ __all__ = [
     "trajectory_states",
 ]
 
-
-def _check_mdp(mdp):
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
-    return mdp
 
 
 def _gamma(mdp, gamma, horizon):
@@ -119,7 +114,7 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     >>> round(float(d.sum()), 12) == round((1 - 0.9 ** 11) / (1 - 0.9), 12)
     True
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     if horizon is not None:
         horizon = check_int(horizon, "horizon", low=0)
     g = _gamma(mdp, gamma, horizon)
@@ -153,7 +148,7 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
     Actions are taken only in non-terminal states, so terminal rows are zero; with a finite
     horizon ``H`` the actions at steps ``0..H-1`` are counted.
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     if horizon is not None:
         horizon = check_int(horizon, "horizon", low=0)
     g = _gamma(mdp, gamma, horizon)
@@ -179,7 +174,7 @@ def feature_expectations(mdp, policy, phi, *, horizon=None, gamma=None, start=No
     A mixture of policies (one drawn per episode) has the mixture of their feature
     expectations, so ``sum_j lambda_j * feature_expectations(mdp, pi_j, phi)`` is exact.
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     phi = as_float_array(phi, "phi", ndim=2)
     if phi.shape[0] != mdp.n_states:
         raise ValueError(f"phi must have one row per state ({mdp.n_states}), got {phi.shape[0]}")

@@ -21,7 +21,7 @@ from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
 from ._checks import as_float_array, check_int, check_real
-from .mdp import TabularMDP, as_policy_matrix
+from .mdp import as_policy_matrix, check_mdp
 
 __all__ = [
     "ValueIterationResult",
@@ -33,11 +33,6 @@ __all__ = [
 ]
 
 
-def _check_mdp(mdp):
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
-    return mdp
-
 
 def terminal_values(mdp, terminal_value=0.0):
     """The fixed values of terminal states as a vector (S,), zero elsewhere.
@@ -45,7 +40,7 @@ def terminal_values(mdp, terminal_value=0.0):
     ``terminal_value`` is a number, an array of shape (S,), or ``"reward"`` (each terminal
     state's entering reward, the source chapter's convention).
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     if isinstance(terminal_value, str):
         if terminal_value != "reward":
             raise ValueError(f"terminal_value must be a number, an array or 'reward', got {terminal_value!r}")
@@ -65,7 +60,7 @@ def q_values(mdp, values, terminal_value=0.0):
     ``values`` holds V for every state; the entries of terminal states are replaced by their
     fixed terminal values before the backup.
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     v = as_float_array(values, "values", shape=(mdp.n_states,))
     v = np.where(mdp.terminal, terminal_values(mdp, terminal_value), v)
     return mdp.reward + mdp.gamma * mdp.expect(v)
@@ -141,7 +136,7 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
     >>> res.converged, int(res.policy[0])      # the expert goes down from the start
     (True, 1)
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
     max_iter = check_int(max_iter, "max_iter", low=1)
     fixed = terminal_values(mdp, terminal_value)
@@ -179,7 +174,7 @@ def policy_evaluation(mdp, policy, *, terminal_value=0.0):
     >>> bool(np.allclose(v, res.values, atol=1e-6))
     True
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
     fixed = terminal_values(mdp, terminal_value)
     r_pi = np.where(mdp.terminal, fixed, np.sum(pi * mdp.reward, axis=1))

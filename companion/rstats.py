@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._checks import check_int
+
 __all__ = ["RRandom", "GLMFit", "GLMWarning", "glm_binomial_fit", "OneVsRestGLM"]
 
 
@@ -123,18 +125,6 @@ def _fixup(x):
     return x
 
 
-def _as_int(value, name, *, low=None, high=None):
-    """A Python int from an integral value (bools and floats are refused)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
-    value = int(value)
-    if low is not None and value < low:
-        raise ValueError(f"{name} must be >= {low}, got {value}")
-    if high is not None and value > high:
-        raise ValueError(f"{name} must be <= {high}, got {value}")
-    return value
-
-
 class RRandom:
     """R's default random number stream: Mersenne-Twister, Inversion, Rejection.
 
@@ -164,7 +154,7 @@ class RRandom:
     """
 
     def __init__(self, seed):
-        seed = _as_int(seed, "seed", low=-(2**31 - 1), high=2**32 - 1) & _MASK32
+        seed = check_int(seed, "seed", low=-(2**31 - 1), high=2**32 - 1) & _MASK32
         self.seed = seed
         # RNG_Init: initial scrambling, then fill i_seed[0..624] with the LCG.
         for _ in range(50):
@@ -202,7 +192,7 @@ class RRandom:
         """
         if size is None:
             return self._unif_rand()
-        size = _as_int(size, "size", low=0)
+        size = check_int(size, "size", low=0)
         return np.array([self._unif_rand() for _ in range(size)], dtype=float)
 
     def runif(self, n, min=0.0, max=1.0):  # noqa: A002 -- R's argument names
@@ -216,7 +206,7 @@ class RRandom:
         >>> RRandom(42).runif(2).round(4).tolist()
         [0.9148, 0.9371]
         """
-        n = _as_int(n, "n", low=0)
+        n = check_int(n, "n", low=0)
         lo, hi = float(min), float(max)
         if not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
             raise ValueError(f"min and max must be finite with min <= max, got {lo}, {hi}")
@@ -260,7 +250,7 @@ class RRandom:
         >>> RRandom(42).integers(4)            # set.seed(42); sample.int(4, 1) - 1
         0
         """
-        n = _as_int(n, "n", low=1)
+        n = check_int(n, "n", low=1)
         return self._unif_index(n)
 
     def sample_int(self, n, size=None, replace=False):
@@ -288,8 +278,8 @@ class RRandom:
         >>> RRandom(42).sample_int(4, 1).tolist()
         [1]
         """
-        n = _as_int(n, "n", low=0)
-        size = n if size is None else _as_int(size, "size", low=0)
+        n = check_int(n, "n", low=0)
+        size = n if size is None else check_int(size, "size", low=0)
         if not isinstance(replace, (bool, np.bool_)):
             raise TypeError(f"replace must be a bool, got {type(replace).__name__}")
         if size > 0 and n == 0:
@@ -565,7 +555,7 @@ def _check_matrix(X, name, *, min_rows=1):
 
 
 def _check_control(max_iter, tol):
-    max_iter = _as_int(max_iter, "max_iter", low=1)
+    max_iter = check_int(max_iter, "max_iter", low=1)
     if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not (0 < tol < math.inf):
         raise ValueError(f"tol must be a positive finite number, got {tol!r}")
     return max_iter, float(tol)

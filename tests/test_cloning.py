@@ -10,20 +10,8 @@ from sklearn.utils.validation import check_is_fitted
 from companion.cloning import BehaviouralCloning
 from companion.demos import Demonstrations, collect_demonstrations, rollout
 from companion.features import onehot_states, row_col_onehot
-from companion.gridworld import GridWorld
-from companion.planning import value_iteration
 
 UP, DOWN, LEFT, RIGHT = range(4)
-
-
-@pytest.fixture(scope="module")
-def world():
-    return GridWorld()
-
-
-@pytest.fixture(scope="module")
-def expert(world):
-    return value_iteration(world, terminal_value="reward").policy
 
 
 @pytest.fixture(scope="module")

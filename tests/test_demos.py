@@ -18,16 +18,6 @@ from companion.planning import value_iteration
 UP, DOWN, LEFT, RIGHT = range(4)
 
 
-@pytest.fixture(scope="module")
-def world():
-    return GridWorld()
-
-
-@pytest.fixture(scope="module")
-def expert(world):
-    return value_iteration(world, terminal_value="reward").policy
-
-
 def self_loop(n_actions):
     """One non-terminal state that every action leaves unchanged (episodes never end)."""
     return TabularMDP(np.zeros((1, n_actions), dtype=int), rewards=[0.0], gamma=0.9)
