@@ -4,6 +4,10 @@ parts:
   - caption: A runnable demonstration
     chapters:
       - file: book/gridworld_demo
+  - caption: Inverse reinforcement learning
+    chapters:
+      - file: book/irl_ambiguity
+      - file: book/apprenticeship
   - caption: Back matter
     chapters:
       - file: book/bibliography

@@ -1,0 +1,648 @@
+"""Apprenticeship learning by feature matching (Abbeel & Ng 2004).
+
+With a linear reward ``R(s) = w . phi(s)`` the expected discounted return of a policy is
+``w . mu(pi)``, where ``mu(pi) = E[sum_t gamma^t phi(s_t)]`` are its feature expectations
+(:func:`companion.occupancy.feature_expectations`). A policy whose ``mu`` is within ``eps`` of
+the expert's is within ``eps`` of the expert's value for *every* ``w`` with ``||w||_2 <= 1``,
+so the learner never has to identify ``w``. Abbeel & Ng find such a policy by alternating two
+steps: pick the reward direction in which the expert looks best compared with the policies
+found so far, then solve the RL problem for that reward. This module implements
+
+- the **max-margin** step, the SVM-like program ``max_{t, ||w||_2 <= 1} t`` subject to
+  ``w . mu_E >= w . mu_j + t`` for all ``j`` (:func:`max_margin_step`, SLSQP), and the
+  mixture that comes closest to ``mu_E`` (:func:`closest_mixture`, a QP over the simplex);
+- the **projection** variant, which needs no QP (:func:`projection_step`);
+- both loops, :func:`apprenticeship_max_margin` and :func:`apprenticeship_projection`, with
+  :func:`companion.planning.value_iteration` as the RL step;
+- :class:`MixturePolicy`, the object the algorithms actually return: one of the policies
+  ``pi_j`` is drawn at the start of each episode with probability ``lambda_j`` and followed
+  throughout, so its feature expectations are exactly ``sum_j lambda_j mu(pi_j)``;
+- the iteration bound of the projection algorithm (:func:`projection_iteration_bound`) and the
+  Hoeffding radius of the expert's empirical feature expectations (:func:`hoeffding_radius`).
+
+Conventions. ``mu`` counts ``s_0`` and the terminal state an episode ends in (the convention of
+:mod:`companion.occupancy`), and the RL step plans with the reward of *entering* a state and a
+terminal value of zero. Then ``w . mu(pi) = sum_s rho_0(s) R(s) + gamma sum_s rho_0(s) V_pi(s)``
+with ``V_pi`` the planner's value, and the first term does not depend on the policy: the
+value-iteration policy for ``R = w . phi`` maximises ``w . mu(pi)`` over all policies, from
+any start distribution.
+
+References
+----------
+Abbeel, P. & Ng, A. Y. (2004). Apprenticeship learning via inverse reinforcement learning.
+ICML. Syed, U. & Schapire, R. E. (2008). A game-theoretic approach to apprenticeship learning.
+NIPS. Hoeffding, W. (1963). Probability inequalities for sums of bounded random variables.
+JASA 58, 13-30.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real, check_rng
+from .demos import Demonstrations, _rollout, make_actor
+from .evaluation import PolicyEvaluation, evaluate_policy
+from .mdp import _draw_index, as_policy_matrix, check_mdp
+from .occupancy import empirical_feature_expectations, feature_expectations
+from .planning import value_iteration
+from .rewards import linear_reward
+
+__all__ = [
+    "MixturePolicy",
+    "ApprenticeshipResult",
+    "best_response",
+    "max_margin_step",
+    "closest_mixture",
+    "projection_step",
+    "apprenticeship_max_margin",
+    "apprenticeship_projection",
+    "projection_iteration_bound",
+    "distance_envelope",
+    "hoeffding_radius",
+    "feature_expectation_errors",
+]
+
+
+# --------------------------------------------------------------------------- mixtures
+class MixturePolicy:
+    """A mixture of policies, randomised once per episode.
+
+    At the start of each episode component ``j`` is drawn with probability ``weights[j]`` and
+    its policy is followed for the whole episode. Because ``mu`` is an expectation over
+    episodes, ``mu(mixture) = sum_j weights[j] * mu(pi_j)`` exactly, and the same holds for
+    success probabilities and expected returns. This is *not* the stationary policy
+    ``sum_j weights[j] * pi_j(. | s)`` that mixes at every step, whose ``mu`` differs in general.
+
+    Parameters
+    ----------
+    policies : sequence of arrays (S,) or (S, A)
+    weights : array (J,)
+        Mixture weights, non-negative and summing to one.
+
+    Examples
+    --------
+    >>> from companion.gridworld import source_gridworld
+    >>> world = source_gridworld()
+    >>> phi = np.eye(world.n_states)
+    >>> down, right = np.full(25, 1), np.full(25, 3)
+    >>> mix = MixturePolicy([down, right], [0.25, 0.75])
+    >>> mu = mix.feature_expectations(world, phi)
+    >>> bool(np.allclose(mu, 0.25 * feature_expectations(world, down, phi)
+    ...                      + 0.75 * feature_expectations(world, right, phi)))
+    True
+    """
+
+    def __init__(self, policies, weights):
+        policies = list(policies)
+        if not policies:
+            raise ValueError("policies must contain at least one policy")
+        weights = as_float_array(weights, "weights", ndim=1)
+        if weights.size != len(policies):
+            raise ValueError(f"weights must have one entry per policy ({len(policies)}), got {weights.size}")
+        self.weights = check_distribution(weights, "weights")
+        self.policies = [np.asarray(p) for p in policies]
+
+    @property
+    def n_components(self):
+        return len(self.policies)
+
+    def _check(self, mdp):
+        check_mdp(mdp)
+        for j, p in enumerate(self.policies):
+            try:
+                as_policy_matrix(p, mdp.n_states, mdp.n_actions)
+            except (ValueError, TypeError) as exc:
+                raise ValueError(f"policies[{j}] does not fit the MDP: {exc}") from None
+
+    def feature_expectations(self, mdp, phi, *, horizon=None, gamma=None, start=None):
+        """Exact ``sum_j lambda_j mu(pi_j)`` (see :func:`companion.occupancy.feature_expectations`)."""
+        self._check(mdp)
+        keep = np.flatnonzero(self.weights > 0)
+        return sum(self.weights[j] * feature_expectations(mdp, self.policies[j], phi, horizon=horizon,
+                                                          gamma=gamma, start=start) for j in keep)
+
+    def evaluate(self, mdp, **kwargs):
+        """Exact success probabilities and returns (mixture-weighted), as :func:`evaluate_policy`."""
+        self._check(mdp)
+        evs = [evaluate_policy(mdp, p, **kwargs) for p in self.policies]
+        return PolicyEvaluation(starts=evs[0].starts,
+                                success=sum(w * e.success for w, e in zip(self.weights, evs)),
+                                returns=sum(w * e.returns for w, e in zip(self.weights, evs)))
+
+    def rollouts(self, mdp, n_episodes, rng=None, *, max_steps=50):
+        """Sample episodes: draw a component per episode, then follow it.
+
+        Returns
+        -------
+        demos : Demonstrations
+        components : ndarray of int (n_episodes,)
+            The component followed in each episode.
+
+        Examples
+        --------
+        >>> from companion.gridworld import source_gridworld
+        >>> world = source_gridworld()
+        >>> mix = MixturePolicy([np.full(25, 1), np.full(25, 3)], [0.5, 0.5])
+        >>> demos, comp = mix.rollouts(world, 4, rng=0, max_steps=10)
+        >>> demos.n_episodes, comp.shape
+        (4, (4,))
+        """
+        self._check(mdp)
+        n_episodes = check_int(n_episodes, "n_episodes", low=1)
+        max_steps = check_int(max_steps, "max_steps", low=0)
+        rng = check_rng(rng)
+        actors = [make_actor(p, mdp.n_states, mdp.n_actions) for p in self.policies]
+        comps = np.empty(n_episodes, dtype=np.int64)
+        trajs = []
+        for e in range(n_episodes):
+            comps[e] = _draw_index(self.weights, rng)        # one draw per episode, by inversion
+            trajs.append(_rollout(mdp, actors[comps[e]], rng, None, 0.0, max_steps))
+        return Demonstrations.from_trajectories(trajs), comps
+
+
+# --------------------------------------------------------------------------- the steps
+def _mus(mus, k=None, name="mus"):
+    m = as_float_array(mus, name)
+    if m.ndim == 1:
+        m = m[None, :]
+    if m.ndim != 2 or m.shape[0] == 0:
+        raise ValueError(f"{name} must be an array (J, k) with J >= 1, got shape {m.shape}")
+    if k is not None and m.shape[1] != k:
+        raise ValueError(f"{name} must have k = {k} columns (the length of mu_expert), got {m.shape[1]}")
+    return m
+
+
+def best_response(mdp, phi, w, *, tol=1e-10):
+    """The RL step: the value-iteration policy for the reward ``R(s) = w . phi(s)``.
+
+    Planned with entering rewards and terminal value 0, which makes it maximise
+    ``w . mu(pi)`` (module notes). Returns an int array (S,).
+    """
+    check_mdp(mdp)
+    reward = linear_reward(phi, w)
+    if reward.shape != (mdp.n_states,):
+        raise ValueError(f"phi must have one row per state ({mdp.n_states}), got {reward.shape[0]}")
+    return value_iteration(mdp.with_rewards(reward), tol=tol, terminal_value=0.0).policy
+
+
+def closest_mixture(mu_expert, mus):
+    """The mixture weights ``lambda`` minimising ``||mu_E - sum_j lambda_j mu_j||_2``.
+
+    A small quadratic programme over the probability simplex, solved with SLSQP.
+
+    Returns
+    -------
+    weights : ndarray (J,)
+    distance : float
+
+    Examples
+    --------
+    The point of the segment from (0, 0) to (2, 0) closest to (0.5, 1) is (0.5, 0):
+
+    >>> lam, d = closest_mixture([0.5, 1.0], [[0.0, 0.0], [2.0, 0.0]])
+    >>> [round(float(v), 4) for v in lam], round(d, 4)
+    ([0.75, 0.25], 1.0)
+    """
+    mu_e = as_float_array(mu_expert, "mu_expert", ndim=1)
+    m = _mus(mus, mu_e.size)
+    n = m.shape[0]
+    if n == 1:
+        return np.ones(1), float(np.linalg.norm(mu_e - m[0]))
+    # Centre and scale so that the tolerances mean the same thing for any size of features.
+    scale = max(float(np.abs(m - mu_e).max()), 1e-300)
+    a = (m - mu_e) / scale                                   # (J, k): rows mu_j - mu_E
+
+    def f(lam):
+        r = lam @ a
+        return 0.5 * float(r @ r), a @ r
+
+    lam0 = np.full(n, 1.0 / n)
+    res = minimize(f, lam0, jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * n,
+                   constraints=[{"type": "eq", "fun": lambda lam: lam.sum() - 1.0,
+                                 "jac": lambda lam: np.ones_like(lam)}],
+                   options={"ftol": 1e-15, "maxiter": 1000})
+    lam = np.clip(res.x, 0.0, None)
+    lam /= lam.sum()
+    # The best vertex is feasible too; never return something worse than it.
+    dists = np.linalg.norm(m - mu_e, axis=1)
+    d = float(np.linalg.norm(lam @ m - mu_e))
+    if dists.min() < d:
+        lam, d = np.eye(n)[int(np.argmin(dists))], float(dists.min())
+    return lam, d
+
+
+def max_margin_step(mu_expert, mus):
+    """Abbeel & Ng's max-margin step: ``max_{t, ||w||_2 <= 1} t`` s.t. ``w.mu_E >= w.mu_j + t``.
+
+    Solved with SLSQP over ``(w, t)``. By minimax duality the optimal margin equals the distance
+    from ``mu_E`` to the convex hull of the ``mu_j`` (zero when ``mu_E`` is inside it), and the
+    optimal ``w`` points from the closest hull point to ``mu_E``; that dual solution from
+    :func:`closest_mixture` is also evaluated and the better of the two feasible answers is
+    returned, so a poor SLSQP run cannot go unnoticed.
+
+    Parameters
+    ----------
+    mu_expert : array (k,)
+    mus : array (J, k)
+        Feature expectations of the policies found so far.
+
+    Returns
+    -------
+    w : ndarray (k,)
+        Reward direction, ``||w||_2 <= 1``.
+    t : float
+        The margin ``min_j w . (mu_E - mu_j)``, at least 0 (``w = 0`` is feasible).
+
+    Examples
+    --------
+    With one policy the answer is the unit vector towards the expert, margin the distance:
+
+    >>> w, t = max_margin_step([3.0, 4.0], [[0.0, 0.0]])
+    >>> [round(float(v), 4) for v in w], round(t, 4)
+    ([0.6, 0.8], 5.0)
+    """
+    mu_e = as_float_array(mu_expert, "mu_expert", ndim=1)
+    m = _mus(mus, mu_e.size)
+    k = mu_e.size
+    g = mu_e - m                                             # (J, k): w . g_j >= t
+    scale = max(float(np.abs(g).max()), 1e-300)
+    gs = g / scale
+
+    candidates = []
+    # Dual answer: direction from the closest hull point to the expert.
+    lam, dist = closest_mixture(mu_e, m)
+    if dist > 0:
+        candidates.append((mu_e - lam @ m) / dist)
+    # Primal answer by SLSQP on (w, t), started from the dual direction (or the mean gap).
+    w0 = candidates[0] if candidates else gs.mean(axis=0)
+    nrm = np.linalg.norm(w0)
+    w0 = w0 / nrm if nrm > 0 else np.eye(k)[0]
+    x0 = np.append(w0, float(np.min(gs @ w0)))
+    jac_obj = np.append(np.zeros(k), -1.0)
+    res = minimize(lambda x: -x[k], x0, jac=lambda x: jac_obj, method="SLSQP",
+                   constraints=[
+                       {"type": "ineq", "fun": lambda x: gs @ x[:k] - x[k],
+                        "jac": lambda x: np.hstack([gs, -np.ones((gs.shape[0], 1))])},
+                       {"type": "ineq", "fun": lambda x: np.array([1.0 - x[:k] @ x[:k]]),
+                        "jac": lambda x: np.append(-2.0 * x[:k], 0.0)[None, :]}],
+                   options={"ftol": 1e-14, "maxiter": 1000})
+    w_p = res.x[:k]
+    nrm = np.linalg.norm(w_p)
+    if nrm > 1.0:                                            # enforce feasibility exactly
+        w_p = w_p / nrm
+    candidates.append(w_p)
+    candidates.append(np.zeros(k))                           # w = 0 gives margin 0
+    margins = [float(np.min(g @ w)) for w in candidates]
+    best = int(np.argmax(margins))
+    return candidates[best], max(margins[best], 0.0)
+
+
+def projection_step(mu_bar, mu_new, mu_expert):
+    """Project ``mu_E`` onto the segment from ``mu_bar`` to ``mu_new`` (Abbeel & Ng, Sec. 3).
+
+    ``mu_bar' = mu_bar + alpha (mu_new - mu_bar)`` with
+    ``alpha = (mu_new - mu_bar) . (mu_E - mu_bar) / ||mu_new - mu_bar||^2``, clipped to
+    ``[0, 1]``. With exact quantities and ``mu_new`` a best response to ``w = mu_E - mu_bar``,
+    ``alpha`` already lies in ``[0, 1]``; the clip keeps ``mu_bar'`` a mixture when ``mu_E`` is
+    only an estimate.
+
+    Returns
+    -------
+    mu_bar_new : ndarray (k,)
+    alpha : float
+        The weight moved to the new policy: the mixture weights become
+        ``(1 - alpha) * lambda`` and ``alpha`` for the new policy.
+
+    Examples
+    --------
+    >>> mb, a = projection_step([0.0, 0.0], [2.0, 0.0], [1.0, 1.0])
+    >>> mb.tolist(), a
+    ([1.0, 0.0], 0.5)
+    """
+    mu_e = as_float_array(mu_expert, "mu_expert", ndim=1)
+    mb = as_float_array(mu_bar, "mu_bar", shape=mu_e.shape)
+    mn = as_float_array(mu_new, "mu_new", shape=mu_e.shape)
+    u = mn - mb
+    uu = float(u @ u)
+    alpha = 0.0 if uu == 0.0 else float(np.clip(u @ (mu_e - mb) / uu, 0.0, 1.0))
+    return mb + alpha * u, alpha
+
+
+# --------------------------------------------------------------------------- the loops
+@dataclass(frozen=True)
+class ApprenticeshipResult:
+    """Output of :func:`apprenticeship_max_margin` and :func:`apprenticeship_projection`.
+
+    Attributes
+    ----------
+    method : str
+        ``"max-margin"`` or ``"projection"``.
+    policies : list of ndarray
+        ``pi_0`` (the initial policy) and the RL policies ``pi_1..pi_n``.
+    mus : ndarray (n + 1, k)
+        Their exact feature expectations.
+    directions : ndarray (n, k)
+        The unit reward direction ``w_i`` that produced ``pi_i``.
+    mu_bars : ndarray (n + 1, k)
+        The best mixture point ``mu_bar_j`` once ``pi_0..pi_j`` are known: for the projection
+        algorithm its running projection point, for max-margin the point of the convex hull of
+        ``mu_0..mu_j`` closest to ``mu_E``.
+    distances : ndarray (n + 1,)
+        ``||mu_E - mu_bar_j||_2``.
+    margins : ndarray (n + 1,) or None
+        Max-margin only: ``t`` of the max-margin programme over ``mu_0..mu_j`` (equal to
+        ``distances[j]`` by duality); ``margins[j]`` gave ``directions[j]``.
+    mixture_weights : ndarray (n + 1,)
+        Final weights ``lambda`` over the policies.
+    mu_mixture : ndarray (k,)
+        ``sum_j lambda_j mu_j``.
+    converged : bool
+        Whether the stopping test (distance or margin ``<= epsilon``) was met.
+    epsilon : float
+    """
+
+    method: str
+    policies: list
+    mus: np.ndarray
+    directions: np.ndarray
+    mu_bars: np.ndarray
+    distances: np.ndarray
+    margins: np.ndarray | None
+    mixture_weights: np.ndarray
+    mu_mixture: np.ndarray
+    converged: bool
+    epsilon: float
+    mu_expert: np.ndarray = field(repr=False, default=None)
+
+    @property
+    def n_iter(self):
+        """Number of RL steps taken (policies found after ``pi_0``)."""
+        return len(self.policies) - 1
+
+    @property
+    def mixture(self):
+        """The learned :class:`MixturePolicy` (components with zero weight dropped)."""
+        keep = np.flatnonzero(self.mixture_weights > 0)
+        w = self.mixture_weights[keep]
+        return MixturePolicy([self.policies[j] for j in keep], w / w.sum())
+
+    @property
+    def component_distances(self):
+        """``||mu_E - mu(pi_j)||_2`` of every single policy found."""
+        return np.linalg.norm(self.mus - self.mu_expert, axis=1)
+
+
+def _setup(mdp, phi, mu_expert, epsilon, max_iter, initial_policy):
+    check_mdp(mdp)
+    phi = as_float_array(phi, "phi", ndim=2)
+    if phi.shape[0] != mdp.n_states:
+        raise ValueError(f"phi must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
+    mu_e = as_float_array(mu_expert, "mu_expert", shape=(phi.shape[1],))
+    epsilon = check_real(epsilon, "epsilon", low=0.0, low_open=True)
+    max_iter = check_int(max_iter, "max_iter", low=0)
+    if initial_policy is None:
+        initial_policy = np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
+    else:
+        initial_policy = np.asarray(initial_policy)
+        try:
+            as_policy_matrix(initial_policy, mdp.n_states, mdp.n_actions)
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"initial_policy is not a policy of this MDP: {exc}") from None
+    return phi, mu_e, epsilon, max_iter, initial_policy
+
+
+def _unit(w):
+    n = np.linalg.norm(w)
+    return w / n if n > 0 else w
+
+
+def apprenticeship_max_margin(mdp, phi, mu_expert, *, epsilon=0.1, max_iter=50, initial_policy=None):
+    """Abbeel & Ng's max-margin apprenticeship learning.
+
+    Repeat: solve the max-margin programme over ``mu_E`` and the ``mu_j`` found so far
+    (:func:`max_margin_step`); stop if the margin ``t <= epsilon``; otherwise add the
+    value-iteration policy for ``R = w . phi`` (:func:`best_response`). Finally the mixture
+    closest to ``mu_E`` is found by :func:`closest_mixture`.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    phi : array (S, k)
+        Feature map (Abbeel & Ng assume values in [0, 1]).
+    mu_expert : array (k,)
+        The expert's feature expectations, exact or estimated.
+    epsilon : float, default 0.1
+        Stopping threshold on the margin.
+    max_iter : int, default 50
+        Cap on the number of RL steps.
+    initial_policy : array (S,) or (S, A), optional
+        ``pi_0``; the uniform random policy by default.
+
+    Returns
+    -------
+    ApprenticeshipResult
+
+    Examples
+    --------
+    >>> from companion.gridworld import source_gridworld
+    >>> world = source_gridworld()
+    >>> phi = np.c_[world.goals, world.traps, ~world.terminal].astype(float)
+    >>> expert = value_iteration(world, terminal_value="reward").policy
+    >>> res = apprenticeship_max_margin(world, phi, feature_expectations(world, expert, phi),
+    ...                                 epsilon=1e-3)
+    >>> res.converged, res.n_iter, round(float(res.distances[-1]), 4)
+    (True, 2, 0.0)
+    """
+    phi, mu_e, epsilon, max_iter, pi0 = _setup(mdp, phi, mu_expert, epsilon, max_iter, initial_policy)
+    policies = [pi0]
+    mus = [feature_expectations(mdp, pi0, phi)]
+    directions, margins, distances, mu_bars = [], [], [], []
+    converged = False
+    while True:
+        w, t = max_margin_step(mu_e, np.array(mus))
+        margins.append(t)
+        lam, dist = closest_mixture(mu_e, np.array(mus))
+        distances.append(dist)
+        mu_bars.append(lam @ np.array(mus))
+        if t <= epsilon:
+            converged = True
+            break
+        if len(policies) - 1 >= max_iter:
+            break
+        pi = best_response(mdp, phi, w)
+        directions.append(_unit(w))
+        policies.append(pi)
+        mus.append(feature_expectations(mdp, pi, phi))
+    mus = np.array(mus)
+    lam, _ = closest_mixture(mu_e, mus)
+    return ApprenticeshipResult("max-margin", policies, mus, np.array(directions).reshape(-1, mu_e.size),
+                                np.array(mu_bars), np.array(distances), np.array(margins), lam, lam @ mus, converged,
+                                epsilon, mu_e)
+
+
+def apprenticeship_projection(mdp, phi, mu_expert, *, epsilon=0.1, max_iter=50, initial_policy=None):
+    """Abbeel & Ng's projection algorithm.
+
+    Start from ``mu_bar_0 = mu(pi_0)``. At step ``i``: stop if ``||mu_E - mu_bar_{i-1}|| <=
+    epsilon``; otherwise take ``w_i = mu_E - mu_bar_{i-1}``, let ``pi_i`` be the RL policy for
+    ``R = w_i . phi`` and ``mu_bar_i`` the projection of ``mu_E`` onto the segment from
+    ``mu_bar_{i-1}`` to ``mu(pi_i)`` (:func:`projection_step`). Every ``mu_bar_i`` is a
+    mixture of the policies found, and its weights are carried along, so no QP is needed.
+
+    Parameters and return value as :func:`apprenticeship_max_margin` (``margins`` is None).
+
+    Examples
+    --------
+    A chain ``0 -> 1 -> 2`` (terminal) with features "at the end" and "on the way"; the expert
+    walks to the end in half of its episodes and stays put in the others. Starting from
+    "stay", one projection reaches it exactly:
+
+    >>> from companion.mdp import TabularMDP
+    >>> chain = TabularMDP([[0, 1], [1, 2], [2, 2]], [0.0, 0.0, 1.0], 0.9, terminal=[2])
+    >>> phi = np.array([[0.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
+    >>> walk, stay = np.array([1, 1, 1]), np.array([0, 1, 1])
+    >>> mu_e = 0.5 * (feature_expectations(chain, walk, phi) + feature_expectations(chain, stay, phi))
+    >>> res = apprenticeship_projection(chain, phi, mu_e, epsilon=1e-9, initial_policy=stay)
+    >>> res.n_iter, [round(float(v), 3) for v in res.mixture_weights], res.policies[1][:2].tolist()
+    (1, [0.5, 0.5], [1, 1])
+    """
+    phi, mu_e, epsilon, max_iter, pi0 = _setup(mdp, phi, mu_expert, epsilon, max_iter, initial_policy)
+    policies = [pi0]
+    mus = [feature_expectations(mdp, pi0, phi)]
+    mu_bar = mus[0].copy()
+    lam = np.ones(1)
+    directions = []
+    mu_bars = [mu_bar]
+    distances = [float(np.linalg.norm(mu_e - mu_bar))]
+    while distances[-1] > epsilon and len(policies) - 1 < max_iter:
+        w = mu_e - mu_bar
+        pi = best_response(mdp, phi, w)
+        mu = feature_expectations(mdp, pi, phi)
+        mu_bar, alpha = projection_step(mu_bar, mu, mu_e)
+        lam = np.append((1.0 - alpha) * lam, alpha)
+        directions.append(_unit(w))
+        policies.append(pi)
+        mus.append(mu)
+        mu_bars.append(mu_bar)
+        distances.append(float(np.linalg.norm(mu_e - mu_bar)))
+    mus = np.array(mus)
+    return ApprenticeshipResult("projection", policies, mus, np.array(directions).reshape(-1, mu_e.size),
+                                np.array(mu_bars), np.array(distances), None, lam, lam @ mus,
+                                bool(distances[-1] <= epsilon), epsilon, mu_e)
+
+
+# --------------------------------------------------------------------------- theory
+def _diameter_sq(n_features, gamma, feature_bound):
+    k = check_int(n_features, "n_features", low=1)
+    g = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
+    b = check_real(feature_bound, "feature_bound", low=0.0, low_open=True)
+    return k * (b / (1.0 - g)) ** 2
+
+
+def projection_iteration_bound(n_features, gamma, epsilon, *, feature_bound=1.0, initial_distance=None):
+    """Iterations after which the projection (or max-margin) algorithm is within ``epsilon``.
+
+    With features in ``[0, B]^k`` every ``mu`` lies in a box of side ``B / (1 - gamma)``, so any
+    two differ by at most ``D = sqrt(k) B / (1 - gamma)``. If ``mu_E`` is the feature
+    expectation of some policy and the RL step is exact, one projection step from distance
+    ``d`` gives ``d'^2 <= d^2 (1 - d^2 / D^2)``, hence ``1/d_j^2 >= 1/d_0^2 + j / D^2`` and
+
+        ``n <= D^2 / epsilon^2 - D^2 / d_0^2 = k B^2 / ((1 - gamma)^2 epsilon^2) - D^2 / d_0^2``
+
+    iterations suffice (the second term is dropped when ``initial_distance`` is not given).
+    Abbeel & Ng (2004, Theorem 1) state the order
+    ``O(k / ((1 - gamma)^2 epsilon^2) * log(k / ((1 - gamma) epsilon)))`` for both variants;
+    the explicit constant above is derived from the same projection geometry (the max-margin
+    hull distance is never larger than the projection distance, so it obeys the same bound).
+
+    Examples
+    --------
+    >>> projection_iteration_bound(3, 0.95, 0.5)     # 3 * 20^2 / 0.25
+    4800
+    """
+    d2 = _diameter_sq(n_features, gamma, feature_bound)
+    eps = check_real(epsilon, "epsilon", low=0.0, low_open=True)
+    n = d2 / eps ** 2
+    if initial_distance is not None:
+        d0 = check_real(initial_distance, "initial_distance", low=0.0, low_open=True)
+        n -= d2 / d0 ** 2
+    return max(0, math.ceil(n - 1e-9))
+
+
+def distance_envelope(n_iter, n_features, gamma, initial_distance, *, feature_bound=1.0):
+    """The guaranteed distances ``d_j <= (1/d_0^2 + j/D^2)^(-1/2)``, ``j = 0..n_iter``.
+
+    See :func:`projection_iteration_bound` for the derivation and its assumptions.
+
+    Examples
+    --------
+    >>> [round(float(v), 3) for v in distance_envelope(2, 1, 0.5, 2.0)]   # D = 2
+    [2.0, 1.414, 1.155]
+    """
+    n_iter = check_int(n_iter, "n_iter", low=0)
+    d2 = _diameter_sq(n_features, gamma, feature_bound)
+    d0 = check_real(initial_distance, "initial_distance", low=0.0, low_open=True)
+    return 1.0 / np.sqrt(1.0 / d0 ** 2 + np.arange(n_iter + 1) / d2)
+
+
+def hoeffding_radius(n_trajectories, n_features, gamma, delta, *, feature_bound=1.0):
+    """Radius ``r`` with ``P(||mu_hat_E - mu_E||_inf > r) <= delta`` from ``m`` trajectories.
+
+    Each coordinate of a trajectory's discounted feature count lies in ``[0, B / (1 - gamma)]``;
+    Hoeffding's inequality for each of the ``k`` coordinates and a union bound give
+
+        ``r = B / (1 - gamma) * sqrt(log(2 k / delta) / (2 m))``.
+
+    Examples
+    --------
+    >>> round(hoeffding_radius(100, 3, 0.95, 0.05), 4)
+    3.0943
+    """
+    m = check_int(n_trajectories, "n_trajectories", low=1)
+    k = check_int(n_features, "n_features", low=1)
+    g = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
+    delta = check_real(delta, "delta", low=0.0, high=1.0, low_open=True, high_open=True)
+    b = check_real(feature_bound, "feature_bound", low=0.0, low_open=True)
+    return b / (1.0 - g) * math.sqrt(math.log(2 * k / delta) / (2 * m))
+
+
+def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_blocks=None):
+    """Sup-norm errors of ``mu_hat`` from disjoint blocks of ``m`` trajectories, for each ``m``.
+
+    The trajectories are cut into ``len(trajectories) // m`` consecutive disjoint blocks (at
+    most ``max_blocks``); each block's estimate is
+    :func:`companion.occupancy.empirical_feature_expectations`, and its error is
+    ``||mu_hat - mu_true||_inf``. With independent episodes the blocks are independent draws
+    of the estimator. ``mu_true`` should be the exact value for the same step cap
+    (``feature_expectations(..., horizon=max_steps)``), for which the estimate is unbiased.
+
+    Returns
+    -------
+    list of ndarray
+        ``errors[i]`` holds one error per block for ``sizes[i]``.
+    """
+    trajectories = list(trajectories)
+    if not trajectories:
+        raise ValueError("trajectories must not be empty")
+    phi = as_float_array(phi, "phi", ndim=2)
+    mu_true = as_float_array(mu_true, "mu_true", shape=(phi.shape[1],))
+    sizes = as_index_array(sizes, "sizes", ndim=1, allow_empty=False)
+    if sizes.min() < 1 or sizes.max() > len(trajectories):
+        raise ValueError(f"sizes must lie in [1, {len(trajectories)}] (the number of trajectories), "
+                         f"got [{sizes.min()}, {sizes.max()}]")
+    if max_blocks is not None:
+        max_blocks = check_int(max_blocks, "max_blocks", low=1)
+    # One estimate per trajectory, then block means (the estimator is an average).
+    per_traj = np.array([empirical_feature_expectations([t], phi, gamma) for t in trajectories])
+    out = []
+    for m in sizes:
+        n_blocks = len(trajectories) // m
+        if max_blocks is not None:
+            n_blocks = min(n_blocks, max_blocks)
+        est = per_traj[: n_blocks * m].reshape(n_blocks, m, -1).mean(axis=1)
+        out.append(np.max(np.abs(est - mu_true), axis=1))
+    return out
