@@ -4,6 +4,10 @@ parts:
   - caption: A runnable demonstration
     chapters:
       - file: book/gridworld_demo
+  - caption: Copying actions
+    chapters:
+      - file: book/behavioural_cloning
+      - file: book/dagger
   - caption: Inverse reinforcement learning
     chapters:
       - file: book/irl_ambiguity

@@ -1,0 +1,933 @@
+"""Compounding error in behavioural cloning, measured exactly.
+
+Ross & Bagnell (2010) bound the extra cost of a cloned policy over a horizon of ``T`` steps by
+``T^2 eps``, where ``eps`` is the clone's error rate on the *expert's* state distribution. This
+module measures every quantity in that statement without sampling episodes:
+
+- :func:`expected_cost` -- ``J_T(pi) = E[sum_{t=1}^T c(s_t, a_t)]`` with ``c = -reward``, by the
+  exact backward recursion of :func:`companion.evaluation.evaluate_policy` (``gamma = 1``);
+- :func:`expert_error` -- ``eps_T = (1/T) sum_t E_{s ~ d_t^E}[pi(a != pi_E(s) | s)]``, from the
+  expert's exact per-step state distributions (:func:`companion.occupancy.state_visitation`);
+- :func:`cost_gap` -- ``J_T(pi) - J_T(pi_E)`` for a list of horizons and *any* policy, so a
+  clone, a DAgger policy or a hand-made policy are measured the same way;
+- :func:`fit_loglog_slope` -- the growth exponent of the gap in the pre-saturation regime
+  ``T eps <= saturation``;
+- :func:`gap_curve` -- all of the above at once, with the bounds ``T eps``, ``T^2 eps`` and the
+  sharper ``sum_t (T - t + 1) eps_t`` of the page's derivation, as a :class:`GapCurve`.
+
+Time convention: steps are ``t = 1..T``; ``eps_t`` is the error at the state of step ``t``
+(``s_1`` is the start). Costs are read as ``c(s, a) = -mdp.reward[s, a]`` and must lie in
+[0, 1] for the bounds to apply.
+
+The second half runs the experiments of the behavioural-cloning page on the tightrope
+(:class:`companion.corridor.Corridor`): demonstrations recorded under a
+:class:`CloningProtocol` (label noise, injected execution noise as in DART, Laskey et al.
+2017, recovery takes from perturbed starts, optional previous-action input), clones fitted by
+:class:`companion.cloning.BehaviouralCloning` acting by their predicted probabilities, and
+the remedies of the page compared by their effect on the gap at a common horizon.
+
+References
+----------
+Ross, S. & Bagnell, J. A. (2010). Efficient reductions for imitation learning. *AISTATS*.
+Laskey, M., Lee, J., Fox, R., Dragan, A. & Goldberg, K. (2017). DART: noise injection for
+robust imitation learning. *CoRL*.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ._checks import (
+    as_float_array,
+    as_index_array,
+    check_int,
+    check_probability,
+    check_real,
+    check_rng,
+)
+from .cloning import BehaviouralCloning
+from .corridor import Corridor
+from .demos import Demonstrations, collect_demonstrations
+from .evaluation import evaluate_policy
+from .mdp import TabularMDP, as_policy_matrix, check_mdp
+from .occupancy import _start, state_visitation   # _start: the start distribution, validated
+
+__all__ = [
+    "expected_cost",
+    "expert_error",
+    "cost_gap",
+    "LogLogFit",
+    "fit_loglog_slope",
+    "GapCurve",
+    "gap_curve",
+    "with_previous_action",
+    "history_features",
+    "lift_to_history",
+    "record_demonstrations",
+    "clone_policy",
+    "default_classifier",
+    "CloningProtocol",
+    "ProtocolRun",
+    "run_protocol",
+    "compounding_experiment",
+    "RemedyEffect",
+    "more_demonstrations",
+    "noise_injection",
+    "recovery_demonstrations",
+    "history_input",
+    "compare_remedies",
+]
+
+
+# ---------------------------------------------------------------------------- exact measures
+def _horizons(horizons, low=0):
+    arr = as_index_array(np.atleast_1d(horizons), "horizons", ndim=1, allow_empty=False)
+    if arr.min() < low:
+        raise ValueError(f"horizons must be >= {low}, got {int(arr.min())}")
+    return arr
+
+
+def _expert(expert, mdp):
+    if np.ndim(expert) != 1:
+        raise ValueError("expert must be a deterministic policy: one action per state, shape (S,)")
+    exp = as_index_array(expert, "expert", n=mdp.n_actions, ndim=1)
+    if exp.size != mdp.n_states:
+        raise ValueError(f"expert must have one action per state ({mdp.n_states}), got {exp.size}")
+    return exp
+
+
+def expected_cost(mdp, policy, horizons, *, start=None):
+    """Exact expected total cost ``J_T(pi) = E[sum_{t=1}^T c(s_t, a_t)]`` for each horizon.
+
+    The cost is ``c = -mdp.reward``; each value is one call of
+    :func:`companion.evaluation.evaluate_policy` with ``gamma=1.0, max_steps=T`` (a backward
+    recursion, no sampling), averaged over the start distribution.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    policy : array (S,) or (S, A)
+    horizons : int or sequence of int >= 0
+    start : None, int or array (S,), optional
+        Start state or distribution; default ``mdp.start_dist``.
+
+    Returns
+    -------
+    ndarray of float, one value per horizon.
+
+    Examples
+    --------
+    On the tightrope a policy that always steps left pays 1 at every step:
+
+    >>> from companion.corridor import Corridor, LEFT
+    >>> c = Corridor(length=4)
+    >>> expected_cost(c, np.full(c.n_states, LEFT), [0, 1, 5]).tolist()
+    [0.0, 1.0, 5.0]
+    """
+    check_mdp(mdp)
+    hs = _horizons(horizons)
+    dist = _start(mdp, start)
+    pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
+    starts = np.flatnonzero(dist)
+    out = np.empty(hs.size)
+    for i, T in enumerate(hs):
+        ev = evaluate_policy(mdp, pi, starts=starts, max_steps=int(T), gamma=1.0)
+        out[i] = -(dist[starts] @ ev.returns)
+    return out + 0.0          # normalise -0.0
+
+
+def _per_step_error(mdp, policy, expert, n_steps, dist):
+    """``eps_t`` for ``t = 1..n_steps``: the clone's error at the expert's step-``t`` states."""
+    pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
+    err = 1.0 - pi[np.arange(mdp.n_states), expert]           # pi(a != pi_E(s) | s)
+    err = np.where(mdp.terminal, 0.0, err)                    # no action is taken there
+    _, per_step = state_visitation(mdp, expert, horizon=n_steps - 1, gamma=1.0, start=dist,
+                                   per_step=True)
+    return per_step @ err
+
+
+def expert_error(mdp, policy, expert, horizons, *, start=None):
+    """The supervised error on the expert's states, ``eps_T``, for each horizon ``T >= 1``.
+
+    ``eps_T = (1/T) sum_{t=1}^T E_{s ~ d_t^E}[pi(a != pi_E(s) | s)]``, where ``d_t^E`` is the
+    expert's exact distribution of the state at step ``t``. This is the test error of the clone
+    as a classifier on the expert's time-averaged state distribution: the ``eps`` of the
+    Ross-Bagnell bound.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    policy : array (S,) or (S, A)
+        The learner, e.g. ``BehaviouralCloning.policy_matrix(A)``.
+    expert : array of int (S,)
+        The expert's (deterministic) action in each state.
+    horizons : int or sequence of int >= 1
+    start : None, int or array (S,), optional
+
+    Examples
+    --------
+    A learner that takes the expert's action with probability 0.99 on every state:
+
+    >>> from companion.corridor import Corridor
+    >>> c = Corridor(length=3)
+    >>> expert = c.expert_policy()
+    >>> pi = np.full((c.n_states, 3), 0.005)
+    >>> pi[np.arange(c.n_states), expert] = 0.99
+    >>> np.round(expert_error(c, pi, expert, [1, 10]), 6).tolist()
+    [0.01, 0.01]
+    """
+    check_mdp(mdp)
+    hs = _horizons(horizons, low=1)
+    exp = _expert(expert, mdp)
+    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), _start(mdp, start))
+    return np.cumsum(eps_t)[hs - 1] / hs
+
+
+def cost_gap(mdp, policy, expert, horizons, *, start=None):
+    """``J_T(policy) - J_T(expert)`` for each horizon, exactly.
+
+    Works for any policy on ``mdp``: a behavioural clone, a DAgger policy, a mixture. The
+    expert may be deterministic (S,) or stochastic (S, A) here.
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor, RIGHT
+    >>> c = Corridor(length=5)
+    >>> np.round(cost_gap(c, np.full(c.n_states, RIGHT), c.expert_policy(), [3, 7]), 9).tolist()
+    [3.0, 7.0]
+    """
+    return (expected_cost(mdp, policy, horizons, start=start)
+            - expected_cost(mdp, expert, horizons, start=start))
+
+
+@dataclass(frozen=True)
+class LogLogFit:
+    """Least-squares line ``log gap = intercept + slope * log T`` over the points in ``mask``.
+
+    Attributes
+    ----------
+    slope, intercept : float
+    mask : ndarray of bool
+        Which of the given horizons entered the fit.
+    t_range : (int, int)
+        Smallest and largest horizon used.
+    """
+
+    slope: float
+    intercept: float
+    mask: np.ndarray
+    t_range: tuple
+
+    @property
+    def n_points(self):
+        return int(self.mask.sum())
+
+    def predict(self, horizons):
+        """The fitted power law ``exp(intercept) * T^slope``."""
+        return np.exp(self.intercept) * np.asarray(horizons, dtype=float) ** self.slope
+
+
+def fit_loglog_slope(horizons, gaps, *, epsilon=None, saturation=0.1, t_min=None, t_max=None):
+    """Fit the growth exponent of ``gaps`` against ``horizons`` on log-log axes.
+
+    Only positive gaps are used, and only horizons in the *pre-saturation* regime: with
+    ``epsilon`` given (a float, or one value per horizon), horizons with
+    ``T * epsilon <= saturation``. Beyond that the probability of having erred at least once
+    is no longer small, the gap bends towards linear growth and a single slope is meaningless.
+    ``t_min`` and ``t_max`` restrict the range further.
+
+    Parameters
+    ----------
+    horizons, gaps : array_like (n,)
+    epsilon : float or array (n,), optional
+    saturation : float > 0, default 0.1
+    t_min, t_max : int, optional
+
+    Returns
+    -------
+    LogLogFit
+
+    Examples
+    --------
+    >>> T = np.array([5, 10, 20, 40, 80, 1000])
+    >>> fit = fit_loglog_slope(T, 0.001 * T ** 2.0, epsilon=0.002)
+    >>> round(fit.slope, 6), fit.t_range
+    (2.0, (5, 40))
+    """
+    hs = _horizons(horizons, low=1).astype(float)
+    g = as_float_array(gaps, "gaps", ndim=1)
+    if g.shape != hs.shape:
+        raise ValueError(f"gaps must have one value per horizon ({hs.size}), got {g.size}")
+    saturation = check_real(saturation, "saturation", low=0.0, low_open=True)
+    mask = g > 0
+    if epsilon is not None:
+        eps = as_float_array(epsilon, "epsilon")
+        if eps.ndim > 1 or (eps.ndim == 1 and eps.shape != hs.shape):
+            raise ValueError("epsilon must be a number or hold one value per horizon")
+        if np.any(eps < 0):
+            raise ValueError("epsilon must be non-negative")
+        mask &= hs * eps <= saturation
+    if t_min is not None:
+        mask &= hs >= check_int(t_min, "t_min", low=1)
+    if t_max is not None:
+        mask &= hs <= check_int(t_max, "t_max", low=1)
+    if mask.sum() < 2:
+        raise ValueError("fewer than two horizons with a positive gap fall in the fit range; "
+                         "add shorter horizons or raise saturation")
+    x, y = np.log(hs[mask]), np.log(g[mask])
+    slope, intercept = np.polyfit(x, y, 1)
+    used = hs[mask]
+    return LogLogFit(float(slope), float(intercept), mask, (int(used.min()), int(used.max())))
+
+
+@dataclass(frozen=True)
+class GapCurve:
+    """The cost gap of a policy against the expert over a range of horizons.
+
+    Attributes
+    ----------
+    horizons : ndarray of int (n,)
+    gaps : ndarray (n,)
+        ``J_T(policy) - J_T(expert)``, exact.
+    epsilons : ndarray (n,)
+        ``eps_T`` of :func:`expert_error` at each horizon.
+    epsilon : float
+        ``eps_T`` at the longest horizon (equal to every ``eps_T`` when the expert's state
+        distribution does not change with time, as on the tightrope).
+    linear_bound, quadratic_bound : ndarray (n,)
+        ``T eps_T`` (what a learner without distribution shift would pay) and ``T^2 eps_T``
+        (the Ross-Bagnell bound).
+    sharp_bound : ndarray (n,)
+        ``sum_{t=1}^T (T - t + 1) eps_t``, the step of the derivation before the last
+        inequality; ``T (T + 1) eps / 2`` when ``eps_t`` is constant.
+    fit : LogLogFit
+        Slope in the pre-saturation regime ``T eps_T <= saturation``.
+    """
+
+    horizons: np.ndarray
+    gaps: np.ndarray
+    epsilons: np.ndarray
+    epsilon: float
+    linear_bound: np.ndarray
+    quadratic_bound: np.ndarray
+    sharp_bound: np.ndarray
+    fit: LogLogFit
+
+    @property
+    def slope(self):
+        return self.fit.slope
+
+    @property
+    def under_bound(self):
+        """True when the gap respects ``T^2 eps_T`` at every horizon (up to rounding)."""
+        return bool(np.all(self.gaps <= self.quadratic_bound + 1e-9))
+
+
+def gap_curve(mdp, policy, expert, horizons, *, start=None, saturation=0.1):
+    """Measure gap, error rate, bounds and log-log slope of ``policy`` against ``expert``.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        Costs ``-mdp.reward`` must lie in [0, 1] (the bound's assumption).
+    policy : array (S,) or (S, A)
+    expert : array of int (S,)
+    horizons : sequence of int >= 1
+    start : None, int or array (S,), optional
+    saturation : float, default 0.1
+        Fit the slope on the horizons with ``T eps_T <= saturation``.
+
+    Returns
+    -------
+    GapCurve
+
+    Examples
+    --------
+    A walker that slips with probability 0.001 per step and never climbs back:
+
+    >>> from companion.corridor import Corridor
+    >>> c = Corridor(length=2)
+    >>> pi = np.zeros((c.n_states, 3))
+    >>> pi[:, 0] = 1.0                                   # forward everywhere ...
+    >>> pi[c.rope_states] = [0.999, 0.0005, 0.0005]      # ... except a rare slip
+    >>> curve = gap_curve(c, pi, c.expert_policy(), [5, 10, 20, 50, 100])
+    >>> round(curve.epsilon, 6), round(curve.slope, 2), curve.under_bound
+    (0.001, 1.92, True)
+    """
+    check_mdp(mdp)
+    cost = 0.0 - mdp.reward
+    if np.any(cost < -1e-12) or np.any(cost > 1 + 1e-12):
+        raise ValueError("mdp must have costs -reward in [0, 1] for the compounding bound")
+    hs = _horizons(horizons, low=1)
+    exp = _expert(expert, mdp)
+    dist = _start(mdp, start)
+    gaps = cost_gap(mdp, policy, exp, hs, start=dist)
+    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), dist)
+    steps = np.arange(1, eps_t.size + 1)
+    cum, cum_t = np.cumsum(eps_t)[hs - 1], np.cumsum(steps * eps_t)[hs - 1]
+    epsilons = cum / hs
+    sharp = (hs + 1) * cum - cum_t                  # sum_t (T - t + 1) eps_t
+    fit = fit_loglog_slope(hs, gaps, epsilon=epsilons, saturation=saturation)
+    return GapCurve(hs, gaps, epsilons, float(epsilons[np.argmax(hs)]), hs * epsilons,
+                    hs.astype(float) ** 2 * epsilons, sharp, fit)
+
+
+# ---------------------------------------------------------------------------- history input
+def with_previous_action(mdp):
+    """The MDP whose state is ``(s, previous action)``: a history input made Markov.
+
+    State ``(s, p)`` has index ``s * (A + 1) + p``; ``p = A`` means "no action yet" (the start).
+    Action ``a`` from ``(s, p)`` leads to ``(s', a)`` with the original probabilities and
+    reward, so every policy that ignores ``p`` has exactly its original cost. A clone given
+    :func:`history_features` sees the previous action; use :func:`lift_to_history` to carry an
+    expert or a feature map over.
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> c = Corridor(length=2)
+    >>> h = with_previous_action(c)
+    >>> h.n_states, int(h.next_states[c.to_state(0, 0) * 4 + 3, 1, 0])   # left from the start
+    (24, 13)
+    """
+    check_mdp(mdp)
+    A = mdp.n_actions
+    H = A + 1
+    # (s, p) --a--> (s'_k, a): the previous-action slot of the successor is a.
+    nxt = np.repeat(mdp.next_states * H + np.arange(A)[None, :, None], H, axis=0)
+    probs = np.repeat(mdp.probs, H, axis=0)
+    rewards = (np.repeat(mdp.state_reward, H) if mdp.state_reward is not None
+               else np.repeat(mdp.reward, H, axis=0))
+    start = np.zeros(mdp.n_states * H)
+    start[np.arange(mdp.n_states) * H + A] = mdp.start_dist
+    return TabularMDP(nxt, rewards, mdp.gamma, probs=probs, terminal=np.repeat(mdp.terminal, H),
+                      goals=np.repeat(mdp.goals, H), start=start, action_names=mdp.action_names)
+
+
+def lift_to_history(values, n_actions):
+    """Repeat per-state rows for every previous action: (S, ...) -> (S * (A + 1), ...).
+
+    Lifts a policy, an expert or a feature map that ignores the history.
+
+    >>> lift_to_history(np.array([2, 0]), n_actions=2).tolist()
+    [2, 2, 2, 0, 0, 0]
+    """
+    n_actions = check_int(n_actions, "n_actions", low=1)
+    return np.repeat(np.asarray(values), n_actions + 1, axis=0)
+
+
+def history_features(features, n_actions):
+    """Features of ``(s, p)``: ``phi(s)`` crossed with a one-hot of the previous action ``p``.
+
+    With one-hot ``phi`` this is a one-hot of the pair (observation, previous action), so a
+    classifier can respond to each combination separately. Shape (S (A+1), k (A+1)).
+
+    >>> history_features(np.array([[1.0, 0.0]]), n_actions=1).tolist()
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]
+    """
+    phi = as_float_array(features, "features", ndim=2)
+    n_actions = check_int(n_actions, "n_actions", low=1)
+    prev = np.tile(np.eye(n_actions + 1), (phi.shape[0], 1))        # rows (s, p) -> e_p
+    return (np.repeat(phi, n_actions + 1, axis=0)[:, :, None] * prev[:, None, :]).reshape(
+        phi.shape[0] * (n_actions + 1), -1)
+
+
+# ---------------------------------------------------------------------------- demonstrations
+def _restart(mdp, starts):
+    """A shallow copy of ``mdp`` starting uniformly among the state indices ``starts``."""
+    idx = np.unique(as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False))
+    new = copy.copy(mdp)
+    dist = np.zeros(mdp.n_states)
+    dist[idx] = 1.0 / idx.size
+    new.start_dist = dist
+    return new
+
+
+def record_demonstrations(mdp, expert, n_episodes, rng=None, *, episode_length=100,
+                          label_noise=0.0, injected_noise=0.0, starts=None):
+    """Record expert demonstrations: the expert's intended action at every visited state.
+
+    The demonstrator executes the expert's action, except that with probability
+    ``injected_noise`` a uniformly random action is executed instead (noise injected during
+    collection, DART; Laskey et al. 2017). The recorded label is always what the expert
+    *meant* to do in the state reached, so perturbed states come with corrective labels.
+    Each recorded label is then replaced by a uniformly random action with probability
+    ``label_noise`` (a slightly noisy demonstrator). With both noises zero this is the clean
+    expert's own data.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    expert : array of int (S,)
+    n_episodes : int >= 1
+    rng : None, int, numpy Generator or RRandom
+    episode_length : int >= 1, default 100
+    label_noise, injected_noise : float in [0, 1]
+    starts : sequence of int, optional
+        Start every episode uniformly among these states (e.g. perturbed, off-rope states);
+        default ``mdp.start_dist``.
+
+    Returns
+    -------
+    Demonstrations
+        ``actions`` are the recorded labels; the trajectories keep the executed actions.
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> c = Corridor(length=5)
+    >>> demos = record_demonstrations(c, c.expert_policy(), 3, rng=0, episode_length=4)
+    >>> demos.n_pairs, bool(c.on_rope[demos.states].all()), demos.actions.tolist()[:4]
+    (12, True, [0, 0, 0, 0])
+    """
+    check_mdp(mdp)
+    exp = _expert(expert, mdp)
+    n_episodes = check_int(n_episodes, "n_episodes", low=1)
+    episode_length = check_int(episode_length, "episode_length", low=1)
+    label_noise = check_probability(label_noise, "label_noise")
+    injected_noise = check_probability(injected_noise, "injected_noise")
+    rng = check_rng(rng)
+    source = mdp if starts is None else _restart(mdp, starts)
+    demos = collect_demonstrations(source, exp, n_episodes, rng, epsilon=injected_noise,
+                                   max_steps=episode_length)
+    labels = exp[demos.states]                  # the expert's intended action (DART's label)
+    if label_noise > 0 and labels.size:
+        flip = rng.random(labels.size) < label_noise
+        random_action = np.minimum((rng.random(labels.size) * mdp.n_actions).astype(np.int64),
+                                   mdp.n_actions - 1)
+        labels = np.where(flip, random_action, labels)
+    return Demonstrations(demos.states, labels, demos.episode, demos.trajectories)
+
+
+def default_classifier():
+    """The tightrope clones' classifier: ``LogisticRegression(C=100.0, max_iter=1000)``.
+
+    Light regularisation, so that the fitted probabilities follow the data (the label
+    frequencies) rather than the penalty; scikit-learn's default ``C = 1`` would leak the
+    recovery labels of DART data onto the rope.
+
+    >>> default_classifier().C
+    100.0
+    """
+    from sklearn.linear_model import LogisticRegression
+    return LogisticRegression(C=100.0, max_iter=1000)
+
+
+_default_classifier = default_classifier          # kept: imported under this name elsewhere
+
+
+def clone_policy(demos, features, n_actions, classifier=None):
+    """Fit :class:`BehaviouralCloning` and return the clone as a stochastic policy (S, A).
+
+    The clone acts by the classifier's predicted probabilities (``predict_proba``), so a
+    classifier that puts probability ``eps`` on wrong actions errs at rate ``eps``; actions
+    never demonstrated get probability 0. The default classifier is scikit-learn's
+    ``LogisticRegression(C=100.0, max_iter=1000)`` (multinomial, lightly L2-regularised, with
+    an intercept): with the corridor's reference-coded features, on a state whose features
+    never occurred in the data its coefficients stay at zero and it falls back on the
+    intercept, i.e. on what it does on the rope.
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> c = Corridor(length=4)
+    >>> demos = record_demonstrations(c, c.expert_policy(), 20, rng=1, label_noise=0.05)
+    >>> pi = clone_policy(demos, c.lateral_features(), c.n_actions)
+    >>> pi.shape, bool(np.allclose(pi.sum(axis=1), 1.0))
+    ((12, 3), True)
+    """
+    if not isinstance(demos, Demonstrations):
+        raise TypeError(f"demos must be a Demonstrations set, got {type(demos).__name__}")
+    n_actions = check_int(n_actions, "n_actions", low=1)
+    if np.unique(demos.actions).size < 2:
+        raise ValueError("demos must contain at least two distinct actions to fit a classifier; "
+                         "record more episodes or add label noise")
+    clf = _default_classifier() if classifier is None else classifier
+    bc = BehaviouralCloning(features, clf).fit(demos)
+    return bc.policy_matrix(n_actions)
+
+
+# ---------------------------------------------------------------------------- experiments
+_OBSERVATIONS = ("lateral", "contact")
+
+
+@dataclass(frozen=True)
+class CloningProtocol:
+    """How the tightrope demonstrations are recorded and what the clone observes.
+
+    Attributes
+    ----------
+    n_episodes : int, default 50
+        Demonstration takes from the corridor's start distribution (uniform on the rope).
+    episode_length : int, default 100
+        Steps per take.
+    label_noise : float, default 0.003
+        Probability that a recorded label is a uniformly random action (the slightly noisy
+        demonstrator; two thirds of these are wrong, so the clone's error is about 0.002).
+    injected_noise : float, default 0.0
+        DART: probability that the demonstrator *executes* a random action (labels stay the
+        expert's intended action).
+    recovery_episodes : int, default 0
+        Extra takes started uniformly on the ground (perturbed start states).
+    recovery_length : int, default 5
+        Steps per recovery take.
+    observation : {"lateral", "contact"}, default "lateral"
+        The clone's features: the lateral offset (:meth:`Corridor.lateral_features`), or only
+        rope-versus-ground underfoot (:meth:`Corridor.contact_features`), which hides the side.
+    previous_action : bool, default False
+        Give the clone the previous action as well (the MDP of :func:`with_previous_action`).
+    """
+
+    n_episodes: int = 50
+    episode_length: int = 100
+    label_noise: float = 0.003
+    injected_noise: float = 0.0
+    recovery_episodes: int = 0
+    recovery_length: int = 5
+    observation: str = "lateral"
+    previous_action: bool = False
+
+    def __post_init__(self):
+        check_int(self.n_episodes, "n_episodes", low=1)
+        check_int(self.episode_length, "episode_length", low=1)
+        check_probability(self.label_noise, "label_noise")
+        check_probability(self.injected_noise, "injected_noise")
+        check_int(self.recovery_episodes, "recovery_episodes", low=0)
+        check_int(self.recovery_length, "recovery_length", low=1)
+        if self.observation not in _OBSERVATIONS:
+            raise ValueError(f"observation must be one of {_OBSERVATIONS}, got {self.observation!r}")
+        if not isinstance(self.previous_action, (bool, np.bool_)):
+            raise TypeError("previous_action must be a bool")
+        if self.previous_action and self.recovery_episodes:
+            raise ValueError("previous_action with recovery_episodes is not supported: a take "
+                             "started on the ground has no previous action to show")
+
+
+@dataclass(frozen=True)
+class ProtocolRun:
+    """One clone fitted under a :class:`CloningProtocol`, and where it lives.
+
+    Attributes
+    ----------
+    mdp : TabularMDP
+        The corridor, or its previous-action version when the clone sees history.
+    policy : ndarray (S, A)
+        The clone (acts by its predicted probabilities).
+    expert : ndarray of int (S,)
+    demos : Demonstrations
+    n_ground_pairs : int
+        Demonstrated pairs whose state is off the rope.
+    """
+
+    mdp: TabularMDP
+    policy: np.ndarray
+    expert: np.ndarray
+    demos: Demonstrations
+    n_ground_pairs: int
+
+
+def _check_corridor(corridor):
+    if not isinstance(corridor, Corridor):
+        raise TypeError(f"corridor must be a Corridor, got {type(corridor).__name__}")
+    return corridor
+
+
+def run_protocol(corridor, protocol=None, seed=0, *, classifier=None):
+    """Record demonstrations under ``protocol`` with numpy's Generator(``seed``) and clone.
+
+    Returns
+    -------
+    ProtocolRun
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> run = run_protocol(Corridor(), CloningProtocol(), seed=0)
+    >>> run.demos.n_pairs, run.n_ground_pairs
+    (5000, 0)
+    """
+    _check_corridor(corridor)
+    protocol = CloningProtocol() if protocol is None else protocol
+    if not isinstance(protocol, CloningProtocol):
+        raise TypeError(f"protocol must be a CloningProtocol, got {type(protocol).__name__}")
+    seed = check_int(seed, "seed", low=0)
+    rng = np.random.default_rng(seed)
+    phi = (corridor.lateral_features() if protocol.observation == "lateral"
+           else corridor.contact_features())
+    mdp, expert, on_rope = corridor, corridor.expert_policy(), corridor.on_rope
+    if protocol.previous_action:
+        A = corridor.n_actions
+        mdp, expert = with_previous_action(corridor), lift_to_history(expert, A)
+        phi, on_rope = history_features(phi, A), lift_to_history(on_rope, A)
+    demos = record_demonstrations(mdp, expert, protocol.n_episodes, rng,
+                                  episode_length=protocol.episode_length,
+                                  label_noise=protocol.label_noise,
+                                  injected_noise=protocol.injected_noise)
+    if protocol.recovery_episodes:
+        demos = demos + record_demonstrations(mdp, expert, protocol.recovery_episodes, rng,
+                                              episode_length=protocol.recovery_length,
+                                              label_noise=protocol.label_noise,
+                                              starts=corridor.ground_states)
+    policy = clone_policy(demos, phi, corridor.n_actions, classifier)
+    return ProtocolRun(mdp, policy, expert, demos, int(np.sum(~on_rope[demos.states])))
+
+
+def compounding_experiment(corridor, horizons, seed=0, *, protocol=None, classifier=None,
+                           saturation=0.1):
+    """Clone under ``protocol`` and measure its :class:`GapCurve` over ``horizons``.
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> curve = compounding_experiment(Corridor(), [5, 10, 20, 40, 80], seed=3)
+    >>> 1.7 <= curve.slope <= 2.3, curve.under_bound
+    (True, True)
+    """
+    run = run_protocol(corridor, protocol, seed, classifier=classifier)
+    return gap_curve(run.mdp, run.policy, run.expert, horizons, saturation=saturation)
+
+
+@dataclass(frozen=True)
+class RemedyEffect:
+    """The cost gap at one horizon without and with a remedy, over seeds.
+
+    Attributes
+    ----------
+    name : str
+    horizon : int
+    seeds : ndarray of int
+    baseline, remedy : CloningProtocol
+    baseline_gaps, gaps : ndarray (n_seeds,)
+        ``J_T(clone) - J_T(expert)`` without and with the remedy, same seeds.
+    baseline_epsilons, epsilons : ndarray (n_seeds,)
+        The clones' error rates on the expert's states.
+    ground_pairs : ndarray of int (n_seeds,)
+        Demonstrated off-rope pairs under the remedy.
+    """
+
+    name: str
+    horizon: int
+    seeds: np.ndarray
+    baseline: CloningProtocol
+    remedy: CloningProtocol
+    baseline_gaps: np.ndarray
+    gaps: np.ndarray
+    baseline_epsilons: np.ndarray
+    epsilons: np.ndarray
+    ground_pairs: np.ndarray
+
+    @property
+    def ratio(self):
+        """Mean gap with the remedy over mean gap without it."""
+        return float(np.mean(self.gaps) / np.mean(self.baseline_gaps))
+
+
+def _gaps_over_seeds(corridor, protocol, seeds, horizon, classifier):
+    gaps, eps, ground = [], [], []
+    for seed in seeds:
+        run = run_protocol(corridor, protocol, int(seed), classifier=classifier)
+        gaps.append(cost_gap(run.mdp, run.policy, run.expert, [horizon])[0])
+        eps.append(expert_error(run.mdp, run.policy, run.expert, [horizon])[0])
+        ground.append(run.n_ground_pairs)
+    return np.array(gaps), np.array(eps), np.array(ground, dtype=np.int64)
+
+
+def _remedy(name, corridor, seeds, horizon, baseline, remedy, classifier, baseline_from=None):
+    _check_corridor(corridor)
+    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    horizon = check_int(horizon, "horizon", low=1)
+    if baseline_from is None:
+        b_gaps, b_eps, _ = _gaps_over_seeds(corridor, baseline, seeds, horizon, classifier)
+    else:
+        if not isinstance(baseline_from, RemedyEffect):
+            raise TypeError(f"baseline_from must be a RemedyEffect, got {type(baseline_from).__name__}")
+        if (baseline_from.baseline != baseline or baseline_from.horizon != horizon
+                or not np.array_equal(baseline_from.seeds, seeds)):
+            raise ValueError("baseline_from must share the base protocol, seeds and horizon")
+        b_gaps, b_eps = baseline_from.baseline_gaps, baseline_from.baseline_epsilons
+    gaps, eps, ground = _gaps_over_seeds(corridor, remedy, seeds, horizon, classifier)
+    return RemedyEffect(name, horizon, seeds, baseline, remedy, b_gaps, gaps, b_eps, eps, ground)
+
+
+def _base(base):
+    base = CloningProtocol() if base is None else base
+    if not isinstance(base, CloningProtocol):
+        raise TypeError(f"base must be a CloningProtocol, got {type(base).__name__}")
+    return base
+
+
+def more_demonstrations(corridor, seeds, *, horizon=100, factor=10, base=None, classifier=None,
+                        baseline_from=None):
+    """Remedy 1: ``factor`` times as many demonstration takes of the same kind.
+
+    ``corridor``, ``seeds``, ``horizon``, ``base``, ``classifier`` and ``baseline_from`` are
+    described in :func:`compare_remedies`.
+
+    Parameters
+    ----------
+    factor : int, default 10
+        Multiplies ``base.n_episodes``.
+
+    Returns
+    -------
+    RemedyEffect
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> eff = more_demonstrations(Corridor(), [0], horizon=50, factor=2)
+    >>> eff.remedy.n_episodes, int(eff.ground_pairs[0])
+    (100, 0)
+    """
+    base = _base(base)
+    factor = check_int(factor, "factor", low=1)
+    return _remedy("more demonstrations", corridor, seeds, horizon, base,
+                   replace(base, n_episodes=base.n_episodes * factor), classifier, baseline_from)
+
+
+def noise_injection(corridor, seeds, *, horizon=100, noise=0.2, base=None, classifier=None,
+                    baseline_from=None):
+    """Remedy 2: inject execution noise during collection, label with the expert (DART).
+
+    ``corridor``, ``seeds``, ``horizon``, ``base``, ``classifier`` and ``baseline_from`` are
+    described in :func:`compare_remedies`.
+
+    Parameters
+    ----------
+    noise : float, default 0.2
+        Probability that the demonstrator executes a random action (``injected_noise``).
+
+    Returns
+    -------
+    RemedyEffect
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> eff = noise_injection(Corridor(), [0], horizon=50)
+    >>> bool(eff.ground_pairs[0] > 0), eff.ratio < 0.5
+    (True, True)
+    """
+    base = _base(base)
+    noise = check_probability(noise, "noise")
+    return _remedy("noise injection (DART)", corridor, seeds, horizon, base,
+                   replace(base, injected_noise=noise), classifier, baseline_from)
+
+
+def recovery_demonstrations(corridor, seeds, *, horizon=100, n_recovery=20, length=5, base=None,
+                            classifier=None, baseline_from=None):
+    """Remedy 3: add ``n_recovery`` expert takes started from perturbed (off-rope) states.
+
+    ``corridor``, ``seeds``, ``horizon``, ``base``, ``classifier`` and ``baseline_from`` are
+    described in :func:`compare_remedies`.
+
+    Parameters
+    ----------
+    n_recovery : int, default 20
+        Extra takes, each started uniformly among the ground states.
+    length : int, default 5
+        Steps per recovery take.
+
+    Returns
+    -------
+    RemedyEffect
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> eff = recovery_demonstrations(Corridor(), [0], horizon=50, n_recovery=4)
+    >>> int(eff.ground_pairs[0]) >= 4, eff.ratio < 0.5
+    (True, True)
+    """
+    base = _base(base)
+    n_recovery = check_int(n_recovery, "n_recovery", low=1)
+    length = check_int(length, "length", low=1)
+    return _remedy("recovery demonstrations", corridor, seeds, horizon, base,
+                   replace(base, recovery_episodes=n_recovery, recovery_length=length),
+                   classifier, baseline_from)
+
+
+def history_input(corridor, seeds, *, horizon=100, noise=0.2, base=None, classifier=None):
+    """Remedy 4: give the clone the previous action, where the present observation is ambiguous.
+
+    Both clones see only rope-versus-ground underfoot (``observation="contact"``), so off the
+    rope the side is hidden, and both learn from DART data (``injected_noise=noise``), which
+    contain recoveries. The baseline has to guess the side; the remedy also sees its previous
+    action, which tells it which way it fell. Without recovery data, history has nothing to
+    learn from (see the page).
+
+    ``corridor``, ``seeds``, ``horizon``, ``base`` and ``classifier`` are described in
+    :func:`compare_remedies`.
+
+    Parameters
+    ----------
+    noise : float, default 0.2
+        The DART noise of both clones' demonstrations.
+
+    Returns
+    -------
+    RemedyEffect
+
+    Examples
+    --------
+    >>> from companion.corridor import Corridor
+    >>> eff = history_input(Corridor(), [0], horizon=50)
+    >>> eff.baseline.observation, eff.remedy.previous_action, eff.ratio < 0.8
+    ('contact', True, True)
+    """
+    base = replace(_base(base), observation="contact", injected_noise=check_probability(noise, "noise"))
+    return _remedy("previous-action input", corridor, seeds, horizon, base,
+                   replace(base, previous_action=True), classifier)
+
+
+def compare_remedies(corridor, seeds, *, horizon=100, base=None, factor=10, noise=0.2,
+                     n_recovery=20, recovery_length=5, classifier=None):
+    """All four remedies at one horizon and on the same seeds; returns a list of RemedyEffect.
+
+    The first three share the plain behavioural-cloning baseline ``base`` (computed once and
+    passed on with ``baseline_from``); the history remedy has its own baseline (side hidden,
+    DART data), see :func:`history_input`.
+
+    Parameters
+    ----------
+    corridor : Corridor
+    seeds : sequence of int
+        One demonstration set per seed (numpy's Generator), for baseline and remedy alike.
+    horizon : int, default 100
+        The common horizon ``T`` at which the gaps are compared.
+    base : CloningProtocol, optional
+        The plain behavioural-cloning protocol (default ``CloningProtocol()``).
+    factor, noise, n_recovery, recovery_length
+        Passed to :func:`more_demonstrations`, :func:`noise_injection` (and
+        :func:`history_input`) and :func:`recovery_demonstrations` (as ``length``).
+    classifier : optional
+        Passed to :func:`clone_policy`.
+
+    The single-remedy functions take the same arguments and ``baseline_from``, an earlier
+    :class:`RemedyEffect` with the same ``base``, ``seeds`` and ``horizon`` whose baseline
+    gaps are reused instead of recomputed.
+
+    Returns
+    -------
+    list of RemedyEffect
+        More demonstrations, noise injection, recovery demonstrations, previous-action input.
+    """
+    _check_corridor(corridor)
+    base = _base(base)
+    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    horizon = check_int(horizon, "horizon", low=1)
+    more = more_demonstrations(corridor, seeds, horizon=horizon, factor=factor, base=base,
+                               classifier=classifier)
+    return [
+        more,
+        noise_injection(corridor, seeds, horizon=horizon, noise=noise, base=base,
+                        classifier=classifier, baseline_from=more),
+        recovery_demonstrations(corridor, seeds, horizon=horizon, n_recovery=n_recovery,
+                                length=recovery_length, base=base, classifier=classifier,
+                                baseline_from=more),
+        history_input(corridor, seeds, horizon=horizon, noise=noise, base=base,
+                      classifier=classifier),
+    ]

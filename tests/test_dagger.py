@@ -1,0 +1,412 @@
+"""Tests of companion.dagger: known answers, exact counts, input checks, and re-runs of the
+DAgger page's claims on seeds the page does not use.
+
+The page (book/dagger) uses seeds 0-19 on the gridworld and 0-4 on the tightrope.
+"""
+
+import numpy as np
+import pytest
+from sklearn.tree import DecisionTreeClassifier
+from threadpoolctl import threadpool_limits
+
+from companion.cloning import BehaviouralCloning
+from companion.compounding import cost_gap, expert_error
+from companion.corridor import Corridor
+from companion.dagger import (
+    as_expert,
+    beta_schedule,
+    cloning_baseline,
+    dagger,
+    dagger_vs_cloning,
+    noisy_labeller,
+    own_distribution_error,
+    tightrope_dagger,
+)
+from companion.demos import Demonstrations, collect_demonstrations
+from companion.evaluation import evaluate_policy
+from companion.features import onehot_states, row_col_onehot
+from companion.gridworld import GridWorld, source_gridworld
+from companion.planning import value_iteration
+from companion.rstats import RRandom
+
+HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))   # the cloning page's
+GRID_SEEDS = list(range(300, 320))
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    # Tiny problems: BLAS threads only add overhead on a shared machine.
+    with threadpool_limits(1):
+        yield
+
+
+def tree():
+    return DecisionTreeClassifier(random_state=0)
+
+
+@pytest.fixture(scope="module")
+def grid():
+    world = source_gridworld()
+    return world, value_iteration(world, terminal_value="reward").policy
+
+
+@pytest.fixture(scope="module")
+def slippery():
+    """A world whose transitions draw random numbers, so stream alignment is tested."""
+    world = GridWorld(slip=0.2)
+    return world, value_iteration(world, terminal_value="reward").policy
+
+
+class Constant:
+    """A classifier that always predicts one action (a learner that is wrong on purpose)."""
+
+    def __init__(self, action=0):
+        self.action = action
+
+    def fit(self, X, y):
+        self.classes_ = np.array([self.action])
+        return self
+
+    def predict(self, X):
+        return np.full(len(X), self.action)
+
+
+# --------------------------------------------------------------------------- known answers
+@pytest.mark.parametrize("rng_factory", [lambda: 7, lambda: np.random.default_rng(7), lambda: RRandom(7)])
+def test_beta_one_everywhere_is_cloning_on_expert_data(slippery, rng_factory):
+    world, expert = slippery
+    phi = onehot_states(world)
+    res = dagger(world, expert, phi, tree(), n_iter=3, episodes_per_iter=2, n_initial=3,
+                 beta=lambda i: 1.0, rng=rng_factory())
+    demos = collect_demonstrations(world, expert, 3 + 3 * 2, rng_factory())
+    np.testing.assert_array_equal(res.data.states, demos.states)
+    np.testing.assert_array_equal(res.data.actions, demos.actions)
+    bc = BehaviouralCloning(phi, tree()).fit(demos)
+    np.testing.assert_array_equal(res.final_policy, bc.policy_)
+    # p = 1 is the same schedule
+    res1 = dagger(world, expert, phi, tree(), n_iter=3, episodes_per_iter=2, n_initial=3,
+                  beta=1.0, rng=rng_factory())
+    np.testing.assert_array_equal(res1.final_policy, bc.policy_)
+    assert res.column("beta").tolist() == [1.0, 1.0, 1.0, 1.0]
+
+
+def test_round_zero_is_behavioural_cloning(grid):
+    world, expert = grid
+    phi = row_col_onehot(world)
+    res = dagger(world, expert, phi, tree(), n_iter=2, n_initial=4, rng=3)
+    demos = collect_demonstrations(world, expert, 4, rng=3)
+    np.testing.assert_array_equal(res.records[0].policy, BehaviouralCloning(phi, tree()).fit(demos).policy_)
+    ev = evaluate_policy(world, res.records[0].policy)
+    assert res.records[0].success_rate == ev.success_rate
+    assert res.records[0].mean_return == ev.mean_return
+
+
+def test_expert_queries_are_counted_exactly(grid):
+    world, expert = grid
+    calls = []
+
+    def ask(s):                      # a "human" who keeps a log of the questions put to it
+        calls.append(s)
+        return int(expert[s])
+
+    res = dagger(world, ask, onehot_states(world), tree(), n_iter=4, episodes_per_iter=3,
+                 starts=world.nonterminal_states, epsilon=0.3, rng=5)
+    assert res.records[-1].n_queries == len(calls) == res.data.n_pairs
+    # one question per visited state, and every label is the expert's answer for its state
+    assert sorted(calls) == sorted(res.data.states.tolist())
+    np.testing.assert_array_equal(res.data.actions, expert[res.data.states])
+    # the running counts
+    q = res.column("n_queries")
+    assert np.all(np.diff(q) == res.column("n_new")[1:])
+
+
+def test_logged_initial_data_is_not_counted_as_queries(grid):
+    world, expert = grid
+    log = collect_demonstrations(world, expert, 3, rng=0, epsilon=0.2)
+    res = dagger(world, expert, row_col_onehot(world), tree(), n_iter=3, episodes_per_iter=2,
+                 initial_demos=log, starts=world.nonterminal_states, rng=1)
+    assert res.records[0].n_queries == 0 and np.isnan(res.records[0].beta)
+    assert res.records[0].n_pairs == log.n_pairs
+    np.testing.assert_array_equal(res.column("n_pairs"), log.n_pairs + res.column("n_queries"))
+    np.testing.assert_array_equal(res.data.states[:log.n_pairs], log.states)
+
+
+def test_aggregated_size_is_the_sum_of_rollout_lengths(grid):
+    world, expert = grid
+    res = dagger(world, expert, onehot_states(world), tree(), n_iter=5, episodes_per_iter=3,
+                 beta=0.5, starts=world.nonterminal_states, rng=11)
+    lengths = np.array([len(t) for t in res.data.trajectories])
+    assert lengths.size == 3 * 6
+    assert lengths.sum() == res.data.n_pairs == res.records[-1].n_pairs
+    np.testing.assert_array_equal(res.column("n_new"), lengths.reshape(6, 3).sum(axis=1))
+    np.testing.assert_array_equal(res.column("n_pairs"), np.cumsum(res.column("n_new")))
+    # episodes stay distinct after aggregation
+    assert np.unique(res.data.episode).size == np.count_nonzero(lengths)
+
+
+def test_mixture_takes_the_expert_action_with_probability_beta():
+    c = Corridor(length=5)
+    expert = c.expert_policy()                   # forward on the rope, back to it from the ground
+    beta = 0.3
+    res = dagger(c, expert, onehot_states(c), Constant(1), n_iter=1, episodes_per_iter=40,
+                 n_initial=1, beta=lambda i: beta, max_steps=50, rng=2)
+    executed = np.concatenate([t.actions for t in res.data.trajectories[1:]])
+    states = np.concatenate([t.states for t in res.data.trajectories[1:]])
+    took_expert = executed == expert[states]
+    # the learner always says "left", which the expert never does where it acts
+    assert np.all((executed == 1) | took_expert)
+    assert abs(took_expert.mean() - beta) < 0.04              # 2000 coin flips: sd 0.01
+    # the rolled-out learner was wrong on every labelled state of round 1
+    assert res.records[1].learner_error == 1.0
+    assert np.isnan(res.records[0].learner_error)
+
+
+def test_pure_schedule_rolls_out_the_learner_alone(grid):
+    world, expert = grid
+    res = dagger(world, expert, onehot_states(world), tree(), n_iter=3, episodes_per_iter=3,
+                 starts=world.nonterminal_states, rng=4)
+    eps = res.data.episode
+    for i in range(1, 4):
+        previous = res.records[i - 1].policy
+        mine = np.isin(eps, np.arange(3 * i, 3 * i + 3))
+        executed = np.concatenate([res.data.trajectories[k].actions for k in range(3 * i, 3 * i + 3)])
+        np.testing.assert_array_equal(executed, previous[res.data.states[mine]])
+        wrong = np.mean(previous[res.data.states[mine]] != expert[res.data.states[mine]])
+        assert res.records[i].learner_error == pytest.approx(wrong)
+
+
+def test_tabular_learner_with_a_queryable_expert_reaches_expert_success(grid):
+    world, expert = grid
+    expert_success = evaluate_policy(world, expert).success_rate
+    for seed in (21, 22, 23):
+        res = dagger(world, lambda s: int(expert[s]), onehot_states(world), tree(), n_iter=12,
+                     episodes_per_iter=5, n_initial=2, starts=world.nonterminal_states,
+                     rng=np.random.default_rng(seed))
+        assert res.records[0].success_rate < expert_success
+        assert res.records[-1].success_rate == expert_success == 1.0
+        np.testing.assert_array_equal(res.final_policy[world.nonterminal_states],
+                                      expert[world.nonterminal_states])
+
+
+def test_best_policy_of_the_sequence(grid):
+    world, expert = grid
+    kw = dict(n_iter=4, episodes_per_iter=2, n_initial=1, starts=world.nonterminal_states, rng=8)
+    res = dagger(world, expert, onehot_states(world), tree(), **kw)
+    ret = res.column("mean_return")
+    assert res.best_index == int(np.flatnonzero(ret == ret.max())[0])      # earliest of ties
+    assert res.best_policy is res.records[res.best_index].policy
+    by_success = dagger(world, expert, onehot_states(world), tree(), criterion="success", **kw)
+    succ = by_success.column("success_rate")
+    assert by_success.best.success_rate == succ.max()
+    cheapest = dagger(world, expert, onehot_states(world), tree(),
+                      criterion=lambda r: -r.n_queries, **kw)
+    assert cheapest.best_index == 0
+
+
+def test_stochastic_learner_records_probabilities():
+    c = Corridor(length=4)
+    log = collect_demonstrations(c, c.expert_policy(), 4, rng=0, epsilon=0.3, max_steps=20)
+    from sklearn.linear_model import LogisticRegression
+    res = dagger(c, c.expert_policy(), c.lateral_features(), LogisticRegression(), n_iter=1,
+                 episodes_per_iter=2, initial_demos=log, stochastic=True, max_steps=20, rng=0)
+    pi = res.final_policy
+    assert pi.shape == (c.n_states, 3) and np.allclose(pi.sum(axis=1), 1.0)
+    # learner_error of a stochastic learner: mean probability of another action than the label
+    prev = res.records[0].policy
+    new = np.concatenate([t.states for t in res.data.trajectories[log.n_episodes:]])
+    want = np.mean(1 - prev[new, c.expert_policy()[new]])
+    assert res.records[1].learner_error == pytest.approx(want)
+
+
+def test_beta_schedules():
+    assert [beta_schedule(0.8)(i) for i in range(3)] == [1.0, 0.8, pytest.approx(0.64)]
+    pure, zero = beta_schedule("pure"), beta_schedule(0.0)
+    assert [pure(i) for i in range(4)] == [zero(i) for i in range(4)] == [1.0, 0.0, 0.0, 0.0]
+    assert beta_schedule(lambda i: 0.25)(3) == 0.25
+    with pytest.raises(ValueError, match=r"beta\(2\)"):
+        beta_schedule(lambda i: 1.5)(2)
+
+
+def test_expert_adapters():
+    ask = as_expert(np.array([2, 0]), 2, 3)
+    assert [ask(0), ask(1)] == [2, 0]
+    assert as_expert(lambda s: s + 1, 2, 3)(1) == 2
+    with pytest.raises(ValueError, match="action returned by expert"):
+        as_expert(lambda s: 3, 2, 3)(0)
+    exact = noisy_labeller([2, 1, 0], 0.0, 3, rng=0)
+    assert [exact(s) for s in range(3)] == [2, 1, 0]
+    noisy = noisy_labeller([0] * 3, 1.0, 3, rng=0)
+    answers = np.array([noisy(0) for _ in range(3000)])
+    assert np.allclose(np.bincount(answers, minlength=3) / 3000, 1 / 3, atol=0.03)
+
+
+# --------------------------------------------------------------------------- own-distribution error
+def test_own_distribution_error_by_hand():
+    c = Corridor(length=2)
+    expert = c.expert_policy()
+    assert np.allclose(own_distribution_error(c, expert, expert, [1, 5, 50]), 0.0)
+    pi = np.eye(3)[expert].copy()
+    pi[c.rope_states] = [0.9, 0.1, 0.0]           # slip left w.p. 0.1, then always recover
+    # P(ground at t) alternates: 0, 0.1, 0.09 + 0.1 * 0 ... here recovery is certain:
+    # step 1 on the rope (err 0.1); step 2 on the ground w.p. 0.1 (err 0), rope w.p. 0.9 (0.1)
+    assert np.allclose(own_distribution_error(c, pi, expert, [1, 2]), [0.1, (0.1 + 0.09) / 2])
+    # a learner that never leaves the expert's states has the same error as on them
+    assert np.allclose(own_distribution_error(c, pi, expert, [1]), expert_error(c, pi, expert, [1]))
+
+
+def test_performance_difference_on_the_tightrope_is_exactly_T_times_own_error():
+    # With width 1 every wrong action costs exactly one extra step off the rope (u = 1), so
+    # J(pi) - J(pi_E) = sum_t E_{d_t^pi}[pi(a != pi_E)] = T * eps_T for every policy.
+    c = Corridor(length=3)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        pi = rng.dirichlet(np.ones(3) * 0.3, size=c.n_states)
+        gap = cost_gap(c, pi, c.expert_policy(), HORIZONS)
+        own = own_distribution_error(c, pi, c.expert_policy(), HORIZONS)
+        np.testing.assert_allclose(gap, HORIZONS * own, rtol=1e-10, atol=1e-12)
+
+
+def test_cloning_baseline_uses_the_first_pairs(grid):
+    world, expert = grid
+    phi = row_col_onehot(world)
+    demos = collect_demonstrations(world, expert, 20, rng=2, epsilon=0.3)
+    base = cloning_baseline(world, demos, phi, [10, 60], tree())
+    for n, pol, s in zip([10, 60], base.policies, base.success):
+        want = BehaviouralCloning(phi, tree()).fit(demos.states[:n], demos.actions[:n]).policy_
+        np.testing.assert_array_equal(pol, want)
+        assert s == evaluate_policy(world, want).success_rate
+    with pytest.raises(ValueError, match="n_labels"):
+        cloning_baseline(world, demos, phi, [demos.n_pairs + 1], tree())
+
+
+# --------------------------------------------------------------------------- input checks
+def test_dagger_validates_arguments(grid):
+    world, expert = grid
+    phi = onehot_states(world)
+    ok = dict(n_iter=1, episodes_per_iter=1)
+    cases = [
+        (TypeError, "mdp", dict(mdp="world")),
+        (ValueError, "features", dict(features=phi[:5])),
+        (TypeError, "classifier", dict(classifier=object())),
+        (ValueError, "n_iter", dict(n_iter=-1)),
+        (ValueError, "episodes_per_iter", dict(episodes_per_iter=0)),
+        (ValueError, "beta", dict(beta=1.5)),
+        (ValueError, "beta", dict(beta="mixed")),
+        (TypeError, "beta", dict(beta=[0.5])),
+        (ValueError, "max_steps", dict(max_steps=0)),
+        (ValueError, "epsilon", dict(epsilon=-0.1)),
+        (ValueError, "starts", dict(starts=[99])),
+        (TypeError, "stochastic", dict(stochastic="yes")),
+        (ValueError, "eval_starts", dict(eval_starts=[])),
+        (ValueError, "eval_max_steps", dict(eval_max_steps=-1)),
+        (ValueError, "gamma", dict(gamma=2.0)),
+        (ValueError, "criterion", dict(criterion="accuracy")),
+        (ValueError, "n_initial", dict(n_initial=0)),
+        (TypeError, "initial_demos", dict(initial_demos=[0, 1])),
+        (ValueError, "n_initial", dict(initial_demos=Demonstrations.from_pairs([0], [1]), n_initial=2)),
+        (TypeError, "rng", dict(rng="seed")),
+        (ValueError, "expert", dict(expert=expert[:3])),
+        (ValueError, "expert", dict(expert=np.full(25, 7))),
+    ]
+    for exc, name, change in cases:
+        args = dict(mdp=world, expert=expert, features=phi, classifier=tree(), **ok)
+        args.update(change)
+        with pytest.raises(exc, match=name):
+            dagger(**args)
+    with pytest.raises(ValueError, match=r"beta\(1\)"):
+        dagger(world, expert, phi, tree(), n_iter=1, beta=lambda i: -1.0)
+    with pytest.raises(ValueError, match="action returned by expert"):
+        dagger(world, lambda s: 9, phi, tree(), n_iter=0)
+
+
+def test_helpers_validate_arguments(grid):
+    world, expert = grid
+    c = Corridor(length=2)
+    with pytest.raises(ValueError, match="horizons"):
+        own_distribution_error(c, c.expert_policy(), c.expert_policy(), [0, 5])
+    with pytest.raises(ValueError, match="expert"):
+        own_distribution_error(c, c.expert_policy(), np.eye(3)[c.expert_policy()], [5])
+    with pytest.raises(TypeError, match="mdp"):
+        own_distribution_error("c", c.expert_policy(), c.expert_policy(), [5])
+    with pytest.raises(ValueError, match="label_noise"):
+        noisy_labeller([0, 1], 1.5, 2)
+    with pytest.raises(ValueError, match="n_labels"):
+        cloning_baseline(world, Demonstrations.from_pairs([0], [1]), row_col_onehot(world), [0])
+    with pytest.raises(TypeError, match="demos"):
+        cloning_baseline(world, [0], row_col_onehot(world), [1])
+    with pytest.raises(TypeError, match="corridor"):
+        tightrope_dagger(world, HORIZONS)
+    with pytest.raises(ValueError, match="demo_epsilon"):
+        dagger_vs_cloning(world, expert, row_col_onehot(world), tree(), [0], demo_epsilon=2.0)
+    with pytest.raises(ValueError, match="seeds"):
+        dagger_vs_cloning(world, expert, row_col_onehot(world), tree(), [])
+
+
+# --------------------------------------------------------------------------- the page's claims
+@pytest.fixture(scope="module")
+def tightrope_runs():
+    return [tightrope_dagger(Corridor(), HORIZONS, seed=seed, n_iter=3) for seed in (31, 32, 33)]
+
+
+def test_dagger_gap_grows_linearly_on_the_tightrope(tightrope_runs):
+    for run in tightrope_runs:
+        assert 0.7 <= run.dagger_curve.slope <= 1.3
+        assert 1.7 <= run.bc_curve.slope <= 2.3            # the clone it started from
+        assert run.dagger_curve.fit.t_range == run.bc_curve.fit.t_range
+        # the linear bound with eps on the learner's own distribution, u = 1: equality here
+        T = run.horizons
+        np.testing.assert_allclose(run.dagger_curve.gaps, T * run.dagger_own_error, rtol=1e-9)
+        np.testing.assert_allclose(run.bc_curve.gaps, T * run.bc_own_error, rtol=1e-9)
+        # DAgger's own-distribution error stays at the per-step error; the clone's grows
+        assert run.dagger_own_error.max() < 1.1 * run.dagger_own_error.min()
+        assert run.bc_own_error[-1] > 20 * run.bc_own_error[0]
+        # the missing factor of T: at T = 500 the clone pays two orders of magnitude more
+        assert run.bc_curve.gaps[-1] > 50 * run.dagger_curve.gaps[-1]
+        assert np.all(run.dagger_curve.gaps <= 1.5 * run.dagger_curve.linear_bound)
+
+
+@pytest.fixture(scope="module")
+def grid_comparison(grid):
+    world, expert = grid
+    return dagger_vs_cloning(world, expert, row_col_onehot(world), tree(), GRID_SEEDS, n_initial=10,
+                             n_iter=8, episodes_per_iter=5)
+
+
+def test_dagger_beats_cloning_with_the_same_labels_on_the_gridworld(grid_comparison):
+    cmp = grid_comparison
+    assert np.all(cmp.dagger_success[:, 0] == cmp.bc_success[:, 0])     # shared round 0
+    d, b = cmp.dagger_success.mean(axis=0), cmp.bc_success.mean(axis=0)
+    assert np.all(d[1:] > b[1:])
+    assert np.all(cmp.dagger_returns.mean(axis=0)[1:] > cmp.bc_returns.mean(axis=0)[1:])
+    # after 8 rounds DAgger matches the expert on most seeds, cloning on few
+    assert cmp.expert_success == 1.0
+    assert np.mean(cmp.dagger_success[:, -1] == 1.0) >= 0.85
+    assert np.mean(cmp.bc_success[:, -1] == 1.0) <= 0.25
+    assert d[-1] >= 0.99 and b[-1] <= 0.94
+    # an expert who demonstrates from every cell does at least as well (the page's control)
+    assert cmp.control_success.mean(axis=0)[-1] >= d[-1]
+    # DAgger spends its labels on questions: all but round 0's are queries
+    assert np.all(cmp.n_labels[:, -1] - cmp.n_queries[:, -1] == cmp.n_labels[:, 0])
+
+
+def test_schedule_table_orderings(grid):
+    world, expert = grid
+    for name, phi in [("row/col", row_col_onehot(world)), ("cell", onehot_states(world))]:
+        runs = {beta: dagger_vs_cloning(world, expert, phi, tree(), GRID_SEEDS, beta=beta,
+                                        n_initial=2, n_iter=8, control=False)
+                for beta in ["pure", 0.5, 0.8, 0.9]}
+        q = {beta: r.n_queries[:, -1].mean() for beta, r in runs.items()}
+        q1 = {beta: r.n_queries[:, 1].mean() for beta, r in runs.items()}
+        for r in runs.values():                  # every schedule ends at or near the expert
+            assert r.dagger_success[:, -1].mean() >= 0.98
+        mixed = [0.5, 0.8, 0.9]
+        if name == "cell":
+            # a learner that knows nothing about unseen cells can walk into a wall and stay
+            # there; the pure schedule then asks about the same cell until the episode ends,
+            # while the expert's share of the steps walks it out
+            assert q["pure"] > max(q[b] for b in mixed)
+            assert q1["pure"] > max(q1[b] for b in mixed)
+            assert runs["pure"].n_queries[:, -1].max() > max(runs[b].n_queries[:, -1].max() for b in mixed)
+        else:
+            # a first learner that is already good: the schedule hardly matters
+            assert max(q.values()) < 1.1 * min(q.values())
