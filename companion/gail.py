@@ -1,0 +1,811 @@
+"""Tabular generative adversarial imitation learning (GAIL).
+
+GAIL (Ho & Ermon 2016) imitates by matching *occupancy measures*: where, and with which
+actions, the learner spends its (discounted) time. It sets up the two-player game of a
+generative adversarial net (Goodfellow et al. 2014),
+
+    min_pi max_D  E_{rho_E}[log D(s, a)] + E_{rho_pi}[log(1 - D(s, a))] - lambda H(pi),
+
+in which a discriminator ``D`` learns to tell expert state-action pairs from the learner's and
+the learner, through reinforcement learning, chases the pairs ``D`` takes for the expert's.
+
+On a :class:`~companion.mdp.TabularMDP` both players can be computed *exactly*, which removes the
+sampling noise that usually obscures the method:
+
+- the learner's occupancy is :func:`companion.occupancy.state_action_occupancy` (no rollouts),
+  extended by the time spent absorbed in terminal states (:func:`absorbing_occupancy`);
+- the expert's occupancy is either given exactly or counted from demonstrations
+  (:func:`empirical_occupancy`), in the same convention;
+- the discriminator is L2-regularised logistic regression on state-action features, fitted by
+  weighted logistic loss on the two *normalised* occupancies (:class:`OccupancyDiscriminator`);
+- the policy step is soft (maximum-entropy) value iteration on the discriminator's reward,
+  mixed conservatively with the previous policy (:func:`soft_value_iteration`, :class:`GAIL`).
+
+Reward. With ``z(s, a)`` the discriminator's logit, ``D = sigmoid(z)``, the default reward is
+``r = log D - log(1 - D) = z`` (the form of Fu et al. 2018). For the optimal discriminator
+``z = log rho_E / rho_pi``, so the reward is signed: positive where the expert spends more time
+than the learner, negative where less. The original ``-log(1 - D)`` is always positive, a
+"survival bonus" that, in episodic tasks with terminal states, rewards *not* ending the episode,
+and ``log D`` is always negative, rewarding early termination (a trap is as good an exit as the
+goal); both are available for comparison.
+
+Episode ends. A discriminator that only sees the pairs before an episode ends cannot judge how
+or when it ends, and the learner's reward for an ended episode is then implicitly zero, which
+is what turns the sign of the reward into a bias. By default the time after the end counts as
+time spent in an absorbing terminal state (Kostrikov et al. 2019): it gets a discriminator
+reward of its own, and every policy's occupancy has the same total mass.
+
+The soft backup in :func:`soft_value_iteration` is the small one this module needs; the
+package's maximum-entropy module (:mod:`companion.soft`) has a more general one, and the two
+can be merged.
+
+References
+----------
+Ho, J. & Ermon, S. (2016). Generative adversarial imitation learning. NeurIPS 29.
+Goodfellow, I. et al. (2014). Generative adversarial nets. NeurIPS 27.
+Fu, J., Luo, K. & Levine, S. (2018). Learning robust rewards with adversarial inverse
+reinforcement learning. ICLR.
+Kostrikov, I. et al. (2019). Discriminator-actor-critic: addressing sample inefficiency and
+reward bias in adversarial imitation learning. ICLR.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import expit
+
+from ._checks import as_float_array, as_index_array, check_int, check_real
+from .demos import Demonstrations, Trajectory, collect_demonstrations
+from .evaluation import evaluate_policy
+from .mdp import TabularMDP, as_policy_matrix, check_mdp  # TabularMDP: for the doctests
+from .occupancy import state_action_occupancy, state_visitation
+
+__all__ = [
+    "empirical_occupancy",
+    "absorbing_occupancy",
+    "normalise_occupancy",
+    "occupancy_distance",
+    "optimal_discriminator",
+    "soft_value_iteration",
+    "OccupancyDiscriminator",
+    "GAIL",
+    "REWARD_KINDS",
+    "epsilon_greedy",
+    "episode_outcomes",
+    "ImitationStudy",
+    "imitation_study",
+]
+
+#: Rewards a discriminator logit ``z`` can be turned into (see the module notes).
+REWARD_KINDS = ("logit", "gail", "log_d")
+
+
+def _log_sigmoid(z):
+    """``log sigmoid(z) = -log(1 + exp(-z))`` without overflow."""
+    return -np.logaddexp(0.0, -z)
+
+
+# ---------------------------------------------------------------------------- occupancies
+def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=None):
+    """Discounted state-action counts per episode, ``(1/m) sum_i sum_t gamma^t 1{s_t, a_t}``.
+
+    The Monte-Carlo estimate of :func:`~companion.occupancy.state_action_occupancy` with
+    ``horizon`` equal to the demonstrations' step cap (actions at steps ``0..H-1``). With
+    ``absorbing_horizon=H``, an episode that ended in a terminal state after ``T`` actions also
+    adds ``sum_{t=T}^{H-1} gamma^t`` of time *absorbed* there, spread evenly over that state's
+    row: the estimate of :func:`absorbing_occupancy`.
+
+    Parameters
+    ----------
+    demos : Demonstrations or sequence of Trajectory
+        Episodes; a :class:`~companion.demos.Demonstrations` set must keep its trajectories
+        (the time index is needed for discounting).
+    n_states, n_actions : int
+    gamma : float in [0, 1]
+    absorbing_horizon : int, optional
+        The step cap ``H`` of the episodes, to count absorbed time; ``None`` counts actions only.
+
+    Returns
+    -------
+    ndarray (S, A)
+
+    Examples
+    --------
+    >>> from companion.demos import Trajectory
+    >>> t = Trajectory(np.array([0, 1]), np.array([1, 0]), np.zeros(2), 2, True)
+    >>> empirical_occupancy([t], 3, 2, gamma=0.5).tolist()
+    [[0.0, 1.0], [0.5, 0.0], [0.0, 0.0]]
+    >>> empirical_occupancy([t], 3, 2, gamma=0.5, absorbing_horizon=4)[2].tolist()
+    [0.1875, 0.1875]
+    """
+    trajs = demos.trajectories if isinstance(demos, Demonstrations) else list(demos)
+    if not trajs:
+        raise ValueError("demos must contain at least one trajectory (a Demonstrations set "
+                         "built from bare pairs has none)")
+    if not all(isinstance(t, Trajectory) for t in trajs):
+        raise TypeError("demos must be a Demonstrations set or a sequence of Trajectory")
+    n_states = check_int(n_states, "n_states", low=1)
+    n_actions = check_int(n_actions, "n_actions", low=1)
+    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    states = np.concatenate([t.states for t in trajs]).astype(np.int64)
+    actions = np.concatenate([t.actions for t in trajs]).astype(np.int64)
+    times = np.concatenate([np.arange(len(t)) for t in trajs])
+    finals = np.array([t.final_state for t in trajs], dtype=np.int64)
+    if (states.size and (states.max() >= n_states or actions.max() >= n_actions)) \
+            or finals.max() >= n_states:
+        raise ValueError(f"demos mention a state or action outside n_states={n_states}, "
+                         f"n_actions={n_actions}")
+    flat = np.bincount(states * n_actions + actions, weights=g ** times,
+                       minlength=n_states * n_actions)
+    rho = flat.reshape(n_states, n_actions)
+    if absorbing_horizon is not None:
+        h = check_int(absorbing_horizon, "absorbing_horizon", low=1)
+        lengths = np.array([len(t) for t in trajs])
+        if lengths.max() > h:
+            raise ValueError(f"absorbing_horizon={h} is shorter than an episode ({lengths.max()} steps)")
+        ended = np.array([t.terminated for t in trajs])
+        # tail[T] = sum_{t=T}^{H-1} gamma^t: the time absorbed after entering at step T.
+        tail = np.append(np.cumsum((g ** np.arange(h))[::-1])[::-1], 0.0)
+        absorbed = np.bincount(finals[ended], weights=tail[lengths[ended]], minlength=n_states)
+        rho = rho + absorbed[:, None] / n_actions
+    return rho / len(trajs)
+
+
+def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
+    """State-action occupancy with the time spent absorbed in terminal states, (S, A).
+
+    Rows of non-terminal states are :func:`~companion.occupancy.state_action_occupancy` over
+    steps ``0..H-1``; the row of a terminal state holds ``sum_{t<H} gamma^t Pr(absorbed there by
+    step t)``, spread evenly over its actions (which there all mean "stay"). Every step then
+    counts once, whatever the policy, so the total is ``sum_{t<H} gamma^t`` for every policy:
+    ending an episode early is no longer invisible to a discriminator (the absorbing-state
+    treatment of Kostrikov et al. 2019).
+
+    Examples
+    --------
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld((3, 3), traps=[])
+    >>> rho = absorbing_occupancy(world, np.full((9, 4), 0.25), horizon=10, gamma=0.9)
+    >>> round(float(rho.sum()), 10) == round((1 - 0.9 ** 10) / (1 - 0.9), 10)
+    True
+    """
+    check_mdp(mdp)
+    horizon = check_int(horizon, "horizon", low=1)
+    g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
+    rho = state_action_occupancy(mdp, policy, horizon=horizon, gamma=g)
+    # Pr(s_t = s) for a terminal s is the probability of entering it at step t.
+    _, steps = state_visitation(mdp, policy, horizon=horizon, gamma=g, per_step=True)
+    absorbed = (g ** np.arange(horizon)) @ np.cumsum(steps[:horizon], axis=0)
+    return np.where(mdp.terminal[:, None], (absorbed * mdp.terminal)[:, None] / mdp.n_actions, rho)
+
+
+def normalise_occupancy(rho, name="rho"):
+    """An occupancy measure scaled to a probability distribution over state-action pairs."""
+    rho = as_float_array(rho, name, ndim=2)
+    if np.any(rho < 0):
+        raise ValueError(f"{name} must be non-negative")
+    total = rho.sum()
+    if total <= 0:
+        raise ValueError(f"{name} must have positive total mass")
+    return rho / total
+
+
+def occupancy_distance(rho_a, rho_b, kind="tv"):
+    """Distance between two normalised occupancies: total variation or Jensen-Shannon.
+
+    ``"tv"`` is ``0.5 sum |p - q|`` in [0, 1]; ``"js"`` is the Jensen-Shannon divergence in
+    nats, in [0, log 2], which the optimal GAIL discriminator's loss reveals
+    (``loss* = log 4 - 2 JS``, Goodfellow et al. 2014, Theorem 1).
+
+    Examples
+    --------
+    >>> p, q = np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]])
+    >>> occupancy_distance(p, q), round(occupancy_distance(p, q, "js"), 6) == round(float(np.log(2)), 6)
+    (1.0, True)
+    """
+    p = normalise_occupancy(rho_a, "rho_a")
+    q = normalise_occupancy(rho_b, "rho_b")
+    if p.shape != q.shape:
+        raise ValueError(f"rho_a and rho_b must have the same shape, got {p.shape} and {q.shape}")
+    if kind == "tv":
+        return float(0.5 * np.abs(p - q).sum())
+    if kind == "js":
+        m = 0.5 * (p + q)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kl_p = np.where(p > 0, p * np.log(p / m), 0.0).sum()
+            kl_q = np.where(q > 0, q * np.log(q / m), 0.0).sum()
+        return float(0.5 * (kl_p + kl_q))
+    raise ValueError(f"kind must be 'tv' or 'js', got {kind!r}")
+
+
+def optimal_discriminator(rho_expert, rho_learner):
+    """The best discriminator for fixed occupancies, ``rho_E / (rho_E + rho_pi)`` (normalised).
+
+    Pairs neither occupancy visits get ``1/2``. Goodfellow et al. (2014), Proposition 1.
+
+    Examples
+    --------
+    >>> optimal_discriminator([[3.0, 1.0]], [[1.0, 3.0]]).tolist()
+    [[0.75, 0.25]]
+    """
+    p = normalise_occupancy(rho_expert, "rho_expert")
+    q = normalise_occupancy(rho_learner, "rho_learner")
+    if p.shape != q.shape:
+        raise ValueError("rho_expert and rho_learner must have the same shape")
+    total = p + q
+    return np.where(total > 0, p / np.where(total > 0, total, 1.0), 0.5)
+
+
+# ---------------------------------------------------------------------------- the policy step
+def _logsumexp_rows(x):
+    """Row-wise log-sum-exp of an (S, A) array (a lean version of scipy's, for the hot loop)."""
+    m = x.max(axis=1)
+    return m + np.log(np.exp(x - m[:, None]).sum(axis=1))
+
+
+def soft_value_iteration(mdp, reward, *, temperature=1.0, terminal_values=None, tol=1e-8,
+                         max_iter=10_000, initial_values=None):
+    """Soft (maximum-entropy) value iteration for an (S, A) reward.
+
+    Iterates ``Q = r + gamma E[V(s')]`` and ``V(s) = lambda log sum_a exp(Q(s, a) / lambda)``
+    with terminal states held at fixed values, and returns the soft-optimal policy
+    ``pi(a | s) = exp((Q(s, a) - V(s)) / lambda)``, which maximises expected discounted reward
+    plus ``lambda`` times the discounted causal entropy (Ziebart 2010; Ho & Ermon 2016, eq. 1).
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        Dynamics and discount (its own reward is ignored: the backup runs on
+        ``mdp.with_rewards(reward)``).
+    reward : array (S, A)
+    temperature : float > 0, default 1
+        The entropy weight ``lambda``.
+    terminal_values : array (S,), optional
+        Values of the terminal states (entries of other states are ignored); zero by default.
+    tol : float > 0, default 1e-8
+        Stop when the sup-norm change of ``V`` falls below ``tol``.
+    max_iter : int, default 10000
+    initial_values : array (S,), optional
+        Warm start (GAIL reuses the previous iteration's values).
+
+    Returns
+    -------
+    policy : ndarray (S, A)
+        Rows are distributions (terminal rows too, although they are never used).
+    values : ndarray (S,)
+
+    Examples
+    --------
+    One decision before a terminal state: the policy is the softmax of the rewards and the
+    value their log-sum-exp.
+
+    >>> mdp = TabularMDP([[1, 1], [1, 1]], rewards=[0.0, 0.0], gamma=0.9, terminal=[1])
+    >>> pi, v = soft_value_iteration(mdp, [[0.0, np.log(3.0)], [0.0, 0.0]])
+    >>> np.round(pi[0], 6).tolist(), round(float(v[0]), 6) == round(float(np.log(4.0)), 6)
+    ([0.25, 0.75], True)
+    """
+    check_mdp(mdp)
+    lam = check_real(temperature, "temperature", low=0.0, low_open=True)
+    tol = check_real(tol, "tol", low=0.0, low_open=True)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+    model = mdp.with_rewards(as_float_array(reward, "reward", shape=(mdp.n_states, mdp.n_actions)))
+    live = ~mdp.terminal
+    fixed = np.zeros(mdp.n_states) if terminal_values is None else as_float_array(
+        terminal_values, "terminal_values", shape=(mdp.n_states,))
+    fixed = np.where(live, 0.0, fixed)
+    v = fixed.copy() if initial_values is None else np.where(
+        live, as_float_array(initial_values, "initial_values", shape=(mdp.n_states,)), fixed)
+    for _ in range(max_iter):
+        q = model.reward + mdp.gamma * model.expect(v)
+        v_new = np.where(live, lam * _logsumexp_rows(q / lam), fixed)
+        delta = np.max(np.abs(v_new - v))
+        v = v_new
+        if delta < tol:
+            break
+    logits = (model.reward + mdp.gamma * model.expect(v)) / lam
+    policy = np.exp(logits - _logsumexp_rows(logits)[:, None])
+    return policy, v
+
+
+# ---------------------------------------------------------------------------- the discriminator
+class OccupancyDiscriminator:
+    """Logistic regression ``D(s, a) = sigmoid(w . f(s, a) + b)`` between two occupancies.
+
+    Fitted by minimising the weighted logistic loss of the GAIL game on the normalised
+    occupancies ``p = rho_E / |rho_E|`` and ``q = rho_pi / |rho_pi|``,
+
+        L(w, b) = - sum_{s,a} [ p log D + q log(1 - D) ] + (l2 / 2) |w|^2,
+
+    exactly (no sampled minibatches), with Newton steps (iteratively reweighted least squares)
+    and a backtracking line search, so every step decreases ``L``. Log-sigmoids are computed
+    stably. Without regularisation and with one-hot features the minimiser is the optimal
+    discriminator ``p / (p + q)`` (:func:`optimal_discriminator`); ``L = log 4 - 2 JS(p, q)``
+    there (Goodfellow et al. 2014).
+
+    Parameters
+    ----------
+    features : array (S*A, k) or (S, A, k), optional
+        State-action features; ``None`` means one-hot indicators of the pairs (a table).
+    l2 : float >= 0, default 1e-3
+        Ridge penalty on ``w`` (not on ``b``). It keeps the logits finite where one occupancy
+        is zero; the occupancies are normalised, so ``l2`` is on the scale of a probability.
+    max_iter : int >= 1, default 50
+        Newton steps per call to :meth:`fit` (GAIL calls it once per iteration, warm-started,
+        so a small number is "a few steps" of the usual alternating scheme).
+    tol : float > 0, default 1e-10
+        Stop when the gradient's largest entry falls below ``tol``.
+    fit_intercept : bool, default False
+        Learn ``b`` (redundant with one-hot features).
+
+    Attributes
+    ----------
+    coef_ : ndarray (k,)
+    intercept_ : float
+    loss_ : float
+        The (regularised) loss after the last :meth:`fit`.
+    n_iter_ : int
+        Newton steps taken by the last :meth:`fit`.
+
+    References
+    ----------
+    Goodfellow, I. et al. (2014). Generative adversarial nets. NeurIPS 27.
+    Ho, J. & Ermon, S. (2016). Generative adversarial imitation learning. NeurIPS 29.
+
+    Examples
+    --------
+    >>> p = np.array([[0.6, 0.2], [0.2, 0.0]])
+    >>> q = np.array([[0.2, 0.2], [0.2, 0.4]])
+    >>> d = OccupancyDiscriminator(l2=1e-8).fit(p, q)
+    >>> np.round(d.predict_proba(), 3).tolist()
+    [[0.75, 0.5], [0.5, 0.0]]
+    """
+
+    def __init__(self, features=None, *, l2=1e-3, max_iter=50, tol=1e-10, fit_intercept=False):
+        self.features = features
+        self.l2 = l2
+        self.max_iter = max_iter
+        self.tol = tol
+        self.fit_intercept = fit_intercept
+
+    def _design(self, shape):
+        n_states, n_actions = shape
+        n = n_states * n_actions
+        if self.features is None:
+            return None                          # one-hot: the design matrix is the identity
+        f = as_float_array(self.features, "features")
+        if f.ndim == 3:
+            if f.shape[:2] != shape:
+                raise ValueError(f"features of shape (S, A, k) must have S, A = {shape}, got {f.shape}")
+            f = f.reshape(n, -1)
+        elif f.ndim != 2 or f.shape[0] != n:
+            raise ValueError(f"features must have shape (S*A, k) = ({n}, k) or (S, A, k), "
+                             f"got {f.shape}")
+        return f
+
+    def _logits(self, x, w, b):
+        return (w if x is None else x @ w) + b
+
+    def fit(self, rho_expert, rho_learner, *, warm_start=False):
+        """Fit to two occupancy measures of shape (S, A); ``warm_start`` continues from the
+        current coefficients (GAIL's alternating updates)."""
+        p = normalise_occupancy(rho_expert, "rho_expert")
+        q = normalise_occupancy(rho_learner, "rho_learner")
+        if p.shape != q.shape:
+            raise ValueError(f"rho_expert and rho_learner must have the same shape, "
+                             f"got {p.shape} and {q.shape}")
+        l2 = check_real(self.l2, "l2", low=0.0)
+        max_iter = check_int(self.max_iter, "max_iter", low=1)
+        tol = check_real(self.tol, "tol", low=0.0, low_open=True)
+        if not isinstance(self.fit_intercept, (bool, np.bool_)):
+            raise TypeError(f"fit_intercept must be a bool, got {type(self.fit_intercept).__name__}")
+        shape = p.shape
+        x = self._design(shape)
+        k = p.size if x is None else x.shape[1]
+        p, q = p.ravel(), q.ravel()
+        w, b = np.zeros(k), 0.0
+        if warm_start and getattr(self, "coef_", None) is not None and self.coef_.shape == (k,):
+            w, b = self.coef_.copy(), float(self.intercept_)
+        loss = self._loss(x, p, q, w, b, l2)
+        n_iter = 0
+        for n_iter in range(1, max_iter + 1):
+            z = self._logits(x, w, b)
+            d = expit(z)
+            resid = (p + q) * d - p                  # dL/dz
+            curv = (p + q) * d * (1.0 - d)           # d2L/dz2
+            grad_w = (resid if x is None else x.T @ resid) + l2 * w
+            grad_b = resid.sum() if self.fit_intercept else 0.0
+            if max(np.max(np.abs(grad_w)), abs(grad_b)) < tol:
+                n_iter -= 1
+                break
+            step_w, step_b = self._newton_step(x, curv, grad_w, grad_b, l2)
+            # Backtracking: halve until the loss does not increase (Newton can overshoot
+            # where the curvature is tiny, i.e. where one occupancy is almost zero).
+            t = 1.0
+            for _ in range(60):
+                w_new, b_new = w - t * step_w, b - t * step_b
+                new_loss = self._loss(x, p, q, w_new, b_new, l2)
+                if new_loss <= loss + 1e-14:
+                    break
+                t *= 0.5
+            else:
+                break
+            w, b, loss = w_new, b_new, new_loss
+        self.coef_, self.intercept_ = w, float(b)
+        self.loss_, self.n_iter_ = float(loss), n_iter
+        self._shape = shape
+        return self
+
+    def _newton_step(self, x, curv, grad_w, grad_b, l2):
+        ridge = max(l2, 1e-12)                   # keeps the system solvable where curv = 0
+        if x is None and not self.fit_intercept:
+            return grad_w / (curv + ridge), 0.0  # one-hot: the Hessian is diagonal
+        xm = np.eye(curv.size) if x is None else x
+        h = xm.T @ (curv[:, None] * xm) + ridge * np.eye(xm.shape[1])
+        if not self.fit_intercept:
+            return np.linalg.solve(h, grad_w), 0.0
+        hb = xm.T @ curv
+        full = np.block([[h, hb[:, None]], [hb[None, :], np.array([[curv.sum() + 1e-12]])]])
+        sol = np.linalg.solve(full, np.append(grad_w, grad_b))
+        return sol[:-1], float(sol[-1])
+
+    def _loss(self, x, p, q, w, b, l2):
+        z = self._logits(x, w, b)
+        return float(-(p @ _log_sigmoid(z) + q @ _log_sigmoid(-z)) + 0.5 * l2 * w @ w)
+
+    def _check_fitted(self):
+        if not hasattr(self, "coef_"):
+            raise RuntimeError("this OccupancyDiscriminator is not fitted yet; call fit() first")
+
+    def decision_function(self):
+        """The logit ``z(s, a)`` as an (S, A) array."""
+        self._check_fitted()
+        x = self._design(self._shape)
+        return self._logits(x, self.coef_, self.intercept_).reshape(self._shape)
+
+    def predict_proba(self):
+        """``D(s, a)``, the probability that a pair is the expert's, as an (S, A) array."""
+        return expit(self.decision_function())
+
+    def reward(self, kind="logit"):
+        """The learner's reward from ``D``: ``"logit"`` ``log D - log(1 - D)``, ``"gail"``
+        ``-log(1 - D)``, or ``"log_d"`` ``log D``, computed from the logit stably."""
+        z = self.decision_function()
+        if kind == "logit":
+            return z
+        if kind == "gail":
+            return -_log_sigmoid(-z)
+        if kind == "log_d":
+            return _log_sigmoid(z)
+        raise ValueError(f"kind must be one of {REWARD_KINDS}, got {kind!r}")
+
+
+# ---------------------------------------------------------------------------- the estimator
+class GAIL:
+    """Generative adversarial imitation learning on a tabular MDP, with exact occupancies.
+
+    Each iteration ``k``:
+
+    1. computes the learner's occupancy ``rho_k`` of ``pi_k`` exactly, over the same step cap
+       as the demonstrations (:func:`absorbing_occupancy`, or
+       :func:`~companion.occupancy.state_action_occupancy` when ``absorbing=False``);
+    2. refits the discriminator against it (``disc_steps`` Newton steps, warm-started from the
+       previous discriminator: the alternating updates of Goodfellow et al. 2014);
+    3. turns the discriminator into a reward ``r_k`` (``reward``, default its logit);
+    4. computes the soft-optimal policy for ``r_k`` with entropy weight ``entropy``
+       (:func:`soft_value_iteration`) and moves part of the way to it,
+       ``pi_{k+1} = (1 - eta_k) pi_k + eta_k * soft_opt(r_k)``, a conservative policy update
+       (Kakade & Langford 2002) that damps the oscillations of the two-player game. With the
+       default ``eta_k = 1 / (k + 2)`` the learner is the running average of the initial policy
+       and all soft best responses so far, as in fictitious play; a constant ``eta`` keeps
+       reacting to the latest discriminator and can cycle.
+
+    Parameters
+    ----------
+    features : array (S*A, k) or (S, A, k), optional
+        Discriminator features; ``None`` means one-hot state-action pairs.
+    n_iter : int >= 1, default 100
+        GAIL iterations (policy updates).
+    entropy : float > 0, default 0.05
+        Entropy weight ``lambda`` of the policy step (the temperature of the soft backup).
+        Larger values smooth the game but bias the learner towards randomness.
+    step_size : "harmonic" or float in (0, 1], default "harmonic"
+        Weight ``eta_k`` of the new soft-optimal policy in the mixture: ``1 / (k + 2)`` for
+        ``"harmonic"``, else constant (1 means the learner plays a full best response).
+    reward : {"logit", "gail", "log_d"}, default "logit"
+        How the discriminator becomes a reward (see the module notes).
+    l2 : float >= 0, default 1e-3
+        Ridge penalty of the discriminator.
+    disc_steps : int >= 1, default 5
+        Newton steps of the discriminator per iteration (its first fit gets ``10 *
+        disc_steps``). A large value fits it to convergence every time.
+    max_steps : int >= 1, default 50
+        Episode step cap: occupancies count steps ``0..max_steps-1`` (the convention of
+        :func:`empirical_occupancy` for demonstrations capped at ``max_steps``), and the task
+        metrics run episodes of at most ``max_steps`` steps.
+    absorbing : bool, default True
+        Count the time spent absorbed in terminal states as occupancy, so the discriminator
+        also judges *where and when episodes end*; the reward it gives a terminal state is
+        then collected for ever after entering it (value ``r_T / (1 - gamma)``). With
+        ``False`` an episode's end is worth zero, the implicit choice of plain GAIL.
+    gamma : float in [0, 1), optional
+        Discount of the occupancies and of the soft backup; defaults to ``mdp.gamma``.
+    init_policy : array (S,) or (S, A), optional
+        The first learner; uniform by default.
+
+    Attributes
+    ----------
+    policy_ : ndarray (S, A)
+        The final (stochastic) learner ``pi_K``.
+    discriminator_ : OccupancyDiscriminator
+        The discriminator refitted against the final learner.
+    reward_ : ndarray (S, A)
+        That discriminator's reward.
+    expert_occupancy_, occupancy_ : ndarray (S, A)
+        The expert's occupancy (as given or counted) and the final learner's (exact).
+    history_ : dict of ndarray, each of length ``n_iter + 1``
+        Entry ``k`` describes ``pi_k`` (``k = 0`` the initial policy, ``k = n_iter`` the final):
+        ``"tv"`` and ``"js"`` (distance of its normalised occupancy to the expert's, see
+        :func:`occupancy_distance`), ``"disc_loss"`` (loss of the discriminator fitted against
+        it), ``"success"`` and ``"return"`` (exact task metrics over every non-terminal start,
+        :func:`~companion.evaluation.evaluate_policy`) and ``"start_success"`` (success from
+        the MDP's start distribution, where the demonstrations begin).
+
+    References
+    ----------
+    Ho, J. & Ermon, S. (2016). Generative adversarial imitation learning. NeurIPS 29.
+    Goodfellow, I. et al. (2014). Generative adversarial nets. NeurIPS 27.
+    Fu, J., Luo, K. & Levine, S. (2018). Learning robust rewards with adversarial inverse
+    reinforcement learning. ICLR.
+    Kakade, S. & Langford, J. (2002). Approximately optimal approximate reinforcement learning.
+    ICML.
+    Kostrikov, I. et al. (2019). Discriminator-actor-critic: addressing sample inefficiency
+    and reward bias in adversarial imitation learning. ICLR.
+
+    Examples
+    --------
+    Imitating an expert given by its exact occupancy on a 3 x 3 grid:
+
+    >>> from companion.gridworld import GridWorld
+    >>> from companion.planning import value_iteration
+    >>> world = GridWorld((3, 3), traps=[])
+    >>> expert = value_iteration(world).policy
+    >>> rho_e = absorbing_occupancy(world, expert, horizon=20)
+    >>> gail = GAIL(n_iter=40, max_steps=20).fit(world, rho_e)
+    >>> h = gail.history_
+    >>> bool(h["tv"][-1] < 0.1 < h["tv"][0]), round(float(h["start_success"][-1]), 2)
+    (True, 1.0)
+    """
+
+    def __init__(self, features=None, *, n_iter=100, entropy=0.05, step_size="harmonic",
+                 reward="logit", l2=1e-3, disc_steps=5, max_steps=50, absorbing=True,
+                 gamma=None, init_policy=None):
+        self.features = features
+        self.n_iter = n_iter
+        self.entropy = entropy
+        self.step_size = step_size
+        self.reward = reward
+        self.l2 = l2
+        self.disc_steps = disc_steps
+        self.max_steps = max_steps
+        self.absorbing = absorbing
+        self.gamma = gamma
+        self.init_policy = init_policy
+
+    def _occupancy(self, mdp, policy, max_steps, gamma):
+        if self.absorbing:
+            return absorbing_occupancy(mdp, policy, horizon=max_steps, gamma=gamma)
+        return state_action_occupancy(mdp, policy, horizon=max_steps, gamma=gamma)
+
+    def _expert_occupancy(self, mdp, expert, max_steps, gamma):
+        is_trajs = isinstance(expert, (list, tuple)) and len(expert) > 0 and all(
+            isinstance(t, Trajectory) for t in expert)
+        if isinstance(expert, Demonstrations) or is_trajs:
+            return empirical_occupancy(expert, mdp.n_states, mdp.n_actions, gamma,
+                                       absorbing_horizon=max_steps if self.absorbing else None)
+        rho = as_float_array(expert, "expert", shape=(mdp.n_states, mdp.n_actions))
+        normalise_occupancy(rho, "expert")           # validates: non-negative, positive mass
+        if not self.absorbing and np.any(rho[mdp.terminal] > 0):
+            raise ValueError("expert occupancy must be zero on terminal states when "
+                             "absorbing=False (no action is taken there)")
+        return rho
+
+    def fit(self, mdp, expert):
+        """Run GAIL on ``mdp`` against ``expert``.
+
+        ``expert`` is a :class:`~companion.demos.Demonstrations` set (or a list of
+        trajectories), counted with :func:`empirical_occupancy`, or an exact expert occupancy
+        of shape (S, A) in the same convention as the learner's (:func:`absorbing_occupancy`
+        with ``horizon=max_steps``, or ``state_action_occupancy`` when ``absorbing=False``).
+        Returns ``self``.
+        """
+        check_mdp(mdp)
+        n_iter = check_int(self.n_iter, "n_iter", low=1)
+        lam = check_real(self.entropy, "entropy", low=0.0, low_open=True)
+        if isinstance(self.step_size, str):
+            if self.step_size != "harmonic":
+                raise ValueError(f"step_size must be 'harmonic' or a number in (0, 1], "
+                                 f"got {self.step_size!r}")
+            eta = None
+        else:
+            eta = check_real(self.step_size, "step_size", low=0.0, high=1.0, low_open=True)
+        if self.reward not in REWARD_KINDS:
+            raise ValueError(f"reward must be one of {REWARD_KINDS}, got {self.reward!r}")
+        disc_steps = check_int(self.disc_steps, "disc_steps", low=1)
+        max_steps = check_int(self.max_steps, "max_steps", low=1)
+        if not isinstance(self.absorbing, (bool, np.bool_)):
+            raise TypeError(f"absorbing must be a bool, got {type(self.absorbing).__name__}")
+        gamma = mdp.gamma if self.gamma is None else check_real(self.gamma, "gamma", low=0.0,
+                                                                high=1.0, high_open=True)
+        model = mdp if gamma == mdp.gamma else _with_gamma(mdp, gamma)
+        rho_e = self._expert_occupancy(mdp, expert, max_steps, gamma)
+        pi = (np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
+              if self.init_policy is None
+              else as_policy_matrix(self.init_policy, mdp.n_states, mdp.n_actions).copy())
+        disc = OccupancyDiscriminator(self.features, l2=self.l2, max_iter=10 * disc_steps)
+        starts, every = mdp.nonterminal_states, np.arange(mdp.n_states)
+        keys = ("tv", "js", "disc_loss", "success", "start_success", "return")
+        hist = {key: np.zeros(n_iter + 1) for key in keys}
+        values = None
+        for k in range(n_iter + 1):
+            rho = self._occupancy(mdp, pi, max_steps, gamma)
+            disc.fit(rho_e, rho, warm_start=k > 0)
+            disc.max_iter = disc_steps
+            # One exact evaluation from every state serves both task metrics.
+            ev = evaluate_policy(mdp, pi, starts=every, max_steps=max_steps)
+            hist["tv"][k] = occupancy_distance(rho_e, rho, "tv")
+            hist["js"][k] = occupancy_distance(rho_e, rho, "js")
+            hist["disc_loss"][k] = disc.loss_
+            hist["success"][k] = ev.success[starts].mean()
+            hist["return"][k] = ev.returns[starts].mean()
+            hist["start_success"][k] = mdp.start_dist @ ev.success
+            if k == n_iter:
+                break                       # the last fit describes the final learner
+            r = disc.reward(self.reward)
+            # An absorbed state collects its (action-independent) reward at every later step.
+            v_term = r.mean(axis=1) / (1.0 - gamma) if self.absorbing else None
+            soft, values = soft_value_iteration(model, r, temperature=lam,
+                                                terminal_values=v_term, initial_values=values)
+            eta_k = 1.0 / (k + 2) if eta is None else eta
+            pi = (1.0 - eta_k) * pi + eta_k * soft
+        self.policy_ = pi
+        self.discriminator_ = disc
+        self.reward_ = disc.reward(self.reward)
+        self.expert_occupancy_ = rho_e
+        self.occupancy_ = rho
+        self.history_ = hist
+        return self
+
+
+def _with_gamma(mdp, gamma):
+    """A shallow copy of ``mdp`` with another discount (same dynamics and rewards)."""
+    new = mdp.with_rewards(mdp.reward)
+    new.gamma = gamma
+    return new
+
+
+# ---------------------------------------------------------------------------- experiments
+def epsilon_greedy(policy, n_actions, epsilon):
+    """The (S, A) policy of a demonstrator that follows ``policy`` but, with probability
+    ``epsilon``, takes a uniformly random action instead (the noise of
+    :func:`companion.demos.collect_demonstrations`).
+
+    Examples
+    --------
+    >>> epsilon_greedy([1, 0], 2, 0.2).tolist()
+    [[0.1, 0.9], [0.9, 0.1]]
+    """
+    n_actions = check_int(n_actions, "n_actions", low=1)
+    eps = check_real(epsilon, "epsilon", low=0.0, high=1.0)
+    pi = np.asarray(policy)
+    base = as_policy_matrix(pi, pi.shape[0], n_actions)
+    return (1.0 - eps) * base + eps / n_actions
+
+
+def episode_outcomes(mdp, policy, *, max_steps=50):
+    """How an episode from the start distribution ends, exactly: a dict with ``"goal"`` (the
+    probability of entering a goal), ``"other_terminal"`` (of entering a terminal state that
+    is not a goal, e.g. a trap) and ``"length"`` (the expected number of actions, at most
+    ``max_steps``).
+
+    Examples
+    --------
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld()
+    >>> out = episode_outcomes(world, [1] * 25)          # always down: to the bottom, then stuck
+    >>> out["goal"], out["length"]
+    (0.0, 50.0)
+    """
+    check_mdp(mdp)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    # With gamma = 1, Pr(s_t = s) for a terminal s is the probability of entering it at t.
+    _, steps = state_visitation(mdp, policy, horizon=max_steps, gamma=1.0, per_step=True)
+    entered = steps.sum(axis=0) * mdp.terminal
+    return {"goal": float(entered @ mdp.goals),
+            "other_terminal": float(entered @ (mdp.terminal & ~mdp.goals)),
+            "length": float(steps[:max_steps, ~mdp.terminal].sum())}
+
+
+@dataclass(frozen=True)
+class ImitationStudy:
+    """Results of :func:`imitation_study`; arrays are indexed ``[method, seed]``.
+
+    Attributes
+    ----------
+    methods : tuple of str
+    seeds : ndarray of int
+    success, returns : ndarray
+        Success rate and mean discounted return over every non-terminal start (the book's
+        protocol).
+    start_success, other_terminal, length : ndarray
+        From the start distribution: probability of reaching a goal, of ending in another
+        terminal state (the trap), and expected episode length (:func:`episode_outcomes`).
+    tv : ndarray
+        Total variation between the method's occupancy and the demonstrator's *exact*
+        occupancy (:func:`absorbing_occupancy`, normalised), not the sample's.
+    demonstrator : dict
+        The same figures for the noisy demonstrator itself.
+    """
+
+    methods: tuple
+    seeds: np.ndarray
+    success: np.ndarray
+    returns: np.ndarray
+    start_success: np.ndarray
+    other_terminal: np.ndarray
+    length: np.ndarray
+    tv: np.ndarray
+    demonstrator: dict
+
+
+def imitation_study(mdp, expert, methods, seeds, *, n_episodes=40, epsilon=0.15, max_steps=50):
+    """Run several imitation methods on the same demonstration sets, over seeds.
+
+    For each seed, ``n_episodes`` demonstrations of ``expert`` with exploration ``epsilon``
+    are drawn with ``numpy.random.default_rng(seed)``; each method maps them to a policy,
+    which is evaluated exactly.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    expert : array of int (S,)
+    methods : dict of str -> callable
+        ``methods[name](demos)`` returns a policy, (S,) or (S, A).
+    seeds : sequence of int
+    n_episodes, epsilon, max_steps :
+        As in :func:`companion.demos.collect_demonstrations`.
+
+    Returns
+    -------
+    ImitationStudy
+    """
+    check_mdp(mdp)
+    if not isinstance(methods, dict) or not methods:
+        raise TypeError("methods must be a non-empty dict of name -> callable(demos)")
+    if not all(callable(f) for f in methods.values()):
+        raise TypeError("methods must map names to callables taking a Demonstrations set")
+    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    n_episodes = check_int(n_episodes, "n_episodes", low=1)
+    epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    expert = as_index_array(expert, "expert", n=mdp.n_actions, ndim=1)
+    demonstrator = epsilon_greedy(expert, mdp.n_actions, epsilon)
+    rho_d = absorbing_occupancy(mdp, demonstrator, horizon=max_steps)
+
+    def measure(policy):
+        ev = evaluate_policy(mdp, policy, max_steps=max_steps)
+        out = episode_outcomes(mdp, policy, max_steps=max_steps)
+        tv = occupancy_distance(rho_d, absorbing_occupancy(mdp, policy, horizon=max_steps))
+        return ev.success_rate, ev.mean_return, out["goal"], out["other_terminal"], out["length"], tv
+
+    names = tuple(methods)
+    table = np.zeros((6, len(names), seeds.size))
+    for j, seed in enumerate(seeds):
+        demos = collect_demonstrations(mdp, expert, n_episodes, np.random.default_rng(int(seed)),
+                                       epsilon=epsilon, max_steps=max_steps)
+        for i, name in enumerate(names):
+            table[:, i, j] = measure(methods[name](demos))
+    ref = dict(zip(("success", "returns", "start_success", "other_terminal", "length", "tv"),
+                   measure(demonstrator)))
+    return ImitationStudy(names, seeds, *table, demonstrator=ref)

@@ -1,0 +1,446 @@
+"""Tabular GAIL: closed-form oracles for each player, and the page's claims on other seeds.
+
+The GAIL page uses demonstration seeds 0-9; the claims it makes are re-checked here on seeds
+100 and above, so that they are properties of the method and not of one draw.
+"""
+
+import numpy as np
+import pytest
+from scipy.special import expit
+from sklearn.linear_model import LogisticRegression
+
+from companion.cloning import BehaviouralCloning
+from companion.demos import Demonstrations, collect_demonstrations
+from companion.features import onehot_states, row_col_onehot
+from companion.gail import (GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy,
+                            empirical_occupancy, episode_outcomes, epsilon_greedy,
+                            imitation_study, normalise_occupancy, occupancy_distance,
+                            optimal_discriminator, soft_value_iteration)
+from companion.gridworld import GridWorld
+from companion.occupancy import state_action_occupancy
+from companion.planning import policy_evaluation, value_iteration
+from companion.rstats import OneVsRestGLM
+
+MAX_STEPS = 50
+EPSILON = 0.15
+
+
+def random_occupancies(seed, shape=(6, 3), zeros=True):
+    rng = np.random.default_rng(seed)
+    p, q = rng.random(shape), rng.random(shape)
+    if zeros:
+        p[0, 0] = 0.0          # a pair only the learner visits
+        q[1, 1] = 0.0          # a pair only the expert visits
+        p[2, 2] = q[2, 2] = 0.0
+    return p, q
+
+
+# ---------------------------------------------------------------------------- the discriminator
+@pytest.mark.parametrize("seed", range(4))
+def test_discriminator_approaches_the_optimal_one(seed):
+    p, q = random_occupancies(seed)
+    d = OccupancyDiscriminator(l2=1e-9, max_iter=100).fit(p, q)
+    d_star = optimal_discriminator(p, q)
+    both = (p > 0) & (q > 0)
+    np.testing.assert_allclose(d.predict_proba()[both], d_star[both], atol=1e-6)
+    # One-sided pairs are pushed towards 0 or 1, and unvisited pairs stay at 1/2.
+    assert d.predict_proba()[1, 1] > 0.99 and d.predict_proba()[0, 0] < 0.01
+    assert d.predict_proba()[2, 2] == pytest.approx(0.5)
+    assert d_star[2, 2] == 0.5
+
+
+def test_optimal_loss_is_log4_minus_twice_js():
+    p, q = random_occupancies(7, zeros=False)
+    d = OccupancyDiscriminator(l2=0.0, max_iter=100).fit(p, q)
+    assert d.loss_ == pytest.approx(np.log(4) - 2 * occupancy_distance(p, q, "js"), abs=1e-9)
+
+
+def test_equal_occupancies_give_one_half_and_a_constant_reward():
+    p, _ = random_occupancies(3, zeros=False)
+    rng = np.random.default_rng(0)
+    feats = rng.normal(size=(p.size, 4))
+    for disc in (OccupancyDiscriminator(l2=1e-3),
+                 OccupancyDiscriminator(feats, l2=0.0, fit_intercept=True)):
+        disc.fit(p, 3.0 * p)                     # the same distribution after normalising
+        np.testing.assert_allclose(disc.predict_proba(), 0.5, atol=1e-12)
+        expected = {"logit": 0.0, "gail": np.log(2.0), "log_d": -np.log(2.0)}
+        for kind in REWARD_KINDS:
+            np.testing.assert_allclose(disc.reward(kind), expected[kind], atol=1e-12)
+
+
+def test_fit_reaches_the_stationary_point_with_features():
+    p, q = random_occupancies(11, shape=(5, 3))
+    rng = np.random.default_rng(1)
+    feats = rng.normal(size=(5, 3, 4))
+    l2 = 0.05
+    d = OccupancyDiscriminator(feats, l2=l2, fit_intercept=True).fit(p, q)
+    x = feats.reshape(15, 4)
+    pn, qn = (p / p.sum()).ravel(), (q / q.sum()).ravel()
+    resid = (pn + qn) * expit(x @ d.coef_ + d.intercept_) - pn
+    np.testing.assert_allclose(x.T @ resid + l2 * d.coef_, 0.0, atol=1e-10)
+    assert resid.sum() == pytest.approx(0.0, abs=1e-10)
+    # The flat (S*A, k) layout is the same model.
+    flat = OccupancyDiscriminator(x, l2=l2, fit_intercept=True).fit(p, q)
+    np.testing.assert_allclose(flat.predict_proba(), d.predict_proba(), atol=1e-12)
+
+
+def test_explicit_onehot_features_match_the_default():
+    p, q = random_occupancies(5)
+    a = OccupancyDiscriminator(l2=1e-2).fit(p, q)
+    b = OccupancyDiscriminator(np.eye(p.size), l2=1e-2).fit(p, q)
+    np.testing.assert_allclose(a.predict_proba(), b.predict_proba(), atol=1e-8)
+
+
+def test_newton_steps_never_increase_the_loss():
+    p, q = random_occupancies(2)
+    d = OccupancyDiscriminator(l2=1e-4, max_iter=1)
+    losses = []
+    for k in range(15):
+        losses.append(d.fit(p, q, warm_start=k > 0).loss_)
+    assert np.all(np.diff(losses) <= 1e-14)
+    assert losses[-1] < losses[0]
+
+
+def test_rewards_stay_finite_without_regularisation():
+    p, q = random_occupancies(4)
+    d = OccupancyDiscriminator(l2=0.0, max_iter=200).fit(p, q)
+    assert np.abs(d.decision_function()).max() > 10      # one-sided pairs run off ...
+    for kind in REWARD_KINDS:
+        assert np.all(np.isfinite(d.reward(kind)))       # ... but nothing overflows
+
+
+# ---------------------------------------------------------------------------- the policy step
+@pytest.mark.parametrize("temperature", [0.2, 0.5, 2.0])
+def test_soft_step_rows_are_distributions_and_values_are_soft_returns(world, temperature):
+    rng = np.random.default_rng(3)
+    reward = rng.normal(size=(world.n_states, world.n_actions))
+    v_term = np.where(world.terminal, rng.normal(size=world.n_states), 0.0)
+    pi, v = soft_value_iteration(world, reward, temperature=temperature, terminal_values=v_term,
+                                 tol=1e-12)
+    assert np.all(pi >= 0)
+    np.testing.assert_allclose(pi.sum(axis=1), 1.0, atol=1e-12)
+    # V is the value of pi for the reward plus the entropy bonus -lambda log pi.
+    bonus = world.with_rewards(reward - temperature * np.log(pi))
+    np.testing.assert_allclose(policy_evaluation(bonus, pi, terminal_value=v_term), v, atol=1e-8)
+
+
+def test_soft_values_approach_hard_values(world):
+    lam = 1e-3
+    _, v = soft_value_iteration(world, world.reward, temperature=lam, tol=1e-12)
+    hard = value_iteration(world, tol=1e-12).values
+    assert np.all(v >= hard - 1e-9)
+    assert np.max(v - hard) <= lam * np.log(world.n_actions) / (1 - world.gamma) + 1e-9
+
+
+# ---------------------------------------------------------------------------- occupancies
+def test_absorbing_occupancy_has_the_same_mass_for_every_policy(world):
+    rng = np.random.default_rng(8)
+    total = (1 - world.gamma ** MAX_STEPS) / (1 - world.gamma)
+    for _ in range(3):
+        pi = rng.dirichlet(np.ones(world.n_actions), size=world.n_states)
+        rho = absorbing_occupancy(world, pi, horizon=MAX_STEPS)
+        assert rho.sum() == pytest.approx(total, abs=1e-10)
+        live = ~world.terminal
+        np.testing.assert_allclose(rho[live], state_action_occupancy(world, pi, horizon=MAX_STEPS)[live])
+
+
+def test_empirical_occupancy_of_a_deterministic_expert_is_exact(world, expert):
+    demos = collect_demonstrations(world, expert, 3, rng=0, max_steps=MAX_STEPS)
+    for horizon in (None, MAX_STEPS):
+        emp = empirical_occupancy(demos, world.n_states, world.n_actions, world.gamma,
+                                  absorbing_horizon=horizon)
+        exact = (absorbing_occupancy(world, expert, horizon=MAX_STEPS) if horizon
+                 else state_action_occupancy(world, expert, horizon=MAX_STEPS))
+        np.testing.assert_allclose(emp, exact, atol=1e-12)
+
+
+def test_empirical_occupancy_is_unbiased(world, expert):
+    demos = collect_demonstrations(world, expert, 1500, rng=np.random.default_rng(9),
+                                   epsilon=0.3, max_steps=MAX_STEPS)
+    emp = empirical_occupancy(demos, world.n_states, world.n_actions, world.gamma,
+                              absorbing_horizon=MAX_STEPS)
+    exact = absorbing_occupancy(world, epsilon_greedy(expert, world.n_actions, 0.3), horizon=MAX_STEPS)
+    assert occupancy_distance(emp, exact) < 0.02
+    assert emp.sum() == pytest.approx(exact.sum(), abs=1e-10)    # same total mass, exactly
+
+
+def test_episode_outcomes_agree_with_the_success_evaluation(world, expert):
+    from companion.evaluation import evaluate_policy
+    pi = epsilon_greedy(expert, world.n_actions, 0.4)
+    out = episode_outcomes(world, pi, max_steps=MAX_STEPS)
+    ev = evaluate_policy(world, pi, starts=[world.start_state], max_steps=MAX_STEPS)
+    assert out["goal"] == pytest.approx(ev.success_rate, abs=1e-12)
+    assert 0 < out["other_terminal"] < 1 - out["goal"] + 1e-12
+    assert episode_outcomes(world, expert, max_steps=MAX_STEPS)["length"] == pytest.approx(8.0)
+
+
+# ---------------------------------------------------------------------------- GAIL itself
+@pytest.mark.parametrize("seed", [100, 101])
+def test_gail_closes_the_occupancy_gap_and_solves_the_task(world, expert, seed):
+    demos = collect_demonstrations(world, expert, 40, np.random.default_rng(seed),
+                                   epsilon=EPSILON, max_steps=MAX_STEPS)
+    g = GAIL(max_steps=MAX_STEPS).fit(world, demos)
+    h = g.history_
+    assert all(h[k].shape == (101,) for k in h)
+    assert h["tv"][0] > 0.7 and h["tv"][-1] < 0.05             # page: 0.825 -> 0.020
+    assert h["tv"][-1] < 0.1 * h["tv"][0]
+    assert h["disc_loss"][-1] == pytest.approx(np.log(4), abs=0.01)
+    demonstrator = epsilon_greedy(expert, world.n_actions, EPSILON)
+    demo_start = episode_outcomes(world, demonstrator, max_steps=MAX_STEPS)["goal"]
+    assert h["start_success"][-1] >= demo_start - 0.01
+    assert h["success"][-1] > 0.95 and h["success"][0] < 0.3
+    np.testing.assert_allclose(g.policy_.sum(axis=1), 1.0, atol=1e-12)
+    # The stored reward and occupancy describe the final learner.
+    np.testing.assert_allclose(g.occupancy_, absorbing_occupancy(world, g.policy_, horizon=MAX_STEPS))
+    np.testing.assert_allclose(g.reward_, g.discriminator_.reward("logit"))
+
+
+def test_gail_recovers_a_stochastic_expert_from_its_exact_occupancy(world, expert):
+    demonstrator = epsilon_greedy(expert, world.n_actions, 0.3)
+    rho = absorbing_occupancy(world, demonstrator, horizon=MAX_STEPS)
+    g = GAIL(entropy=0.02, l2=1e-4, max_steps=MAX_STEPS).fit(world, rho)
+    assert g.history_["tv"][-1] < 0.02
+    weights = rho.sum(axis=1) * ~world.terminal
+    weights /= weights.sum()
+    policy_tv = 0.5 * np.abs(g.policy_ - demonstrator).sum(axis=1)
+    assert weights @ policy_tv < 0.02                     # the expert's own action frequencies
+    p_greedy = weights @ g.policy_[np.arange(world.n_states), expert]
+    assert 0.72 < p_greedy < 0.83                         # expert: 0.775; not deterministic
+
+
+def test_gail_from_demonstrations_of_a_stochastic_expert(world, expert):
+    demonstrator = epsilon_greedy(expert, world.n_actions, 0.3)
+    demos = collect_demonstrations(world, expert, 200, np.random.default_rng(123), epsilon=0.3,
+                                   max_steps=MAX_STEPS)
+    g = GAIL(max_steps=MAX_STEPS).fit(world, demos)
+    rho = absorbing_occupancy(world, demonstrator, horizon=MAX_STEPS)
+    assert occupancy_distance(rho, g.occupancy_) < 0.06
+    on_route = (rho.sum(axis=1) > 0.05) & ~world.terminal
+    assert np.all(g.policy_[on_route].max(axis=1) < 0.9)  # stochastic where the expert goes
+    assert np.all(g.policy_[on_route].max(axis=1) > 0.6)
+
+
+def test_gail_accepts_trajectories_and_features(world, expert):
+    demos = collect_demonstrations(world, expert, 10, np.random.default_rng(4), epsilon=EPSILON)
+    a = GAIL(n_iter=5).fit(world, demos)
+    b = GAIL(n_iter=5).fit(world, list(demos.trajectories))
+    c = GAIL(n_iter=5, features=np.eye(world.n_states * world.n_actions)).fit(world, demos)
+    np.testing.assert_allclose(a.policy_, b.policy_)
+    np.testing.assert_allclose(a.policy_, c.policy_, atol=1e-6)
+
+
+def test_gail_with_another_discount_and_plain_ends():
+    world = GridWorld((3, 3), traps=[])
+    expert = value_iteration(world).policy
+    rho = state_action_occupancy(world, expert, horizon=20, gamma=0.8)
+    g = GAIL(n_iter=30, max_steps=20, gamma=0.8, absorbing=False).fit(world, rho)
+    assert g.history_["tv"][-1] < 0.1 < g.history_["tv"][0]
+
+
+# ---------------------------------------------------------------------------- the page's claims
+def _cached_gail(world, **kwargs):
+    """One GAIL fit per demonstration set, shared by the stochastic and the expert variant."""
+    cache = {}
+
+    def fit(demos):
+        if id(demos) not in cache:
+            cache.clear()
+            cache[id(demos)] = GAIL(max_steps=MAX_STEPS, **kwargs).fit(world, demos).policy_
+        return cache[id(demos)]
+    return fit
+
+
+COMPARISON_SEEDS = range(100, 104)
+
+
+@pytest.fixture(scope="module")
+def comparison(world, expert):
+    gail = _cached_gail(world)
+    methods = {
+        "bc_rc": lambda d: BehaviouralCloning(row_col_onehot(world), OneVsRestGLM()).fit(d).policy_,
+        "bc_tab": lambda d: BehaviouralCloning(onehot_states(world),
+                                               LogisticRegression(C=100.0, max_iter=1000))
+        .fit(d).policy_matrix(world.n_actions),
+        "gail": gail,
+        "gail_greedy": lambda d: gail(d).argmax(axis=1),
+    }
+    study = imitation_study(world, expert, methods, seeds=COMPARISON_SEEDS, n_episodes=40,
+                            epsilon=EPSILON, max_steps=MAX_STEPS)
+    # Which demonstration sets contain an episode that ends in the trap?
+    falls = np.array([sum(t.final_state == int(np.flatnonzero(world.traps)[0]) for t in
+                          collect_demonstrations(world, expert, 40, np.random.default_rng(seed),
+                                                 epsilon=EPSILON, max_steps=MAX_STEPS).trajectories)
+                      for seed in COMPARISON_SEEDS])
+    return study, falls
+
+
+def test_gail_beats_cloning_off_the_route(comparison):
+    study, falls = comparison
+    i = {m: k for k, m in enumerate(study.methods)}
+    succ = study.success
+    assert succ[i["gail"]].mean() > succ[i["bc_tab"]].mean() + 0.02
+    assert succ[i["gail"]].mean() > succ[i["bc_rc"]].mean() + 0.05
+    clean = falls == 0                     # demonstrations without an accident in the trap
+    assert 0 < clean.sum() < clean.size
+    assert np.all(succ[i["gail"]][clean] > succ[i["bc_tab"]][clean] + 0.03)
+    assert np.all(succ[i["gail_greedy"]] == 1.0)
+    # ... but its return is below the stochastic clone's and well below the demonstrator's.
+    ret = study.returns
+    assert ret[i["gail"]].mean() < ret[i["bc_tab"]].mean()
+    assert ret[i["gail"]].mean() < study.demonstrator["returns"] - 0.5
+
+
+def test_gail_copies_the_accidents_of_its_sample(comparison):
+    study, falls = comparison
+    gail = study.methods.index("gail")
+    ref = study.demonstrator
+    accident = falls > 0
+    assert np.all(study.start_success[gail][accident] < ref["start_success"] - 0.02)
+    assert np.all(study.start_success[gail][~accident] > ref["start_success"])
+    assert np.all(study.other_terminal[gail][accident] > ref["other_terminal"])
+
+
+def test_on_the_route_gail_and_counting_are_alike(comparison):
+    study, _ = comparison
+    i = {m: k for k, m in enumerate(study.methods)}
+    ref = study.demonstrator
+    for m in ("bc_tab", "gail"):
+        assert study.start_success[i[m]].mean() >= ref["start_success"] - 0.02
+        assert study.tv[i[m]].mean() < 0.06
+    assert abs(study.tv[i["gail"]].mean() - study.tv[i["bc_tab"]].mean()) < 0.02
+    assert study.start_success[i["bc_rc"]].mean() >= ref["start_success"]
+
+
+def test_only_the_averaging_step_settles(world, expert):
+    demos = collect_demonstrations(world, expert, 40, np.random.default_rng(105), epsilon=EPSILON,
+                                   max_steps=MAX_STEPS)
+    tail = {s: GAIL(step_size=s, max_steps=MAX_STEPS).fit(world, demos).history_
+            for s in (1.0, 0.5, "harmonic")}
+    best = tail[1.0]
+    assert best["tv"][-20:].max() > 0.5 and best["tv"][-20:].min() < 0.15
+    assert best["start_success"][-20:].min() < 0.05             # the looping reply
+    assert np.ptp(tail[0.5]["tv"][-20:]) > 0.1
+    assert np.ptp(tail["harmonic"]["tv"][-20:]) < 0.005
+    assert tail["harmonic"]["tv"][-1] < 0.05
+
+
+@pytest.fixture(scope="module")
+def reward_forms(world, expert):
+    variants = {(kind, absorbing): (lambda d, kind=kind, absorbing=absorbing:
+                                    GAIL(reward=kind, absorbing=absorbing, max_steps=MAX_STEPS)
+                                    .fit(world, d).policy_)
+                for absorbing in (True, False) for kind in REWARD_KINDS}
+    return imitation_study(world, expert, variants, seeds=range(110, 113), n_episodes=40,
+                           epsilon=EPSILON, max_steps=MAX_STEPS)
+
+
+def test_absorbing_ends_make_every_reward_form_work(reward_forms):
+    i = {m: k for k, m in enumerate(reward_forms.methods)}
+    ref = reward_forms.demonstrator
+    start = [reward_forms.start_success[i[(kind, True)]].mean() for kind in REWARD_KINDS]
+    every = [reward_forms.success[i[(kind, True)]].mean() for kind in REWARD_KINDS]
+    assert min(start) > ref["start_success"] - 0.03 and min(every) > 0.9
+    assert max(every) - min(every) < 0.03
+    # The signed logit survives plain ends from the start, but loses from the other cells.
+    assert reward_forms.start_success[i[("logit", False)]].mean() > ref["start_success"] - 0.03
+    assert (reward_forms.success[i[("logit", False)]].mean()
+            < reward_forms.success[i[("logit", True)]].mean() - 0.01)
+
+
+def test_reward_sign_biases_episode_length_without_absorbing_ends(reward_forms):
+    i = {m: k for k, m in enumerate(reward_forms.methods)}
+    ref = reward_forms.demonstrator
+    surv = i[("gail", False)]                 # -log(1 - D) > 0: a survival bonus
+    assert reward_forms.start_success[surv].mean() < 0.1
+    assert reward_forms.length[surv].mean() > 40 > 2 * ref["length"]
+    early = i[("log_d", False)]               # log D < 0: any exit will do, the trap included
+    assert reward_forms.other_terminal[early].mean() > 10 * ref["other_terminal"]
+    assert reward_forms.other_terminal[early].mean() > 0.1
+    assert reward_forms.length[early].mean() < ref["length"]
+
+
+# ---------------------------------------------------------------------------- input validation
+def test_gail_validates_its_arguments(world, expert):
+    rho = absorbing_occupancy(world, expert, horizon=MAX_STEPS)
+    bad = [({"n_iter": 0}, ValueError, "n_iter"), ({"entropy": 0.0}, ValueError, "entropy"),
+           ({"step_size": 1.5}, ValueError, "step_size"),
+           ({"step_size": "fast"}, ValueError, "step_size"),
+           ({"reward": "wasserstein"}, ValueError, "reward"),
+           ({"disc_steps": 0}, ValueError, "disc_steps"), ({"max_steps": 0}, ValueError, "max_steps"),
+           ({"absorbing": "yes"}, TypeError, "absorbing"), ({"gamma": 1.0}, ValueError, "gamma"),
+           ({"l2": -1.0}, ValueError, "l2"), ({"init_policy": [9] * 25}, ValueError, "policy")]
+    for kwargs, exc, name in bad:
+        with pytest.raises(exc, match=name):
+            GAIL(**{"n_iter": 1, **kwargs}).fit(world, rho)
+    with pytest.raises(TypeError, match="mdp"):
+        GAIL().fit("world", rho)
+    with pytest.raises(ValueError, match="expert"):
+        GAIL().fit(world, rho[:3])
+    with pytest.raises(ValueError, match="expert"):
+        GAIL().fit(world, -rho)
+    with pytest.raises(ValueError, match="expert"):
+        GAIL(absorbing=False).fit(world, rho)          # mass on terminal rows
+    with pytest.raises(ValueError, match="demos"):
+        GAIL().fit(world, Demonstrations.from_pairs([0, 1], [1, 1]))
+
+
+def test_discriminator_validates_its_arguments():
+    p, q = random_occupancies(0)
+    with pytest.raises(ValueError, match="l2"):
+        OccupancyDiscriminator(l2=-0.1).fit(p, q)
+    with pytest.raises(ValueError, match="max_iter"):
+        OccupancyDiscriminator(max_iter=0).fit(p, q)
+    with pytest.raises(ValueError, match="tol"):
+        OccupancyDiscriminator(tol=0.0).fit(p, q)
+    with pytest.raises(TypeError, match="fit_intercept"):
+        OccupancyDiscriminator(fit_intercept=1).fit(p, q)
+    with pytest.raises(ValueError, match="features"):
+        OccupancyDiscriminator(np.ones((5, 2))).fit(p, q)
+    with pytest.raises(ValueError, match="features"):
+        OccupancyDiscriminator(np.ones((6, 2, 4))).fit(p, q)
+    with pytest.raises(ValueError, match="rho_expert"):
+        OccupancyDiscriminator().fit(p, q[:3])
+    with pytest.raises(ValueError, match="rho_learner"):
+        OccupancyDiscriminator().fit(p, np.zeros_like(q))
+    with pytest.raises(RuntimeError, match="fit"):
+        OccupancyDiscriminator().predict_proba()
+    with pytest.raises(ValueError, match="kind"):
+        OccupancyDiscriminator().fit(p, q).reward("hinge")
+
+
+def test_helpers_validate_their_arguments(world, expert):
+    demos = collect_demonstrations(world, expert, 2, rng=0)
+    with pytest.raises(ValueError, match="demos"):
+        empirical_occupancy([], 25, 4, 0.9)
+    with pytest.raises(TypeError, match="demos"):
+        empirical_occupancy([1, 2], 25, 4, 0.9)
+    with pytest.raises(ValueError, match="gamma"):
+        empirical_occupancy(demos, 25, 4, 1.5)
+    with pytest.raises(ValueError, match="absorbing_horizon"):
+        empirical_occupancy(demos, 25, 4, 0.9, absorbing_horizon=2)
+    with pytest.raises(ValueError, match="n_states"):
+        empirical_occupancy(demos, 3, 4, 0.9)
+    with pytest.raises(ValueError, match="horizon"):
+        absorbing_occupancy(world, expert, horizon=0)
+    with pytest.raises(ValueError, match="kind"):
+        occupancy_distance(np.ones((2, 2)), np.ones((2, 2)), kind="kl")
+    with pytest.raises(ValueError, match="rho_b"):
+        occupancy_distance(np.ones((2, 2)), np.ones((3, 2)))
+    with pytest.raises(ValueError, match="rho"):
+        normalise_occupancy(np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="temperature"):
+        soft_value_iteration(world, world.reward, temperature=0.0)
+    with pytest.raises(ValueError, match="reward"):
+        soft_value_iteration(world, np.zeros(world.n_states))
+    with pytest.raises(ValueError, match="terminal_values"):
+        soft_value_iteration(world, world.reward, terminal_values=np.zeros(3))
+    with pytest.raises(ValueError, match="epsilon"):
+        epsilon_greedy(expert, 4, 1.5)
+    with pytest.raises(ValueError, match="max_steps"):
+        episode_outcomes(world, expert, max_steps=0)
+    with pytest.raises(TypeError, match="methods"):
+        imitation_study(world, expert, [lambda d: expert], seeds=[0])
+    with pytest.raises(ValueError, match="seeds"):
+        imitation_study(world, expert, {"expert": lambda d: expert}, seeds=[])
+    with pytest.raises(TypeError, match="mdp"):
+        imitation_study("world", expert, {"expert": lambda d: expert}, seeds=[0])
