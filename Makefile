@@ -38,6 +38,7 @@ lab: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_planning.py
+	$(BIN)/python benchmarks/bench_maxent.py
 
 clean:
 	rm -rf _build .pytest_cache

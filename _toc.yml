@@ -12,6 +12,7 @@ parts:
     chapters:
       - file: book/irl_ambiguity
       - file: book/apprenticeship
+      - file: book/maxent_irl
       - file: book/gail
   - caption: Back matter
     chapters:

@@ -1,0 +1,696 @@
+"""Maximum-entropy inverse RL (Ziebart et al. 2008) and its causal form (Ziebart 2010).
+
+Among all distributions over behaviour that reproduce the expert's feature expectations, MaxEnt
+IRL picks the one of largest entropy. That distribution is exponential in the linear reward
+``w . phi(tau)``, and fitting ``w`` by maximum likelihood has the gradient
+
+    grad L(w) = mu_hat - E_{p_w}[phi(tau)]        (empirical minus model feature counts).
+
+The module has two layers.
+
+*A finite universe of trajectories* (the source chapter's check): given the feature counts of
+every candidate trajectory, :func:`trajectory_log_likelihood` and :func:`trajectory_gradient`
+evaluate the likelihood and its gradient exactly; :func:`finite_difference_gradient` is the
+oracle they are checked against.
+
+*Tabular MaxEnt / maximum-causal-entropy IRL* on a :class:`~companion.mdp.TabularMDP` with the
+state reward ``R(s) = w . phi(s)``: the model expectation ``E_{p_w}[phi]`` is a backward pass
+(:func:`companion.soft.soft_value_iteration`) followed by a forward pass
+(:func:`companion.occupancy.state_visitation`), and :class:`MaxEntIRL` fits ``w``.
+
+Conventions (those of :mod:`companion.occupancy` and :mod:`companion.soft`): a trajectory
+occupies ``s_0..s_T``; every occupied state, a terminal one included once, earns ``r(s)``;
+feature counts are ``phi(tau) = sum_{t=0}^{T} gamma^t phi(s_t)``, with the same ``gamma`` in the
+backward pass, the forward pass and the empirical counts. The objective maximised is the
+*dual* of the maximum-causal-entropy program,
+
+    g(w) = (1/m) sum_i [ sum_{t<T_i} gamma^t r(s_t^i) + gamma^{T_i} V_{T_i}(s_{T_i}^i) - V_0(s_0^i) ] / tau,
+
+whose gradient is exactly ``(mu_hat - mu(pi_w)) / tau``. For a demonstration that ends in a
+terminal state or at the horizon, ``V_T(s_T) = r(s_T)`` and its bracket is
+``w . phi(tau_i) - V_0(s_0)``, the log-probability of the trajectory. A demonstration that
+stops early without reaching a terminal state (it was cut short) is an observed *prefix*: its
+likelihood sums over the unseen continuations, which adds the model's expected continuation
+features to ``mu_hat``. With deterministic dynamics, ``gamma = 1`` and ``tau = 1``, ``g`` equals
+the mean log-likelihood of the demonstrated actions, ``(1/m) sum_i sum_t log pi_t(a_t|s_t)``
+(:func:`demo_log_likelihood`). With stochastic dynamics the two differ by terms of mean zero
+(the demonstrations' luck in the transitions); ``g`` is the one whose gradient is feature
+matching.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+from scipy.optimize import minimize
+
+try:                                    # pinned with scikit-learn; optional for the package
+    from threadpoolctl import threadpool_limits
+except ImportError:                     # pragma: no cover
+    threadpool_limits = None
+
+from ._checks import as_float_array, as_index_array, check_int, check_real
+from .cloning import BehaviouralCloning
+from .demos import Demonstrations, Trajectory, collect_demonstrations
+from .evaluation import evaluate_policy
+from .mdp import TabularMDP
+from .occupancy import state_visitation, trajectory_states
+from .planning import value_iteration
+from .soft import SoftValueResult, soft_log_probs, soft_value_iteration
+
+__all__ = [
+    "trajectory_log_likelihood",
+    "trajectory_gradient",
+    "finite_difference_gradient",
+    "demo_log_likelihood",
+    "MaxEntIRL",
+    "CloningComparison",
+    "compare_with_cloning",
+]
+
+
+# ---------------------------------------------------------------------------------------------
+# A finite universe of trajectories
+# ---------------------------------------------------------------------------------------------
+def _ld_sum(x):
+    # Accumulate in extended precision and round once, as R's sum() does; the gradient check
+    # below then reproduces the source chapter's figures to the last printed digit.
+    return float(np.sum(np.asarray(x, dtype=np.longdouble)))
+
+
+def _ld_mean(x):
+    # R's mean(): an extended-precision mean plus one correction pass.
+    xs = np.asarray(x, dtype=np.longdouble)
+    m = np.sum(xs) / xs.size
+    return float(m + np.sum(xs - m) / xs.size)
+
+
+def _universe(weights, features, observed):
+    phi = as_float_array(features, "features", ndim=2)
+    if phi.shape[0] < 1 or phi.shape[1] < 1:
+        raise ValueError(f"features must be a non-empty (n_traj, k) matrix, got {phi.shape}")
+    w = as_float_array(weights, "weights", shape=(phi.shape[1],))
+    idx = as_index_array(observed, "observed", n=phi.shape[0], ndim=1, allow_empty=False)
+    return w, phi, idx
+
+
+def trajectory_log_likelihood(weights, features, observed):
+    """Mean log-likelihood of observed trajectories under ``p_w(tau) ~ exp(w . phi(tau))``.
+
+    ``L(w) = (1/m) sum_i w . phi(tau_i) - log sum_tau exp(w . phi(tau))``, the log-partition
+    computed by a max-shifted log-sum-exp (stable for any scale of ``w``).
+
+    Parameters
+    ----------
+    weights : array (k,)
+    features : array (n_traj, k)
+        Feature counts ``phi(tau)`` of every trajectory in the universe, one per row.
+    observed : array of int (m,)
+        Row indices (zero-based) of the demonstrated trajectories; repeats allowed.
+
+    Examples
+    --------
+    The source chapter's universe of five trajectories, with all weights zero: every one has
+    probability 1/5.
+
+    >>> phi = [[2, 0], [1, 1], [0, 2], [1, 0], [0, 1]]
+    >>> bool(abs(trajectory_log_likelihood([0.0, 0.0], phi, [0, 0, 1]) + np.log(5)) < 1e-12)
+    True
+    """
+    w, phi, idx = _universe(weights, features, observed)
+    scores = phi @ w
+    top = scores.max()
+    return _ld_mean(scores[idx]) - (top + np.log(_ld_sum(np.exp(scores - top))))
+
+
+def trajectory_gradient(weights, features, observed):
+    """``grad L(w) = mu_hat - E_{p_w}[phi]``: empirical minus model feature counts.
+
+    Examples
+    --------
+    >>> phi = [[2, 0], [1, 1], [0, 2], [1, 0], [0, 1]]
+    >>> trajectory_gradient([0.3, -0.2], phi, [0, 0, 1]).round(6).tolist()
+    [0.608905, -0.232818]
+    """
+    w, phi, idx = _universe(weights, features, observed)
+    mu_hat = phi[idx].mean(axis=0)
+    scores = phi @ w
+    p = np.exp(scores - scores.max())
+    p = p / _ld_sum(p)
+    return mu_hat - phi.T @ p
+
+
+def finite_difference_gradient(fun, x, eps=1e-6):
+    """Central differences ``(f(x + eps e_j) - f(x - eps e_j)) / (2 eps)`` for every ``j``.
+
+    The oracle for analytic gradients: its error is ``O(eps^2)`` from truncation plus about
+    ``machine epsilon * |f| / eps`` from rounding, so ``eps = 1e-6`` agrees with an exact
+    gradient to roughly 1e-10 for values of order one.
+
+    Examples
+    --------
+    >>> finite_difference_gradient(lambda v: float(v @ v), np.array([1.0, -2.0])).round(6).tolist()
+    [2.0, -4.0]
+    """
+    if not callable(fun):
+        raise TypeError(f"fun must be callable, got {type(fun).__name__}")
+    x = as_float_array(x, "x", ndim=1)
+    eps = check_real(eps, "eps", low=0.0, low_open=True)
+    out = np.empty(x.size)
+    for j in range(x.size):
+        step = np.zeros(x.size)
+        step[j] = eps
+        out[j] = (fun(x + step) - fun(x - step)) / (2 * eps)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Tabular MaxEnt / MCE IRL
+# ---------------------------------------------------------------------------------------------
+def _one_blas_thread():
+    if threadpool_limits is None:       # pragma: no cover
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _check_mdp(mdp):
+    if not isinstance(mdp, TabularMDP):
+        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+    return mdp
+
+
+def _check_features(features, n_states=None):
+    """A dense (S, k) array or a scipy sparse matrix (one-hot features of big grids)."""
+    if sparse.issparse(features):
+        phi = sparse.csr_matrix(features, dtype=float)
+        if not np.all(np.isfinite(phi.data)):
+            raise ValueError("features must contain only finite values")
+    else:
+        phi = as_float_array(features, "features", ndim=2)
+    if phi.shape[0] < 1 or phi.shape[1] < 1:
+        raise ValueError(f"features must be a non-empty (S, k) matrix, got {phi.shape}")
+    if n_states is not None and phi.shape[0] != n_states:
+        raise ValueError(f"features must have one row per state ({n_states}), got {phi.shape[0]}")
+    return phi
+
+
+def _as_trajectories(demos):
+    if isinstance(demos, Demonstrations):
+        trajs = list(demos.trajectories)
+        if not trajs:
+            raise ValueError("demos must keep its trajectories (use collect_demonstrations or "
+                             "Demonstrations.from_trajectories), not bare pairs")
+        return trajs
+    if isinstance(demos, Trajectory):
+        return [demos]
+    try:
+        trajs = list(demos)
+    except TypeError:
+        raise TypeError("demos must be a Demonstrations set or a list of Trajectory objects, "
+                        f"got {type(demos).__name__}") from None
+    if not trajs:
+        raise ValueError("demos must not be empty")
+    if not all(isinstance(t, Trajectory) for t in trajs):
+        raise TypeError("demos must be a Demonstrations set or a list of Trajectory objects")
+    return trajs
+
+
+@dataclass(frozen=True)
+class _Evidence:
+    """What the demonstrations say, in the form the objective needs.
+
+    ``visitation`` is the discounted count of the *observed* states (divided by the number of
+    demonstrations); ``censored`` lists, per time step at which demonstrations were cut short,
+    the mass ``gamma^T / m`` put on the states they stopped in (their continuations are the
+    model's, so they enter through a forward pass started there); ``start`` is the start
+    distribution the model's own forward pass uses.
+    """
+
+    mu_fixed: np.ndarray
+    censored: tuple
+    start: np.ndarray
+    trajectories: tuple
+
+
+def _evidence(mdp, phi, horizon, gamma, demos, visitation, feature_expectations, start):
+    given = [x is not None for x in (demos, visitation, feature_expectations)]
+    if sum(given) != 1:
+        raise ValueError("give exactly one of demos, visitation or feature_expectations")
+    n = mdp.n_states
+    if demos is None:
+        if start is None:
+            rho0 = mdp.start_dist.copy()
+        elif np.ndim(start) == 0:
+            rho0 = np.zeros(n)
+            rho0[check_int(start, "start", low=0, high=n - 1)] = 1.0
+        else:
+            rho0 = as_float_array(start, "start", shape=(n,))
+            if np.any(rho0 < 0) or not np.isclose(rho0.sum(), 1.0):
+                raise ValueError("start must be a distribution over states")
+        if visitation is not None:
+            d = as_float_array(visitation, "visitation", shape=(n,))
+            if np.any(d < 0):
+                raise ValueError("visitation must be non-negative")
+            mu = np.asarray(phi.T @ d, dtype=float).ravel()
+        else:
+            mu = as_float_array(feature_expectations, "feature_expectations", shape=(phi.shape[1],))
+        return _Evidence(mu, (), rho0, ())
+
+    if start is not None:
+        raise ValueError("start must be omitted with demos: the demonstrations' own start "
+                         "states are used")
+    trajs = _as_trajectories(demos)
+    m = len(trajs)
+    observed = np.zeros(n)
+    rho0 = np.zeros(n)
+    cut = {}                                   # censoring time -> mass on the stop states
+    for i, traj in enumerate(trajs):
+        states = as_index_array(trajectory_states(traj), f"demos[{i}] states", n=n)
+        steps = states.size - 1
+        if horizon is not None and steps > horizon:
+            raise ValueError(f"horizon={horizon} is shorter than demonstration {i} "
+                             f"({steps} steps)")
+        if np.any(mdp.terminal[states[:-1]]):
+            raise ValueError(f"demos[{i}] acts in a terminal state of mdp")
+        rho0[states[0]] += 1.0 / m
+        complete = bool(mdp.terminal[states[-1]]) or steps == horizon
+        counted = states if complete else states[:-1]
+        np.add.at(observed, counted, gamma ** np.arange(counted.size) / m)
+        if not complete:
+            key = steps if horizon is not None else None
+            mass = cut.setdefault(key, np.zeros(n))
+            mass[states[-1]] += gamma ** steps / m
+    mu = np.asarray(phi.T @ observed, dtype=float).ravel()
+    return _Evidence(mu, tuple(sorted(cut.items(), key=lambda kv: -1 if kv[0] is None else kv[0])),
+                     rho0, tuple(trajs))
+
+
+def demo_log_likelihood(mdp, soft, demos):
+    """Mean causal log-likelihood ``(1/m) sum_i sum_t log pi_t(a_t^i | s_t^i)`` of trajectories.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    soft : SoftValueResult
+        A soft policy from :func:`companion.soft.soft_value_iteration` (time-varying or
+        stationary); step ``t`` of a demonstration uses ``pi_t``.
+    demos : Demonstrations or list of Trajectory
+
+    Examples
+    --------
+    Under zero reward, on a grid without terminal states, the soft policy is uniform, so each
+    of the 8 moves of a path has probability 1/4:
+
+    >>> from companion.gridworld import GridWorld
+    >>> from companion.demos import rollout
+    >>> from companion.planning import value_iteration
+    >>> world = GridWorld()
+    >>> path = rollout(world, value_iteration(world).policy, rng=0)
+    >>> open_grid = TabularMDP(world.next_states, np.zeros(25), 0.95)   # no terminal states
+    >>> soft = soft_value_iteration(open_grid, np.zeros(25), horizon=50, gamma=1.0)
+    >>> bool(abs(demo_log_likelihood(open_grid, soft, [path]) - 8 * np.log(0.25)) < 1e-9)
+    True
+    """
+    _check_mdp(mdp)
+    if not isinstance(soft, SoftValueResult):
+        raise TypeError(f"soft must be a SoftValueResult, got {type(soft).__name__}")
+    trajs = _as_trajectories(demos)
+    lengths = np.array([len(t) for t in trajs])
+    if soft.horizon is not None and lengths.max() > soft.horizon:
+        raise ValueError(f"a demonstration has {lengths.max()} steps, more than the soft "
+                         f"policy's horizon {soft.horizon}")
+    states = np.concatenate([t.states for t in trajs]).astype(np.int64)
+    actions = np.concatenate([t.actions for t in trajs]).astype(np.int64)
+    times = np.concatenate([np.arange(k) for k in lengths]).astype(np.int64)
+    episode = np.repeat(np.arange(len(trajs)), lengths)
+    logp = soft_log_probs(mdp, soft, states, actions, None if soft.horizon is None else times)
+    return float(np.sum(np.bincount(episode, weights=logp, minlength=len(trajs))) / len(trajs))
+
+
+@dataclass(frozen=True)
+class _Evaluation:
+    objective: float
+    gradient: np.ndarray
+    soft: SoftValueResult
+    visitation: np.ndarray
+    model_features: np.ndarray
+    expert_features: np.ndarray
+
+
+class MaxEntIRL:
+    """Tabular maximum-entropy / maximum-causal-entropy IRL with a linear state reward.
+
+    The reward is ``R(s) = w . phi(s)``. Each iteration runs soft value iteration (backward
+    pass), the expected state visitation of the soft policy (forward pass, from the
+    demonstrations' start states) and the gradient ``(mu_hat - mu(pi_w)) / temperature - l2 * w``
+    of the MCE dual objective (see the module notes); stochastic dynamics are handled through
+    :meth:`~companion.mdp.TabularMDP.expect`, which is the causal form of Ziebart (2010).
+
+    Parameters
+    ----------
+    features : array (S, k) or scipy sparse matrix
+        State features ``phi(s)``, one row per state.
+    horizon : int or None, default 50
+        Finite horizon ``H`` (Ziebart et al. 2008; time-varying soft policy), at least the
+        longest demonstration. ``None``: infinite horizon, discounted (``gamma < 1``),
+        stationary policy.
+    gamma : float, default 1.0
+        Discount of the feature counts, in both passes and in ``mu_hat``.
+    temperature : float > 0, default 1.0
+        Entropy scale of the soft policy.
+    optimizer : {"lbfgs", "adam"}, default "lbfgs"
+        ``"lbfgs"``: scipy's L-BFGS-B on the negated objective with its exact gradient;
+        ``"adam"``: Adam ascent with a fixed step ``lr`` (reproducible, no line search).
+    lr : float, default 0.1
+        Step size for ``"adam"``.
+    n_iter : int, default 200
+        Maximum number of optimiser iterations.
+    tol : float, default 1e-6
+        Stop when the gradient's largest entry is below ``tol``.
+    l2 : float, default 0.0
+        Ridge penalty ``(l2 / 2) |w|^2`` subtracted from the objective. Without it the
+        objective can have no finite maximiser: one-hot weights of states the expert never
+        visits drift towards minus infinity, and when every demonstration ends in a terminal
+        state the terminal rewards can rise without limit. A small value such as ``1e-3``
+        keeps the weights finite at almost no cost in likelihood.
+    init : array (k,), optional
+        Starting weights (zeros by default).
+    soft_tol, soft_max_iter : float, int
+        Stopping rule of the infinite-horizon soft value iteration.
+
+    Attributes
+    ----------
+    weights_ : ndarray (k,)
+    reward_ : ndarray (S,)
+        Learned state reward ``phi @ weights_``.
+    soft_ : SoftValueResult
+        Backward pass at ``weights_``.
+    policy_ : ndarray (H, S, A) or (S, A)
+        The soft-optimal policy of the learned reward.
+    values_ : ndarray
+    visitation_ : ndarray (S,)
+        Expected discounted state visitation of ``policy_``.
+    feature_expectations_, expert_feature_expectations_ : ndarray (k,)
+        ``mu(pi_w)`` and ``mu_hat`` at ``weights_``.
+    objective_, grad_norm_ : ndarray (n_iter_ + 1,)
+        Objective (penalised) and gradient norm at the start and after every iteration.
+    log_likelihood_ : float or None
+        :func:`demo_log_likelihood` of the demonstrations at ``weights_`` (None when fitted to
+        a visitation or feature-expectation vector).
+    n_iter_ : int
+    converged_ : bool
+
+    References
+    ----------
+    Ziebart, Maas, Bagnell & Dey (2008), *Maximum entropy inverse reinforcement learning*,
+    AAAI. Ziebart, Bagnell & Dey (2010), *Modeling interaction via the principle of maximum
+    causal entropy*, ICML.
+
+    Examples
+    --------
+    Fit to the exact visitation of a soft-optimal policy; the model reproduces it.
+
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld((3, 3), traps=[])
+    >>> phi = np.eye(9)
+    >>> true = soft_value_iteration(world, phi @ np.linspace(-1, 1, 9), horizon=6, gamma=1.0)
+    >>> d = state_visitation(world, true.policy, horizon=6, gamma=1.0)
+    >>> irl = MaxEntIRL(phi, horizon=6, tol=1e-9).fit(world, visitation=d)
+    >>> bool(np.max(np.abs(irl.visitation_ - d)) < 1e-7)
+    True
+    """
+
+    def __init__(self, features, *, horizon=50, gamma=1.0, temperature=1.0, optimizer="lbfgs",
+                 lr=0.1, n_iter=200, tol=1e-6, l2=0.0, init=None, soft_tol=1e-10,
+                 soft_max_iter=10_000):
+        self.features = features
+        self.horizon = horizon
+        self.gamma = gamma
+        self.temperature = temperature
+        self.optimizer = optimizer
+        self.lr = lr
+        self.n_iter = n_iter
+        self.tol = tol
+        self.l2 = l2
+        self.init = init
+        self.soft_tol = soft_tol
+        self.soft_max_iter = soft_max_iter
+
+    # ------------------------------------------------------------------ validation
+    def _params(self):
+        horizon = None if self.horizon is None else check_int(self.horizon, "horizon", low=1)
+        gamma = check_real(self.gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+        if self.optimizer not in ("lbfgs", "adam"):
+            raise ValueError(f"optimizer must be 'lbfgs' or 'adam', got {self.optimizer!r}")
+        return dict(
+            horizon=horizon, gamma=gamma,
+            temperature=check_real(self.temperature, "temperature", low=0.0, low_open=True),
+            lr=check_real(self.lr, "lr", low=0.0, low_open=True),
+            n_iter=check_int(self.n_iter, "n_iter", low=1),
+            tol=check_real(self.tol, "tol", low=0.0, low_open=True),
+            l2=check_real(self.l2, "l2", low=0.0),
+            soft_tol=check_real(self.soft_tol, "soft_tol", low=0.0, low_open=True),
+            soft_max_iter=check_int(self.soft_max_iter, "soft_max_iter", low=1),
+        )
+
+    # ------------------------------------------------------------------ the objective
+    def _evaluate(self, mdp, phi, w, ev, p):
+        """Backward pass, forward pass(es), objective and gradient at weights ``w``."""
+        tau, gamma, horizon = p["temperature"], p["gamma"], p["horizon"]
+        reward = np.asarray(phi @ w, dtype=float).ravel()
+        soft = soft_value_iteration(mdp, reward, horizon=horizon, gamma=gamma, temperature=tau,
+                                    tol=p["soft_tol"], max_iter=p["soft_max_iter"])
+        d_model = state_visitation(mdp, soft.policy, horizon=horizon, gamma=gamma, start=ev.start)
+        value = float(w @ ev.mu_fixed - ev.start @ soft.values_at(0))
+        d_cut = np.zeros(mdp.n_states)
+        for t_cut, mass in ev.censored:
+            # Cut-short demonstrations: the model continues them from where they stopped.
+            total = mass.sum()
+            if t_cut is None:
+                value += float(mass @ soft.values)
+                d_cut += total * state_visitation(mdp, soft.policy, gamma=gamma, start=mass / total)
+            else:
+                value += float(mass @ soft.values[t_cut])
+                d_cut += total * state_visitation(mdp, soft.policy[t_cut:], horizon=horizon - t_cut,
+                                                  gamma=gamma, start=mass / total)
+        mu_model = np.asarray(phi.T @ d_model, dtype=float).ravel()
+        mu_hat = ev.mu_fixed + np.asarray(phi.T @ d_cut, dtype=float).ravel() if ev.censored \
+            else ev.mu_fixed
+        objective = value / tau - 0.5 * p["l2"] * float(w @ w)
+        gradient = (mu_hat - mu_model) / tau - p["l2"] * w
+        return _Evaluation(objective, gradient, soft, d_model, mu_model, mu_hat)
+
+    def _setup(self, mdp, demos, visitation, feature_expectations, start):
+        _check_mdp(mdp)
+        p = self._params()
+        phi = _check_features(self.features, mdp.n_states)
+        ev = _evidence(mdp, phi, p["horizon"], p["gamma"], demos, visitation,
+                       feature_expectations, start)
+        return p, phi, ev
+
+    def objective(self, mdp, weights, demos=None, *, visitation=None, feature_expectations=None,
+                  start=None):
+        """The objective and its exact gradient at ``weights`` (no fitting).
+
+        Give exactly one of ``demos`` (trajectories), ``visitation`` (an expert's discounted
+        state visitation, shape (S,)) or ``feature_expectations`` (shape (k,)); with the last
+        two the model starts from ``start`` (default ``mdp.start_dist``).
+
+        Returns
+        -------
+        (float, ndarray (k,))
+        """
+        p, phi, ev = self._setup(mdp, demos, visitation, feature_expectations, start)
+        w = as_float_array(weights, "weights", shape=(phi.shape[1],))
+        out = self._evaluate(mdp, phi, w, ev, p)
+        return out.objective, out.gradient
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, mdp, demos=None, *, visitation=None, feature_expectations=None, start=None):
+        """Fit the reward weights by maximising the objective.
+
+        Parameters
+        ----------
+        mdp : TabularMDP
+            Known dynamics (its rewards are not used).
+        demos : Demonstrations or list of Trajectory, optional
+            Expert trajectories (of any lengths up to ``horizon``).
+        visitation : array (S,), optional
+            Or: an exact expert state visitation, discounted with ``gamma`` over ``horizon``.
+        feature_expectations : array (k,), optional
+            Or: the expert's feature expectations directly.
+        start : int or array (S,), optional
+            Start distribution for ``visitation`` / ``feature_expectations`` fits.
+
+        Returns
+        -------
+        self
+        """
+        p, phi, ev = self._setup(mdp, demos, visitation, feature_expectations, start)
+        k = phi.shape[1]
+        w0 = np.zeros(k) if self.init is None else as_float_array(self.init, "init", shape=(k,))
+        cache = {}
+
+        def evaluate(w):
+            key = w.tobytes()
+            if key not in cache:
+                cache.clear()                  # keep only the latest point (memory)
+                cache[key] = self._evaluate(mdp, phi, w.copy(), ev, p)
+            return cache[key]
+
+        first = evaluate(w0)
+        history = [(first.objective, float(np.linalg.norm(first.gradient)))]
+        if self.optimizer == "lbfgs":
+            def neg(w):
+                out = evaluate(w)
+                return -out.objective, -out.gradient
+
+            def record(intermediate_result):
+                out = evaluate(intermediate_result.x)
+                history.append((out.objective, float(np.linalg.norm(out.gradient))))
+
+            # One BLAS thread: L-BFGS-B's small dense updates are ten times slower when
+            # OpenBLAS spreads them over busy cores.
+            with _one_blas_thread():
+                res = minimize(neg, w0, jac=True, method="L-BFGS-B", callback=record,
+                               options=dict(maxiter=p["n_iter"], gtol=p["tol"], ftol=0.0,
+                                            maxcor=20))
+            w = res.x
+            final = evaluate(w)
+            converged = bool(np.max(np.abs(final.gradient)) < p["tol"])
+        else:
+            w = w0.copy()
+            m1, m2 = np.zeros(k), np.zeros(k)
+            b1, b2 = 0.9, 0.999
+            final = first
+            converged = bool(np.max(np.abs(first.gradient)) < p["tol"])
+            for it in range(1, p["n_iter"] + 1):
+                if converged:
+                    break
+                g = final.gradient
+                m1 = b1 * m1 + (1 - b1) * g
+                m2 = b2 * m2 + (1 - b2) * g * g
+                w = w + p["lr"] * (m1 / (1 - b1 ** it)) / (np.sqrt(m2 / (1 - b2 ** it)) + 1e-8)
+                final = evaluate(w)
+                history.append((final.objective, float(np.linalg.norm(final.gradient))))
+                converged = bool(np.max(np.abs(final.gradient)) < p["tol"])
+
+        self.weights_ = np.asarray(w, dtype=float).copy()
+        self.reward_ = np.asarray(phi @ self.weights_, dtype=float).ravel()
+        self.soft_ = final.soft
+        self.policy_ = final.soft.policy
+        self.values_ = final.soft.values
+        self.visitation_ = final.visitation
+        self.feature_expectations_ = final.model_features
+        self.expert_feature_expectations_ = final.expert_features
+        hist = np.array(history)
+        self.objective_, self.grad_norm_ = hist[:, 0], hist[:, 1]
+        self.n_iter_ = len(history) - 1
+        self.converged_ = converged
+        self.log_likelihood_ = (demo_log_likelihood(mdp, final.soft, list(ev.trajectories))
+                                if ev.trajectories else None)
+        return self
+
+    def _check_fitted(self):
+        if not hasattr(self, "weights_"):
+            raise RuntimeError("this MaxEntIRL is not fitted yet; call fit() first")
+
+    def planned_policy(self, mdp, **kwargs):
+        """Greedy policy of the learned reward on ``mdp``'s dynamics and discount.
+
+        Runs :func:`companion.planning.value_iteration` on ``mdp.with_rewards(reward_)`` with
+        ``terminal_value=0``, which under the occupancy reward convention is the hard limit of
+        the soft backup (see :mod:`companion.soft`). Keyword arguments go to value iteration.
+        """
+        self._check_fitted()
+        _check_mdp(mdp)
+        kwargs.setdefault("terminal_value", 0.0)
+        return value_iteration(mdp.with_rewards(self.reward_), **kwargs).policy
+
+
+# ---------------------------------------------------------------------------------------------
+# Suboptimal experts: MaxEnt IRL against behavioural cloning
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CloningComparison:
+    """Results of :func:`compare_with_cloning`; arrays are indexed by seed.
+
+    ``irl_success`` / ``irl_return`` evaluate the greedy plan on the learned reward,
+    ``soft_success`` / ``soft_return`` the learned soft policy of the first step,
+    ``bc_success`` / ``bc_return`` the clone's most likely action in every state,
+    ``bc_stochastic_success`` / ``bc_stochastic_return`` the clone sampling from its
+    ``predict_proba`` (NaN when the classifier has none), and ``expert_success`` /
+    ``expert_return`` the noisy demonstrator itself (the same for every seed); all from every
+    non-terminal start.
+    """
+
+    seeds: np.ndarray
+    irl_success: np.ndarray
+    irl_return: np.ndarray
+    soft_success: np.ndarray
+    soft_return: np.ndarray
+    bc_success: np.ndarray
+    bc_return: np.ndarray
+    bc_stochastic_success: np.ndarray
+    bc_stochastic_return: np.ndarray
+    n_pairs: np.ndarray
+    expert_success: float
+    expert_return: float
+
+
+def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_steps=50):
+    """Fit MaxEnt IRL and behavioural cloning to the same noisy demonstrations, per seed.
+
+    For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
+    numpy's Generator seeded by ``(seed, n_episodes)``; a copy of ``irl`` (a
+    :class:`MaxEntIRL`) and of ``cloner`` (a :class:`~companion.cloning.BehaviouralCloning`)
+    are fitted to them, and both are evaluated on ``mdp``'s true task with
+    :func:`~companion.evaluation.evaluate_policy`.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    expert : array (S, A) or (S,)
+        The demonstrator, e.g. a Boltzmann-rational policy from
+        :func:`companion.soft.softmax_policy`.
+    irl : MaxEntIRL
+    cloner : BehaviouralCloning
+    n_episodes : int
+    seeds : sequence of int
+    max_steps : int, default 50
+        Step cap of the demonstrations and of the evaluation.
+
+    Returns
+    -------
+    CloningComparison
+    """
+    _check_mdp(mdp)
+    if not isinstance(irl, MaxEntIRL):
+        raise TypeError(f"irl must be a MaxEntIRL, got {type(irl).__name__}")
+    if not isinstance(cloner, BehaviouralCloning):
+        raise TypeError(f"cloner must be a BehaviouralCloning, got {type(cloner).__name__}")
+    n_episodes = check_int(n_episodes, "n_episodes", low=1)
+    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    out = np.full((8, seeds.size), np.nan)
+    n_pairs = np.zeros(seeds.size, dtype=np.int64)
+    for j, seed in enumerate(seeds):
+        rng = np.random.default_rng([int(seed), n_episodes])
+        demos = collect_demonstrations(mdp, expert, n_episodes, rng, max_steps=max_steps)
+        n_pairs[j] = demos.n_pairs
+        model = copy.deepcopy(irl).fit(mdp, demos)
+        clone = copy.deepcopy(cloner).fit(demos)
+        policies = [model.planned_policy(mdp),
+                    model.policy_[0] if model.policy_.ndim == 3 else model.policy_,
+                    clone.policy_]
+        if callable(getattr(clone.classifier_, "predict_proba", None)):
+            policies.append(clone.policy_matrix(mdp.n_actions))
+        for row, pol in enumerate(policies):
+            ev = evaluate_policy(mdp, pol, max_steps=max_steps)
+            out[2 * row, j], out[2 * row + 1, j] = ev.success_rate, ev.mean_return
+    ev_exp = evaluate_policy(mdp, expert, max_steps=max_steps)
+    return CloningComparison(seeds, *out, n_pairs, ev_exp.success_rate, ev_exp.mean_return)

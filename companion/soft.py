@@ -1,0 +1,267 @@
+"""Soft (maximum-entropy) value iteration: the backward pass of MaxEnt inverse RL.
+
+Replacing the hard ``max`` of the Bellman optimality equation by a log-sum-exp gives the
+values of an agent that maximises reward *plus* the entropy of its own action choices, and a
+stochastic policy in which an action's probability grows exponentially with its soft Q-value
+(Ziebart et al. 2008; Ziebart 2010, the *maximum causal entropy* form for stochastic dynamics).
+
+Reward timing. The reward ``r(s)`` is received for every state a trajectory *occupies*,
+``s_0`` through ``s_T``, the terminal state included once: this is the convention of
+:mod:`companion.occupancy`, so the discounted reward of a trajectory is ``w . phi(tau)`` with
+``phi(tau) = sum_{t=0}^{T} gamma^t phi(s_t)`` and the value of a policy is ``r . D`` for its
+state visitation ``D``. The backups are, with temperature ``tau`` and for a non-terminal ``s``,
+
+    Q_t(s, a) = r(s) + gamma * E[V_{t+1}(s') | s, a]
+    V_t(s)    = tau * log sum_a exp(Q_t(s, a) / tau)
+    pi_t(a|s) = exp((Q_t(s, a) - V_t(s)) / tau)
+
+and ``V_t(s) = r(s)`` for a terminal state (counted, then the episode stops) and at the last
+step ``t = H``. The expectation over successors is *outside* the exponential: that is the
+causal correction of Ziebart (2010); the non-causal 2008 form ``log E[exp V(s')]`` lets the agent
+bet on lucky transitions. As ``tau -> 0`` the backups become the hard ones, and then
+``Q(s, a) = r(s) + gamma * Q_plan(s, a)``, where ``Q_plan`` is what
+:func:`companion.planning.value_iteration` computes for the entering-state reward ``r`` with
+``terminal_value=0``: the two conventions differ by the reward of the current state, which does
+not depend on the action, so they have the same greedy policies.
+
+Every backup is one gather over the successor table (:meth:`~companion.mdp.TabularMDP.expect`)
+and a max-shifted log-sum-exp, so nothing overflows for large rewards and memory grows with
+states x actions (times the horizon, for a time-varying policy).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import as_float_array, as_index_array, check_int, check_real
+from .mdp import TabularMDP
+
+__all__ = ["SoftValueResult", "soft_value_iteration", "softmax_policy", "soft_log_probs"]
+
+
+def _check_mdp(mdp):
+    if not isinstance(mdp, TabularMDP):
+        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
+    return mdp
+
+
+def _softmax(q, temperature):
+    """Row-wise softmax of ``q / temperature``, max-shifted (no exponent is positive)."""
+    top = q.max(axis=-1, keepdims=True)
+    z = np.exp((q - top) / temperature)
+    total = z.sum(axis=-1, keepdims=True)
+    return z / total
+
+
+def softmax_policy(q, temperature=1.0):
+    """The Boltzmann policy ``pi(a|s) proportional to exp(q(s, a) / temperature)``.
+
+    Computed in log space (max-shifted), so large or negative values are safe; never
+    ``q / sum(q)``. With ``q`` the optimal Q-values of :func:`companion.planning.value_iteration`
+    this is the *Boltzmann-rational* expert, which takes better actions more often but every
+    action sometimes.
+
+    Parameters
+    ----------
+    q : array (..., A)
+    temperature : float > 0
+        Lower is greedier; ``1 / temperature`` is the expert's "rationality".
+
+    Examples
+    --------
+    >>> softmax_policy([[0.0, np.log(3.0)], [1000.0, 1000.0]]).round(3).tolist()
+    [[0.25, 0.75], [0.5, 0.5]]
+    """
+    q = as_float_array(q, "q")
+    if q.ndim < 1 or q.shape[-1] < 1:
+        raise ValueError(f"q must have a last axis of actions, got shape {q.shape}")
+    temperature = check_real(temperature, "temperature", low=0.0, low_open=True)
+    return _softmax(q, temperature)
+
+
+@dataclass(frozen=True)
+class SoftValueResult:
+    """Output of :func:`soft_value_iteration`.
+
+    Attributes
+    ----------
+    values : ndarray
+        ``V_t(s)`` as (H + 1, S) for a finite horizon (row ``t`` is time ``t``, row ``H`` the
+        last state's reward), or the stationary ``V(s)`` as (S,).
+    q : ndarray (S, A)
+        Soft Q-values of the first step (finite horizon) or the stationary ones.
+    policy : ndarray
+        ``pi_t(a|s)`` as (H, S, A), or a stationary (S, A); rows are distributions (terminal
+        rows are uniform: no action is ever taken there).
+    reward : ndarray (S,)
+        The state reward that was solved for.
+    horizon : int or None
+    gamma, temperature : float
+    n_iter : int
+        Backups performed (``H`` for a finite horizon).
+    converged : bool
+        Always True for a finite horizon; for an infinite one, whether the sup-norm change of
+        a sweep fell below ``tol`` before ``max_iter``.
+    """
+
+    values: np.ndarray
+    q: np.ndarray
+    policy: np.ndarray
+    reward: np.ndarray
+    horizon: int | None
+    gamma: float
+    temperature: float
+    n_iter: int
+    converged: bool
+
+    def values_at(self, t):
+        """``V_t`` as (S,): row ``t`` of a finite-horizon table, the stationary values else."""
+        return self.values if self.horizon is None else self.values[t]
+
+
+def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1.0, tol=1e-10,
+                         max_iter=10_000):
+    """Soft Bellman backups in log space: finite-horizon (time-varying) or discounted.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        Dynamics and terminal states (its own rewards are ignored).
+    reward : array (S,)
+        State reward ``r(s)``, received for every state occupied (see the module notes).
+    horizon : int, optional
+        ``H`` steps, so times ``0..H`` (Ziebart et al. 2008): returns a time-varying policy
+        (H, S, A). ``None`` solves the infinite-horizon discounted fixed point (``gamma < 1``).
+    gamma : float, optional
+        Discount in [0, 1]; defaults to ``mdp.gamma``. ``gamma = 1`` needs a finite horizon.
+    temperature : float > 0, default 1
+        Scale of the entropy bonus; ``temperature -> 0`` recovers hard value iteration.
+    tol : float, default 1e-10
+        Infinite horizon only: stop when ``max |V_new - V| < tol``.
+    max_iter : int, default 10000
+        Infinite horizon only: cap on the sweeps, so a slowly contracting problem (``gamma``
+        near one) returns with ``converged=False`` instead of running on.
+
+    Returns
+    -------
+    SoftValueResult
+
+    References
+    ----------
+    Ziebart, Maas, Bagnell & Dey (2008), *Maximum entropy inverse reinforcement learning*,
+    Algorithm 1 (backward pass). Ziebart (2010), *Modeling purposeful adaptive behavior with the
+    principle of maximum causal entropy*, Ch. 6 (soft Bellman equations).
+
+    Examples
+    --------
+    One state with three self-loop actions: ``V = (r + log 3) / (1 - gamma)``.
+
+    >>> one = TabularMDP([[0, 0, 0]], rewards=[0.0], gamma=0.5)
+    >>> res = soft_value_iteration(one, [1.0])
+    >>> bool(abs(res.values[0] - (1 + np.log(3)) / 0.5) < 1e-9)
+    True
+    >>> res.policy.round(3).tolist()
+    [[0.333, 0.333, 0.333]]
+    """
+    _check_mdp(mdp)
+    r = as_float_array(reward, "reward", shape=(mdp.n_states,))
+    if horizon is not None:
+        horizon = check_int(horizon, "horizon", low=0)
+    if gamma is None:
+        gamma = mdp.gamma
+    gamma = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+    temperature = check_real(temperature, "temperature", low=0.0, low_open=True)
+    tol = check_real(tol, "tol", low=0.0, low_open=True)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+
+    term = mdp.terminal
+    n_actions = mdp.n_actions
+    # Deterministic moves need no weighted sum: E[V(s')] is a plain gather.
+    moves = mdp.next_states[:, :, 0] if mdp.n_successors == 1 and np.all(mdp.probs == 1.0) \
+        else None
+
+    def backup(v_next, pi_out):
+        """One soft backup from ``V_{t+1}``; writes ``pi_t`` into ``pi_out``, returns Q, V."""
+        q = v_next[moves] if moves is not None else mdp.expect(v_next)
+        q *= gamma
+        q += r[:, None]
+        top = q.max(axis=1)
+        z = np.subtract(q, top[:, None], out=pi_out)      # <= 0: exp cannot overflow
+        if temperature != 1.0:
+            z /= temperature
+        np.exp(z, out=z)
+        total = z.sum(axis=1)
+        z /= total[:, None]
+        v = top + temperature * np.log(total)
+        v[term] = r[term]                                  # counted once, then the end
+        pi_out[term] = 1.0 / n_actions
+        return q, v
+
+    if horizon is not None:
+        values = np.empty((horizon + 1, mdp.n_states))
+        policy = np.empty((horizon, mdp.n_states, n_actions))
+        values[horizon] = r
+        q = np.broadcast_to(r[:, None], (mdp.n_states, n_actions)).copy()
+        for t in range(horizon - 1, -1, -1):
+            q, values[t] = backup(values[t + 1], policy[t])
+        return SoftValueResult(values, q, policy, r.copy(), horizon, gamma, temperature,
+                               horizon, True)
+
+    v = r.copy()
+    pi = np.empty((mdp.n_states, n_actions))
+    converged = False
+    n_iter = 0
+    for n_iter in range(1, max_iter + 1):
+        _, v_new = backup(v, pi)
+        delta = float(np.max(np.abs(v_new - v)))
+        v = v_new
+        if delta < tol:
+            converged = True
+            break
+    q, v = backup(v, pi)
+    return SoftValueResult(v, q, pi, r.copy(), None, gamma, temperature, n_iter, converged)
+
+
+def soft_log_probs(mdp, soft, states, actions, times=None):
+    """``log pi_t(a_t | s_t)`` of state-action pairs under a soft policy, from its values.
+
+    Computed as ``(r(s) + gamma E[V_{t+1}(s') | s, a] - V_t(s)) / temperature`` for the given
+    pairs only, never as ``log`` of a stored probability, so an action the policy makes very
+    unlikely gets a finite, exact log-probability instead of ``-inf``.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    soft : SoftValueResult
+    states, actions : array of int (N,)
+    times : array of int (N,), optional
+        Time step of each pair (needed for a finite horizon; ignored for a stationary policy).
+
+    Returns
+    -------
+    ndarray (N,)
+    """
+    _check_mdp(mdp)
+    if not isinstance(soft, SoftValueResult):
+        raise TypeError(f"soft must be a SoftValueResult, got {type(soft).__name__}")
+    states = as_index_array(states, "states", n=mdp.n_states, ndim=1)
+    actions = as_index_array(actions, "actions", n=mdp.n_actions, ndim=1)
+    if actions.shape != states.shape:
+        raise ValueError(f"actions must have the same length as states ({states.size}), got {actions.size}")
+    if np.any(mdp.terminal[states]):
+        raise ValueError("states must not be terminal: no action is taken in a terminal state")
+    nxt = mdp.next_states[states, actions]                     # (N, K) successors
+    p = mdp.probs[states, actions]
+    if soft.horizon is None:
+        v_now, v_next = soft.values[states], soft.values[nxt]
+    else:
+        if times is None:
+            raise ValueError("times is required for a finite-horizon soft policy")
+        times = as_index_array(times, "times", n=soft.horizon, ndim=1)
+        if times.shape != states.shape:
+            raise ValueError(f"times must have the same length as states ({states.size}), got {times.size}")
+        v_now, v_next = soft.values[times, states], soft.values[times[:, None] + 1, nxt]
+    ev = np.sum(p * v_next, axis=-1)
+    return (soft.reward[states] + soft.gamma * ev - v_now) / soft.temperature

@@ -1,0 +1,465 @@
+"""MaxEnt / maximum-causal-entropy IRL and soft value iteration: oracles, not tuned numbers.
+
+The oracles are closed forms, finite differences, dense reference implementations written
+here from ``mdp.to_dense()``, and fixed points (fitting to a soft-optimal policy's own
+visitation). Several tests exist to catch the usual faults of public implementations: a
+backward pass outside log space, a discount applied in one pass only, a policy normalised as
+``Q / sum(Q)``, loops without a cap, and terminal states counted twice or never.
+"""
+
+import copy
+
+import numpy as np
+import pytest
+from scipy import sparse
+from scipy.special import logsumexp
+from sklearn.linear_model import LogisticRegression
+
+from companion.cloning import BehaviouralCloning
+from companion.demos import Trajectory, collect_demonstrations
+from companion.evaluation import evaluate_policy
+from companion.features import onehot_states, row_col_onehot
+from companion.gridworld import GridWorld, source_gridworld
+from companion.maxent import (MaxEntIRL, compare_with_cloning, demo_log_likelihood,
+                              finite_difference_gradient, trajectory_gradient,
+                              trajectory_log_likelihood)
+from companion.mdp import TabularMDP
+from companion.occupancy import state_visitation
+from companion.planning import value_iteration
+from companion.soft import soft_log_probs, soft_value_iteration, softmax_policy
+from test_occupancy import random_mdp      # random stochastic MDPs with a start distribution
+
+
+# ------------------------------------------------------------------------------ helpers
+def open_grid(shape=(4, 4), slip=0.0):
+    """A gridworld's moves with no terminal states (mass is conserved)."""
+    g = GridWorld(shape, traps=[], slip=slip)
+    return TabularMDP(g.next_states, np.zeros(g.n_states), 0.9, probs=g.probs)
+
+
+def dense_soft(mdp, r, horizon, gamma, tau):
+    """Reference backward pass: dense P[s, a, s'], scipy's logsumexp, a plain time loop."""
+    p = mdp.to_dense()
+    s, a = mdp.n_states, mdp.n_actions
+    v = np.empty((horizon + 1, s))
+    v[horizon] = r
+    pis = np.empty((horizon, s, a))
+    for t in range(horizon - 1, -1, -1):
+        q = r[:, None] + gamma * np.einsum("sat,t->sa", p, v[t + 1])
+        v[t] = tau * logsumexp(q / tau, axis=1)
+        pis[t] = np.exp((q - v[t][:, None]) / tau)
+        v[t][mdp.terminal] = r[mdp.terminal]
+        pis[t][mdp.terminal] = 1.0 / a
+    return v, pis
+
+
+def dense_forward(mdp, pis, horizon, gamma, start):
+    p = mdp.to_dense()
+    live = (~mdp.terminal).astype(float)
+    d = start.copy()
+    total = d.copy()
+    for t in range(horizon):
+        d = np.einsum("s,sa,sat->t", d * live, pis[t], p)
+        total += gamma ** (t + 1) * d
+    return total
+
+
+def demos_with_cuts(mdp, policy, n, seed, max_steps, cut_every=3):
+    """Trajectories of different lengths; every third one cut short (not terminated)."""
+    demos = collect_demonstrations(mdp, policy, n, seed, max_steps=max_steps)
+    out = []
+    for i, t in enumerate(demos.trajectories):
+        if i % cut_every == 0 and len(t) >= 3:
+            k = len(t) // 2
+            t = Trajectory(t.states[:k], t.actions[:k], t.rewards[:k], int(t.states[k]), False)
+        out.append(t)
+    return out
+
+
+# ------------------------------------------------------------------------------ the source's check
+def test_source_gradient_check_reproduced():
+    phi = np.array([[2, 0], [1, 1], [0, 2], [1, 0], [0, 1]], dtype=float)
+    demo, w0, eps = [0, 0, 1], np.array([0.3, -0.2]), 1e-6
+    analytic = trajectory_gradient(w0, phi, demo)
+    numeric = finite_difference_gradient(lambda w: trajectory_log_likelihood(w, phi, demo), w0, eps)
+    assert np.round(analytic, 6).tolist() == [0.608905, -0.232818]
+    assert np.round(numeric, 6).tolist() == [0.608905, -0.232818]
+    assert np.max(np.abs(analytic - numeric)) < 1e-9
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_trajectory_gradient_matches_finite_differences(seed):
+    rng = np.random.default_rng(seed)
+    phi = rng.normal(size=(12, 4))
+    obs = rng.integers(0, 12, size=7)
+    w = rng.normal(size=4)
+    fd = finite_difference_gradient(lambda x: trajectory_log_likelihood(x, phi, obs), w)
+    np.testing.assert_allclose(trajectory_gradient(w, phi, obs), fd, atol=1e-8)
+
+
+def test_trajectory_likelihood_is_stable_for_huge_weights():
+    phi = np.array([[2, 0], [1, 1], [0, 2]], dtype=float)
+    with np.errstate(over="raise", invalid="raise", divide="raise"):
+        ll = trajectory_log_likelihood([1e5, -1e5], phi, [0])
+        g = trajectory_gradient([1e5, -1e5], phi, [1])
+    assert ll == pytest.approx(0.0, abs=1e-12)           # trajectory 0 has all the mass
+    np.testing.assert_allclose(g, [-1.0, 1.0], atol=1e-12)
+
+
+# ------------------------------------------------------------------------------ backward pass
+def test_backward_pass_in_log_space_does_not_overflow():
+    world = GridWorld((20, 20), goals=[(19, 19)], traps=[(3, 4), (10, 10)])   # 400 states
+    r = np.linspace(200.0, 2000.0, world.n_states)          # exp(r) overflows from r ~ 710
+    with np.errstate(over="raise", invalid="raise", divide="raise"):
+        fin = soft_value_iteration(world, r, horizon=150, gamma=1.0)
+        inf = soft_value_iteration(world, r, gamma=0.99, max_iter=200)
+        d = state_visitation(world, fin.policy, horizon=150, gamma=1.0)
+    for res in (fin, inf):
+        assert np.all(np.isfinite(res.values)) and np.all(np.isfinite(res.policy))
+        np.testing.assert_allclose(res.policy.sum(axis=-1), 1.0, atol=1e-12)
+    assert fin.values.max() > 1e5 and np.all(np.isfinite(d))
+
+
+@pytest.mark.parametrize("horizon", [12, None])
+def test_soft_policy_rows_are_softmax_distributions(horizon):
+    mdp = random_mdp(3, n_states=7, k=3, n_terminal=2)
+    r = np.random.default_rng(3).normal(loc=-5.0, scale=3.0, size=mdp.n_states)  # negative
+    res = soft_value_iteration(mdp, r, horizon=horizon, gamma=0.9, temperature=0.7)
+    assert np.all(res.policy >= 0)
+    np.testing.assert_allclose(res.policy.sum(axis=-1), 1.0, atol=1e-12)
+    pi0 = res.policy[0] if horizon else res.policy
+    live = ~mdp.terminal
+    expected = np.exp(res.q / 0.7 - logsumexp(res.q / 0.7, axis=1, keepdims=True))
+    np.testing.assert_allclose(pi0[live], expected[live], atol=1e-12)
+    # Q / sum(Q) would not even be a distribution for these negative, mixed-sign values.
+    naive = res.q / res.q.sum(axis=1, keepdims=True)
+    assert not np.allclose(pi0[live], naive[live], atol=1e-3)
+
+
+def test_zero_reward_closed_form_on_open_grid():
+    mdp = open_grid((4, 5))
+    h = 9
+    res = soft_value_iteration(mdp, np.zeros(mdp.n_states), horizon=h, gamma=1.0)
+    expected = (h - np.arange(h + 1))[:, None] * np.log(mdp.n_actions)
+    np.testing.assert_allclose(res.values, np.broadcast_to(expected, res.values.shape), atol=1e-12)
+    np.testing.assert_allclose(res.policy, 1.0 / mdp.n_actions, atol=1e-14)
+
+
+@pytest.mark.parametrize("r, gamma, tau, n_actions", [(1.0, 0.5, 1.0, 3), (-2.0, 0.9, 1.0, 4),
+                                                       (0.5, 0.8, 0.3, 2)])
+def test_one_state_closed_form(r, gamma, tau, n_actions):
+    one = TabularMDP([[0] * n_actions], rewards=[0.0], gamma=gamma)
+    res = soft_value_iteration(one, [r], temperature=tau, tol=1e-13)
+    assert res.converged
+    assert res.values[0] == pytest.approx((r + tau * np.log(n_actions)) / (1 - gamma), abs=1e-10)
+    np.testing.assert_allclose(res.policy, 1.0 / n_actions, atol=1e-14)
+
+
+def test_soft_policy_tends_to_greedy_as_temperature_vanishes():
+    world = source_gridworld()
+    r = world.state_reward
+    plan = value_iteration(world.with_rewards(r), terminal_value=0.0, tol=1e-12)
+    live = ~world.terminal
+    # Optimal actions; on the diagonal "down" and "right" tie, and the soft policy splits.
+    best = plan.q >= plan.q.max(axis=1, keepdims=True) - 1e-9
+    mass = []
+    for tau in (1.0, 0.1, 0.01, 0.001):
+        res = soft_value_iteration(world, r, gamma=world.gamma, temperature=tau, tol=1e-12)
+        # 0 <= V_soft - V_hard <= tau log|A| / (1 - gamma), with V_hard = r + gamma V_plan.
+        gap = res.values - (r + world.gamma * np.where(world.terminal, 0.0, plan.values))
+        assert np.all(gap[live] >= -1e-9)
+        assert np.all(gap <= tau * np.log(4) / (1 - world.gamma) + 1e-9)
+        mass.append(np.min(np.sum(res.policy * best, axis=1)[live]))
+    assert mass == sorted(mass) and mass[-1] > 1 - 1e-6
+    unique = live & (best.sum(axis=1) == 1)
+    np.testing.assert_allclose(res.policy[unique], np.eye(4)[plan.policy][unique], atol=1e-6)
+
+
+def test_infinite_horizon_loop_is_capped():
+    mdp = open_grid((6, 6))                     # no terminal state is ever reached
+    res = soft_value_iteration(mdp, np.ones(mdp.n_states), gamma=0.999999, tol=1e-12, max_iter=25)
+    assert res.n_iter == 25 and not res.converged
+    fin = soft_value_iteration(mdp, np.ones(mdp.n_states), horizon=300, gamma=1.0)
+    assert fin.converged and fin.values[0, 0] == pytest.approx(301 + 300 * np.log(4))
+    irl = MaxEntIRL(np.eye(mdp.n_states), horizon=None, gamma=0.9999, soft_max_iter=30,
+                    n_iter=3).fit(mdp, visitation=np.full(mdp.n_states, 10.0))
+    assert irl.n_iter_ <= 3 and not irl.soft_.converged
+
+
+# ------------------------------------------------------------------------------ sparse vs dense
+@pytest.mark.parametrize("seed", range(5))
+def test_indexed_passes_equal_dense_reference(seed):
+    mdp = random_mdp(seed, n_states=7, k=3, n_terminal=2)
+    rng = np.random.default_rng(100 + seed)
+    phi = rng.normal(size=(mdp.n_states, 3))
+    w = rng.normal(size=3)
+    h, gamma, tau = 10, [1.0, 0.85][seed % 2], [1.0, 0.6][seed % 2]
+    res = soft_value_iteration(mdp, phi @ w, horizon=h, gamma=gamma, temperature=tau)
+    v_ref, pi_ref = dense_soft(mdp, phi @ w, h, gamma, tau)
+    np.testing.assert_allclose(res.values, v_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(res.policy, pi_ref, rtol=1e-12, atol=1e-12)
+    d = state_visitation(mdp, res.policy, horizon=h, gamma=gamma)
+    d_ref = dense_forward(mdp, pi_ref, h, gamma, mdp.start_dist)
+    np.testing.assert_allclose(d, d_ref, rtol=1e-12, atol=1e-12)
+    target = np.abs(rng.normal(size=mdp.n_states))
+    _, grad = MaxEntIRL(phi, horizon=h, gamma=gamma, temperature=tau).objective(
+        mdp, w, visitation=target)
+    np.testing.assert_allclose(grad, (phi.T @ target - phi.T @ d_ref) / tau, rtol=1e-12, atol=1e-12)
+
+
+def test_sparse_features_equal_dense_features():
+    world = GridWorld((4, 4), goals=[(3, 3), (0, 3)], slip=0.1)
+    demos = collect_demonstrations(world, np.full((16, 4), 0.25), 6, 5, max_steps=20)
+    w = np.random.default_rng(5).normal(size=16)
+    dense = MaxEntIRL(np.eye(16), horizon=20).objective(world, w, demos)
+    sp = MaxEntIRL(sparse.identity(16, format="csr"), horizon=20).objective(world, w, demos)
+    assert dense[0] == pytest.approx(sp[0], abs=1e-12)
+    np.testing.assert_allclose(dense[1], sp[1], atol=1e-12)
+
+
+# ------------------------------------------------------------------------------ discount, mass
+@pytest.mark.parametrize("gamma", [1.0, 0.8])
+def test_visitation_mass_conserved_without_terminals(gamma):
+    mdp = open_grid((3, 4), slip=0.2)
+    h = 11
+    w = np.random.default_rng(1).normal(size=mdp.n_states)
+    irl = MaxEntIRL(np.eye(mdp.n_states), horizon=h, gamma=gamma, n_iter=2)
+    irl.fit(mdp, visitation=np.full(mdp.n_states, 1.0), start=0)
+    expected = h + 1 if gamma == 1.0 else (1 - gamma ** (h + 1)) / (1 - gamma)
+    assert irl.visitation_.sum() == pytest.approx(expected, abs=1e-12)
+    soft = soft_value_iteration(mdp, w, horizon=h, gamma=gamma)
+    assert state_visitation(mdp, soft.policy, horizon=h, gamma=gamma).sum() == pytest.approx(
+        expected, abs=1e-12)
+
+
+@pytest.mark.parametrize("horizon", [15, None])
+def test_discount_is_consistent_in_both_passes(horizon):
+    """The finite-difference check fails when only one of the two passes is discounted."""
+    mdp = random_mdp(7, n_states=7, k=3, n_terminal=1, gamma=0.8)
+    gamma = 0.8
+    phi = np.random.default_rng(7).normal(size=(mdp.n_states, 3))
+    w = np.array([0.4, -0.3, 0.2])
+    target = np.abs(np.random.default_rng(8).normal(size=mdp.n_states))
+    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma)
+    f = lambda x: irl.objective(mdp, x, visitation=target)[0]   # noqa: E731
+    fd = finite_difference_gradient(f, w)
+    _, grad = irl.objective(mdp, w, visitation=target)
+    np.testing.assert_allclose(grad, fd, atol=1e-7)
+    # The mutant with an undiscounted forward pass (or horizon-200 stand-in) is detectably off.
+    soft = soft_value_iteration(mdp, phi @ w, horizon=horizon, gamma=gamma)
+    d_wrong = state_visitation(mdp, soft.policy, horizon=horizon or 200, gamma=1.0
+                               if horizon else 0.999)
+    wrong = phi.T @ target - phi.T @ d_wrong
+    assert np.max(np.abs(wrong - fd)) > 1e-2
+
+
+# ------------------------------------------------------------------------------ gradients
+def test_tabular_gradient_is_the_log_likelihood_gradient():
+    """Deterministic dynamics, gamma = 1: the objective is the demonstrations' log-likelihood."""
+    world = GridWorld((4, 4), goals=[(3, 3), (0, 3)], traps=[(1, 1), (2, 2)], step_reward=-0.5)
+    expert = softmax_policy(value_iteration(world).q, 1.5)
+    demos = demos_with_cuts(world, expert, 12, 3, max_steps=15)
+    assert len({len(t) for t in demos}) > 3 and any(not t.terminated for t in demos)
+    phi = onehot_states(world)
+    w = np.random.default_rng(2).normal(size=world.n_states) - 1.0     # negative rewards
+    irl = MaxEntIRL(phi, horizon=15)
+    obj, grad = irl.objective(world, w, demos)
+
+    def loglik(x):
+        return demo_log_likelihood(world, soft_value_iteration(world, phi @ x, horizon=15,
+                                                               gamma=1.0), demos)
+    assert obj == pytest.approx(loglik(w), abs=1e-10)
+    np.testing.assert_allclose(grad, finite_difference_gradient(loglik, w), atol=1e-6)
+
+
+@pytest.mark.parametrize("horizon, gamma, tau", [(12, 1.0, 1.0), (12, 0.9, 0.5), (None, 0.85, 1.3)])
+def test_stochastic_dynamics_gradient_matches_finite_differences(horizon, gamma, tau):
+    world = GridWorld((4, 4), goals=[(3, 3), (3, 0)], traps=[(1, 2)], slip=0.3)
+    expert = softmax_policy(value_iteration(world).q, 1.0)
+    demos = demos_with_cuts(world, expert, 10, 11, max_steps=12)
+    phi = np.hstack([onehot_states(world)[:, :8], row_col_onehot(world)])
+    w = np.random.default_rng(4).normal(size=phi.shape[1])
+    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma, temperature=tau)
+    fd = finite_difference_gradient(lambda x: irl.objective(world, x, demos)[0], w)
+    np.testing.assert_allclose(irl.objective(world, w, demos)[1], fd, atol=1e-7)
+
+
+def test_log_probs_of_unlikely_actions_are_finite():
+    world = source_gridworld()
+    soft = soft_value_iteration(world, world.state_reward * 1e4, horizon=20, gamma=1.0)
+    lp = soft_log_probs(world, soft, [0, 0, 0, 0], [0, 1, 2, 3], times=[0, 0, 0, 0])
+    assert np.all(np.isfinite(lp)) and lp.min() < -800        # exp(lp) underflows to 0
+    np.testing.assert_allclose(logsumexp(lp), 0.0, atol=1e-9)   # values are ~1e5
+
+
+# ------------------------------------------------------------------------------ fitting
+@pytest.mark.parametrize("horizon, gamma, slip", [(8, 1.0, 0.0), (8, 0.9, 0.2), (None, 0.8, 0.2)])
+def test_recovers_visitation_of_a_soft_optimal_policy(horizon, gamma, slip):
+    world = GridWorld((3, 4), goals=[(2, 3)], traps=[(0, 3)], slip=slip)
+    phi = onehot_states(world)
+    w_true = np.random.default_rng(9).normal(size=world.n_states)
+    soft = soft_value_iteration(world, phi @ w_true, horizon=horizon, gamma=gamma)
+    d_true = state_visitation(world, soft.policy, horizon=horizon, gamma=gamma)
+    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma, tol=1e-8, n_iter=500)
+    irl.fit(world, visitation=d_true)
+    assert irl.converged_
+    np.testing.assert_allclose(irl.visitation_, d_true, atol=1e-7)
+    assert np.all(np.diff(irl.objective_) > -1e-9)             # monotone ascent
+    assert irl.grad_norm_.shape == irl.objective_.shape == (irl.n_iter_ + 1,)
+
+
+def test_adam_reaches_the_lbfgs_optimum():
+    world = GridWorld((3, 3), goals=[(2, 2)], traps=[])
+    phi = np.hstack([world.goals[:, None], np.ones((9, 1))]).astype(float)
+    d = state_visitation(world, soft_value_iteration(world, phi @ [2.0, -0.5], horizon=8,
+                                                     gamma=1.0).policy, horizon=8, gamma=1.0)
+    lb = MaxEntIRL(phi, horizon=8, tol=1e-10).fit(world, visitation=d)
+    ad = MaxEntIRL(phi, horizon=8, optimizer="adam", lr=0.05, n_iter=3000, tol=1e-8).fit(
+        world, visitation=d)
+    np.testing.assert_allclose(lb.weights_, [2.0, -0.5], atol=1e-6)
+    np.testing.assert_allclose(ad.weights_, [2.0, -0.5], atol=1e-4)
+    assert ad.objective_[-1] > ad.objective_[0]
+
+
+def test_fit_on_trajectories_several_terminals_and_lengths():
+    world = GridWorld((5, 5), goals=[(4, 4), (0, 4)], traps=[(2, 2), (3, 1)])
+    expert = softmax_policy(value_iteration(world).q, 0.5)
+    demos = demos_with_cuts(world, expert, 30, 21, max_steps=25)
+    irl = MaxEntIRL(onehot_states(world), horizon=25).fit(world, demos)
+    assert irl.converged_ and irl.policy_.shape == (25, 25, 4)
+    assert irl.log_likelihood_ == pytest.approx(irl.objective_[-1], abs=1e-9)
+    np.testing.assert_allclose(irl.feature_expectations_, irl.expert_feature_expectations_,
+                               atol=1e-5)
+    # Starts are the demonstrations' own, terminals are counted once.
+    assert irl.visitation_[0] >= 1.0
+    assert irl.visitation_[world.terminal].sum() <= 1.0 + 1e-12
+
+
+def test_infinite_horizon_fit_matches_discounted_features():
+    world = GridWorld((4, 4), goals=[(3, 3)], traps=[(1, 2)], slip=0.1)
+    expert = softmax_policy(value_iteration(world).q, 1.0)
+    demos = collect_demonstrations(world, expert, 20, 8, max_steps=40)
+    irl = MaxEntIRL(onehot_states(world), horizon=None, gamma=0.9, tol=1e-8, n_iter=500)
+    irl.fit(world, demos)
+    np.testing.assert_allclose(irl.feature_expectations_, irl.expert_feature_expectations_,
+                               atol=1e-6)
+
+
+# ------------------------------------------------------------------------------ suboptimal experts
+@pytest.mark.parametrize("beta", [0.5, 2.0, 4.0])
+def test_maxent_beats_cloning_with_boltzmann_experts_on_other_seeds(beta):
+    """The page's claims, re-run on seeds the page does not use (it uses 0-19)."""
+    world = source_gridworld()
+    expert = softmax_policy(value_iteration(world).q, beta)
+    irl = MaxEntIRL(onehot_states(world), horizon=50, l2=1e-3)
+    bc = BehaviouralCloning(row_col_onehot(world), LogisticRegression(max_iter=1000))
+    res = compare_with_cloning(world, expert, irl, bc, 20, range(500, 505))
+    if beta < 1:
+        # Nearly rational: the plan is perfect, and the greedy clone beats the sampled one.
+        assert res.irl_success.mean() > 0.99
+        assert res.bc_success.mean() > res.bc_stochastic_success.mean()
+    else:
+        assert res.irl_success.mean() > res.expert_success > res.bc_stochastic_success.mean()
+        assert res.bc_stochastic_success.mean() > res.bc_success.mean()
+        assert res.irl_return.mean() > max(res.bc_return.mean(), res.bc_stochastic_return.mean())
+        # The soft policy is a model of the noisy expert, not an improvement on it.
+        assert res.soft_success.mean() < min(res.expert_success + 0.02, res.irl_success.mean())
+
+
+def test_slippery_world_claims_on_other_seeds():
+    """MCE with the true dynamics beats a deterministic model and out-returns the demonstrator;
+    without the penalty, data sets whose episodes all end in a terminal state run away."""
+    world, slippery = source_gridworld(), GridWorld(slip=0.2)
+    expert = softmax_policy(value_iteration(slippery).q, 1.0)
+    phi = onehot_states(world)
+    ev_expert = evaluate_policy(slippery, expert, max_steps=50)
+    mce, det, runaway = [], [], []
+    for seed in range(300, 313):
+        data = collect_demonstrations(slippery, expert, 20, np.random.default_rng([seed, 20]),
+                                      max_steps=50)
+        if all(t.terminated for t in data.trajectories) and len(runaway) < 2:
+            free = MaxEntIRL(phi, horizon=50).fit(slippery, data)
+            runaway.append(float(free.reward_[slippery.goals][0]))
+        if len(mce) < 5:
+            for out, model in ((mce, slippery), (det, world)):
+                fit = MaxEntIRL(phi, horizon=50, l2=1e-3).fit(model, data)
+                assert fit.reward_.max() < 100
+                ev = evaluate_policy(slippery, fit.planned_policy(slippery), max_steps=50)
+                out.append([ev.success_rate, ev.mean_return])
+    mce, det = np.mean(mce, axis=0), np.mean(det, axis=0)
+    assert mce[0] > det[0] + 0.2
+    assert mce[1] > max(ev_expert.mean_return, det[1])
+    assert len(runaway) == 2 and min(runaway) > 1e3          # seeds 302 and 304
+
+
+# ------------------------------------------------------------------------------ validation
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(horizon=0), "horizon"), (dict(horizon=2.5), "horizon"),
+    (dict(gamma=1.5), "gamma"), (dict(horizon=None, gamma=1.0), "gamma"),
+    (dict(temperature=0.0), "temperature"), (dict(optimizer="sgd"), "optimizer"),
+    (dict(lr=-1.0), "lr"), (dict(n_iter=0), "n_iter"), (dict(tol=0.0), "tol"),
+    (dict(l2=-0.1), "l2"), (dict(soft_max_iter=0), "soft_max_iter"),
+])
+def test_estimator_validates_hyper_parameters(kwargs, match):
+    world = GridWorld((3, 3))
+    with pytest.raises((ValueError, TypeError), match=match):
+        MaxEntIRL(np.eye(9), **kwargs).fit(world, visitation=np.ones(9))
+
+
+def test_fit_validates_inputs():
+    world = GridWorld((3, 3))
+    demos = collect_demonstrations(world, np.full((9, 4), 0.25), 4, 0, max_steps=10)
+    irl = MaxEntIRL(np.eye(9), horizon=10)
+    with pytest.raises(ValueError, match="features"):
+        MaxEntIRL(np.eye(8)).fit(world, visitation=np.ones(9))
+    with pytest.raises(ValueError, match="horizon"):
+        MaxEntIRL(np.eye(9), horizon=3).fit(world, demos)
+    with pytest.raises(ValueError, match="exactly one"):
+        irl.fit(world, demos, visitation=np.ones(9))
+    with pytest.raises(ValueError, match="visitation"):
+        irl.fit(world, visitation=np.ones(8))
+    with pytest.raises(ValueError, match="feature_expectations"):
+        irl.fit(world, feature_expectations=np.ones(3))
+    with pytest.raises(ValueError, match="start"):
+        irl.fit(world, demos, start=0)
+    with pytest.raises(TypeError, match="demos"):
+        irl.fit(world, "not demos")
+    with pytest.raises(ValueError, match="weights"):
+        irl.objective(world, np.ones(3), demos)
+    with pytest.raises(TypeError, match="mdp"):
+        irl.fit("grid", demos)
+    with pytest.raises(RuntimeError, match="fit"):
+        MaxEntIRL(np.eye(9)).planned_policy(world)
+
+
+def test_functions_validate_inputs():
+    world = GridWorld((3, 3))
+    with pytest.raises(ValueError, match="reward"):
+        soft_value_iteration(world, np.ones(4))
+    with pytest.raises(ValueError, match="gamma"):
+        soft_value_iteration(world, np.ones(9), gamma=1.0)
+    with pytest.raises(ValueError, match="temperature"):
+        soft_value_iteration(world, np.ones(9), temperature=-1.0)
+    with pytest.raises(ValueError, match="max_iter"):
+        soft_value_iteration(world, np.ones(9), max_iter=0)
+    with pytest.raises(ValueError, match="temperature"):
+        softmax_policy(np.ones((2, 2)), temperature=0.0)
+    soft = soft_value_iteration(world, np.ones(9), horizon=4)
+    with pytest.raises(ValueError, match="times"):
+        soft_log_probs(world, soft, [0], [1])
+    with pytest.raises(ValueError, match="terminal"):
+        soft_log_probs(world, soft, [8], [1], times=[0])
+    with pytest.raises(ValueError, match="observed"):
+        trajectory_log_likelihood([0.0, 0.0], np.eye(2), [2])
+    with pytest.raises(ValueError, match="weights"):
+        trajectory_gradient([0.0], np.eye(2), [0])
+    with pytest.raises(ValueError, match="eps"):
+        finite_difference_gradient(lambda x: 0.0, [1.0], eps=0.0)
+    with pytest.raises(TypeError, match="fun"):
+        finite_difference_gradient(1.0, [1.0])
+    irl = MaxEntIRL(np.eye(9), horizon=5)
+    with pytest.raises(TypeError, match="irl"):
+        compare_with_cloning(world, np.full((9, 4), 0.25), "irl", None, 2, [0])
+    with pytest.raises(TypeError, match="cloner"):
+        compare_with_cloning(world, np.full((9, 4), 0.25), irl, None, 2, [0])
+    assert copy.deepcopy(irl).horizon == 5
