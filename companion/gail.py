@@ -35,9 +35,8 @@ is what turns the sign of the reward into a bias. By default the time after the 
 time spent in an absorbing terminal state (Kostrikov et al. 2019): it gets a discriminator
 reward of its own, and every policy's occupancy has the same total mass.
 
-The soft backup in :func:`soft_value_iteration` is the small one this module needs; the
-package's maximum-entropy module (:mod:`companion.soft`) has a more general one, and the two
-can be merged.
+The policy step is the package's soft value iteration (:func:`companion.soft.soft_value_iteration`,
+shared with maximum-entropy IRL) on the discriminator's (S, A) reward.
 
 References
 ----------
@@ -61,6 +60,7 @@ from .demos import Demonstrations, Trajectory, collect_demonstrations
 from .evaluation import evaluate_policy
 from .mdp import TabularMDP, as_policy_matrix, check_mdp  # TabularMDP: for the doctests
 from .occupancy import state_action_occupancy, state_visitation
+from .soft import soft_value_iteration
 
 __all__ = [
     "empirical_occupancy",
@@ -68,7 +68,6 @@ __all__ = [
     "normalise_occupancy",
     "occupancy_distance",
     "optimal_discriminator",
-    "soft_value_iteration",
     "OccupancyDiscriminator",
     "GAIL",
     "REWARD_KINDS",
@@ -239,76 +238,6 @@ def optimal_discriminator(rho_expert, rho_learner):
 
 
 # ---------------------------------------------------------------------------- the policy step
-def _logsumexp_rows(x):
-    """Row-wise log-sum-exp of an (S, A) array (a lean version of scipy's, for the hot loop)."""
-    m = x.max(axis=1)
-    return m + np.log(np.exp(x - m[:, None]).sum(axis=1))
-
-
-def soft_value_iteration(mdp, reward, *, temperature=1.0, terminal_values=None, tol=1e-8,
-                         max_iter=10_000, initial_values=None):
-    """Soft (maximum-entropy) value iteration for an (S, A) reward.
-
-    Iterates ``Q = r + gamma E[V(s')]`` and ``V(s) = lambda log sum_a exp(Q(s, a) / lambda)``
-    with terminal states held at fixed values, and returns the soft-optimal policy
-    ``pi(a | s) = exp((Q(s, a) - V(s)) / lambda)``, which maximises expected discounted reward
-    plus ``lambda`` times the discounted causal entropy (Ziebart 2010; Ho & Ermon 2016, eq. 1).
-
-    Parameters
-    ----------
-    mdp : TabularMDP
-        Dynamics and discount (its own reward is ignored: the backup runs on
-        ``mdp.with_rewards(reward)``).
-    reward : array (S, A)
-    temperature : float > 0, default 1
-        The entropy weight ``lambda``.
-    terminal_values : array (S,), optional
-        Values of the terminal states (entries of other states are ignored); zero by default.
-    tol : float > 0, default 1e-8
-        Stop when the sup-norm change of ``V`` falls below ``tol``.
-    max_iter : int, default 10000
-    initial_values : array (S,), optional
-        Warm start (GAIL reuses the previous iteration's values).
-
-    Returns
-    -------
-    policy : ndarray (S, A)
-        Rows are distributions (terminal rows too, although they are never used).
-    values : ndarray (S,)
-
-    Examples
-    --------
-    One decision before a terminal state: the policy is the softmax of the rewards and the
-    value their log-sum-exp.
-
-    >>> mdp = TabularMDP([[1, 1], [1, 1]], rewards=[0.0, 0.0], gamma=0.9, terminal=[1])
-    >>> pi, v = soft_value_iteration(mdp, [[0.0, np.log(3.0)], [0.0, 0.0]])
-    >>> np.round(pi[0], 6).tolist(), round(float(v[0]), 6) == round(float(np.log(4.0)), 6)
-    ([0.25, 0.75], True)
-    """
-    check_mdp(mdp)
-    lam = check_real(temperature, "temperature", low=0.0, low_open=True)
-    tol = check_real(tol, "tol", low=0.0, low_open=True)
-    max_iter = check_int(max_iter, "max_iter", low=1)
-    model = mdp.with_rewards(as_float_array(reward, "reward", shape=(mdp.n_states, mdp.n_actions)))
-    live = ~mdp.terminal
-    fixed = np.zeros(mdp.n_states) if terminal_values is None else as_float_array(
-        terminal_values, "terminal_values", shape=(mdp.n_states,))
-    fixed = np.where(live, 0.0, fixed)
-    v = fixed.copy() if initial_values is None else np.where(
-        live, as_float_array(initial_values, "initial_values", shape=(mdp.n_states,)), fixed)
-    for _ in range(max_iter):
-        q = model.reward + mdp.gamma * model.expect(v)
-        v_new = np.where(live, lam * _logsumexp_rows(q / lam), fixed)
-        delta = np.max(np.abs(v_new - v))
-        v = v_new
-        if delta < tol:
-            break
-    logits = (model.reward + mdp.gamma * model.expect(v)) / lam
-    policy = np.exp(logits - _logsumexp_rows(logits)[:, None])
-    return policy, v
-
-
 # ---------------------------------------------------------------------------- the discriminator
 class OccupancyDiscriminator:
     """Logistic regression ``D(s, a) = sigmoid(w . f(s, a) + b)`` between two occupancies.
@@ -665,8 +594,9 @@ class GAIL:
             r = disc.reward(self.reward)
             # An absorbed state collects its (action-independent) reward at every later step.
             v_term = r.mean(axis=1) / (1.0 - gamma) if self.absorbing else None
-            soft, values = soft_value_iteration(model, r, temperature=lam,
-                                                terminal_values=v_term, initial_values=values)
+            best = soft_value_iteration(model, r, temperature=lam, tol=1e-8,
+                                        terminal_values=v_term, initial_values=values)
+            soft, values = best.policy, best.values
             eta_k = 1.0 / (k + 2) if eta is None else eta
             pi = (1.0 - eta_k) * pi + eta_k * soft
         self.policy_ = pi

@@ -36,15 +36,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._checks import as_float_array, as_index_array, check_int, check_real
-from .mdp import TabularMDP
+from .mdp import TabularMDP, check_mdp
 
 __all__ = ["SoftValueResult", "soft_value_iteration", "softmax_policy", "soft_log_probs"]
-
-
-def _check_mdp(mdp):
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
-    return mdp
 
 
 def _softmax(q, temperature):
@@ -95,8 +89,8 @@ class SoftValueResult:
     policy : ndarray
         ``pi_t(a|s)`` as (H, S, A), or a stationary (S, A); rows are distributions (terminal
         rows are uniform: no action is ever taken there).
-    reward : ndarray (S,)
-        The state reward that was solved for.
+    reward : ndarray (S,) or (S, A)
+        The reward that was solved for: a state reward (S,) or a state-action reward (S, A).
     horizon : int or None
     gamma, temperature : float
     n_iter : int
@@ -122,15 +116,18 @@ class SoftValueResult:
 
 
 def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1.0, tol=1e-10,
-                         max_iter=10_000):
+                         max_iter=10_000, terminal_values=None, initial_values=None):
     """Soft Bellman backups in log space: finite-horizon (time-varying) or discounted.
 
     Parameters
     ----------
     mdp : TabularMDP
         Dynamics and terminal states (its own rewards are ignored).
-    reward : array (S,)
-        State reward ``r(s)``, received for every state occupied (see the module notes).
+    reward : array (S,) or (S, A)
+        State reward ``r(s)``, received for every state occupied (see the module notes), or a
+        state-action reward ``r(s, a)`` (as GAIL's discriminator gives), in which case
+        ``Q(s, a) = r(s, a) + gamma E[V(s')]`` and terminal states are worth
+        ``terminal_values``.
     horizon : int, optional
         ``H`` steps, so times ``0..H`` (Ziebart et al. 2008): returns a time-varying policy
         (H, S, A). ``None`` solves the infinite-horizon discounted fixed point (``gamma < 1``).
@@ -143,6 +140,12 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
     max_iter : int, default 10000
         Infinite horizon only: cap on the sweeps, so a slowly contracting problem (``gamma``
         near one) returns with ``converged=False`` instead of running on.
+    terminal_values : array (S,), optional
+        Fixed values of the terminal states (other entries are ignored). Default: the state
+        reward ``r(s)`` for a state reward (counted once, then the end), zero for an (S, A)
+        reward.
+    initial_values : array (S,), optional
+        Infinite horizon only: warm start of ``V`` (e.g. the previous solve's values).
 
     Returns
     -------
@@ -165,8 +168,18 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
     >>> res.policy.round(3).tolist()
     [[0.333, 0.333, 0.333]]
     """
-    _check_mdp(mdp)
-    r = as_float_array(reward, "reward", shape=(mdp.n_states,))
+    check_mdp(mdp)
+    r = as_float_array(reward, "reward")
+    if r.shape == (mdp.n_states,):
+        r_sa, fixed = r[:, None], r
+    elif r.shape == (mdp.n_states, mdp.n_actions):
+        r_sa, fixed = r, np.zeros(mdp.n_states)
+    else:
+        raise ValueError(f"reward must have shape ({mdp.n_states},) or ({mdp.n_states}, "
+                         f"{mdp.n_actions}), got {r.shape}")
+    if terminal_values is not None:
+        fixed = as_float_array(terminal_values, "terminal_values", shape=(mdp.n_states,))
+    fixed = np.where(mdp.terminal, fixed, 0.0)
     if horizon is not None:
         horizon = check_int(horizon, "horizon", low=0)
     if gamma is None:
@@ -186,7 +199,7 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
         """One soft backup from ``V_{t+1}``; writes ``pi_t`` into ``pi_out``, returns Q, V."""
         q = v_next[moves] if moves is not None else mdp.expect(v_next)
         q *= gamma
-        q += r[:, None]
+        q += r_sa
         top = q.max(axis=1)
         z = np.subtract(q, top[:, None], out=pi_out)      # <= 0: exp cannot overflow
         if temperature != 1.0:
@@ -195,21 +208,27 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
         total = z.sum(axis=1)
         z /= total[:, None]
         v = top + temperature * np.log(total)
-        v[term] = r[term]                                  # counted once, then the end
+        v[term] = fixed[term]                              # counted once, then the end
         pi_out[term] = 1.0 / n_actions
         return q, v
 
     if horizon is not None:
         values = np.empty((horizon + 1, mdp.n_states))
         policy = np.empty((horizon, mdp.n_states, n_actions))
-        values[horizon] = r
-        q = np.broadcast_to(r[:, None], (mdp.n_states, n_actions)).copy()
+        # At the last step no action follows: a state is worth its own reward (or its fixed
+        # terminal value); for an (S, A) reward nothing more is collected.
+        values[horizon] = np.where(term, fixed, r if r.ndim == 1 else 0.0)
+        q = np.broadcast_to(r_sa, (mdp.n_states, n_actions)).copy()
         for t in range(horizon - 1, -1, -1):
             q, values[t] = backup(values[t + 1], policy[t])
         return SoftValueResult(values, q, policy, r.copy(), horizon, gamma, temperature,
                                horizon, True)
 
-    v = r.copy()
+    if initial_values is not None:
+        v = as_float_array(initial_values, "initial_values", shape=(mdp.n_states,)).copy()
+    else:
+        v = r.copy() if r.ndim == 1 else fixed.copy()
+    v[term] = fixed[term]
     pi = np.empty((mdp.n_states, n_actions))
     converged = False
     n_iter = 0
@@ -243,7 +262,7 @@ def soft_log_probs(mdp, soft, states, actions, times=None):
     -------
     ndarray (N,)
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     if not isinstance(soft, SoftValueResult):
         raise TypeError(f"soft must be a SoftValueResult, got {type(soft).__name__}")
     states = as_index_array(states, "states", n=mdp.n_states, ndim=1)
@@ -264,4 +283,5 @@ def soft_log_probs(mdp, soft, states, actions, times=None):
             raise ValueError(f"times must have the same length as states ({states.size}), got {times.size}")
         v_now, v_next = soft.values[times, states], soft.values[times[:, None] + 1, nxt]
     ev = np.sum(p * v_next, axis=-1)
-    return (soft.reward[states] + soft.gamma * ev - v_now) / soft.temperature
+    r = soft.reward[states] if soft.reward.ndim == 1 else soft.reward[states, actions]
+    return (r + soft.gamma * ev - v_now) / soft.temperature

@@ -15,11 +15,12 @@ from companion.features import onehot_states, row_col_onehot
 from companion.gail import (GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy,
                             empirical_occupancy, episode_outcomes, epsilon_greedy,
                             imitation_study, normalise_occupancy, occupancy_distance,
-                            optimal_discriminator, soft_value_iteration)
+                            optimal_discriminator)
 from companion.gridworld import GridWorld
 from companion.occupancy import state_action_occupancy
 from companion.planning import policy_evaluation, value_iteration
 from companion.rstats import OneVsRestGLM
+from companion.soft import soft_value_iteration
 
 MAX_STEPS = 50
 EPSILON = 0.15
@@ -115,8 +116,9 @@ def test_soft_step_rows_are_distributions_and_values_are_soft_returns(world, tem
     rng = np.random.default_rng(3)
     reward = rng.normal(size=(world.n_states, world.n_actions))
     v_term = np.where(world.terminal, rng.normal(size=world.n_states), 0.0)
-    pi, v = soft_value_iteration(world, reward, temperature=temperature, terminal_values=v_term,
-                                 tol=1e-12)
+    res = soft_value_iteration(world, reward, temperature=temperature, terminal_values=v_term,
+                               tol=1e-12)
+    pi, v = res.policy, res.values
     assert np.all(pi >= 0)
     np.testing.assert_allclose(pi.sum(axis=1), 1.0, atol=1e-12)
     # V is the value of pi for the reward plus the entropy bonus -lambda log pi.
@@ -126,7 +128,7 @@ def test_soft_step_rows_are_distributions_and_values_are_soft_returns(world, tem
 
 def test_soft_values_approach_hard_values(world):
     lam = 1e-3
-    _, v = soft_value_iteration(world, world.reward, temperature=lam, tol=1e-12)
+    v = soft_value_iteration(world, world.reward, temperature=lam, tol=1e-12).values
     hard = value_iteration(world, tol=1e-12).values
     assert np.all(v >= hard - 1e-9)
     assert np.max(v - hard) <= lam * np.log(world.n_actions) / (1 - world.gamma) + 1e-9
@@ -431,7 +433,7 @@ def test_helpers_validate_their_arguments(world, expert):
     with pytest.raises(ValueError, match="temperature"):
         soft_value_iteration(world, world.reward, temperature=0.0)
     with pytest.raises(ValueError, match="reward"):
-        soft_value_iteration(world, np.zeros(world.n_states))
+        soft_value_iteration(world, np.zeros(3))
     with pytest.raises(ValueError, match="terminal_values"):
         soft_value_iteration(world, world.reward, terminal_values=np.zeros(3))
     with pytest.raises(ValueError, match="epsilon"):
