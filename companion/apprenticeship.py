@@ -44,9 +44,9 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real, check_rng
-from .demos import Demonstrations, _rollout, make_actor
+from .demos import Demonstrations, rollout
 from .evaluation import PolicyEvaluation, evaluate_policy
-from .mdp import _draw_index, as_policy_matrix, check_mdp
+from .mdp import as_policy_matrix, check_mdp, sample_index
 from .occupancy import empirical_feature_expectations, feature_expectations
 from .planning import value_iteration
 from .rewards import linear_reward
@@ -155,12 +155,11 @@ class MixturePolicy:
         n_episodes = check_int(n_episodes, "n_episodes", low=1)
         max_steps = check_int(max_steps, "max_steps", low=0)
         rng = check_rng(rng)
-        actors = [make_actor(p, mdp.n_states, mdp.n_actions) for p in self.policies]
         comps = np.empty(n_episodes, dtype=np.int64)
         trajs = []
         for e in range(n_episodes):
-            comps[e] = _draw_index(self.weights, rng)        # one draw per episode, by inversion
-            trajs.append(_rollout(mdp, actors[comps[e]], rng, None, 0.0, max_steps))
+            comps[e] = sample_index(self.weights, rng)       # one draw per episode, by inversion
+            trajs.append(rollout(mdp, self.policies[comps[e]], rng, max_steps=max_steps))
         return Demonstrations.from_trajectories(trajs), comps
 
 

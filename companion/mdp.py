@@ -25,7 +25,7 @@ from ._checks import (
     check_int,
 )
 
-__all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy", "check_mdp"]
+__all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy", "check_mdp", "sample_index"]
 
 
 class TabularMDP:
@@ -172,12 +172,12 @@ class TabularMDP:
         the source chapter's R code).
         """
         p = self.probs[state, action]
-        k = _draw_index(p, rng)
+        k = sample_index(p, rng)
         return int(self.next_states[state, action, k])
 
     def sample_start(self, rng):
         """Draw a start state (no random number is used for a point-mass start)."""
-        return _draw_index(self.start_dist, rng)
+        return sample_index(self.start_dist, rng)
 
     # ------------------------------------------------------------------ derived objects
     def with_rewards(self, rewards):
@@ -224,8 +224,8 @@ class TabularMDP:
                 f"{kind}, gamma={self.gamma}, n_terminal={int(self.terminal.sum())})")
 
 
-def _draw_index(p, rng):
-    """Index drawn from probabilities ``p`` by inversion; no draw for a point mass.
+def sample_index(p, rng):
+    """An index drawn from probabilities ``p`` by inversion; no random number for a point mass.
 
     The uniform is scaled by the total (probabilities may sum to 1 within rounding) and the
     result is clipped to the last non-zero entry, so an impossible outcome is never returned.

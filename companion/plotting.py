@@ -115,12 +115,14 @@ def plot_grid_values(grid, values, *, ax=None, title=None, cmap="Blues", fmt="{:
                    extent=(-0.5, grid.n_cols - 0.5, grid.n_rows - 0.5, -0.5))
     _frame(ax, grid, title)
     if annotate:
-        lo, hi = im.get_clim()
+        # White text on dark cells, black on light ones, judged by the cell colour's luminance,
+        # so that sequential and diverging colour maps both stay readable.
+        rgba = im.cmap(im.norm(values))
+        luminance = rgba[:, :3] @ np.array([0.299, 0.587, 0.114])
         for s in range(grid.n_states):
             r, c = divmod(s, grid.n_cols)
-            shade = 0.0 if hi == lo else (values[s] - lo) / (hi - lo)
             ax.text(c, r, fmt.format(values[s]), ha="center", va="center", fontsize=9,
-                    color="white" if shade > 0.55 else "black")
+                    color="white" if luminance[s] < 0.5 else "black")
     if colorbar:
         ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
     return ax
