@@ -7,6 +7,12 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 NBVAL  := --nbval --nbval-current-env --nbval-sanitize-with book/nbval_sanitize.cfg
 
+# One BLAS thread: small problems run faster without thread contention, and the floating-point
+# summation order (hence every printed digit) is the same on every machine and in every run.
+export OPENBLAS_NUM_THREADS := 1
+export OMP_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
+
 .PHONY: setup book test notebooks lab bench clean
 
 setup: $(STAMP)

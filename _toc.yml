@@ -14,6 +14,9 @@ parts:
       - file: book/apprenticeship
       - file: book/maxent_irl
       - file: book/gail
+  - caption: Connections
+    chapters:
+      - file: book/rl_and_rlhf
   - caption: Back matter
     chapters:
       - file: book/bibliography

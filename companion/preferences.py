@@ -1,0 +1,521 @@
+"""Reward learning from pairwise trajectory preferences: RLHF in miniature.
+
+Reinforcement learning from human feedback (Christiano et al. 2017; Ouyang et al. 2022) never
+asks the annotator for a reward. It shows two behaviours and asks which one is better, fits a
+*reward model* that explains the answers, and then optimises a policy against that model. This
+module does each step on a tabular MDP:
+
+1. :func:`sample_trajectory_pairs` rolls out pairs of trajectories from a mix of policies; both
+   members of a pair start in the same state (the same "prompt").
+2. :func:`simulate_preferences` is the annotator: it prefers the trajectory with the higher
+   true return, noisily, with the Bradley-Terry probability
+   ``P(first preferred) = sigma(beta * (G_first - G_second))`` (Bradley & Terry 1952).
+3. :class:`PreferenceRewardModel` is a reward linear in state features, ``r(s) = w . phi(s)``,
+   fitted by maximum likelihood of the same model on the trajectories' discounted feature
+   counts (L-BFGS with the exact gradient and a small L2 penalty).
+4. :func:`preference_sweep` plans on the learned reward with value iteration and evaluates the
+   induced policy under the *true* reward, for several comparison budgets and many seeds.
+
+Identifiability. The likelihood sees the reward only through differences of returns between
+the two members of a pair. Its scale is tied to the annotator's ``beta`` (the model learns
+``beta * r``, and planning does not care about a positive scale); a constant added to every
+state's reward shifts each return by that constant times the trajectory's discounted length, so
+it is pinned down only by pairs of different lengths; and the reward of a state that no
+trajectory ever enters is not identified at all (the penalty sets it to zero).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import numbers
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.special import expit
+
+from ._checks import (
+    as_float_array,
+    as_index_array,
+    check_int,
+    check_probability,
+    check_real,
+    check_rng,
+)
+from .demos import Trajectory, make_actor, rollout
+from .evaluation import evaluate_policy
+from .occupancy import trajectory_states
+from .mdp import check_mdp
+from .planning import value_iteration
+
+try:  # scikit-learn's dependency; optional here
+    from threadpoolctl import threadpool_limits
+except ImportError:  # pragma: no cover
+    threadpool_limits = None
+
+__all__ = [
+    "TrajectoryPairs",
+    "sample_trajectory_pairs",
+    "trajectory_feature_counts",
+    "bradley_terry_probability",
+    "simulate_preferences",
+    "bradley_terry_loss",
+    "PreferenceRewardModel",
+    "PreferenceSweep",
+    "preference_sweep",
+]
+
+
+def _single_thread_blas():
+    """Run BLAS single-threaded: on problems this small, waking OpenBLAS's threads costs far
+    more than the arithmetic (L-BFGS-B slows down a hundredfold on a loaded machine)."""
+    if threadpool_limits is None:  # pragma: no cover
+        return contextlib.nullcontext()
+    return threadpool_limits(1, user_api="blas")
+
+
+# ---------------------------------------------------------------------------- data
+@dataclass(frozen=True)
+class TrajectoryPairs:
+    """Pairs of trajectories to be compared.
+
+    Attributes
+    ----------
+    first, second : list of Trajectory
+        The two members of each pair; ``first[i]`` and ``second[i]`` start in the same state.
+    source_first, source_second : ndarray of int
+        Index (into the ``policies`` given to :func:`sample_trajectory_pairs`) of the policy
+        that produced each member.
+    starts : ndarray of int
+        The shared start state of each pair.
+    """
+
+    first: list = field(repr=False)
+    second: list = field(repr=False)
+    source_first: np.ndarray
+    source_second: np.ndarray
+    starts: np.ndarray
+
+    def __len__(self):
+        return len(self.first)
+
+    def __getitem__(self, index):
+        """The pairs selected by a slice or an index array (e.g. the first ``n``)."""
+        idx = np.arange(len(self))[index]
+        idx = np.atleast_1d(idx)
+        return TrajectoryPairs([self.first[i] for i in idx], [self.second[i] for i in idx],
+                               self.source_first[idx], self.source_second[idx], self.starts[idx])
+
+    def returns(self, gamma):
+        """Discounted returns ``(G_first, G_second)``, two arrays of length ``len(self)``."""
+        g = check_real(gamma, "gamma", low=0.0, high=1.0)
+        return (np.array([t.discounted_return(g) for t in self.first]),
+                np.array([t.discounted_return(g) for t in self.second]))
+
+
+def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, starts=None,
+                            max_steps=50):
+    """Roll out ``n_pairs`` pairs of trajectories from a mix of policies.
+
+    For each pair a start state is drawn (from ``starts`` uniformly, or from
+    ``mdp.start_dist``), then two policies are drawn uniformly from ``policies`` (with
+    replacement, so a pair may come from one policy twice) and each is rolled out from that
+    start with :func:`companion.demos.rollout`'s rules.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    policies : sequence of policies
+        Each an action per state (S,), a stochastic (S, A) matrix, or a callable.
+    n_pairs : int
+    rng : None, int, numpy Generator or RRandom
+    epsilon : float or sequence of float, default 0
+        Exploration rate of each policy (one value for all, or one per policy).
+    starts : array of int, optional
+        Candidate start states, drawn uniformly per pair; default ``mdp.start_dist``.
+    max_steps : int, default 50
+        Step cap of each trajectory.
+
+    Returns
+    -------
+    TrajectoryPairs
+
+    Examples
+    --------
+    A two-state chain (action 1 ends the episode) and two policies, "go" and "dither":
+
+    >>> from companion.mdp import TabularMDP
+    >>> chain = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1])
+    >>> pairs = sample_trajectory_pairs(chain, [[1, 1], [[0.5, 0.5], [0.5, 0.5]]], 4, rng=0)
+    >>> len(pairs), pairs.starts.tolist(), [len(t) for t in pairs.first]
+    (4, [0, 0, 0, 0], [4, 1, 1, 1])
+    >>> pairs.source_first.tolist()          # which policy produced each first member
+    [1, 1, 1, 1]
+    """
+    check_mdp(mdp)
+    if isinstance(policies, np.ndarray) or callable(policies):
+        raise TypeError("policies must be a list of policies (wrap a single policy as [policy])")
+    policies = list(policies)
+    if not policies:
+        raise ValueError("policies must contain at least one policy")
+    for p in policies:                       # validate every policy before any rollout
+        make_actor(p, mdp.n_states, mdp.n_actions)
+    if isinstance(epsilon, numbers.Real) and not isinstance(epsilon, bool):
+        eps = [check_probability(epsilon, "epsilon")] * len(policies)
+    else:
+        eps = [check_probability(e, "epsilon") for e in epsilon]
+        if len(eps) != len(policies):
+            raise ValueError(f"epsilon must be one number or one per policy ({len(policies)}), "
+                             f"got {len(eps)}")
+    n_pairs = check_int(n_pairs, "n_pairs", low=1)
+    rng = check_rng(rng)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    if starts is not None:
+        starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
+
+    first, second = [], []
+    src = np.zeros((n_pairs, 2), dtype=np.int64)
+    s0 = np.zeros(n_pairs, dtype=np.int64)
+    for i in range(n_pairs):
+        s0[i] = mdp.sample_start(rng) if starts is None else starts[rng.integers(starts.size)]
+        for j, bucket in enumerate((first, second)):
+            k = int(rng.integers(len(policies)))
+            src[i, j] = k
+            bucket.append(rollout(mdp, policies[k], rng, start=int(s0[i]), epsilon=eps[k],
+                                  max_steps=max_steps))
+    return TrajectoryPairs(first, second, src[:, 0], src[:, 1], s0)
+
+
+def trajectory_feature_counts(trajectories, phi, gamma):
+    """Discounted feature counts of the states each trajectory *enters*, shape (n, k).
+
+    ``Phi(tau) = sum_{t=0}^{T-1} gamma^t phi(s_{t+1})``. Rewards are received on entering a
+    state, so a linear reward ``R(s) = w . phi(s)`` gives every trajectory the return
+    ``G(tau) = w . Phi(tau)`` exactly (the start state, entered before the episode, does not
+    count). Computed for all trajectories with one scatter-add.
+
+    Examples
+    --------
+    >>> from companion.demos import Trajectory
+    >>> tau = Trajectory(np.array([0, 1]), np.array([1, 1]), np.array([0.0, 1.0]), 2, True)
+    >>> trajectory_feature_counts([tau], np.eye(3), gamma=0.5).tolist()
+    [[0.0, 1.0, 0.5]]
+    """
+    trajectories = list(trajectories)
+    if not trajectories:
+        raise ValueError("trajectories must not be empty")
+    if not all(isinstance(t, Trajectory) for t in trajectories):
+        raise TypeError("trajectories must be a sequence of Trajectory objects")
+    phi = as_float_array(phi, "phi", ndim=2)
+    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    entered = [trajectory_states(t)[1:] for t in trajectories]
+    lengths = np.array([e.size for e in entered])
+    states = as_index_array(np.concatenate(entered), "trajectory states", n=phi.shape[0])
+    owner = np.repeat(np.arange(len(entered)), lengths)
+    # time index within each trajectory: position minus the trajectory's offset
+    t = np.arange(states.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    out = np.zeros((len(entered), phi.shape[1]))
+    np.add.at(out, owner, (g ** t)[:, None] * phi[states])
+    return out
+
+
+def _count_differences(pairs, phi, gamma):
+    """``Phi(first_i) - Phi(second_i)`` for every pair, shape (n, k)."""
+    return (trajectory_feature_counts(pairs.first, phi, gamma)
+            - trajectory_feature_counts(pairs.second, phi, gamma))
+
+
+# ---------------------------------------------------------------------------- annotator
+def _check_beta(beta):
+    if isinstance(beta, numbers.Real) and not isinstance(beta, bool) and np.isposinf(beta):
+        return np.inf
+    return check_real(beta, "beta", low=0.0)
+
+
+def bradley_terry_probability(g_first, g_second, beta=1.0):
+    """``P(first preferred) = sigma(beta * (G_first - G_second))`` (Bradley & Terry 1952).
+
+    ``beta`` is the annotator's rationality: 0 is a coin flip, ``np.inf`` always picks the
+    higher return (and is indifferent, 1/2, on a tie).
+
+    Examples
+    --------
+    >>> bradley_terry_probability([1.0, 0.0], [0.0, 0.0], beta=2.0).round(4).tolist()
+    [0.8808, 0.5]
+    """
+    beta = _check_beta(beta)
+    g1 = as_float_array(g_first, "g_first", ndim=1)
+    g2 = as_float_array(g_second, "g_second", shape=g1.shape)
+    if np.isinf(beta):
+        return 0.5 + 0.5 * np.sign(g1 - g2)
+    return expit(beta * (g1 - g2))
+
+
+def simulate_preferences(g_first, g_second, beta=1.0, rng=None):
+    """A simulated annotator: label 1 when the first trajectory is preferred, else 0.
+
+    Each label is drawn independently with the Bradley-Terry probability of
+    :func:`bradley_terry_probability` (one ``rng.random()`` per pair).
+
+    Examples
+    --------
+    >>> simulate_preferences([5.0, 0.0], [0.0, 5.0], beta=np.inf, rng=0).tolist()
+    [1, 0]
+    """
+    p = bradley_terry_probability(g_first, g_second, beta)
+    rng = check_rng(rng)
+    u = np.array([rng.random() for _ in range(p.size)])
+    return (u < p).astype(np.int64)
+
+
+# ---------------------------------------------------------------------------- reward model
+def bradley_terry_loss(weights, diffs, labels, l2=0.0):
+    """Penalised negative log-likelihood of preferences and its exact gradient.
+
+    With ``d_i = Phi(first_i) - Phi(second_i)`` and ``y_i = 1`` when the first member was
+    preferred, ``z_i = (2 y_i - 1) w . d_i`` and
+
+    ``L(w) = sum_i log(1 + exp(-z_i)) + (l2 / 2) ||w||^2``,
+    ``grad L(w) = -sum_i sigma(-z_i) (2 y_i - 1) d_i + l2 w``.
+
+    Returns
+    -------
+    (float, ndarray)
+        The loss and its gradient.
+
+    Examples
+    --------
+    >>> loss, grad = bradley_terry_loss([0.0], [[1.0], [1.0]], [1, 0])
+    >>> round(loss, 4), grad.tolist()
+    (1.3863, [0.0])
+    """
+    d = as_float_array(diffs, "diffs", ndim=2)
+    w = as_float_array(weights, "weights", shape=(d.shape[1],))
+    y = as_index_array(labels, "labels", n=2, ndim=1)
+    if y.shape != (d.shape[0],):
+        raise ValueError(f"labels must have one entry per row of diffs ({d.shape[0]}), got {y.size}")
+    l2 = check_real(l2, "l2", low=0.0)
+    sign = 2.0 * y - 1.0
+    z = sign * (d @ w)
+    loss = float(np.sum(np.logaddexp(0.0, -z)) + 0.5 * l2 * (w @ w))
+    grad = -(expit(-z) * sign) @ d + l2 * w
+    return loss, grad
+
+
+class PreferenceRewardModel:
+    """A reward ``r(s) = w . phi(s)`` fitted to pairwise preferences by maximum likelihood.
+
+    The model says ``P(first preferred) = sigma(w . (Phi(first) - Phi(second)))`` where
+    ``Phi`` are the discounted feature counts of :func:`trajectory_feature_counts`; ``w``
+    minimises :func:`bradley_terry_loss` (a small L2 penalty keeps it finite when the
+    preferences are separable and sets unseen directions to zero).
+
+    Parameters
+    ----------
+    features : array (S, k)
+        Feature map (e.g. :func:`companion.features.onehot_states`).
+    gamma : float in [0, 1]
+        Discount of the feature counts; use the annotator's (the MDP's) discount.
+    l2 : float, default 0.1
+        Penalty weight.
+    max_iter : int, default 1000
+        L-BFGS iterations.
+
+    Attributes
+    ----------
+    weights_ : ndarray (k,)
+    reward_ : ndarray (S,)
+        The learned reward of entering each state, ``features @ weights_``.
+    loss_ : float
+    n_iter_ : int
+    converged_ : bool
+
+    References
+    ----------
+    Bradley, R. A. & Terry, M. E. (1952). Rank analysis of incomplete block designs.
+    Christiano, P. et al. (2017). Deep reinforcement learning from human preferences.
+
+    Examples
+    --------
+    >>> model = PreferenceRewardModel(np.eye(2), gamma=1.0, l2=0.1)
+    >>> diffs = np.array([[1.0, -1.0]] * 10)    # ten times "state 0 against state 1" ...
+    >>> model.fit(diffs, [1] * 8 + [0] * 2).reward_.round(3).tolist()    # ... won 8 times
+    [0.672, -0.672]
+
+    Without the penalty the answer would be ``r(0) - r(1) = log(8 / 2)``, i.e. +-0.693.
+    """
+
+    def __init__(self, features, gamma, l2=0.1, max_iter=1000):
+        self.features = features
+        self.gamma = gamma
+        self.l2 = l2
+        self.max_iter = max_iter
+
+    def _diffs(self, pairs, phi, gamma):
+        if isinstance(pairs, TrajectoryPairs):
+            return _count_differences(pairs, phi, gamma)
+        d = as_float_array(pairs, "pairs", ndim=2)
+        if d.shape[1] != phi.shape[1]:
+            raise ValueError(f"pairs as feature-count differences must have {phi.shape[1]} "
+                             f"columns, got {d.shape[1]}")
+        return d
+
+    def fit(self, pairs, labels):
+        """Fit on :class:`TrajectoryPairs` (or an (n, k) array of feature-count differences)
+        and the labels of :func:`simulate_preferences`; returns ``self``."""
+        phi = as_float_array(self.features, "features", ndim=2)
+        gamma = check_real(self.gamma, "gamma", low=0.0, high=1.0)
+        l2 = check_real(self.l2, "l2", low=0.0)
+        max_iter = check_int(self.max_iter, "max_iter", low=1)
+        d = self._diffs(pairs, phi, gamma)
+        if d.shape[0] == 0:
+            raise ValueError("pairs must contain at least one comparison")
+        y = as_index_array(labels, "labels", n=2, ndim=1)
+        if y.shape != (d.shape[0],):
+            raise ValueError(f"labels must have one entry per pair ({d.shape[0]}), got {y.size}")
+        with _single_thread_blas():
+            res = minimize(bradley_terry_loss, np.zeros(phi.shape[1]), args=(d, y, l2), jac=True,
+                           method="L-BFGS-B", options={"maxiter": max_iter, "gtol": 1e-8})
+        self.weights_ = res.x
+        self.reward_ = phi @ res.x
+        self.loss_ = float(res.fun)
+        self.n_iter_ = int(res.nit)
+        self.converged_ = bool(res.success)
+        return self
+
+    def _check_fitted(self):
+        if not hasattr(self, "weights_"):
+            raise RuntimeError("this PreferenceRewardModel is not fitted yet; call fit() first")
+
+    def returns(self, trajectories):
+        """Learned discounted returns ``w . Phi(tau)`` of some trajectories."""
+        self._check_fitted()
+        phi = as_float_array(self.features, "features", ndim=2)
+        return trajectory_feature_counts(trajectories, phi, self.gamma) @ self.weights_
+
+    def predict_proba(self, pairs):
+        """The model's probability that the first member of each pair is preferred."""
+        self._check_fitted()
+        phi = as_float_array(self.features, "features", ndim=2)
+        return expit(self._diffs(pairs, phi, self.gamma) @ self.weights_)
+
+
+# ---------------------------------------------------------------------------- the pipeline
+@dataclass(frozen=True)
+class PreferenceSweep:
+    """Results of :func:`preference_sweep`; arrays are indexed ``[budget, seed]``.
+
+    Attributes
+    ----------
+    n_comparisons : ndarray (n_budgets,)
+    seeds : ndarray (n_seeds,)
+    success, returns : ndarray
+        Success rate and mean discounted return, under the TRUE reward and from every
+        non-terminal start, of the policy planned on the learned reward.
+    agreement : ndarray
+        Fraction of held-out pairs (drawn from the same mix, never labelled) that the learned
+        reward orders like the true return (ties in the true return are skipped).
+    rewards : ndarray (n_budgets, n_seeds, S)
+        The learned rewards.
+    optimal_success, optimal_return : float
+        The same figures for the optimal policy of the true reward.
+    """
+
+    n_comparisons: np.ndarray
+    seeds: np.ndarray
+    success: np.ndarray
+    returns: np.ndarray
+    agreement: np.ndarray
+    rewards: np.ndarray = field(repr=False)
+    optimal_success: float
+    optimal_return: float
+
+
+def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0, epsilon=0.0,
+                     starts=None, l2=0.1, max_steps=50, n_test=200):
+    """Learn a reward from ``n`` comparisons, plan on it, score the plan on the true reward.
+
+    For every seed, the largest budget of trajectory pairs is drawn once with numpy's
+    ``Generator`` seeded by ``seed`` and labelled by the simulated annotator, then ``n_test``
+    held-out pairs are drawn; a budget of ``n`` comparisons uses the *first* ``n`` labelled
+    pairs (a growing annotation set, as in practice). The pairs and labels depend on the seed
+    only, so two feature maps swept with the same seeds see exactly the same comparisons.
+    For each budget a :class:`PreferenceRewardModel` is fitted, the policy is the value-
+    iteration policy of ``mdp.with_rewards(model.reward_)`` (terminal value 0), and it is
+    evaluated with :func:`companion.evaluation.evaluate_policy` under the true reward.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        Must carry an entering-state reward (``mdp.state_reward``), which the annotator uses.
+    policies, epsilon, starts, max_steps
+        As in :func:`sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
+    features : array (S, k)
+    n_comparisons : sequence of int
+    seeds : sequence of int
+    beta : float, default 1
+        Annotator rationality (:func:`simulate_preferences`).
+    l2 : float, default 0.1
+        Penalty of the reward model.
+    n_test : int, default 200
+        Held-out pairs for ``agreement``.
+
+    Returns
+    -------
+    PreferenceSweep
+
+    Examples
+    --------
+    Three features (goal, trap, constant) and 5 or 50 comparisons, two seeds:
+
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld()
+    >>> expert = value_iteration(world).policy
+    >>> uniform = np.full((world.n_states, world.n_actions), 0.25)
+    >>> phi = np.column_stack([world.goals, world.traps, np.ones(world.n_states)])
+    >>> sweep = preference_sweep(world, [expert, uniform], phi, [5, 50], seeds=[0, 1],
+    ...                          epsilon=[0.3, 0.0], starts=world.nonterminal_states)
+    >>> sweep.success.round(3).tolist(), sweep.optimal_success
+    ([[0.0, 1.0], [1.0, 1.0]], 1.0)
+    """
+    check_mdp(mdp)
+    if mdp.state_reward is None:
+        raise ValueError("mdp must be built from entering-state rewards (mdp.state_reward)")
+    phi = as_float_array(features, "features", ndim=2)
+    if phi.shape[0] != mdp.n_states:
+        raise ValueError(f"features must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
+    budgets = as_index_array(n_comparisons, "n_comparisons", ndim=1, allow_empty=False)
+    if budgets.min() < 1:
+        raise ValueError("n_comparisons must hold positive numbers of comparisons")
+    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    beta = _check_beta(beta)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    n_test = check_int(n_test, "n_test", low=1)
+
+    shape = (budgets.size, seeds.size)
+    success, returns, agreement = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    rewards = np.zeros(shape + (mdp.n_states,))
+    for j, seed in enumerate(seeds):
+        rng = np.random.default_rng(int(seed))
+        pairs = sample_trajectory_pairs(mdp, policies, int(budgets.max()), rng, epsilon=epsilon,
+                                        starts=starts, max_steps=max_steps)
+        g1, g2 = pairs.returns(mdp.gamma)
+        labels = simulate_preferences(g1, g2, beta, rng)
+        diffs = _count_differences(pairs, phi, mdp.gamma)
+        test = sample_trajectory_pairs(mdp, policies, n_test, rng, epsilon=epsilon,
+                                       starts=starts, max_steps=max_steps)
+        t1, t2 = test.returns(mdp.gamma)
+        decided = t1 != t2
+        test_sign = np.sign(t1 - t2)[decided]
+        test_diffs = _count_differences(test, phi, mdp.gamma)[decided]
+        for i, n in enumerate(budgets):
+            model = PreferenceRewardModel(phi, mdp.gamma, l2=l2).fit(diffs[:n], labels[:n])
+            plan = value_iteration(mdp.with_rewards(model.reward_)).policy
+            ev = evaluate_policy(mdp, plan, max_steps=max_steps)
+            success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
+            agreement[i, j] = (np.mean(np.sign(test_diffs @ model.weights_) == test_sign)
+                               if test_sign.size else np.nan)
+            rewards[i, j] = model.reward_
+    ev_opt = evaluate_policy(mdp, value_iteration(mdp).policy, max_steps=max_steps)
+    return PreferenceSweep(budgets, seeds, success, returns, agreement, rewards,
+                           ev_opt.success_rate, ev_opt.mean_return)

@@ -1,0 +1,347 @@
+"""Tests for companion.preferences: reward learning from pairwise trajectory preferences.
+
+Known answers (returns as feature counts, the Bradley-Terry gradient against finite
+differences, closed-form maximum-likelihood fits, the likelihood's blind spots), the simulated
+annotator's frequencies, and the claims of the RL-and-RLHF page re-run on seeds other than the
+page's (the page uses 0-19).
+"""
+
+import numpy as np
+import pytest
+from scipy.special import expit
+
+from companion.demos import Trajectory
+from companion.features import onehot_states
+from companion.gridworld import GridWorld, source_gridworld
+from companion.planning import value_iteration
+from companion.preferences import (
+    PreferenceRewardModel,
+    TrajectoryPairs,
+    bradley_terry_loss,
+    bradley_terry_probability,
+    preference_sweep,
+    sample_trajectory_pairs,
+    simulate_preferences,
+    trajectory_feature_counts,
+)
+from companion.rstats import RRandom
+
+
+@pytest.fixture(scope="module")
+def world():
+    return source_gridworld()
+
+
+@pytest.fixture(scope="module")
+def policies(world):
+    expert = value_iteration(world, terminal_value="reward").policy
+    uniform = np.full((world.n_states, world.n_actions), 0.25)
+    return [expert, expert, uniform], [0.2, 0.6, 0.0]
+
+
+@pytest.fixture(scope="module")
+def pairs(world, policies):
+    pols, eps = policies
+    return sample_trajectory_pairs(world, pols, 300, np.random.default_rng(11), epsilon=eps,
+                                   starts=world.nonterminal_states)
+
+
+def labelled_pairs(world, policies, n, rng, beta):
+    """``n`` pairs from the page's mix of policies, labelled by the simulated annotator."""
+    pols, eps = policies
+    pairs = sample_trajectory_pairs(world, pols, n, rng, epsilon=eps,
+                                    starts=world.nonterminal_states)
+    return pairs, simulate_preferences(*pairs.returns(world.gamma), beta=beta, rng=rng)
+
+
+def three_features(world):
+    return np.column_stack([world.goals, world.traps, np.ones(world.n_states)]).astype(float)
+
+
+# ---------------------------------------------------------------------------- pairs and counts
+def test_pairs_share_their_start_and_record_their_sources(world, pairs):
+    assert len(pairs) == 300
+    assert pairs.source_first.min() >= 0 and pairs.source_first.max() <= 2
+    assert set(np.unique(np.concatenate([pairs.source_first, pairs.source_second]))) == {0, 1, 2}
+    for k in range(len(pairs)):
+        for traj in (pairs.first[k], pairs.second[k]):
+            start = traj.states[0] if len(traj) else traj.final_state
+            assert start == pairs.starts[k]
+            assert len(traj) <= 50
+    assert not np.any(world.terminal[pairs.starts])
+    # slicing keeps the pairs aligned
+    sub = pairs[:7]
+    assert len(sub) == 7 and sub.first[3] is pairs.first[3]
+    np.testing.assert_array_equal(sub.starts, pairs.starts[:7])
+
+
+def test_pairs_default_start_and_reproducibility(world, policies):
+    pols, eps = policies
+    a = sample_trajectory_pairs(world, pols, 20, 5, epsilon=eps)
+    b = sample_trajectory_pairs(world, pols, 20, np.random.default_rng(5), epsilon=eps)
+    assert np.all(a.starts == world.start_state)
+    for x, y in zip(a.first + a.second, b.first + b.second):
+        np.testing.assert_array_equal(x.states, y.states)
+    # R's stream works too (only random() and integers(n) are used)
+    c = sample_trajectory_pairs(world, pols, 5, RRandom(1), epsilon=eps)
+    assert len(c) == 5
+
+
+def test_feature_counts_give_returns_exactly(world, pairs):
+    # With one-hot features and the true entering-state reward, w . Phi(tau) = G(tau).
+    trajs = pairs.first + pairs.second
+    counts = trajectory_feature_counts(trajs, onehot_states(world), world.gamma)
+    g = np.array([t.discounted_return(world.gamma) for t in trajs])
+    np.testing.assert_allclose(counts @ world.state_reward, g, atol=1e-12)
+    # The constant feature counts the discounted length.
+    const = trajectory_feature_counts(trajs, np.ones((world.n_states, 1)), world.gamma)[:, 0]
+    lengths = np.array([len(t) for t in trajs])
+    np.testing.assert_allclose(const, (1 - world.gamma ** lengths) / (1 - world.gamma))
+
+
+def test_feature_counts_hand_example():
+    tau = Trajectory(np.array([0, 1, 1]), np.array([1, 0, 1]), np.zeros(3), 2, True)
+    empty = Trajectory(np.array([], dtype=np.int64), np.array([], dtype=np.int64), np.zeros(0),
+                       2, True)
+    counts = trajectory_feature_counts([tau, empty], np.eye(3), gamma=0.5)
+    # entered states: 1 (t=0), 1 (t=1), 2 (t=2)
+    np.testing.assert_allclose(counts, [[0.0, 1.5, 0.25], [0.0, 0.0, 0.0]])
+
+
+# ---------------------------------------------------------------------------- annotator
+def test_bradley_terry_probability_known_values():
+    p = bradley_terry_probability([1.0, 0.0, -2.0], [0.0, 0.0, 0.0], beta=1.5)
+    np.testing.assert_allclose(p, expit([1.5, 0.0, -3.0]))
+    np.testing.assert_allclose(bradley_terry_probability([3.0, 1.0], [1.0, 3.0], beta=0.0), 0.5)
+    np.testing.assert_array_equal(
+        bradley_terry_probability([3.0, 1.0, 2.0], [1.0, 3.0, 2.0], beta=np.inf), [1.0, 0.0, 0.5])
+
+
+def test_simulated_annotator_matches_its_probabilities():
+    n = 20000
+    g1, g2 = np.full(n, 1.0), np.zeros(n)
+    labels = simulate_preferences(g1, g2, beta=1.0, rng=np.random.default_rng(3))
+    p = expit(1.0)
+    assert set(np.unique(labels)) <= {0, 1}
+    assert abs(labels.mean() - p) < 4 * np.sqrt(p * (1 - p) / n)
+    noiseless = simulate_preferences([2.0, -1.0], [1.0, 0.0], beta=np.inf, rng=0)
+    np.testing.assert_array_equal(noiseless, [1, 0])
+
+
+# ---------------------------------------------------------------------------- the likelihood
+def test_bradley_terry_gradient_matches_finite_differences():
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(40, 6))
+    y = rng.integers(0, 2, size=40)
+    w = rng.normal(size=6)
+    loss, grad = bradley_terry_loss(w, d, y, l2=0.3)
+    h = 1e-6
+    numeric = np.array([(bradley_terry_loss(w + h * e, d, y, 0.3)[0]
+                         - bradley_terry_loss(w - h * e, d, y, 0.3)[0]) / (2 * h)
+                        for e in np.eye(6)])
+    np.testing.assert_allclose(grad, numeric, rtol=1e-6, atol=1e-7)
+    # and the loss is the negative log-likelihood of eq. (Bradley-Terry) plus the penalty
+    p_first = expit(d @ w)
+    nll = -np.sum(np.where(y == 1, np.log(p_first), np.log(1 - p_first)))
+    assert loss == pytest.approx(nll + 0.15 * w @ w, rel=1e-12)
+
+
+def test_two_state_fit_has_the_closed_form_answer():
+    # "state 0 beats state 1" in 8 of 10 comparisons: the MLE of r(0) - r(1) is log(8/2).
+    diffs = np.array([[1.0, -1.0]] * 10)
+    labels = [1] * 8 + [0] * 2
+    model = PreferenceRewardModel(np.eye(2), gamma=1.0, l2=0.0).fit(diffs, labels)
+    assert model.converged_
+    assert model.weights_ @ [1.0, -1.0] == pytest.approx(np.log(4.0), abs=1e-6)
+    np.testing.assert_allclose(model.predict_proba(diffs[:1]), [0.8], atol=1e-6)
+
+
+def test_constant_shift_is_invisible_when_lengths_are_equal():
+    # Two-step trajectories in a 4-state world: adding c to every state's reward adds
+    # c (1 + gamma) to both returns of a pair, so the likelihood cannot see it.
+    rng = np.random.default_rng(1)
+    trajs = [Trajectory(np.array([0, s1]), np.array([0, 0]), np.zeros(2), int(s2), False)
+             for s1, s2 in rng.integers(0, 4, size=(30, 2))]
+    phi = np.eye(4)
+    counts = trajectory_feature_counts(trajs, phi, 0.9)
+    d = counts[:15] - counts[15:]
+    y = rng.integers(0, 2, size=15)
+    w = rng.normal(size=4)
+    a = bradley_terry_loss(w, d, y)[0]
+    b = bradley_terry_loss(w + 3.0, d, y)[0]
+    assert a == pytest.approx(b, abs=1e-12)
+    # ... and the reward of a state nobody enters is left at zero by the penalty.
+    d_unseen = d.copy()
+    d_unseen[:, 3] = 0.0
+    model = PreferenceRewardModel(phi, gamma=0.9, l2=0.1).fit(d_unseen, y)
+    assert model.weights_[3] == pytest.approx(0.0, abs=1e-8)
+
+
+def test_noiseless_abundant_preferences_rank_trajectories_like_the_true_return(world, policies):
+    rng = np.random.default_rng(21)
+    train, labels = labelled_pairs(world, policies, 3000, rng, beta=np.inf)
+    model = PreferenceRewardModel(onehot_states(world), world.gamma, l2=0.01).fit(train, labels)
+    test, _ = labelled_pairs(world, policies, 400, rng, beta=np.inf)
+    trajs = test.first + test.second
+    g = np.array([t.discounted_return(world.gamma) for t in trajs])
+    learned = model.returns(trajs)
+    # order of all pairs of held-out trajectories whose true returns differ clearly
+    i, j = np.triu_indices(g.size, k=1)
+    clear = np.abs(g[i] - g[j]) > 0.5
+    agree = np.sign(learned[i] - learned[j])[clear] == np.sign(g[i] - g[j])[clear]
+    assert agree.mean() > 0.97
+    assert np.corrcoef(learned, g)[0, 1] > 0.98
+    # the learned reward has the task's shape: goal high, trap low
+    assert model.reward_[world.goals][0] > model.reward_[~world.terminal].max()
+    assert model.reward_[world.traps][0] < model.reward_[~world.terminal].min()
+
+
+def test_three_feature_model_recovers_what_comparisons_identify(world, policies):
+    # beta = 1: the model estimates return *differences* in the true units. Of the three
+    # weights (goal, trap, constant) only goal - c g/(1-g) and trap - c g/(1-g) are pinned
+    # down by pairs that both end in a terminal state (see the next test); the constant itself
+    # is identified only weakly, through the trajectories cut off at the step cap.
+    rng = np.random.default_rng(5)
+    pairs, labels = labelled_pairs(world, policies, 4000, rng, beta=1.0)
+    phi = three_features(world)
+    model = PreferenceRewardModel(phi, world.gamma, l2=0.0).fit(pairs, labels)
+    goal, trap, const = model.weights_
+    k = world.gamma / (1 - world.gamma)
+    true_goal, true_trap, true_const = 10.1, -9.9, -0.1          # r = w . (goal, trap, 1)
+    assert goal - k * const == pytest.approx(true_goal - k * true_const, abs=1.0)
+    assert trap - k * const == pytest.approx(true_trap - k * true_const, abs=1.0)
+    test, _ = labelled_pairs(world, policies, 500, rng, beta=1.0)
+    t1, t2 = test.returns(world.gamma)
+    learned = model.returns(test.first) - model.returns(test.second)
+    slope = np.polyfit(t1 - t2, learned, 1)[0]
+    assert 0.85 < slope < 1.15
+    assert np.corrcoef(learned, t1 - t2)[0, 1] > 0.97
+
+
+def test_step_constant_trades_against_terminal_rewards(world, pairs):
+    # Raise the constant by c and both terminal rewards by c g / (1 - g): every trajectory that
+    # ends in a terminal state gains exactly c / (1 - g), so pairs of such trajectories cannot
+    # tell the two rewards apart.
+    phi = three_features(world)
+    both = np.array([a.terminated and b.terminated for a, b in zip(pairs.first, pairs.second)])
+    sub = pairs[np.flatnonzero(both)]
+    d = (trajectory_feature_counts(sub.first, phi, world.gamma)
+         - trajectory_feature_counts(sub.second, phi, world.gamma))
+    y = np.random.default_rng(2).integers(0, 2, size=len(sub))
+    w = np.array([10.1, -9.9, -0.1])
+    c = 0.7
+    shifted = w + c * np.array([world.gamma / (1 - world.gamma)] * 2 + [1.0])
+    assert len(sub) > 100
+    assert bradley_terry_loss(w, d, y)[0] == pytest.approx(bradley_terry_loss(shifted, d, y)[0],
+                                                           rel=1e-10)
+    # a pair with a trajectory cut off at the step cap does see the difference
+    cut = np.flatnonzero([not (a.terminated and b.terminated)
+                          for a, b in zip(pairs.first, pairs.second)])
+    sub = pairs[cut]
+    d = (trajectory_feature_counts(sub.first, phi, world.gamma)
+         - trajectory_feature_counts(sub.second, phi, world.gamma))
+    assert np.max(np.abs(d @ (shifted - w))) > 0.1
+
+
+# ---------------------------------------------------------------------------- the page's claims
+BUDGETS = [5, 10, 20, 200, 2000]
+
+
+@pytest.fixture(scope="module")
+def sweeps(world, policies):
+    pols, eps = policies
+    kw = dict(seeds=range(1000, 1010), epsilon=eps, starts=world.nonterminal_states, beta=1.0,
+              l2=0.1, max_steps=50)
+    return (preference_sweep(world, pols, three_features(world), BUDGETS, **kw),
+            preference_sweep(world, pols, onehot_states(world), BUDGETS, **kw))
+
+
+def test_structured_reward_model_needs_a_handful_of_comparisons(sweeps):
+    three, _ = sweeps
+    assert three.optimal_success == 1.0
+    assert np.mean(three.success[BUDGETS.index(20)] == 1.0) >= 0.9
+    assert three.success[BUDGETS.index(5)].mean() < three.success[BUDGETS.index(20)].mean()
+
+
+def test_one_hot_model_fails_until_hundreds_then_succeeds(sweeps):
+    _, onehot = sweeps
+    mean = onehot.success.mean(axis=1)
+    assert mean[BUDGETS.index(20)] <= 0.05          # the plans do not reach the goal ...
+    assert mean[BUDGETS.index(200)] <= 0.2
+    assert mean[BUDGETS.index(2000)] >= 0.9          # ... until there are enough comparisons
+    assert np.all(np.diff(mean[BUDGETS.index(20):]) >= 0)
+    # a planner on a poor reward model wanders: returns at the 50-step cap
+    assert onehot.returns[BUDGETS.index(20)].mean() < -1.5
+
+
+def test_held_out_agreement_overstates_the_one_hot_model(sweeps):
+    _, onehot = sweeps
+    k = BUDGETS.index(200)
+    assert onehot.agreement[k].mean() > 0.85 and onehot.success[k].mean() < 0.2
+
+
+def test_same_seeds_give_both_models_the_same_comparisons(world, policies):
+    pols, eps = policies
+    a = preference_sweep(world, pols, three_features(world), [30], seeds=[3], epsilon=eps,
+                         starts=world.nonterminal_states, n_test=50)
+    b = preference_sweep(world, pols, three_features(world), [30], seeds=[3], epsilon=eps,
+                         starts=world.nonterminal_states, n_test=50)
+    np.testing.assert_array_equal(a.rewards, b.rewards)
+
+
+# ---------------------------------------------------------------------------- validation
+def test_input_validation(world, policies, pairs):
+    pols, eps = policies
+    phi = onehot_states(world)
+    with pytest.raises(TypeError, match="mdp"):
+        sample_trajectory_pairs("world", pols, 3)
+    with pytest.raises(ValueError, match="n_pairs"):
+        sample_trajectory_pairs(world, pols, 0)
+    with pytest.raises(ValueError, match="epsilon"):
+        sample_trajectory_pairs(world, pols, 3, epsilon=[0.1, 0.2])
+    with pytest.raises(ValueError, match="epsilon"):
+        sample_trajectory_pairs(world, pols, 3, epsilon=1.5)
+    with pytest.raises(ValueError, match="policies"):
+        sample_trajectory_pairs(world, [], 3)
+    with pytest.raises(TypeError, match="policies"):
+        sample_trajectory_pairs(world, pols[0], 3)
+    with pytest.raises(ValueError, match="starts"):
+        sample_trajectory_pairs(world, pols, 3, starts=[99])
+    with pytest.raises(ValueError, match="trajectories"):
+        trajectory_feature_counts([], phi, 0.9)
+    with pytest.raises(ValueError, match="gamma"):
+        trajectory_feature_counts(pairs.first, phi, 1.5)
+    with pytest.raises(ValueError, match="beta"):
+        bradley_terry_probability([1.0], [0.0], beta=-1.0)
+    with pytest.raises(ValueError, match="g_second"):
+        bradley_terry_probability([1.0, 2.0], [0.0], beta=1.0)
+    with pytest.raises(ValueError, match="labels"):
+        bradley_terry_loss([0.0], [[1.0]], [2])
+    with pytest.raises(ValueError, match="labels"):
+        bradley_terry_loss([0.0], [[1.0], [1.0]], [1])
+    with pytest.raises(ValueError, match="weights"):
+        bradley_terry_loss([0.0, 1.0], [[1.0]], [1])
+    with pytest.raises(ValueError, match="l2"):
+        bradley_terry_loss([0.0], [[1.0]], [1], l2=-1.0)
+    with pytest.raises(ValueError, match="l2"):
+        PreferenceRewardModel(phi, 0.9, l2=-0.1).fit(pairs, np.ones(len(pairs), dtype=int))
+    with pytest.raises(ValueError, match="gamma"):
+        PreferenceRewardModel(phi, 2.0).fit(pairs, np.ones(len(pairs), dtype=int))
+    with pytest.raises(ValueError, match="labels"):
+        PreferenceRewardModel(phi, 0.9).fit(pairs, [1, 0])
+    with pytest.raises(ValueError, match="pairs"):
+        PreferenceRewardModel(phi, 0.9).fit(np.zeros((3, 2)), [1, 0, 1])
+    with pytest.raises(RuntimeError, match="fit"):
+        PreferenceRewardModel(phi, 0.9).returns(pairs.first)
+    with pytest.raises(ValueError, match="n_comparisons"):
+        preference_sweep(world, pols, phi, [0, 5], seeds=[0])
+    with pytest.raises(ValueError, match="seeds"):
+        preference_sweep(world, pols, phi, [5], seeds=[])
+    with pytest.raises(ValueError, match="features"):
+        preference_sweep(world, pols, phi[:5], [5], seeds=[0])
+    with pytest.raises(ValueError, match="n_test"):
+        preference_sweep(world, pols, phi, [5], seeds=[0], n_test=0)
+    no_state_reward = GridWorld((2, 2), traps=[]).with_rewards(np.zeros((4, 4)))
+    with pytest.raises(ValueError, match="state_reward"):
+        preference_sweep(no_state_reward, [np.zeros(4, dtype=int)], np.eye(4), [5], seeds=[0])
+    assert isinstance(pairs, TrajectoryPairs)

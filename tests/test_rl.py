@@ -1,0 +1,329 @@
+"""Tests for companion.rl: tabular Q-learning, warm starts and exact learning curves.
+
+Known answers (convergence to the optimal Q on small chains, the warm start's greedy policy,
+the bookkeeping of environment steps, curves that equal an exact evaluation of the table they
+were taken from), argument checks, and the claims of the RL-and-RLHF page re-run on seeds other
+than the page's (the page uses 0-19).
+"""
+
+from functools import reduce
+
+import numpy as np
+import pytest
+from sklearn.tree import DecisionTreeClassifier
+
+from companion.cloning import BehaviouralCloning
+from companion.demos import collect_demonstrations
+from companion.evaluation import evaluate_policy
+from companion.features import onehot_states, row_col_onehot
+from companion.gridworld import GridWorld, source_gridworld
+from companion.mdp import TabularMDP
+from companion.planning import greedy_policy, value_iteration
+from companion.rl import learning_curves, q_learning, shortcut_worlds, steps_to_reach, warm_start_q
+from companion.rstats import RRandom
+
+
+def chain(n=4, gamma=0.9):
+    """States 0..n-1 in a row; action 0 steps left (or stays), 1 steps right; entering the last
+    state (terminal, the goal) pays 1, every other move -0.05."""
+    nxt = np.array([[max(s - 1, 0), min(s + 1, n - 1)] for s in range(n)])
+    rewards = np.full(n, -0.05)
+    rewards[-1] = 1.0
+    return TabularMDP(nxt, rewards, gamma, terminal=[n - 1], goals=[n - 1])
+
+
+# ---------------------------------------------------------------------------- known answers
+def test_q_learning_converges_to_the_optimal_q_on_a_chain():
+    mdp = chain()
+    q_star = value_iteration(mdp, tol=1e-12).q
+    starts = mdp.nonterminal_states
+    for alpha in (1.0, 0.5):
+        res = q_learning(mdp, 6000, rng=0, alpha=alpha, epsilon=1.0, starts=starts,
+                         eval_every=1000)
+        np.testing.assert_allclose(res.q[starts], q_star[starts], atol=1e-8)
+        np.testing.assert_array_equal(res.policy[starts], [1, 1, 1])
+        assert res.success[-1] == 1.0
+    # terminal rows are never updated
+    np.testing.assert_array_equal(res.q[3], res.initial_q[3])
+
+
+def test_q_learning_on_a_slippery_grid_approaches_the_optimal_q():
+    # Stochastic transitions: a small constant step size gets within a small tolerance.
+    grid = GridWorld((2, 3), traps=[], slip=0.2, gamma=0.9)
+    q_star = value_iteration(grid, tol=1e-12).q
+    live = grid.nonterminal_states
+    res = q_learning(grid, 80000, rng=1, alpha=0.02, epsilon=1.0, starts=live, eval_every=80000)
+    err = np.abs(res.q[live] - q_star[live])
+    assert err.max() < 0.4 and err.mean() < 0.15
+    np.testing.assert_array_equal(greedy_policy(res.q)[live],
+                                  value_iteration(grid).policy[live])
+
+
+def test_warm_start_makes_the_given_policy_greedy():
+    rng = np.random.default_rng(4)
+    base = rng.normal(size=(6, 3))
+    kept = base.copy()
+    policy = rng.integers(0, 3, size=6)
+    q0 = warm_start_q(policy, base, bonus=0.25)
+    np.testing.assert_array_equal(np.argmax(q0, axis=1), policy)
+    chosen = np.eye(3, dtype=bool)[policy]
+    # the policy's action sits `bonus` above the best entry of the base row ...
+    np.testing.assert_allclose(q0[chosen], base.max(axis=1) + 0.25)
+    # ... and nothing else changes, the base included
+    np.testing.assert_array_equal(q0[~chosen], base[~chosen])
+    np.testing.assert_array_equal(base, kept)
+
+
+def test_warm_started_learner_starts_as_the_clone(world_and_clone):
+    world, clone = world_and_clone
+    res = q_learning(world, 300, rng=3, init_policy=clone, starts=world.nonterminal_states,
+                     eval_every=50)
+    np.testing.assert_array_equal(greedy_policy(res.initial_q), clone)
+    ev = evaluate_policy(world, clone)
+    assert res.returns[0] == ev.mean_return
+    assert res.success[0] == ev.success_rate
+    scratch = q_learning(world, 0, rng=3)
+    assert scratch.returns[0] == evaluate_policy(world, np.zeros(world.n_states, int)).mean_return
+
+
+def test_step_bookkeeping_is_exact():
+    world = source_gridworld()
+    res = q_learning(world, 1037, rng=5, eval_every=100, starts=world.nonterminal_states,
+                     max_episode_steps=7)
+    np.testing.assert_array_equal(res.steps, list(range(0, 1001, 100)) + [1037])
+    assert res.returns.shape == res.success.shape == res.steps.shape
+    assert res.episode_lengths.sum() == 1037
+    assert res.episode_lengths.max() <= 7 and res.episode_lengths.min() >= 1
+    assert res.n_episodes == res.episode_lengths.size
+    # one action, one step to the terminal goal: every episode lasts exactly one step
+    one_step = TabularMDP([[1], [1]], rewards=[0.0, 1.0], gamma=0.5, terminal=[1], goals=[1])
+    res = q_learning(one_step, 25, rng=0, eval_every=10)
+    np.testing.assert_array_equal(res.episode_lengths, np.ones(25))
+    np.testing.assert_array_equal(res.steps, [0, 10, 20, 25])
+    # no terminal state reachable: episodes are cut at the time limit
+    loop = TabularMDP([[0, 1], [0, 1], [2, 2]], rewards=[0.0, 0.0, 1.0], gamma=0.5,
+                      terminal=[2], goals=[2])
+    res = q_learning(loop, 23, rng=0, max_episode_steps=5)
+    np.testing.assert_array_equal(res.episode_lengths, [5, 5, 5, 5, 3])
+    res = q_learning(loop, 0, rng=0)
+    assert res.episode_lengths.size == 0 and res.steps.tolist() == [0]
+
+
+def test_curve_equals_exact_evaluation_of_the_table_at_that_step():
+    # A run of m steps consumes the same random numbers as the first m steps of a longer run,
+    # so its final table is the longer run's table at step m.
+    world = source_gridworld()
+    long = q_learning(world, 600, rng=9, eval_every=150, starts=world.nonterminal_states)
+    for m in (150, 300, 450):
+        short = q_learning(world, m, rng=9, eval_every=150, starts=world.nonterminal_states)
+        ev = evaluate_policy(world, greedy_policy(short.q))
+        k = int(np.flatnonzero(long.steps == m)[0])
+        assert long.returns[k] == ev.mean_return
+        assert long.success[k] == ev.success_rate
+    assert long.returns[-1] == evaluate_policy(world, long.policy).mean_return
+
+
+def test_rng_kinds_and_reproducibility():
+    world = source_gridworld()
+    a = q_learning(world, 200, rng=2)
+    b = q_learning(world, 200, rng=np.random.default_rng(2))
+    np.testing.assert_array_equal(a.q, b.q)
+    c = q_learning(world, 200, rng=RRandom(2))
+    assert c.episode_lengths.sum() == 200
+
+
+def test_steps_to_reach_known_answers():
+    assert steps_to_reach([0, 5, 10], [1.0, 2.0, 3.0], 0.5) == 0.0
+    assert steps_to_reach([0, 5, 10], [1.0, 2.0, 3.0], 2.5) == 10.0
+    assert steps_to_reach([0, 5, 10], [1.0, 2.0, 3.0], 9.0) == np.inf
+    np.testing.assert_array_equal(
+        steps_to_reach([0, 5, 10], [[1.0, 2.0, 3.0], [3.0, 0.0, 0.0]], 2.0), [5.0, 0.0])
+
+
+def test_learning_curves_stack_individual_runs():
+    world = source_gridworld()
+    clone = value_iteration(world).policy
+    curves = learning_curves(world, 120, seeds=[4, 5], init_policies=clone, eval_every=40,
+                             starts=world.nonterminal_states)
+    single = q_learning(world, 120, np.random.default_rng(5), init_policy=clone, eval_every=40,
+                        starts=world.nonterminal_states)
+    np.testing.assert_array_equal(curves.returns[1], single.returns)
+    np.testing.assert_array_equal(curves.final_policies[1], single.policy)
+    np.testing.assert_array_equal(curves.steps, [0, 40, 80, 120])
+    per_seed = learning_curves(world, 40, seeds=[4, 5], init_policies=np.stack([clone, clone]),
+                               eval_every=40)
+    assert per_seed.returns.shape == (2, 2)
+
+
+# ---------------------------------------------------------------------------- validation
+def test_input_validation():
+    world = source_gridworld()
+    with pytest.raises(TypeError, match="mdp"):
+        q_learning("world", 10)
+    with pytest.raises(ValueError, match="n_steps"):
+        q_learning(world, -1)
+    with pytest.raises(ValueError, match="alpha"):
+        q_learning(world, 10, alpha=0.0)
+    with pytest.raises(ValueError, match="epsilon"):
+        q_learning(world, 10, epsilon=1.5)
+    with pytest.raises(ValueError, match="init_q"):
+        q_learning(world, 10, init_q=np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="policy"):
+        q_learning(world, 10, init_policy=np.zeros(3, dtype=int))
+    with pytest.raises(ValueError, match="bonus"):
+        q_learning(world, 10, init_policy=np.zeros(25, dtype=int), bonus=0.0)
+    with pytest.raises(ValueError, match="starts"):
+        q_learning(world, 10, starts=[24])                  # the goal is terminal
+    with pytest.raises(ValueError, match="eval_every"):
+        q_learning(world, 10, eval_every=0)
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        q_learning(world, 10, max_episode_steps=0)
+    with pytest.raises(ValueError, match="eval_starts"):
+        q_learning(world, 10, eval_starts=[])
+    with pytest.raises(TypeError, match="rng"):
+        q_learning(world, 10, rng="seed")
+    with pytest.raises(ValueError, match="bonus"):
+        warm_start_q([0], np.zeros((1, 2)), bonus=-1.0)
+    with pytest.raises(ValueError, match="curve"):
+        steps_to_reach([0, 1], [1.0, 2.0, 3.0], 1.0)
+    with pytest.raises(ValueError, match="init_policies"):
+        learning_curves(world, 10, seeds=[0, 1, 2], init_policies=np.zeros((2, 25), dtype=int))
+    with pytest.raises(ValueError, match="seeds"):
+        learning_curves(world, 10, seeds=[])
+
+
+# ---------------------------------------------------------------------------- the page's claims
+SEEDS = np.arange(100, 120)
+
+
+def warm_and_scratch(mdp, clones, n_steps, eval_every, bonuses=()):
+    """The page's experiments: warm-started (bonus 1, then each of ``bonuses``) and scratch
+    Q-learning, same seeds."""
+    kw = dict(alpha=0.5, epsilon=0.2, max_episode_steps=50, starts=mdp.nonterminal_states,
+              eval_every=eval_every)
+    runs = {b: learning_curves(mdp, n_steps, SEEDS, init_policies=clones, bonus=b, **kw)
+            for b in (1.0,) + tuple(bonuses)}
+    return runs.pop(1.0), learning_curves(mdp, n_steps, SEEDS, **kw), runs
+
+
+@pytest.fixture(scope="module")
+def world_and_clone():
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    demos = collect_demonstrations(world, expert, 40, np.random.default_rng([7, 1]), epsilon=0.15)
+    return world, BehaviouralCloning(row_col_onehot(world)).fit(demos).policy_
+
+
+@pytest.fixture(scope="module")
+def gridworld_runs():
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    clones = np.array([BehaviouralCloning(row_col_onehot(world)).fit(
+        collect_demonstrations(world, expert, 40, np.random.default_rng([int(s), 1]),
+                               epsilon=0.15)).policy_ for s in SEEDS])
+    return (world, expert, clones) + warm_and_scratch(world, clones, 4000, eval_every=25,
+                                                      bonuses=(0.1, 5.0))
+
+
+def test_warm_start_reaches_near_expert_return_in_fewer_steps(gridworld_runs):
+    world, expert, clones, warm, scratch, _ = gridworld_runs
+    target = 0.99 * evaluate_policy(world, expert).mean_return
+    reach_w = steps_to_reach(warm.steps, warm.returns, target)
+    reach_s = steps_to_reach(scratch.steps, scratch.returns, target)
+    # the page: a median of about a hundred steps against thousands, faster in most seeds
+    assert np.median(reach_w) * 5 < np.median(reach_s)
+    assert np.median(reach_w) <= 250
+    assert np.mean(reach_w < reach_s) >= 0.75
+    everywhere_w = steps_to_reach(warm.steps, warm.success, 1.0)
+    everywhere_s = steps_to_reach(scratch.steps, scratch.success, 1.0)
+    assert np.median(everywhere_w) < np.median(everywhere_s)
+    # scratch does get to success everywhere within several hundred steps ("hundreds, not
+    # millions")
+    assert 200 <= np.median(everywhere_s) <= 1500
+
+
+def test_warm_start_begins_at_the_clone(gridworld_runs):
+    world, expert, clones, warm, scratch, _ = gridworld_runs
+    clone_returns = np.array([evaluate_policy(world, c).mean_return for c in clones])
+    np.testing.assert_array_equal(warm.returns[:, 0], clone_returns)
+    assert np.all(warm.returns[:, 0] > scratch.returns[:, 0] + 5)
+    assert clone_returns.mean() < evaluate_policy(world, expert).mean_return - 1
+
+
+@pytest.fixture(scope="module")
+def maze_runs():
+    maze, believed = shortcut_worlds()
+    teacher = value_iteration(believed).policy
+
+    def demos(seed):
+        rng = np.random.default_rng([int(seed), 1])
+        return reduce(lambda a, b: a + b,
+                      [collect_demonstrations(maze, teacher, 2, rng, epsilon=0.15, start=int(s))
+                       for s in maze.nonterminal_states])
+
+    clones = np.array([BehaviouralCloning(onehot_states(maze), DecisionTreeClassifier(
+        random_state=0)).fit(demos(s)).policy_ for s in SEEDS])
+    return (maze, teacher, clones) + warm_and_scratch(maze, clones, 15000, eval_every=100,
+                                                      bonuses=(0.1, 5.0))
+
+
+def test_shortcut_world_teacher_is_mediocre_and_clones_cannot_beat_it(maze_runs):
+    maze, teacher, clones, warm, scratch, _ = maze_runs
+    teacher_return = evaluate_policy(maze, teacher).mean_return
+    optimal_return = evaluate_policy(maze, value_iteration(maze).policy).mean_return
+    assert optimal_return - teacher_return > 0.5
+    clone_returns = np.array([evaluate_policy(maze, c).mean_return for c in clones])
+    assert np.all(clone_returns <= teacher_return + 1e-9)
+
+
+def test_fine_tuning_goes_past_the_teacher(maze_runs):
+    maze, teacher, clones, warm, scratch, _ = maze_runs
+    teacher_return = evaluate_policy(maze, teacher).mean_return
+    optimal_return = evaluate_policy(maze, value_iteration(maze).policy).mean_return
+    assert np.mean(warm.returns[:, -1] > teacher_return + 1e-9) >= 0.9
+    assert warm.returns[:, -1].mean() > teacher_return + 0.5 * (optimal_return - teacher_return)
+
+
+def test_warm_start_explores_the_shortcut_more_slowly_than_scratch(maze_runs):
+    # The page's honest qualifier: the clone's detour suppresses exploration.
+    maze, teacher, clones, warm, scratch, _ = maze_runs
+    teacher_return = evaluate_policy(maze, teacher).mean_return
+    optimal_return = evaluate_policy(maze, value_iteration(maze).policy).mean_return
+    past_w = steps_to_reach(warm.steps, warm.returns, teacher_return + 1e-9)
+    past_s = steps_to_reach(scratch.steps, scratch.returns, teacher_return + 1e-9)
+    near_w = steps_to_reach(warm.steps, warm.returns, 0.99 * optimal_return)
+    near_s = steps_to_reach(scratch.steps, scratch.returns, 0.99 * optimal_return)
+    assert np.median(past_s) < np.median(past_w)
+    assert np.median(near_s) < np.median(near_w)
+    # ... while the warm start is competent from the first step
+    assert np.all(warm.returns[:, 0] > scratch.returns[:, 0] + 5)
+
+
+def test_bonus_trades_behaviour_during_learning_against_discovery(gridworld_runs, maze_runs):
+    world, expert, clones, warm, _, by_bonus = gridworld_runs
+    maze, teacher, maze_clones, maze_warm, maze_scratch, maze_by_bonus = maze_runs
+    clone_mean = np.mean([evaluate_policy(world, c).mean_return for c in clones])
+    maze_clone_mean = np.mean([evaluate_policy(maze, c).mean_return for c in maze_clones])
+    lowest = lambda curves: curves.returns.mean(axis=0).min()        # noqa: E731
+    target = 0.99 * evaluate_policy(world, expert).mean_return
+    teacher_return = evaluate_policy(maze, teacher).mean_return
+
+    def median_steps(curves, level):
+        return np.median(steps_to_reach(curves.steps, curves.returns, level))
+
+    # a small bonus is forgotten: deep dips below the clone in both worlds ...
+    assert lowest(by_bonus[0.1]) < clone_mean - 1.0
+    assert lowest(maze_by_bonus[0.1]) < maze_clone_mean - 1.0
+    # ... which wastes a good clone on the gridworld and pays off in the maze
+    assert median_steps(by_bonus[0.1], target) > 2 * median_steps(warm, target)
+    assert median_steps(maze_by_bonus[0.1], teacher_return + 1e-9) < \
+        median_steps(maze_warm, teacher_return + 1e-9)
+    assert median_steps(maze_by_bonus[0.1], teacher_return + 1e-9) <= \
+        median_steps(maze_scratch, teacher_return + 1e-9)
+    # a large bonus never drops below the clone on the gridworld and dips less in the maze,
+    # and it is no quicker to find the shortcut than b = 1
+    assert lowest(by_bonus[5.0]) == pytest.approx(clone_mean, abs=1e-9)
+    assert lowest(warm) == pytest.approx(clone_mean, abs=1e-9)
+    assert lowest(maze_by_bonus[5.0]) > lowest(maze_warm)
+    assert median_steps(maze_by_bonus[5.0], teacher_return + 1e-9) >= \
+        0.9 * median_steps(maze_warm, teacher_return + 1e-9)
