@@ -17,6 +17,7 @@ parts:
   - caption: Connections
     chapters:
       - file: book/rl_and_rlhf
+      - file: book/pitfalls
   - caption: Back matter
     chapters:
       - file: book/bibliography
