@@ -14,8 +14,9 @@ parts:
       - file: book/apprenticeship
       - file: book/maxent_irl
       - file: book/gail
-  - caption: Connections
+  - caption: Putting it together
     chapters:
+      - file: book/comparison
       - file: book/rl_and_rlhf
       - file: book/pitfalls
   - caption: Back matter

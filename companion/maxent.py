@@ -40,7 +40,6 @@ matching.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 from dataclasses import dataclass
 
@@ -48,16 +47,13 @@ import numpy as np
 from scipy import sparse
 from scipy.optimize import minimize
 
-try:                                    # pinned with scikit-learn; optional for the package
-    from threadpoolctl import threadpool_limits
-except ImportError:                     # pragma: no cover
-    threadpool_limits = None
 
+from ._threads import one_blas_thread
 from ._checks import as_float_array, as_index_array, check_int, check_real
 from .cloning import BehaviouralCloning
 from .demos import Demonstrations, Trajectory, collect_demonstrations
 from .evaluation import evaluate_policy
-from .mdp import TabularMDP
+from .mdp import TabularMDP, check_mdp
 from .occupancy import state_visitation, trajectory_states
 from .planning import value_iteration
 from .soft import SoftValueResult, soft_log_probs, soft_value_iteration
@@ -171,16 +167,6 @@ def finite_difference_gradient(fun, x, eps=1e-6):
 # ---------------------------------------------------------------------------------------------
 # Tabular MaxEnt / MCE IRL
 # ---------------------------------------------------------------------------------------------
-def _one_blas_thread():
-    if threadpool_limits is None:       # pragma: no cover
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
-
-
-def _check_mdp(mdp):
-    if not isinstance(mdp, TabularMDP):
-        raise TypeError(f"mdp must be a TabularMDP, got {type(mdp).__name__}")
-    return mdp
 
 
 def _check_features(features, n_states=None):
@@ -315,7 +301,7 @@ def demo_log_likelihood(mdp, soft, demos):
     >>> bool(abs(demo_log_likelihood(open_grid, soft, [path]) - 8 * np.log(0.25)) < 1e-9)
     True
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     if not isinstance(soft, SoftValueResult):
         raise TypeError(f"soft must be a SoftValueResult, got {type(soft).__name__}")
     trajs = _as_trajectories(demos)
@@ -402,6 +388,9 @@ class MaxEntIRL:
         :func:`demo_log_likelihood` of the demonstrations at ``weights_`` (None when fitted to
         a visitation or feature-expectation vector).
     n_iter_ : int
+    n_evaluations_ : int
+        Objective evaluations, each one backward (soft value iteration) and one forward
+        (visitation) pass: the cost of the fit in planner calls.
     converged_ : bool
 
     References
@@ -485,7 +474,7 @@ class MaxEntIRL:
         return _Evaluation(objective, gradient, soft, d_model, mu_model, mu_hat)
 
     def _setup(self, mdp, demos, visitation, feature_expectations, start):
-        _check_mdp(mdp)
+        check_mdp(mdp)
         p = self._params()
         phi = _check_features(self.features, mdp.n_states)
         ev = _evidence(mdp, phi, p["horizon"], p["gamma"], demos, visitation,
@@ -534,12 +523,14 @@ class MaxEntIRL:
         k = phi.shape[1]
         w0 = np.zeros(k) if self.init is None else as_float_array(self.init, "init", shape=(k,))
         cache = {}
+        self.n_evaluations_ = 0
 
         def evaluate(w):
             key = w.tobytes()
             if key not in cache:
                 cache.clear()                  # keep only the latest point (memory)
                 cache[key] = self._evaluate(mdp, phi, w.copy(), ev, p)
+                self.n_evaluations_ += 1       # one backward and one forward pass each
             return cache[key]
 
         first = evaluate(w0)
@@ -555,7 +546,7 @@ class MaxEntIRL:
 
             # One BLAS thread: L-BFGS-B's small dense updates are ten times slower when
             # OpenBLAS spreads them over busy cores.
-            with _one_blas_thread():
+            with one_blas_thread():
                 res = minimize(neg, w0, jac=True, method="L-BFGS-B", callback=record,
                                options=dict(maxiter=p["n_iter"], gtol=p["tol"], ftol=0.0,
                                             maxcor=20))
@@ -607,7 +598,7 @@ class MaxEntIRL:
         the soft backup (see :mod:`companion.soft`). Keyword arguments go to value iteration.
         """
         self._check_fitted()
-        _check_mdp(mdp)
+        check_mdp(mdp)
         kwargs.setdefault("terminal_value", 0.0)
         return value_iteration(mdp.with_rewards(self.reward_), **kwargs).policy
 
@@ -668,7 +659,7 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
     -------
     CloningComparison
     """
-    _check_mdp(mdp)
+    check_mdp(mdp)
     if not isinstance(irl, MaxEntIRL):
         raise TypeError(f"irl must be a MaxEntIRL, got {type(irl).__name__}")
     if not isinstance(cloner, BehaviouralCloning):

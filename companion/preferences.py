@@ -26,7 +26,6 @@ trajectory ever enters is not identified at all (the penalty sets it to zero).
 
 from __future__ import annotations
 
-import contextlib
 import numbers
 from dataclasses import dataclass, field
 
@@ -34,6 +33,7 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.special import expit
 
+from ._threads import one_blas_thread
 from ._checks import (
     as_float_array,
     as_index_array,
@@ -48,10 +48,6 @@ from .occupancy import trajectory_states
 from .mdp import check_mdp
 from .planning import value_iteration
 
-try:  # scikit-learn's dependency; optional here
-    from threadpoolctl import threadpool_limits
-except ImportError:  # pragma: no cover
-    threadpool_limits = None
 
 __all__ = [
     "TrajectoryPairs",
@@ -66,12 +62,6 @@ __all__ = [
 ]
 
 
-def _single_thread_blas():
-    """Run BLAS single-threaded: on problems this small, waking OpenBLAS's threads costs far
-    more than the arithmetic (L-BFGS-B slows down a hundredfold on a loaded machine)."""
-    if threadpool_limits is None:  # pragma: no cover
-        return contextlib.nullcontext()
-    return threadpool_limits(1, user_api="blas")
 
 
 # ---------------------------------------------------------------------------- data
@@ -373,7 +363,7 @@ class PreferenceRewardModel:
         y = as_index_array(labels, "labels", n=2, ndim=1)
         if y.shape != (d.shape[0],):
             raise ValueError(f"labels must have one entry per pair ({d.shape[0]}), got {y.size}")
-        with _single_thread_blas():
+        with one_blas_thread():
             res = minimize(bradley_terry_loss, np.zeros(phi.shape[1]), args=(d, y, l2), jac=True,
                            method="L-BFGS-B", options={"maxiter": max_iter, "gtol": 1e-8})
         self.weights_ = res.x

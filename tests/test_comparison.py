@@ -1,0 +1,293 @@
+"""Tests of companion.comparison: exact counts, oracles for the re-planning, input checks, and
+every ordering stated in the measured table of book/comparison, re-run on other seeds.
+
+The page uses seeds 0-4 on the tightrope and 0-9 on the gridworld; these tests use 5-7 and
+100-109.
+"""
+
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_limits
+
+from companion.apprenticeship import MixturePolicy
+from companion.comparison import (
+    METHODS,
+    FittedMethods,
+    MethodCost,
+    cost_table,
+    distribution_shift,
+    evaluate_any,
+    fit_methods,
+    method_policies,
+    suboptimal_experts,
+    task_features,
+    transfer,
+    transfer_worlds,
+)
+from companion.demos import collect_demonstrations
+from companion.evaluation import evaluate_policy
+from companion.features import onehot_states
+from companion.gridworld import GridWorld, source_gridworld
+from companion.planning import value_iteration
+
+SHIFT_SEEDS = [5, 6, 7]
+GRID_SEEDS = list(range(100, 110))
+COPIES = ("Cloning, sampled", "Cloning, greedy", "DAgger, sampled", "DAgger, greedy",
+          "Apprenticeship: mixture", "GAIL: policy")
+TASK_PLANS = ("Apprenticeship: plan on its reward", "MaxEnt, task-feature reward: plan")
+ONE_HOT = "MaxEnt, one-hot reward: plan"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    with threadpool_limits(1):
+        yield
+
+
+# ---------------------------------------------------------------------------- shared runs
+@pytest.fixture(scope="module")
+def shift():
+    return distribution_shift(SHIFT_SEEDS)
+
+
+@pytest.fixture(scope="module")
+def subopt():
+    return suboptimal_experts(GRID_SEEDS)
+
+
+@pytest.fixture(scope="module")
+def moved():
+    return transfer(GRID_SEEDS)
+
+
+@pytest.fixture(scope="module")
+def small_fit():
+    world = source_gridworld()
+    expert = value_iteration(world).policy
+    demos = collect_demonstrations(world, expert, 10, rng=3, epsilon=0.15)
+    return fit_methods(world, demos, expert, rng=4, dagger_rounds=2, gail_iter=10)
+
+
+def by_name(evidence, metric="success"):
+    return evidence.mean(metric)
+
+
+# ---------------------------------------------------------------------------- distribution shift
+def test_cloning_compounds_and_dagger_does_not(shift):
+    # Measured table, row 1: every clone's slope above 1.7, every DAgger slope below 1.3.
+    assert np.all(shift.bc_slopes > 1.7)
+    assert np.all(shift.dagger_slopes < 1.3)
+    assert np.all(shift.bc_gaps > 10 * shift.dagger_gaps)
+
+
+def test_irl_plans_have_no_gap_on_the_tightrope(shift):
+    assert np.all(shift.maxent_gaps <= 1e-9)
+    assert np.all(shift.apprenticeship_gaps <= 1e-9)
+
+
+def test_shift_counts_are_exact(shift):
+    # Two rounds of 50 episodes of 100 steps, one question per visited state.
+    assert np.all(shift.expert_queries == 2 * 50 * 100)
+    assert np.all(shift.demo_pairs == 50 * 100)
+    for run in shift.runs:
+        assert np.array_equal(run.horizons, shift.horizons)
+
+
+# ---------------------------------------------------------------------------- fit_methods
+def test_cost_counts_match_the_fits(small_fit):
+    c, fit = small_fit.costs, small_fit
+    n = fit.demos.n_pairs
+    assert all(cost.demo_pairs == n for cost in c.values())
+    assert (c["cloning"].expert_queries, c["cloning"].env_steps, c["cloning"].planner_calls) == (0, 0, 0)
+    # DAgger: one query per simulated step, all added to the aggregated data set.
+    assert c["dagger"].expert_queries == c["dagger"].env_steps == fit.dagger.data.n_pairs - n > 0
+    assert c["dagger"].planner_calls == 0 and c["dagger"].iterations == 2
+    assert c["apprenticeship"].planner_calls == fit.apprenticeship.n_iter >= 1
+    for key, model in (("maxent_onehot", fit.maxent_onehot), ("maxent_task", fit.maxent_task)):
+        # One backward-and-forward pass per objective evaluation: at least one per iteration.
+        assert c[key].planner_calls >= model.n_iter_ + 1
+        assert c[key].iterations == model.n_iter_
+    assert c["gail"].planner_calls == c["gail"].iterations == 10
+    for key in ("apprenticeship", "maxent_onehot", "maxent_task", "gail"):
+        assert c[key].expert_queries == c[key].env_steps == 0
+    assert all(cost.seconds > 0 for cost in c.values())
+
+
+def test_cost_table_rows(small_fit):
+    rows = cost_table(small_fit.costs)
+    assert [r[0] for r in rows][:2] == ["Behavioural cloning", "DAgger"]
+    assert all(len(r) == 6 for r in rows)
+    assert rows[0][2:5] == [0, 0, 0]
+
+
+def test_one_hot_plan_is_maxent_planned_policy(small_fit):
+    # Oracle: re-planning in the fitting world equals MaxEnt's own planned policy.
+    world = small_fit.mdp
+    plan = method_policies(small_fit)[ONE_HOT]
+    q = value_iteration(world.with_rewards(small_fit.maxent_onehot.reward_), tol=1e-12).q
+    own = small_fit.maxent_onehot.planned_policy(world)
+    assert np.all(q[np.arange(world.n_states), plan] >= q.max(axis=1) - 1e-8)
+    assert np.mean(plan == own) > 0.95
+
+
+def test_task_feature_reward_is_reread_in_the_new_world(small_fit):
+    world = GridWorld(goals=[(0, 4)])
+    plan = method_policies(small_fit, world)["MaxEnt, task-feature reward: plan"]
+    reward = task_features(world) @ small_fit.maxent_task.weights_
+    q = value_iteration(world.with_rewards(reward), tol=1e-12).q
+    assert np.all(q[np.arange(world.n_states), plan] >= q.max(axis=1) - 1e-8)
+    assert reward[world.to_state(0, 4)] > reward[world.to_state(4, 4)]   # the new goal is good
+
+
+def test_copied_policies_are_the_same_in_every_world(small_fit):
+    here = method_policies(small_fit)
+    there = method_policies(small_fit, GridWorld(slip=0.3))
+    assert set(here) == {name for name, _ in METHODS}
+    for name in ("Cloning, sampled", "Cloning, greedy", "DAgger, greedy", "GAIL: policy"):
+        assert np.array_equal(here[name], there[name])
+    assert isinstance(here["Apprenticeship: mixture"], MixturePolicy)
+
+
+def test_evaluate_any_matches_weighted_components():
+    world = source_gridworld()
+    a, b = value_iteration(world).policy, np.zeros(world.n_states, dtype=int)
+    mix = MixturePolicy([a, b], [0.3, 0.7])
+    got = evaluate_any(world, mix, max_steps=50)
+    ea, eb = evaluate_policy(world, a, max_steps=50), evaluate_policy(world, b, max_steps=50)
+    assert np.allclose(got.success, 0.3 * ea.success + 0.7 * eb.success)
+    assert evaluate_any(world, a).success_rate == ea.success_rate
+
+
+def test_task_features_and_worlds():
+    worlds = transfer_worlds()
+    assert list(worlds) == ["source", "walls", "slip", "moved trap", "moved goal"]
+    for w in worlds.values():
+        assert (w.n_states, w.n_actions, w.start_state) == (25, 4, 0)
+        phi = task_features(w)
+        assert np.allclose(phi.sum(axis=1), 1.0)
+        assert np.array_equal(phi[:, 0] > 0, w.goals) and np.array_equal(phi[:, 1] > 0, w.traps)
+    assert worlds["walls"].walls[[22, 19]].all() and worlds["slip"].slip == 0.2
+    assert worlds["moved trap"].traps[22] and worlds["moved goal"].goals[4]
+
+
+# ---------------------------------------------------------------------------- suboptimal experts
+def test_plans_on_learned_rewards_beat_the_noisy_demonstrator(subopt):
+    # Measured table, row 2: every plan on a learned reward succeeds from every cell.
+    for name in ("Apprenticeship: plan on its reward", ONE_HOT, "MaxEnt, task-feature reward: plan",
+                 "GAIL: plan on its reward"):
+        assert subopt.success[subopt.methods.index(name)].min() > 0.999
+    assert subopt.demonstrator["success"] < 0.9
+
+
+def test_copies_stay_near_the_demonstrator(subopt):
+    m, d = by_name(subopt), subopt.demonstrator["success"]
+    for name in ("Cloning, sampled", "DAgger, sampled", "GAIL: policy"):
+        assert d - 0.1 < m[name] < d + 0.05, name
+    for name in ("Cloning, sampled", "Cloning, greedy", "GAIL: policy"):
+        assert m[name] < d, name
+    assert m["Cloning, greedy"] < d - 0.3
+    assert m["Apprenticeship: mixture"] < d - 0.4
+
+
+# ---------------------------------------------------------------------------- transfer
+def test_every_method_works_in_the_source_world(moved):
+    m = moved.mean()[moved.worlds.index("source")]
+    assert np.all(m > 0.85)
+
+
+@pytest.mark.parametrize("world, margin", [("walls", 0.25), ("moved trap", 0.15)])
+def test_copies_fail_where_the_route_is_cut(moved, world, margin):
+    w = moved.worlds.index(world)
+    m = dict(zip(moved.methods, moved.mean()[w]))
+    worst_copy = max(m[name] for name in COPIES)
+    assert worst_copy < 0.5
+    for name in TASK_PLANS:
+        assert moved.success[w, moved.methods.index(name)].min() > 0.999
+    assert m[ONE_HOT] > worst_copy + margin
+
+
+def test_on_the_slippery_floor_the_one_hot_plan_is_worse_than_the_clone(moved):
+    w = moved.worlds.index("slip")
+    m = dict(zip(moved.methods, moved.mean()[w]))
+    assert m[ONE_HOT] < m["Cloning, sampled"] - 0.05
+    assert all(m[name] > 0.85 for name in COPIES)
+    assert m["Apprenticeship: plan on its reward"] > 0.95
+    assert m["MaxEnt, task-feature reward: plan"] < m["Apprenticeship: plan on its reward"]
+
+
+def test_only_task_feature_rewards_follow_a_moved_goal(moved):
+    w = moved.worlds.index("moved goal")
+    m = dict(zip(moved.methods, moved.mean()[w]))
+    for name in TASK_PLANS:
+        assert moved.success[w, moved.methods.index(name)].min() > 0.999
+    assert m[ONE_HOT] <= 0.01 and m["GAIL: plan on its reward"] <= 0.01
+    assert all(m[name] < 0.35 for name in COPIES)
+    assert max(m[name] for name in COPIES if name != "GAIL: policy") <= 0.02
+
+
+def test_gail_reward_replanned_is_unreliable(moved):
+    k = moved.methods.index("GAIL: plan on its reward")
+    assert moved.mean()[moved.worlds.index("walls"), k] < 0.9
+    assert moved.success[moved.worlds.index("moved trap"), k].min() < 0.5
+
+
+def test_transfer_costs_orderings(moved):
+    # Measured table, rows 7-9: who asks, who simulates, who solves.
+    for c in moved.costs:
+        assert (c["cloning"].expert_queries, c["cloning"].env_steps, c["cloning"].planner_calls) == (0, 0, 0)
+        assert c["dagger"].expert_queries == c["dagger"].env_steps > 0 == c["dagger"].planner_calls
+        for key in ("apprenticeship", "maxent_onehot", "maxent_task", "gail"):
+            assert c[key].expert_queries == c[key].env_steps == 0 < c[key].planner_calls
+        assert c["apprenticeship"].planner_calls <= 3
+        assert c["maxent_onehot"].planner_calls > c["maxent_task"].planner_calls > c["apprenticeship"].planner_calls
+        assert c["gail"].planner_calls == 100
+    assert np.all(moved.expert_success > 0.999)
+
+
+# ---------------------------------------------------------------------------- input checks
+def test_input_validation(small_fit):
+    with pytest.raises(ValueError, match="seeds"):
+        distribution_shift([])
+    with pytest.raises(ValueError, match="horizons"):
+        distribution_shift([0], horizons=[0, 5])
+    with pytest.raises(ValueError, match="n_iter"):
+        distribution_shift([0], n_iter=0)
+    with pytest.raises(TypeError, match="corridor"):
+        distribution_shift([0], corridor=source_gridworld())
+    with pytest.raises(ValueError, match="temperature"):
+        suboptimal_experts([0], temperature=0.0)
+    with pytest.raises(ValueError, match="n_episodes"):
+        suboptimal_experts([0], n_episodes=0)
+    with pytest.raises(TypeError, match="world"):
+        suboptimal_experts([0], world="grid")
+    with pytest.raises(ValueError, match="epsilon"):
+        transfer([0], epsilon=1.5)
+    with pytest.raises(TypeError, match="worlds"):
+        transfer([0], worlds={"a": 1})
+    with pytest.raises(ValueError, match="slip"):
+        transfer_worlds(slip=0.0)
+    world, demos = small_fit.mdp, small_fit.demos
+    expert = value_iteration(world).policy
+    with pytest.raises(ValueError, match="dagger_rounds"):
+        fit_methods(world, demos, expert, dagger_rounds=0)
+    with pytest.raises(ValueError, match="gail_iter"):
+        fit_methods(world, demos, expert, gail_iter=0)
+    with pytest.raises(ValueError, match="l2"):
+        fit_methods(world, demos, expert, l2=-1.0)
+    with pytest.raises(ValueError, match="policy"):
+        fit_methods(world, demos, np.ones((25, 4)))
+    with pytest.raises(TypeError, match="demos"):
+        fit_methods(world, [1, 2], expert)
+    with pytest.raises(TypeError, match="mdp"):
+        fit_methods("world", demos, expert)
+    with pytest.raises(TypeError, match="fitted"):
+        method_policies("fit")
+    with pytest.raises(ValueError, match="world"):
+        method_policies(small_fit, GridWorld((4, 4)))
+    with pytest.raises(TypeError, match="world"):
+        task_features(onehot_states(3))
+    with pytest.raises(TypeError, match="costs"):
+        cost_table({"x": 1})
+    with pytest.raises(ValueError, match="metric"):
+        transfer([0], gail_iter=2, dagger_rounds=1).mean("accuracy")
+    assert isinstance(small_fit, FittedMethods) and isinstance(small_fit.costs["gail"], MethodCost)
