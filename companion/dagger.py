@@ -2,7 +2,7 @@
 
 Behavioural cloning trains on the states the *expert* visits and is then used on the states
 the *learner* visits. DAgger trains where the learner goes: it rolls out the current policy,
-asks the expert what it would have done in every state the rollout passed through, adds those
+has the expert label every state the rollout passed through, adds those
 labelled pairs to everything collected so far and refits. Early rounds may hand control to the
 expert with probability ``beta_i`` at each step, so that a poor first learner does not wander
 far from where the task happens.
@@ -14,7 +14,7 @@ asked exactly once per visited state, and the questions are counted, because exp
 what DAgger spends.
 
 The module also holds what the DAgger page measures: :func:`own_distribution_error` (the
-supervised error on the learner's *own* time-averaged state distribution, the ``eps`` of the
+supervised error measured where the *learner* spends its time (averaged over the horizon), the ``eps`` of the
 linear bound), :func:`cloning_baseline` (behavioural cloning given the same number of expert
 labels), :func:`tightrope_dagger` (DAgger against behavioural cloning on the tightrope of
 :mod:`companion.corridor`, with the gap curves of :mod:`companion.compounding`) and
