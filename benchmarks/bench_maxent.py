@@ -17,7 +17,8 @@ import numpy as np
 from scipy import sparse
 
 from companion.gridworld import GridWorld
-from companion.maxent import MaxEntIRL, _one_blas_thread
+from companion._threads import one_blas_thread
+from companion.maxent import MaxEntIRL
 from companion.occupancy import state_visitation
 from companion.soft import soft_value_iteration
 
@@ -38,7 +39,7 @@ def main():
         true = soft_value_iteration(world, world.state_reward, horizon=horizon, gamma=1.0)
         target = state_visitation(world, true.policy, horizon=horizon, gamma=1.0)
         repeats = 10 if n <= 40 else 3
-        with _one_blas_thread():
+        with one_blas_thread():
             t_it, (obj, grad) = best_of(lambda: irl.objective(world, w, visitation=target), repeats)
             t_bw, soft = best_of(lambda: soft_value_iteration(world, phi @ w, horizon=horizon,
                                                               gamma=1.0), repeats)
