@@ -17,10 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import as_index_array, check_int, check_probability, check_rng
+from ._checks import as_index_array, check_int, check_probability, check_real, check_rng
 from .mdp import as_policy_matrix, check_mdp
 
-__all__ = ["Trajectory", "Demonstrations", "rollout", "collect_demonstrations", "make_actor"]
+__all__ = ["Trajectory", "Demonstrations", "rollout", "collect_demonstrations", "make_actor",
+           "epsilon_greedy"]
 
 
 @dataclass(frozen=True)
@@ -225,3 +226,20 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
     rng, epsilon, max_steps, act = _rollout_args(mdp, policy, rng, epsilon, max_steps)
     trajs = [_rollout(mdp, act, rng, start, epsilon, max_steps) for _ in range(n_episodes)]
     return Demonstrations.from_trajectories(trajs)
+
+
+def epsilon_greedy(policy, n_actions, epsilon):
+    """The (S, A) policy of a demonstrator that follows ``policy`` but, with probability
+    ``epsilon``, takes a uniformly random action instead (the noise of
+    :func:`companion.demos.collect_demonstrations`).
+
+    Examples
+    --------
+    >>> epsilon_greedy([1, 0], 2, 0.2).tolist()
+    [[0.1, 0.9], [0.9, 0.1]]
+    """
+    n_actions = check_int(n_actions, "n_actions", low=1)
+    eps = check_real(epsilon, "epsilon", low=0.0, high=1.0)
+    pi = np.asarray(policy)
+    base = as_policy_matrix(pi, pi.shape[0], n_actions)
+    return (1.0 - eps) * base + eps / n_actions

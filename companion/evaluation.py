@@ -17,8 +17,9 @@ import numpy as np
 
 from ._checks import as_index_array, check_int, check_real
 from .mdp import as_policy_matrix, check_mdp
+from .occupancy import state_visitation
 
-__all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy"]
+__all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy", "episode_outcomes"]
 
 
 @dataclass(frozen=True)
@@ -123,3 +124,27 @@ def action_accuracy(policy, states, actions):
     if actions.shape != states.shape:
         raise ValueError(f"actions must have the same length as states ({states.size}), got {actions.size}")
     return float(np.mean(pol[states] == actions))
+
+
+def episode_outcomes(mdp, policy, *, max_steps=50):
+    """How an episode from the start distribution ends, exactly: a dict with ``"goal"`` (the
+    probability of entering a goal), ``"other_terminal"`` (of entering a terminal state that
+    is not a goal, e.g. a trap) and ``"length"`` (the expected number of actions, at most
+    ``max_steps``).
+
+    Examples
+    --------
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld()
+    >>> out = episode_outcomes(world, [1] * 25)          # always down: to the bottom, then stuck
+    >>> out["goal"], out["length"]
+    (0.0, 50.0)
+    """
+    check_mdp(mdp)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    # With gamma = 1, Pr(s_t = s) for a terminal s is the probability of entering it at t.
+    _, steps = state_visitation(mdp, policy, horizon=max_steps, gamma=1.0, per_step=True)
+    entered = steps.sum(axis=0) * mdp.terminal
+    return {"goal": float(entered @ mdp.goals),
+            "other_terminal": float(entered @ (mdp.terminal & ~mdp.goals)),
+            "length": float(steps[:max_steps, ~mdp.terminal].sum())}

@@ -28,6 +28,7 @@ from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
 from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
+from .demos import Demonstrations, Trajectory
 from .mdp import TabularMDP, as_policy_matrix, check_mdp
 
 __all__ = [
@@ -36,6 +37,8 @@ __all__ = [
     "feature_expectations",
     "empirical_feature_expectations",
     "trajectory_states",
+    "empirical_occupancy",
+    "absorbing_occupancy",
 ]
 
 
@@ -202,3 +205,96 @@ def empirical_feature_expectations(trajectories, phi, gamma):
         states = as_index_array(trajectory_states(traj), "trajectory states", n=phi.shape[0])
         total += (g ** np.arange(states.size)) @ phi[states]
     return total / len(trajectories)
+
+
+def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=None):
+    """Discounted state-action counts per episode, ``(1/m) sum_i sum_t gamma^t 1{s_t, a_t}``.
+
+    The Monte-Carlo estimate of :func:`~companion.occupancy.state_action_occupancy` with
+    ``horizon`` equal to the demonstrations' step cap (actions at steps ``0..H-1``). With
+    ``absorbing_horizon=H``, an episode that ended in a terminal state after ``T`` actions also
+    adds ``sum_{t=T}^{H-1} gamma^t`` of time *absorbed* there, spread evenly over that state's
+    row: the estimate of :func:`absorbing_occupancy`.
+
+    Parameters
+    ----------
+    demos : Demonstrations or sequence of Trajectory
+        Episodes; a :class:`~companion.demos.Demonstrations` set must keep its trajectories
+        (the time index is needed for discounting).
+    n_states, n_actions : int
+    gamma : float in [0, 1]
+    absorbing_horizon : int, optional
+        The step cap ``H`` of the episodes, to count absorbed time; ``None`` counts actions only.
+
+    Returns
+    -------
+    ndarray (S, A)
+
+    Examples
+    --------
+    >>> from companion.demos import Trajectory
+    >>> t = Trajectory(np.array([0, 1]), np.array([1, 0]), np.zeros(2), 2, True)
+    >>> empirical_occupancy([t], 3, 2, gamma=0.5).tolist()
+    [[0.0, 1.0], [0.5, 0.0], [0.0, 0.0]]
+    >>> empirical_occupancy([t], 3, 2, gamma=0.5, absorbing_horizon=4)[2].tolist()
+    [0.1875, 0.1875]
+    """
+    trajs = demos.trajectories if isinstance(demos, Demonstrations) else list(demos)
+    if not trajs:
+        raise ValueError("demos must contain at least one trajectory (a Demonstrations set "
+                         "built from bare pairs has none)")
+    if not all(isinstance(t, Trajectory) for t in trajs):
+        raise TypeError("demos must be a Demonstrations set or a sequence of Trajectory")
+    n_states = check_int(n_states, "n_states", low=1)
+    n_actions = check_int(n_actions, "n_actions", low=1)
+    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    states = np.concatenate([t.states for t in trajs]).astype(np.int64)
+    actions = np.concatenate([t.actions for t in trajs]).astype(np.int64)
+    times = np.concatenate([np.arange(len(t)) for t in trajs])
+    finals = np.array([t.final_state for t in trajs], dtype=np.int64)
+    if (states.size and (states.max() >= n_states or actions.max() >= n_actions)) \
+            or finals.max() >= n_states:
+        raise ValueError(f"demos mention a state or action outside n_states={n_states}, "
+                         f"n_actions={n_actions}")
+    flat = np.bincount(states * n_actions + actions, weights=g ** times,
+                       minlength=n_states * n_actions)
+    rho = flat.reshape(n_states, n_actions)
+    if absorbing_horizon is not None:
+        h = check_int(absorbing_horizon, "absorbing_horizon", low=1)
+        lengths = np.array([len(t) for t in trajs])
+        if lengths.max() > h:
+            raise ValueError(f"absorbing_horizon={h} is shorter than an episode ({lengths.max()} steps)")
+        ended = np.array([t.terminated for t in trajs])
+        # tail[T] = sum_{t=T}^{H-1} gamma^t: the time absorbed after entering at step T.
+        tail = np.append(np.cumsum((g ** np.arange(h))[::-1])[::-1], 0.0)
+        absorbed = np.bincount(finals[ended], weights=tail[lengths[ended]], minlength=n_states)
+        rho = rho + absorbed[:, None] / n_actions
+    return rho / len(trajs)
+
+
+def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
+    """State-action occupancy with the time spent absorbed in terminal states, (S, A).
+
+    Rows of non-terminal states are :func:`~companion.occupancy.state_action_occupancy` over
+    steps ``0..H-1``; the row of a terminal state holds ``sum_{t<H} gamma^t Pr(absorbed there by
+    step t)``, spread evenly over its actions (which there all mean "stay"). Every step then
+    counts once, whatever the policy, so the total is ``sum_{t<H} gamma^t`` for every policy:
+    ending an episode early is no longer invisible to a discriminator (the absorbing-state
+    treatment of Kostrikov et al. 2019).
+
+    Examples
+    --------
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld((3, 3), traps=[])
+    >>> rho = absorbing_occupancy(world, np.full((9, 4), 0.25), horizon=10, gamma=0.9)
+    >>> round(float(rho.sum()), 10) == round((1 - 0.9 ** 10) / (1 - 0.9), 10)
+    True
+    """
+    check_mdp(mdp)
+    horizon = check_int(horizon, "horizon", low=1)
+    g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
+    rho = state_action_occupancy(mdp, policy, horizon=horizon, gamma=g)
+    # Pr(s_t = s) for a terminal s is the probability of entering it at step t.
+    _, steps = state_visitation(mdp, policy, horizon=horizon, gamma=g, per_step=True)
+    absorbed = (g ** np.arange(horizon)) @ np.cumsum(steps[:horizon], axis=0)
+    return np.where(mdp.terminal[:, None], (absorbed * mdp.terminal)[:, None] / mdp.n_actions, rho)
