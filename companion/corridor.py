@@ -37,8 +37,8 @@ import copy
 
 import numpy as np
 
-from ._checks import as_float_array, check_distribution, check_gamma, check_int
-from .mdp import TabularMDP
+from ._checks import check_gamma, check_int
+from .mdp import TabularMDP, start_distribution
 
 __all__ = ["Corridor", "CORRIDOR_ACTIONS", "FORWARD", "LEFT", "RIGHT"]
 
@@ -120,7 +120,7 @@ class Corridor(TabularMDP):
             dist = np.zeros(n_states)
             dist[self.to_state(pos, 0)] = 1.0
             return dist
-        return check_distribution(as_float_array(start, "start", shape=(n_states,)), "start")
+        return start_distribution(start, n_states)
 
     # ------------------------------------------------------------------ geometry
     @property

@@ -25,7 +25,8 @@ from ._checks import (
     check_int,
 )
 
-__all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy", "check_mdp", "sample_index"]
+__all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy", "check_mdp", "sample_index",
+           "start_distribution"]
 
 
 class TabularMDP:
@@ -115,14 +116,7 @@ class TabularMDP:
         self.terminal = _as_mask(terminal, n_states, "terminal")
         self.goals = _as_mask(goals, n_states, "goals")
 
-        if np.ndim(start) == 0:
-            s0 = check_int(start.item() if isinstance(start, np.ndarray) else start, "start",
-                           low=0, high=n_states - 1)
-            self.start_dist = np.zeros(n_states)
-            self.start_dist[s0] = 1.0
-        else:
-            self.start_dist = check_distribution(
-                as_float_array(start, "start", shape=(n_states,)), "start")
+        self.start_dist = start_distribution(start, n_states)
         if action_names is None:
             action_names = [str(a) for a in range(n_actions)]
         if len(action_names) != n_actions:
@@ -290,3 +284,20 @@ def check_mdp(mdp, name="mdp"):
     if not isinstance(mdp, TabularMDP):
         raise TypeError(f"{name} must be a TabularMDP, got {type(mdp).__name__}")
     return mdp
+
+
+def start_distribution(start, n_states):
+    """A start state (int) or a start distribution (array of shape (S,)) as a checked (S,) vector.
+
+    Examples
+    --------
+    >>> start_distribution(1, 3).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    if np.ndim(start) == 0:
+        s0 = check_int(start.item() if isinstance(start, np.ndarray) else start, "start",
+                       low=0, high=n_states - 1)
+        out = np.zeros(n_states)
+        out[s0] = 1.0
+        return out
+    return check_distribution(as_float_array(start, "start", shape=(n_states,)), "start")

@@ -29,7 +29,7 @@ from scipy.sparse.linalg import spsolve
 
 from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
 from .demos import Demonstrations, Trajectory
-from .mdp import TabularMDP, as_policy_matrix, check_mdp
+from .mdp import TabularMDP, as_policy_matrix, check_mdp, start_distribution
 
 __all__ = [
     "state_visitation",
@@ -51,14 +51,8 @@ def _gamma(mdp, gamma, horizon):
 
 
 def _start(mdp, start):
-    if start is None:
-        return mdp.start_dist
-    if np.ndim(start) == 0:
-        s0 = check_int(start, "start", low=0, high=mdp.n_states - 1)
-        out = np.zeros(mdp.n_states)
-        out[s0] = 1.0
-        return out
-    return check_distribution(as_float_array(start, "start", shape=(mdp.n_states,)), "start")
+    """The start distribution to use: the MDP's own, or ``start`` checked."""
+    return mdp.start_dist if start is None else start_distribution(start, mdp.n_states)
 
 
 def _policy_sequence(mdp, policy, horizon):
