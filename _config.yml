@@ -34,6 +34,9 @@ html:
   home_page_in_navbar: true
 
 sphinx:
+  extra_extensions:
+    - sphinx_proof
+    - sphinx_exercise
   config:
     numfig: true
     math_numfig: true
