@@ -16,7 +16,7 @@ import time
 import numpy as np
 from scipy import sparse
 
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 from companion._threads import one_blas_thread
 from companion.maxent import MaxEntIRL
 from companion.occupancy import state_visitation

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from companion.evaluation import evaluate_policy
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 from companion.planning import policy_evaluation, value_iteration
 
 

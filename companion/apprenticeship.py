@@ -43,11 +43,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 
-from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real, check_rng
+from ._checks import as_float_array, check_distribution, check_int, check_real, check_rng
 from .demos import Demonstrations, rollout
 from .evaluation import PolicyEvaluation, evaluate_policy
 from .mdp import as_policy_matrix, check_mdp, sample_index
-from .occupancy import empirical_feature_expectations, feature_expectations
+from .occupancy import feature_expectations
 from .planning import value_iteration
 from .rewards import linear_reward
 
@@ -63,7 +63,6 @@ __all__ = [
     "projection_iteration_bound",
     "distance_envelope",
     "hoeffding_radius",
-    "feature_expectation_errors",
 ]
 
 
@@ -85,7 +84,7 @@ class MixturePolicy:
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> phi = np.eye(world.n_states)
     >>> down, right = np.full(25, 1), np.full(25, 3)
@@ -144,7 +143,7 @@ class MixturePolicy:
 
         Examples
         --------
-        >>> from companion.gridworld import source_gridworld
+        >>> from companion.worlds.gridworld import source_gridworld
         >>> world = source_gridworld()
         >>> mix = MixturePolicy([np.full(25, 1), np.full(25, 3)], [0.5, 0.5])
         >>> demos, comp = mix.rollouts(world, 4, rng=0, max_steps=10)
@@ -447,7 +446,7 @@ def apprenticeship_max_margin(mdp, phi, mu_expert, *, epsilon=0.1, max_iter=50, 
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> phi = np.c_[world.goals, world.traps, ~world.terminal].astype(float)
     >>> expert = value_iteration(world, terminal_value="reward").policy
@@ -607,41 +606,3 @@ def hoeffding_radius(n_trajectories, n_features, gamma, delta, *, feature_bound=
     delta = check_real(delta, "delta", low=0.0, high=1.0, low_open=True, high_open=True)
     b = check_real(feature_bound, "feature_bound", low=0.0, low_open=True)
     return b / (1.0 - g) * math.sqrt(math.log(2 * k / delta) / (2 * m))
-
-
-def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_blocks=None):
-    """Sup-norm errors of ``mu_hat`` from disjoint blocks of ``m`` trajectories, for each ``m``.
-
-    The trajectories are cut into ``len(trajectories) // m`` consecutive disjoint blocks (at
-    most ``max_blocks``); each block's estimate is
-    :func:`companion.occupancy.empirical_feature_expectations`, and its error is
-    ``||mu_hat - mu_true||_inf``. With independent episodes the blocks are independent draws
-    of the estimator. ``mu_true`` should be the exact value for the same step cap
-    (``feature_expectations(..., horizon=max_steps)``), for which the estimate is unbiased.
-
-    Returns
-    -------
-    list of ndarray
-        ``errors[i]`` holds one error per block for ``sizes[i]``.
-    """
-    trajectories = list(trajectories)
-    if not trajectories:
-        raise ValueError("trajectories must not be empty")
-    phi = as_float_array(phi, "phi", ndim=2)
-    mu_true = as_float_array(mu_true, "mu_true", shape=(phi.shape[1],))
-    sizes = as_index_array(sizes, "sizes", ndim=1, allow_empty=False)
-    if sizes.min() < 1 or sizes.max() > len(trajectories):
-        raise ValueError(f"sizes must lie in [1, {len(trajectories)}] (the number of trajectories), "
-                         f"got [{sizes.min()}, {sizes.max()}]")
-    if max_blocks is not None:
-        max_blocks = check_int(max_blocks, "max_blocks", low=1)
-    # One estimate per trajectory, then block means (the estimator is an average).
-    per_traj = np.array([empirical_feature_expectations([t], phi, gamma) for t in trajectories])
-    out = []
-    for m in sizes:
-        n_blocks = len(trajectories) // m
-        if max_blocks is not None:
-            n_blocks = min(n_blocks, max_blocks)
-        est = per_traj[: n_blocks * m].reshape(n_blocks, m, -1).mean(axis=1)
-        out.append(np.max(np.abs(est - mu_true), axis=1))
-    return out

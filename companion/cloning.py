@@ -40,7 +40,7 @@ class BehaviouralCloning:
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> from companion.features import row_col_onehot
     >>> from companion.demos import Demonstrations
     >>> world = GridWorld()

@@ -20,7 +20,7 @@ Time convention: steps are ``t = 1..T``; ``eps_t`` is the error at the state of 
 [0, 1] for the bounds to apply.
 
 The second half runs the experiments of the behavioural-cloning page on the tightrope
-(:class:`companion.corridor.Corridor`): demonstrations recorded under a
+(:class:`companion.worlds.corridor.Corridor`): demonstrations recorded under a
 :class:`CloningProtocol` (label noise, injected execution noise as in DART, Laskey et al.
 2017, recovery takes from perturbed starts, optional previous-action input), clones fitted by
 :class:`companion.cloning.BehaviouralCloning` acting by their predicted probabilities, and
@@ -36,7 +36,7 @@ robust imitation learning. *CoRL*.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -49,7 +49,7 @@ from ._checks import (
     check_rng,
 )
 from .cloning import BehaviouralCloning
-from .corridor import Corridor
+from .worlds.corridor import Corridor
 from .demos import Demonstrations, collect_demonstrations
 from .evaluation import evaluate_policy
 from .mdp import TabularMDP, as_policy_matrix, check_mdp
@@ -73,12 +73,6 @@ __all__ = [
     "ProtocolRun",
     "run_protocol",
     "compounding_experiment",
-    "RemedyEffect",
-    "more_demonstrations",
-    "noise_injection",
-    "recovery_demonstrations",
-    "history_input",
-    "compare_remedies",
 ]
 
 
@@ -122,7 +116,7 @@ def expected_cost(mdp, policy, horizons, *, start=None):
     --------
     On the tightrope a policy that always steps left pays 1 at every step:
 
-    >>> from companion.corridor import Corridor, LEFT
+    >>> from companion.worlds.corridor import Corridor, LEFT
     >>> c = Corridor(length=4)
     >>> expected_cost(c, np.full(c.n_states, LEFT), [0, 1, 5]).tolist()
     [0.0, 1.0, 5.0]
@@ -171,7 +165,7 @@ def expert_error(mdp, policy, expert, horizons, *, start=None):
     --------
     A learner that takes the expert's action with probability 0.99 on every state:
 
-    >>> from companion.corridor import Corridor
+    >>> from companion.worlds.corridor import Corridor
     >>> c = Corridor(length=3)
     >>> expert = c.expert_policy()
     >>> pi = np.full((c.n_states, 3), 0.005)
@@ -194,7 +188,7 @@ def cost_gap(mdp, policy, expert, horizons, *, start=None):
 
     Examples
     --------
-    >>> from companion.corridor import Corridor, RIGHT
+    >>> from companion.worlds.corridor import Corridor, RIGHT
     >>> c = Corridor(length=5)
     >>> np.round(cost_gap(c, np.full(c.n_states, RIGHT), c.expert_policy(), [3, 7]), 9).tolist()
     [3.0, 7.0]
@@ -348,7 +342,7 @@ def gap_curve(mdp, policy, expert, horizons, *, start=None, saturation=0.1):
     --------
     A walker that slips with probability 0.001 per step and never climbs back:
 
-    >>> from companion.corridor import Corridor
+    >>> from companion.worlds.corridor import Corridor
     >>> c = Corridor(length=2)
     >>> pi = np.zeros((c.n_states, 3))
     >>> pi[:, 0] = 1.0                                   # forward everywhere ...
@@ -387,7 +381,7 @@ def with_previous_action(mdp):
 
     Examples
     --------
-    >>> from companion.corridor import Corridor
+    >>> from companion.worlds.corridor import Corridor
     >>> c = Corridor(length=2)
     >>> h = with_previous_action(c)
     >>> h.n_states, int(h.next_states[c.to_state(0, 0) * 4 + 3, 1, 0])   # left from the start
@@ -477,7 +471,7 @@ def record_demonstrations(mdp, expert, n_episodes, rng=None, *, episode_length=1
 
     Examples
     --------
-    >>> from companion.corridor import Corridor
+    >>> from companion.worlds.corridor import Corridor
     >>> c = Corridor(length=5)
     >>> demos = record_demonstrations(c, c.expert_policy(), 3, rng=0, episode_length=4)
     >>> demos.n_pairs, bool(c.on_rope[demos.states].all()), demos.actions.tolist()[:4]
@@ -532,7 +526,7 @@ def clone_policy(demos, features, n_actions, classifier=None):
 
     Examples
     --------
-    >>> from companion.corridor import Corridor
+    >>> from companion.worlds.corridor import Corridor
     >>> c = Corridor(length=4)
     >>> demos = record_demonstrations(c, c.expert_policy(), 20, rng=1, label_noise=0.05)
     >>> pi = clone_policy(demos, c.lateral_features(), c.n_actions)
@@ -644,7 +638,7 @@ def run_protocol(corridor, protocol=None, seed=0, *, classifier=None):
 
     Examples
     --------
-    >>> from companion.corridor import Corridor
+    >>> from companion.worlds.corridor import Corridor
     >>> run = run_protocol(Corridor(), CloningProtocol(), seed=0)
     >>> run.demos.n_pairs, run.n_ground_pairs
     (5000, 0)
@@ -681,253 +675,10 @@ def compounding_experiment(corridor, horizons, seed=0, *, protocol=None, classif
 
     Examples
     --------
-    >>> from companion.corridor import Corridor
+    >>> from companion.worlds.corridor import Corridor
     >>> curve = compounding_experiment(Corridor(), [5, 10, 20, 40, 80], seed=3)
     >>> 1.7 <= curve.slope <= 2.3, curve.under_bound
     (True, True)
     """
     run = run_protocol(corridor, protocol, seed, classifier=classifier)
     return gap_curve(run.mdp, run.policy, run.expert, horizons, saturation=saturation)
-
-
-@dataclass(frozen=True)
-class RemedyEffect:
-    """The cost gap at one horizon without and with a remedy, over seeds.
-
-    Attributes
-    ----------
-    name : str
-    horizon : int
-    seeds : ndarray of int
-    baseline, remedy : CloningProtocol
-    baseline_gaps, gaps : ndarray (n_seeds,)
-        ``J_T(clone) - J_T(expert)`` without and with the remedy, same seeds.
-    baseline_epsilons, epsilons : ndarray (n_seeds,)
-        The clones' error rates on the expert's states.
-    ground_pairs : ndarray of int (n_seeds,)
-        Demonstrated off-rope pairs under the remedy.
-    """
-
-    name: str
-    horizon: int
-    seeds: np.ndarray
-    baseline: CloningProtocol
-    remedy: CloningProtocol
-    baseline_gaps: np.ndarray
-    gaps: np.ndarray
-    baseline_epsilons: np.ndarray
-    epsilons: np.ndarray
-    ground_pairs: np.ndarray
-
-    @property
-    def ratio(self):
-        """Mean gap with the remedy over mean gap without it."""
-        return float(np.mean(self.gaps) / np.mean(self.baseline_gaps))
-
-
-def _gaps_over_seeds(corridor, protocol, seeds, horizon, classifier):
-    gaps, eps, ground = [], [], []
-    for seed in seeds:
-        run = run_protocol(corridor, protocol, int(seed), classifier=classifier)
-        gaps.append(cost_gap(run.mdp, run.policy, run.expert, [horizon])[0])
-        eps.append(expert_error(run.mdp, run.policy, run.expert, [horizon])[0])
-        ground.append(run.n_ground_pairs)
-    return np.array(gaps), np.array(eps), np.array(ground, dtype=np.int64)
-
-
-def _remedy(name, corridor, seeds, horizon, baseline, remedy, classifier, baseline_from=None):
-    _check_corridor(corridor)
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
-    horizon = check_int(horizon, "horizon", low=1)
-    if baseline_from is None:
-        b_gaps, b_eps, _ = _gaps_over_seeds(corridor, baseline, seeds, horizon, classifier)
-    else:
-        if not isinstance(baseline_from, RemedyEffect):
-            raise TypeError(f"baseline_from must be a RemedyEffect, got {type(baseline_from).__name__}")
-        if (baseline_from.baseline != baseline or baseline_from.horizon != horizon
-                or not np.array_equal(baseline_from.seeds, seeds)):
-            raise ValueError("baseline_from must share the base protocol, seeds and horizon")
-        b_gaps, b_eps = baseline_from.baseline_gaps, baseline_from.baseline_epsilons
-    gaps, eps, ground = _gaps_over_seeds(corridor, remedy, seeds, horizon, classifier)
-    return RemedyEffect(name, horizon, seeds, baseline, remedy, b_gaps, gaps, b_eps, eps, ground)
-
-
-def _base(base):
-    base = CloningProtocol() if base is None else base
-    if not isinstance(base, CloningProtocol):
-        raise TypeError(f"base must be a CloningProtocol, got {type(base).__name__}")
-    return base
-
-
-def more_demonstrations(corridor, seeds, *, horizon=100, factor=10, base=None, classifier=None,
-                        baseline_from=None):
-    """Remedy 1: ``factor`` times as many demonstration takes of the same kind.
-
-    ``corridor``, ``seeds``, ``horizon``, ``base``, ``classifier`` and ``baseline_from`` are
-    described in :func:`compare_remedies`.
-
-    Parameters
-    ----------
-    factor : int, default 10
-        Multiplies ``base.n_episodes``.
-
-    Returns
-    -------
-    RemedyEffect
-
-    Examples
-    --------
-    >>> from companion.corridor import Corridor
-    >>> eff = more_demonstrations(Corridor(), [0], horizon=50, factor=2)
-    >>> eff.remedy.n_episodes, int(eff.ground_pairs[0])
-    (100, 0)
-    """
-    base = _base(base)
-    factor = check_int(factor, "factor", low=1)
-    return _remedy("more demonstrations", corridor, seeds, horizon, base,
-                   replace(base, n_episodes=base.n_episodes * factor), classifier, baseline_from)
-
-
-def noise_injection(corridor, seeds, *, horizon=100, noise=0.2, base=None, classifier=None,
-                    baseline_from=None):
-    """Remedy 2: inject execution noise during collection, label with the expert (DART).
-
-    ``corridor``, ``seeds``, ``horizon``, ``base``, ``classifier`` and ``baseline_from`` are
-    described in :func:`compare_remedies`.
-
-    Parameters
-    ----------
-    noise : float, default 0.2
-        Probability that the demonstrator executes a random action (``injected_noise``).
-
-    Returns
-    -------
-    RemedyEffect
-
-    Examples
-    --------
-    >>> from companion.corridor import Corridor
-    >>> eff = noise_injection(Corridor(), [0], horizon=50)
-    >>> bool(eff.ground_pairs[0] > 0), eff.ratio < 0.5
-    (True, True)
-    """
-    base = _base(base)
-    noise = check_probability(noise, "noise")
-    return _remedy("noise injection (DART)", corridor, seeds, horizon, base,
-                   replace(base, injected_noise=noise), classifier, baseline_from)
-
-
-def recovery_demonstrations(corridor, seeds, *, horizon=100, n_recovery=20, length=5, base=None,
-                            classifier=None, baseline_from=None):
-    """Remedy 3: add ``n_recovery`` expert takes started from perturbed (off-rope) states.
-
-    ``corridor``, ``seeds``, ``horizon``, ``base``, ``classifier`` and ``baseline_from`` are
-    described in :func:`compare_remedies`.
-
-    Parameters
-    ----------
-    n_recovery : int, default 20
-        Extra takes, each started uniformly among the ground states.
-    length : int, default 5
-        Steps per recovery take.
-
-    Returns
-    -------
-    RemedyEffect
-
-    Examples
-    --------
-    >>> from companion.corridor import Corridor
-    >>> eff = recovery_demonstrations(Corridor(), [0], horizon=50, n_recovery=4)
-    >>> int(eff.ground_pairs[0]) >= 4, eff.ratio < 0.5
-    (True, True)
-    """
-    base = _base(base)
-    n_recovery = check_int(n_recovery, "n_recovery", low=1)
-    length = check_int(length, "length", low=1)
-    return _remedy("recovery demonstrations", corridor, seeds, horizon, base,
-                   replace(base, recovery_episodes=n_recovery, recovery_length=length),
-                   classifier, baseline_from)
-
-
-def history_input(corridor, seeds, *, horizon=100, noise=0.2, base=None, classifier=None):
-    """Remedy 4: give the clone the previous action, where the present observation is ambiguous.
-
-    Both clones see only rope-versus-ground underfoot (``observation="contact"``), so off the
-    rope the side is hidden, and both learn from DART data (``injected_noise=noise``), which
-    contain recoveries. The baseline has to guess the side; the remedy also sees its previous
-    action, which tells it which way it fell. Without recovery data, history has nothing to
-    learn from (see the page).
-
-    ``corridor``, ``seeds``, ``horizon``, ``base`` and ``classifier`` are described in
-    :func:`compare_remedies`.
-
-    Parameters
-    ----------
-    noise : float, default 0.2
-        The DART noise of both clones' demonstrations.
-
-    Returns
-    -------
-    RemedyEffect
-
-    Examples
-    --------
-    >>> from companion.corridor import Corridor
-    >>> eff = history_input(Corridor(), [0], horizon=50)
-    >>> eff.baseline.observation, eff.remedy.previous_action, eff.ratio < 0.8
-    ('contact', True, True)
-    """
-    base = replace(_base(base), observation="contact", injected_noise=check_probability(noise, "noise"))
-    return _remedy("previous-action input", corridor, seeds, horizon, base,
-                   replace(base, previous_action=True), classifier)
-
-
-def compare_remedies(corridor, seeds, *, horizon=100, base=None, factor=10, noise=0.2,
-                     n_recovery=20, recovery_length=5, classifier=None):
-    """All four remedies at one horizon and on the same seeds; returns a list of RemedyEffect.
-
-    The first three share the plain behavioural-cloning baseline ``base`` (computed once and
-    passed on with ``baseline_from``); the history remedy has its own baseline (side hidden,
-    DART data), see :func:`history_input`.
-
-    Parameters
-    ----------
-    corridor : Corridor
-    seeds : sequence of int
-        One demonstration set per seed (numpy's Generator), for baseline and remedy alike.
-    horizon : int, default 100
-        The common horizon ``T`` at which the gaps are compared.
-    base : CloningProtocol, optional
-        The plain behavioural-cloning protocol (default ``CloningProtocol()``).
-    factor, noise, n_recovery, recovery_length
-        Passed to :func:`more_demonstrations`, :func:`noise_injection` (and
-        :func:`history_input`) and :func:`recovery_demonstrations` (as ``length``).
-    classifier : optional
-        Passed to :func:`clone_policy`.
-
-    The single-remedy functions take the same arguments and ``baseline_from``, an earlier
-    :class:`RemedyEffect` with the same ``base``, ``seeds`` and ``horizon`` whose baseline
-    gaps are reused instead of recomputed.
-
-    Returns
-    -------
-    list of RemedyEffect
-        More demonstrations, noise injection, recovery demonstrations, previous-action input.
-    """
-    _check_corridor(corridor)
-    base = _base(base)
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
-    horizon = check_int(horizon, "horizon", low=1)
-    more = more_demonstrations(corridor, seeds, horizon=horizon, factor=factor, base=base,
-                               classifier=classifier)
-    return [
-        more,
-        noise_injection(corridor, seeds, horizon=horizon, noise=noise, base=base,
-                        classifier=classifier, baseline_from=more),
-        recovery_demonstrations(corridor, seeds, horizon=horizon, n_recovery=n_recovery,
-                                length=recovery_length, base=base, classifier=classifier,
-                                baseline_from=more),
-        history_input(corridor, seeds, horizon=horizon, noise=noise, base=base,
-                      classifier=classifier),
-    ]

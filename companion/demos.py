@@ -168,7 +168,7 @@ def rollout(mdp, policy, rng=None, *, start=None, epsilon=0.0, max_steps=50):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> from companion.planning import value_iteration
     >>> world = GridWorld()
     >>> expert = value_iteration(world).policy
@@ -214,7 +214,7 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> from companion.planning import value_iteration
     >>> world = GridWorld()
     >>> expert = value_iteration(world).policy

@@ -4,7 +4,7 @@ The companion's algorithms work on the MDP tables directly, but code written aga
 standard ``reset``/``step`` interface (Gymnasium's toy-text environments such as FrozenLake)
 can drive the book's worlds through :class:`TabularEnv` without installing Gymnasium:
 
->>> from companion.gridworld import GridWorld
+>>> from companion.worlds.gridworld import GridWorld
 >>> env = TabularEnv(GridWorld(), max_steps=50)
 >>> obs, info = env.reset(seed=0)
 >>> obs

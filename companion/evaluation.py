@@ -81,7 +81,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> from companion.planning import value_iteration
     >>> world = GridWorld()
     >>> ev = evaluate_policy(world, value_iteration(world).policy)
@@ -134,7 +134,7 @@ def episode_outcomes(mdp, policy, *, max_steps=50):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> world = GridWorld()
     >>> out = episode_outcomes(world, [1] * 25)          # always down: to the bottom, then stuck
     >>> out["goal"], out["length"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._checks import as_float_array, check_int
-from .gridworld import GridWorld
+from .worlds.gridworld import GridWorld
 from .mdp import TabularMDP
 
 __all__ = ["onehot_states", "row_col_onehot", "goal_distance", "hazard_indicator",
@@ -39,7 +39,7 @@ def row_col_onehot(grid):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> row_col_onehot(GridWorld((2, 3)))[4]      # row 1, column 1
     array([0., 1., 0., 1., 0.])
     """

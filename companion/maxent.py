@@ -40,7 +40,6 @@ matching.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,9 +49,7 @@ from scipy.optimize import minimize
 
 from ._threads import one_blas_thread
 from ._checks import as_float_array, as_index_array, check_int, check_real
-from .cloning import BehaviouralCloning
-from .demos import Demonstrations, Trajectory, collect_demonstrations
-from .evaluation import evaluate_policy
+from .demos import Demonstrations, Trajectory
 from .mdp import TabularMDP, check_mdp
 from .occupancy import state_visitation, trajectory_states
 from .planning import value_iteration
@@ -64,8 +61,6 @@ __all__ = [
     "finite_difference_gradient",
     "demo_log_likelihood",
     "MaxEntIRL",
-    "CloningComparison",
-    "compare_with_cloning",
 ]
 
 
@@ -291,7 +286,7 @@ def demo_log_likelihood(mdp, soft, demos):
     Under zero reward, on a grid without terminal states, the soft policy is uniform, so each
     of the 8 moves of a path has probability 1/4:
 
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> from companion.demos import rollout
     >>> from companion.planning import value_iteration
     >>> world = GridWorld()
@@ -403,7 +398,7 @@ class MaxEntIRL:
     --------
     Fit to the exact visitation of a soft-optimal policy; the model reproduces it.
 
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> world = GridWorld((3, 3), traps=[])
     >>> phi = np.eye(9)
     >>> true = soft_value_iteration(world, phi @ np.linspace(-1, 1, 9), horizon=6, gamma=1.0)
@@ -601,87 +596,3 @@ class MaxEntIRL:
         check_mdp(mdp)
         kwargs.setdefault("terminal_value", 0.0)
         return value_iteration(mdp.with_rewards(self.reward_), **kwargs).policy
-
-
-# ---------------------------------------------------------------------------------------------
-# Suboptimal experts: MaxEnt IRL against behavioural cloning
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class CloningComparison:
-    """Results of :func:`compare_with_cloning`; arrays are indexed by seed.
-
-    ``irl_success`` / ``irl_return`` evaluate the greedy plan on the learned reward,
-    ``soft_success`` / ``soft_return`` the learned soft policy of the first step,
-    ``bc_success`` / ``bc_return`` the clone's most likely action in every state,
-    ``bc_stochastic_success`` / ``bc_stochastic_return`` the clone sampling from its
-    ``predict_proba`` (NaN when the classifier has none), and ``expert_success`` /
-    ``expert_return`` the noisy demonstrator itself (the same for every seed); all from every
-    non-terminal start.
-    """
-
-    seeds: np.ndarray
-    irl_success: np.ndarray
-    irl_return: np.ndarray
-    soft_success: np.ndarray
-    soft_return: np.ndarray
-    bc_success: np.ndarray
-    bc_return: np.ndarray
-    bc_stochastic_success: np.ndarray
-    bc_stochastic_return: np.ndarray
-    n_pairs: np.ndarray
-    expert_success: float
-    expert_return: float
-
-
-def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_steps=50):
-    """Fit MaxEnt IRL and behavioural cloning to the same noisy demonstrations, per seed.
-
-    For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
-    numpy's Generator seeded by ``(seed, n_episodes)``; a copy of ``irl`` (a
-    :class:`MaxEntIRL`) and of ``cloner`` (a :class:`~companion.cloning.BehaviouralCloning`)
-    are fitted to them, and both are evaluated on ``mdp``'s true task with
-    :func:`~companion.evaluation.evaluate_policy`.
-
-    Parameters
-    ----------
-    mdp : TabularMDP
-    expert : array (S, A) or (S,)
-        The demonstrator, e.g. a Boltzmann-rational policy from
-        :func:`companion.soft.softmax_policy`.
-    irl : MaxEntIRL
-    cloner : BehaviouralCloning
-    n_episodes : int
-    seeds : sequence of int
-    max_steps : int, default 50
-        Step cap of the demonstrations and of the evaluation.
-
-    Returns
-    -------
-    CloningComparison
-    """
-    check_mdp(mdp)
-    if not isinstance(irl, MaxEntIRL):
-        raise TypeError(f"irl must be a MaxEntIRL, got {type(irl).__name__}")
-    if not isinstance(cloner, BehaviouralCloning):
-        raise TypeError(f"cloner must be a BehaviouralCloning, got {type(cloner).__name__}")
-    n_episodes = check_int(n_episodes, "n_episodes", low=1)
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
-    max_steps = check_int(max_steps, "max_steps", low=1)
-    out = np.full((8, seeds.size), np.nan)
-    n_pairs = np.zeros(seeds.size, dtype=np.int64)
-    for j, seed in enumerate(seeds):
-        rng = np.random.default_rng([int(seed), n_episodes])
-        demos = collect_demonstrations(mdp, expert, n_episodes, rng, max_steps=max_steps)
-        n_pairs[j] = demos.n_pairs
-        model = copy.deepcopy(irl).fit(mdp, demos)
-        clone = copy.deepcopy(cloner).fit(demos)
-        policies = [model.planned_policy(mdp),
-                    model.policy_[0] if model.policy_.ndim == 3 else model.policy_,
-                    clone.policy_]
-        if callable(getattr(clone.classifier_, "predict_proba", None)):
-            policies.append(clone.policy_matrix(mdp.n_actions))
-        for row, pol in enumerate(policies):
-            ev = evaluate_policy(mdp, pol, max_steps=max_steps)
-            out[2 * row, j], out[2 * row + 1, j] = ev.success_rate, ev.mean_return
-    ev_exp = evaluate_policy(mdp, expert, max_steps=max_steps)
-    return CloningComparison(seeds, *out, n_pairs, ev_exp.success_rate, ev_exp.mean_return)

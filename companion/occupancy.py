@@ -104,7 +104,7 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     Without terminal states the mass is conserved, so the visitation sums to
     ``(1 - gamma^(H+1)) / (1 - gamma)``:
 
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> grid = GridWorld((3, 3), traps=[])
     >>> no_ends = TabularMDP(grid.next_states, grid.state_reward, 0.9)   # no terminal states
     >>> d = state_visitation(no_ends, np.full((9, 4), 0.25), horizon=10)
@@ -278,7 +278,7 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> world = GridWorld((3, 3), traps=[])
     >>> rho = absorbing_occupancy(world, np.full((9, 4), 0.25), horizon=10, gamma=0.9)
     >>> round(float(rho.sum()), 10) == round((1 - 0.9 ** 10) / (1 - 0.9), 10)

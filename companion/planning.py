@@ -131,7 +131,7 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> res = value_iteration(GridWorld(), terminal_value="reward")
     >>> res.converged, int(res.policy[0])      # the expert goes down from the start
     (True, 1)
@@ -167,7 +167,7 @@ def policy_evaluation(mdp, policy, *, terminal_value=0.0):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> world = GridWorld()
     >>> res = value_iteration(world, terminal_value="reward")
     >>> v = policy_evaluation(world, res.policy, terminal_value="reward")

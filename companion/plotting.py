@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._checks import as_float_array, as_index_array
-from .gridworld import ACTION_DELTAS, GridWorld
+from .worlds.gridworld import ACTION_DELTAS, GridWorld
 
 __all__ = ["plot_policy", "plot_grid_values", "plot_visit_counts"]
 

@@ -104,7 +104,7 @@ def features_from_function(n_states, fn, *, vectorized=False):
     --------
     Goal, trap and "ordinary cell" indicators of the source's world, from a function:
 
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> phi = features_from_function(world, lambda s: [world.goals[s], world.traps[s],
     ...                                                not world.terminal[s]])
@@ -190,7 +190,7 @@ def scale_reward(mdp, factor, *, reward=None, terminal_value=0.0):
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> spec = scale_reward(source_gridworld(), 5.0)
     >>> float(spec.reward[23, 3])      # moving right into the goal: 5 * 10
     50.0
@@ -214,7 +214,7 @@ def add_constant(mdp, constant, *, reward=None, terminal_value=0.0, absorbing=Fa
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> spec = add_constant(world, 1.0, absorbing=True)
     >>> round(float(spec.terminal_value[24]), 6), round(float(spec.reward[0, 1]), 6)
@@ -258,7 +258,7 @@ def potential_shaping(mdp, potential, *, reward=None, terminal_value=0.0, adjust
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> phi = np.linspace(0.0, 1.0, world.n_states)
     >>> spec = potential_shaping(world, phi)
@@ -336,7 +336,7 @@ def is_policy_optimal(mdp, policy, *, reward=None, terminal_value=0.0, states=No
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> expert = value_iteration(world, terminal_value="reward").policy
     >>> bool(is_policy_optimal(world, expert)), bool(is_policy_optimal(world, np.zeros(25, int)))

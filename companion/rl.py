@@ -31,8 +31,12 @@ from .evaluation import evaluate_policy
 from .mdp import check_mdp
 from .planning import greedy_policy
 
-__all__ = ["QLearningResult", "warm_start_q", "q_learning", "steps_to_reach", "LearningCurves",
-           "learning_curves", "SHORTCUT_MAP", "shortcut_worlds"]
+__all__ = [
+    "QLearningResult",
+    "warm_start_q",
+    "q_learning",
+    "steps_to_reach",
+]
 
 
 @dataclass(frozen=True)
@@ -270,104 +274,3 @@ def steps_to_reach(steps, curve, threshold):
     hit = curve >= threshold
     first = np.where(hit.any(axis=-1), steps[np.argmax(hit, axis=-1)], np.inf)
     return first if curve.ndim == 2 else float(first)
-
-
-@dataclass(frozen=True)
-class LearningCurves:
-    """Learning curves of several Q-learning runs, indexed ``[run, evaluation]``.
-
-    Attributes
-    ----------
-    steps : ndarray of int (n_evals,)
-        Environment steps of the evaluations (shared by all runs).
-    returns, success : ndarray (n_runs, n_evals)
-    seeds : ndarray of int (n_runs,)
-    final_policies : ndarray of int (n_runs, S)
-    """
-
-    steps: np.ndarray
-    returns: np.ndarray
-    success: np.ndarray
-    seeds: np.ndarray
-    final_policies: np.ndarray
-
-
-def learning_curves(mdp, n_steps, seeds, *, init_policies=None, **kwargs):
-    """Run :func:`q_learning` once per seed (numpy ``Generator(seed)``) and stack the curves.
-
-    Parameters
-    ----------
-    mdp : TabularMDP
-    n_steps : int
-    seeds : sequence of int
-    init_policies : None, one policy (S,) or one policy per seed (n_seeds, S)
-        Warm starts; ``None`` runs from scratch. Runs with the same seed share their random
-        stream, so a warm and a scratch run of one seed differ only by the start.
-    **kwargs
-        Passed to :func:`q_learning` (``alpha``, ``epsilon``, ``bonus``, ``starts``,
-        ``eval_every``, ...).
-
-    Returns
-    -------
-    LearningCurves
-
-    Examples
-    --------
-    >>> from companion.gridworld import GridWorld
-    >>> curves = learning_curves(GridWorld((2, 2), traps=[]), 40, seeds=[0, 1], eval_every=20)
-    >>> curves.steps.tolist(), curves.returns.shape
-    ([0, 20, 40], (2, 3))
-    """
-    check_mdp(mdp)
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
-    if init_policies is None:
-        inits = [None] * seeds.size
-    else:
-        arr = as_index_array(init_policies, "init_policies", n=mdp.n_actions)
-        if arr.ndim == 1:
-            inits = [arr] * seeds.size
-        elif arr.ndim == 2 and arr.shape[0] == seeds.size:
-            inits = list(arr)
-        else:
-            raise ValueError(f"init_policies must be one policy (S,) or one per seed "
-                             f"({seeds.size}, S), got shape {arr.shape}")
-    runs = [q_learning(mdp, n_steps, np.random.default_rng(int(seed)), init_policy=init, **kwargs)
-            for seed, init in zip(seeds, inits)]
-    return LearningCurves(steps=runs[0].steps, returns=np.array([r.returns for r in runs]),
-                          success=np.array([r.success for r in runs]), seeds=seeds,
-                          final_policies=np.array([r.policy for r in runs]))
-
-
-SHORTCUT_MAP = ("S.....",
-                "......",
-                "#.###.",
-                "......",
-                "......",
-                "G.....")
-"""The 6 x 6 world of :func:`shortcut_worlds`: a wall across the third row with two gaps."""
-
-
-def shortcut_worlds(**kwargs):
-    """A world with a shortcut its demonstrator does not know about.
-
-    Returns ``(world, believed)``: ``world`` is :data:`SHORTCUT_MAP` (start top-left, goal
-    bottom-left, a wall across the third row with a gap in the second column and one in the
-    last); ``believed`` is the same map with the near gap walled up, the map the demonstrator
-    planned on. Its optimal policy is a sensible expert that takes the long way round through
-    the far gap, so every clone of it inherits the detour: a systematically mediocre teacher.
-    Keyword arguments (rewards, ``gamma``, ``slip``) go to both worlds.
-
-    Examples
-    --------
-    >>> from companion.planning import value_iteration
-    >>> world, believed = shortcut_worlds()
-    >>> world.render(value_iteration(believed).policy).splitlines()[:3]   # the detour
-    ['vvvvvv', '>>>>>v', '#v###v']
-    >>> world.render(value_iteration(world).policy).splitlines()[:3]      # the shortcut
-    ['vvvvvv', '>v<<<v', '#v###v']
-    """
-    from .gridworld import GridWorld
-
-    believed_map = list(SHORTCUT_MAP)
-    believed_map[2] = "#####."
-    return GridWorld.from_map(list(SHORTCUT_MAP), **kwargs), GridWorld.from_map(believed_map, **kwargs)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 from companion.planning import value_iteration
 
 

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from companion.apprenticeship import (MixturePolicy, apprenticeship_max_margin,
-                                      apprenticeship_projection, best_response, closest_mixture,
-                                      distance_envelope, feature_expectation_errors,
-                                      hoeffding_radius, max_margin_step, projection_iteration_bound,
-                                      projection_step)
+from companion.apprenticeship import (
+    MixturePolicy, apprenticeship_max_margin, apprenticeship_projection, best_response,
+    closest_mixture, distance_envelope, hoeffding_radius, max_margin_step,
+    projection_iteration_bound, projection_step)
+from companion.studies.apprenticeship import feature_expectation_errors
 from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import row_col_onehot
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.mdp import TabularMDP
 from companion.occupancy import empirical_feature_expectations, feature_expectations
 from companion.planning import policy_evaluation, value_iteration

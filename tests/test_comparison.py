@@ -1,4 +1,4 @@
-"""Tests of companion.comparison: exact counts, oracles for the re-planning, input checks, and
+"""Tests of companion.studies.comparison: exact counts, oracles for the re-planning, input checks, and
 every ordering stated in the measured table of book/comparison, re-run on other seeds.
 
 The page uses seeds 0-4 on the tightrope and 0-9 on the gridworld; these tests use 5-7 and
@@ -10,24 +10,13 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 from companion.apprenticeship import MixturePolicy
-from companion.comparison import (
-    METHODS,
-    FittedMethods,
-    MethodCost,
-    cost_table,
-    distribution_shift,
-    evaluate_any,
-    fit_methods,
-    method_policies,
-    suboptimal_experts,
-    task_features,
-    transfer,
-    transfer_worlds,
-)
+from companion.studies.comparison import (
+    METHODS, FittedMethods, MethodCost, cost_table, distribution_shift, evaluate_any,
+    fit_methods, method_policies, suboptimal_experts, task_features, transfer, transfer_worlds)
 from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import onehot_states
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.planning import value_iteration
 
 SHIFT_SEEDS = [5, 6, 7]

@@ -9,27 +9,14 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 from companion.compounding import (
-    CloningProtocol,
-    clone_policy,
-    compounding_experiment,
-    cost_gap,
-    expected_cost,
-    expert_error,
-    fit_loglog_slope,
-    gap_curve,
-    history_features,
-    history_input,
-    lift_to_history,
-    more_demonstrations,
-    noise_injection,
-    record_demonstrations,
-    recovery_demonstrations,
-    run_protocol,
-    with_previous_action,
-)
-from companion.corridor import FORWARD, LEFT, RIGHT, Corridor
+    CloningProtocol, clone_policy, compounding_experiment, cost_gap, expected_cost,
+    expert_error, fit_loglog_slope, gap_curve, history_features, lift_to_history,
+    record_demonstrations, run_protocol, with_previous_action)
+from companion.studies.behavioural_cloning import (
+    history_input, more_demonstrations, noise_injection, recovery_demonstrations)
+from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
 from companion.demos import Demonstrations
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 
 # Seeds the page does not use (it uses 0..19).
 CLAIM_SEEDS = [101, 102, 103, 104]
@@ -327,9 +314,9 @@ def test_gridworld_accuracy_does_not_predict_success():
 
     from companion.demos import collect_demonstrations
     from companion.evaluation import action_accuracy
-    from companion.experiments import cloning_sweep
+    from companion.studies.gridworld_demo import cloning_sweep
     from companion.features import onehot_states, row_col_onehot
-    from companion.gridworld import source_gridworld
+    from companion.worlds.gridworld import source_gridworld
     from companion.planning import value_iteration
     from companion.rstats import OneVsRestGLM
 

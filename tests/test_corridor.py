@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from companion.compounding import expected_cost
-from companion.corridor import FORWARD, LEFT, RIGHT, Corridor
+from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
 from companion.mdp import TabularMDP
 
 

@@ -11,21 +11,14 @@ from threadpoolctl import threadpool_limits
 
 from companion.cloning import BehaviouralCloning
 from companion.compounding import cost_gap, expert_error
-from companion.corridor import Corridor
+from companion.worlds.corridor import Corridor
 from companion.dagger import (
-    as_expert,
-    beta_schedule,
-    cloning_baseline,
-    dagger,
-    dagger_vs_cloning,
-    noisy_labeller,
-    own_distribution_error,
-    tightrope_dagger,
-)
+    as_expert, beta_schedule, dagger, noisy_labeller, own_distribution_error, tightrope_dagger)
+from companion.studies.dagger import cloning_baseline, dagger_vs_cloning
 from companion.demos import Demonstrations, collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import onehot_states, row_col_onehot
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.planning import value_iteration
 from companion.rstats import RRandom
 

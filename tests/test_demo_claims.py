@@ -7,9 +7,9 @@ conclusions, so that they are properties of the method and not of one lucky draw
 import numpy as np
 import pytest
 
-from companion.experiments import cloning_sweep
+from companion.studies.gridworld_demo import cloning_sweep
 from companion.features import row_col_onehot
-from companion.gridworld import source_gridworld
+from companion.worlds.gridworld import source_gridworld
 from companion.planning import value_iteration
 
 BUDGETS = [5, 10, 20, 40, 80, 160]

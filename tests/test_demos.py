@@ -11,7 +11,7 @@ from companion.demos import (
     make_actor,
     rollout,
 )
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 from companion.mdp import TabularMDP
 from companion.planning import value_iteration
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from companion.envs import TabularEnv
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 from companion.mdp import TabularMDP
 from companion.planning import value_iteration
 

@@ -5,7 +5,7 @@ import pytest
 
 from companion.demos import collect_demonstrations, rollout
 from companion.evaluation import PolicyEvaluation, action_accuracy, evaluate_policy
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 from companion.mdp import TabularMDP
 from companion.planning import value_iteration
 

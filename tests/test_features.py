@@ -11,7 +11,7 @@ from companion.features import (
     row_col_onehot,
     stack_features,
 )
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 
 
 def test_onehot_states():

@@ -12,11 +12,12 @@ from sklearn.linear_model import LogisticRegression
 from companion.cloning import BehaviouralCloning
 from companion.demos import Demonstrations, collect_demonstrations
 from companion.features import onehot_states, row_col_onehot
-from companion.gail import (GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy,
-                            empirical_occupancy, episode_outcomes, epsilon_greedy,
-                            imitation_study, normalise_occupancy, occupancy_distance,
-                            optimal_discriminator)
-from companion.gridworld import GridWorld
+from companion.gail import (
+    GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy, empirical_occupancy,
+    episode_outcomes, epsilon_greedy, normalise_occupancy, occupancy_distance,
+    optimal_discriminator)
+from companion.studies.gail import imitation_study
+from companion.worlds.gridworld import GridWorld
 from companion.occupancy import state_action_occupancy
 from companion.planning import policy_evaluation, value_iteration
 from companion.rstats import OneVsRestGLM

@@ -1,10 +1,10 @@
-"""Tests for companion.gridworld: geometry, walls, slip, rewards, maps, memory."""
+"""Tests for companion.worlds.gridworld: geometry, walls, slip, rewards, maps, memory."""
 
 import numpy as np
 import pytest
 from scipy import sparse
 
-from companion.gridworld import ACTION_DELTAS, ACTIONS, GridWorld, source_gridworld
+from companion.worlds.gridworld import ACTION_DELTAS, ACTIONS, GridWorld, source_gridworld
 
 UP, DOWN, LEFT, RIGHT = range(4)
 

@@ -19,10 +19,11 @@ from companion.cloning import BehaviouralCloning
 from companion.demos import Trajectory, collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import onehot_states, row_col_onehot
-from companion.gridworld import GridWorld, source_gridworld
-from companion.maxent import (MaxEntIRL, compare_with_cloning, demo_log_likelihood,
-                              finite_difference_gradient, trajectory_gradient,
-                              trajectory_log_likelihood)
+from companion.worlds.gridworld import GridWorld, source_gridworld
+from companion.maxent import (
+    MaxEntIRL, demo_log_likelihood, finite_difference_gradient, trajectory_gradient,
+    trajectory_log_likelihood)
+from companion.studies.maxent_irl import compare_with_cloning
 from companion.mdp import TabularMDP
 from companion.occupancy import state_visitation
 from companion.planning import value_iteration

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from companion.demos import collect_demonstrations
-from companion.gridworld import GridWorld
+from companion.worlds.gridworld import GridWorld
 from companion.mdp import TabularMDP
 from companion.occupancy import (empirical_feature_expectations, feature_expectations,
                                  state_action_occupancy, state_visitation, trajectory_states)

@@ -1,4 +1,4 @@
-"""Tests of companion.pitfalls: hand-built transition tables, exact oracles, input checks, and
+"""Tests of companion.studies.pitfalls: hand-built transition tables, exact oracles, input checks, and
 re-runs of the practical-guidance page's claims on seeds the page does not use.
 
 The page (book/pitfalls) uses seeds 0-19 for all three studies; these tests use 100 and up.
@@ -14,17 +14,12 @@ from threadpoolctl import threadpool_limits
 from companion.demos import collect_demonstrations, rollout
 from companion.evaluation import evaluate_policy
 from companion.occupancy import state_visitation
-from companion.pitfalls import (
-    BRAKE,
-    DRIVE,
-    BrakingRoad,
-    CueMaze,
-    causal_confusion_study,
-    clone_ceiling_study,
-    hidden_state_study,
-)
+from companion.worlds.braking_road import BRAKE, DRIVE, BrakingRoad
+from companion.worlds.cue_maze import CueMaze
+from companion.studies.pitfalls import (
+    causal_confusion_study, clone_ceiling_study, hidden_state_study)
 from companion.planning import value_iteration
-from companion.rl import shortcut_worlds
+from companion.worlds.shortcut import shortcut_worlds
 
 SEEDS = list(range(100, 110))
 

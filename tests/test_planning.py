@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from companion.evaluation import evaluate_policy
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.mdp import TabularMDP
 from companion.planning import (
     ValueIterationResult,

@@ -10,7 +10,7 @@ import pytest  # noqa: E402
 from matplotlib.colors import to_rgba  # noqa: E402
 from matplotlib.text import Annotation  # noqa: E402
 
-from companion.gridworld import GridWorld  # noqa: E402
+from companion.worlds.gridworld import GridWorld  # noqa: E402
 from companion.planning import value_iteration  # noqa: E402
 from companion.plotting import (  # noqa: E402
     DISAGREE_COLOUR,

@@ -12,18 +12,12 @@ from scipy.special import expit
 
 from companion.demos import Trajectory
 from companion.features import onehot_states
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.planning import value_iteration
 from companion.preferences import (
-    PreferenceRewardModel,
-    TrajectoryPairs,
-    bradley_terry_loss,
-    bradley_terry_probability,
-    preference_sweep,
-    sample_trajectory_pairs,
-    simulate_preferences,
-    trajectory_feature_counts,
-)
+    PreferenceRewardModel, TrajectoryPairs, bradley_terry_loss, bradley_terry_probability,
+    sample_trajectory_pairs, simulate_preferences, trajectory_feature_counts)
+from companion.studies.rl_and_rlhf import preference_sweep
 from companion.rstats import RRandom
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from companion.features import goal_distance, onehot_states, row_col_onehot
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.mdp import TabularMDP
 from companion.planning import policy_evaluation, value_iteration
 from companion.rewards import (RewardSpec, add_constant, features_from_function, fit_linear_reward,

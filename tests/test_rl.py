@@ -16,10 +16,12 @@ from companion.cloning import BehaviouralCloning
 from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import onehot_states, row_col_onehot
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.mdp import TabularMDP
 from companion.planning import greedy_policy, value_iteration
-from companion.rl import learning_curves, q_learning, shortcut_worlds, steps_to_reach, warm_start_q
+from companion.studies.rl_and_rlhf import learning_curves
+from companion.rl import q_learning, steps_to_reach, warm_start_q
+from companion.worlds.shortcut import shortcut_worlds
 from companion.rstats import RRandom
 
 

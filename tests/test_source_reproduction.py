@@ -11,7 +11,7 @@ from companion.cloning import BehaviouralCloning
 from companion.demos import collect_demonstrations
 from companion.evaluation import action_accuracy, evaluate_policy
 from companion.features import row_col_onehot
-from companion.gridworld import source_gridworld
+from companion.worlds.gridworld import source_gridworld
 from companion.planning import value_iteration
 from companion.rstats import OneVsRestGLM, RRandom
 

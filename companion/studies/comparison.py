@@ -42,23 +42,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import as_index_array, check_int, check_real, check_rng
-from .apprenticeship import MixturePolicy, apprenticeship_max_margin, best_response
-from .cloning import BehaviouralCloning
-from .compounding import cost_gap, run_protocol
-from .corridor import Corridor
-from .dagger import dagger, tightrope_dagger
-from .demos import Demonstrations, collect_demonstrations, make_actor
-from .evaluation import evaluate_policy
-from .features import onehot_states
-from .gail import GAIL
-from .gridworld import GridWorld, source_gridworld
-from ._threads import one_blas_thread
-from .maxent import MaxEntIRL
-from .mdp import as_policy_matrix, check_mdp
-from .occupancy import empirical_feature_expectations
-from .planning import value_iteration
-from .soft import softmax_policy
+from .._checks import as_index_array, check_int, check_real, check_rng
+from ..apprenticeship import MixturePolicy, apprenticeship_max_margin, best_response
+from ..cloning import BehaviouralCloning
+from ..compounding import cost_gap, run_protocol
+from ..worlds.corridor import Corridor
+from ..dagger import dagger, tightrope_dagger
+from ..demos import Demonstrations, collect_demonstrations, make_actor
+from ..evaluation import evaluate_policy
+from ..features import onehot_states
+from ..gail import GAIL
+from ..worlds.gridworld import GridWorld, source_gridworld
+from .._threads import one_blas_thread
+from ..maxent import MaxEntIRL
+from ..mdp import as_policy_matrix, check_mdp
+from ..occupancy import empirical_feature_expectations
+from ..planning import value_iteration
+from ..soft import softmax_policy
 
 __all__ = [
     "ShiftEvidence",
@@ -206,7 +206,7 @@ def task_features(world):
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> phi = task_features(source_gridworld())
     >>> phi[24].tolist(), phi[12].tolist(), phi[0].tolist()
     ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
@@ -346,7 +346,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> from companion.planning import value_iteration
     >>> world = source_gridworld()
     >>> expert = value_iteration(world).policy
@@ -496,7 +496,7 @@ def evaluate_any(mdp, policy, **kwargs):
 
     Examples
     --------
-    >>> from companion.gridworld import source_gridworld
+    >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> mix = MixturePolicy([np.full(25, 1), np.full(25, 3)], [0.5, 0.5])
     >>> evaluate_any(world, mix, starts=[0]).success_rate

@@ -36,21 +36,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_probability, check_rng
-from .cloning import BehaviouralCloning
-from .demos import Demonstrations, collect_demonstrations
-from .evaluation import evaluate_policy
-from .mdp import TabularMDP, check_mdp
+from .._checks import as_float_array, as_index_array, check_int, check_probability
+from ..cloning import BehaviouralCloning
+from ..demos import collect_demonstrations
+from ..evaluation import evaluate_policy
+from ..mdp import check_mdp
+from ..worlds.braking_road import BrakingRoad
+from ..worlds.cue_maze import CueMaze
+from ..dagger import dagger
+from ..compounding import record_demonstrations
+from ..planning import value_iteration
+from ..maxent import MaxEntIRL
 
 __all__ = [
-    "CUE_ACTIONS",
-    "CueMaze",
     "HiddenStateStudy",
     "hidden_state_study",
-    "ROAD_ACTIONS",
-    "DRIVE",
-    "BRAKE",
-    "BrakingRoad",
     "ConfusionStudy",
     "causal_confusion_study",
     "CeilingStudy",
@@ -81,154 +81,6 @@ def _check_classifier(classifier, proba=True):
         if not callable(getattr(classifier, method, None)):
             raise TypeError(f"classifier must have a {method}() method, got {type(classifier).__name__}")
     return classifier
-
-
-# ============================================================================ hidden state
-#: Action names of :class:`CueMaze`, in index order.
-CUE_ACTIONS = ("forward", "left", "right")
-
-
-class CueMaze(TabularMDP):
-    """A T-maze whose correct arm is shown by a cue in the first cell only.
-
-    An episode starts in cell 0 of a corridor with a cue, "left" or "right", drawn with equal
-    probability. The corridor is one-way: every action moves the agent one cell on, so the
-    only decision is at the junction, cell ``length``. There "left" and "right" enter an arm
-    and "forward" runs into a dead end; all three end the episode. Entering the arm named by
-    the cue is success (reward +1), the other arm or the dead end is failure (-1).
-
-    The true state is ``(cue, cell)``, so the MDP is Markov and its expert, which walks on
-    and turns to the cued side, succeeds always. The learner is told less: the observation of a
-    cell (:meth:`observation_features`) shows the cell and, in cell 0 only, the cue. Because the
-    corridor is one-way, the whole history of observations is a function of the state, which is
-    what makes the history features exact.
-
-    Parameters
-    ----------
-    length : int >= 1, default 4
-        Cells from the cue to the junction.
-    gamma : float, default 0.95
-
-    Attributes
-    ----------
-    length : int
-    cue, cell : ndarray of int (S,)
-        Cue (0 left, 1 right) and cell of every state; -1 for the three terminal states.
-    CORRECT, WRONG, DEAD_END : int
-        Indices of the terminal states.
-    start_states, junction_states : ndarray of int
-        The two states ``(cue, 0)`` and the two ``(cue, length)``, cue 0 first.
-
-    Examples
-    --------
-    >>> maze = CueMaze(length=1)
-    >>> maze.n_states, maze.action_names
-    (7, ('forward', 'left', 'right'))
-    >>> maze.next_states[maze.to_state(0, 1), :, 0].tolist()   # cue left, at the junction
-    [6, 4, 5]
-    """
-
-    def __init__(self, length=4, *, gamma=0.95):
-        length = check_int(length, "length", low=1)
-        gamma = check_gamma(gamma)
-        n_cells = length + 1
-        n_corr = 2 * n_cells
-        self.CORRECT, self.WRONG, self.DEAD_END = n_corr, n_corr + 1, n_corr + 2
-        n_states = n_corr + 3
-        cue, cell = np.divmod(np.arange(n_corr), n_cells)
-        nxt = np.empty((n_states, 3), dtype=np.int64)
-        # One-way corridor: every action moves on; at the junction the action picks the exit.
-        nxt[:n_corr] = (np.arange(n_corr) + 1)[:, None]
-        junction = cell == length
-        turn_left = np.where(cue[junction] == 0, self.CORRECT, self.WRONG)
-        turn_right = np.where(cue[junction] == 1, self.CORRECT, self.WRONG)
-        nxt[:n_corr][junction] = np.c_[np.full(2, self.DEAD_END), turn_left, turn_right]
-        nxt[n_corr:] = np.arange(n_corr, n_states)[:, None]          # terminal self-loops
-        rewards = np.zeros(n_states)
-        rewards[[self.WRONG, self.DEAD_END]] = -1.0
-        rewards[self.CORRECT] = 1.0
-        self.length = length
-        self.cue = np.r_[cue, -1, -1, -1]
-        self.cell = np.r_[cell, -1, -1, -1]
-        self.start_states = np.flatnonzero(self.cell == 0)
-        self.junction_states = np.flatnonzero(self.cell == length)
-        start = np.zeros(n_states)
-        start[self.start_states] = 0.5
-        super().__init__(nxt, rewards, gamma, terminal=[self.CORRECT, self.WRONG, self.DEAD_END],
-                         goals=[self.CORRECT], start=start, action_names=CUE_ACTIONS)
-
-    def to_state(self, cue, cell):
-        """Index of the state with ``cue`` (0 left, 1 right) in ``cell``.
-
-        >>> CueMaze(length=2).to_state(1, 0)
-        3
-        """
-        cue = check_int(cue, "cue", low=0, high=1)
-        cell = check_int(cell, "cell", low=0, high=self.length)
-        return cue * (self.length + 1) + cell
-
-    def expert_policy(self):
-        """Walk on, then turn to the cued side: an action per state, (S,).
-
-        >>> CueMaze(length=1).expert_policy().tolist()
-        [0, 1, 0, 2, 0, 0, 0]
-        """
-        at_junction = self.cell == self.length
-        return np.where(at_junction, 1 + self.cue, 0).astype(np.int64)
-
-    def observation_features(self):
-        """What the learner sees now: one-hot cell, then "cue left"/"cue right" shown in cell 0.
-
-        Shape (S, length + 3); terminal rows are zero. Two states that differ only in the
-        cue have the same row everywhere except in cell 0.
-
-        >>> CueMaze(length=1).observation_features()[:4].tolist()
-        [[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 0.0]]
-        """
-        live = self.cell >= 0
-        out = np.zeros((self.n_states, self.length + 3))
-        out[live, self.cell[live]] = 1.0
-        shown = self.cell == 0
-        out[shown, self.length + 1 + self.cue[shown]] = 1.0
-        return out
-
-    def window_features(self, lags):
-        """The current observation and the ``lags`` previous ones, side by side (frame stacking).
-
-        Shape (S, (lags + 1) (length + 3)); block ``j`` is the observation ``j`` steps ago,
-        zero before the start. At the junction the cue is in the window iff ``lags >= length``.
-
-        >>> maze = CueMaze(length=1)
-        >>> w = maze.window_features(1)
-        >>> w.shape, w[maze.to_state(1, 1), 4:].tolist()     # one step ago: cell 0, cue right
-        ((7, 8), [1.0, 0.0, 0.0, 1.0])
-        """
-        lags = check_int(lags, "lags", low=0)
-        obs = self.observation_features()
-        blocks = []
-        for j in range(lags + 1):
-            # In the one-way corridor the state j steps ago is simply s - j (same cue row).
-            earlier = (self.cell >= j)
-            block = np.zeros_like(obs)
-            idx = np.flatnonzero(earlier)
-            block[idx] = obs[idx - j]
-            blocks.append(block)
-        return np.hstack(blocks)
-
-    def memory_features(self):
-        """The current observation plus the cue remembered from cell 0, (S, length + 5).
-
-        >>> maze = CueMaze(length=1)
-        >>> maze.memory_features()[maze.to_state(1, 1)].tolist()
-        [0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-        """
-        live = self.cell >= 0
-        memory = np.zeros((self.n_states, 2))
-        memory[live, self.cue[live]] = 1.0
-        return np.hstack([self.observation_features(), memory])
-
-    def __repr__(self):
-        return f"CueMaze(length={self.length}, n_states={self.n_states})"
 
 
 @dataclass(frozen=True)
@@ -327,215 +179,6 @@ def hidden_state_study(maze, feature_maps, sizes, seeds, *, classifier=None):
     return HiddenStateStudy(list(maps), sizes, seeds, success, stochastic, fork, ev.success_rate)
 
 
-# ============================================================================ causal confusion
-#: Action names of :class:`BrakingRoad`, in index order.
-ROAD_ACTIONS = ("drive", "brake")
-DRIVE, BRAKE = 0, 1
-
-
-class BrakingRoad(TabularMDP):
-    """A car approaching an obstacle, with a brake light that shows the previous action.
-
-    The car starts ``length`` cells from the obstacle. Every step it moves one cell closer,
-    unless the step completes a stop: ``brake_steps`` consecutive brakes bring it to a halt in
-    the cell where the last one is applied (success, reward +1). Driving releases the brake and
-    loses the progress. Entering the obstacle's cell is a crash (failure, reward -1).
-
-    The state is ``(distance, progress)`` with ``progress`` the number of consecutive brakes so
-    far, ``0..brake_steps-1``. The *brake light* is on exactly when ``progress > 0``, i.e. when
-    the previous action was "brake": it is an effect of the expert's action, not a cause.
-
-    The expert reacts at a distance drawn uniformly from ``reaction = (low, high)``: at
-    ``progress = 0`` it starts braking with hazard ``1 / (distance - low + 1)`` inside that range,
-    always below it and never above it; once braking it keeps braking until the car halts.
-    With ``low >= brake_steps`` it always halts in time.
-
-    Parameters
-    ----------
-    length : int >= 1, default 16
-        Starting distance.
-    brake_steps : int >= 1, default 4
-        Consecutive brakes needed to halt.
-    reaction : (int, int), default (9, 12)
-        Range of the expert's reaction distance; ``brake_steps <= low <= high <= length``.
-    stretch : int >= 1, default 4
-        Width of the stretches of road in :meth:`features` (the clone's coarse position).
-    gamma : float, default 0.99
-
-    Attributes
-    ----------
-    distance, progress : ndarray of int (S,)
-        0 for the terminal states.
-    light : ndarray of bool (S,)
-    CRASH, HALT : int
-        Indices of the terminal states.
-
-    Examples
-    --------
-    >>> road = BrakingRoad(length=3, brake_steps=2, reaction=(2, 3), stretch=1)
-    >>> road.n_states, road.action_names
-    (8, ('drive', 'brake'))
-    >>> road.next_states[:6, :, 0].tolist()     # rows (distance, progress), distance 1 first
-    [[6, 6], [6, 7], [0, 1], [0, 7], [2, 3], [2, 7]]
-    """
-
-    def __init__(self, length=16, brake_steps=4, reaction=(9, 12), *, stretch=4, gamma=0.99):
-        length = check_int(length, "length", low=1)
-        brake_steps = check_int(brake_steps, "brake_steps", low=1)
-        if np.ndim(reaction) != 1 or len(reaction) != 2:
-            raise ValueError(f"reaction must be a pair (low, high), got {reaction!r}")
-        low = check_int(reaction[0], "reaction[0]", low=brake_steps, high=length)
-        high = check_int(reaction[1], "reaction[1]", low=low, high=length)
-        self.stretch = check_int(stretch, "stretch", low=1)
-        gamma = check_gamma(gamma)
-        B = brake_steps
-        n_live = length * B
-        self.CRASH, self.HALT = n_live, n_live + 1
-        d, k = np.divmod(np.arange(n_live), B)
-        d = d + 1                                              # distances 1..length
-        closer = np.where(d == 1, self.CRASH, (d - 2) * B)     # index of (d - 1, 0)
-        drive = closer
-        brake = np.where(k + 1 == B, self.HALT, np.where(d == 1, self.CRASH, closer + k + 1))
-        nxt = np.vstack([np.c_[drive, brake], [[self.CRASH] * 2, [self.HALT] * 2]])
-        rewards = np.zeros(n_live + 2)
-        rewards[self.CRASH], rewards[self.HALT] = -1.0, 1.0
-        self.length, self.brake_steps, self.reaction = length, B, (low, high)
-        self.distance = np.r_[d, 0, 0]
-        self.progress = np.r_[k, 0, 0]
-        self.light = self.progress > 0
-        super().__init__(nxt, rewards, gamma, terminal=[self.CRASH, self.HALT], goals=[self.HALT],
-                         start=(length - 1) * B, action_names=ROAD_ACTIONS)
-
-    @property
-    def n_stretches(self):
-        """Number of stretches of road in :meth:`features` (the nearest one is stretch 0)."""
-        return -(-self.length // self.stretch)
-
-    def to_state(self, distance, progress):
-        """Index of the state ``(distance, progress)``.
-
-        >>> BrakingRoad(length=3, brake_steps=2, reaction=(2, 3)).to_state(2, 1)
-        3
-        """
-        d = check_int(distance, "distance", low=1, high=self.length)
-        k = check_int(progress, "progress", low=0, high=self.brake_steps - 1)
-        return (d - 1) * self.brake_steps + k
-
-    def brake_probability(self):
-        """The expert's probability of braking in every state, (S,).
-
-        >>> road = BrakingRoad(length=5, brake_steps=2, reaction=(2, 4))
-        >>> [round(float(p), 3) for p in road.brake_probability()[::2][:5]]   # progress 0
-        [1.0, 1.0, 0.5, 0.333, 0.0]
-        """
-        low, high = self.reaction
-        d = self.distance
-        hazard = np.where(d < low, 1.0, 1.0 / np.maximum(d - low + 1, 1))
-        p = np.where(self.progress > 0, 1.0, hazard)
-        p = np.where(d > high, 0.0, p)                 # far away: drive, even after a brake
-        return np.where(self.terminal, 0.0, p)
-
-    def expert_policy(self):
-        """The expert as a stochastic policy (S, 2): columns drive, brake."""
-        p = self.brake_probability()
-        return np.c_[1.0 - p, p]
-
-    def labeller(self, rng=None):
-        """The expert on call, for DAgger: ``state -> action`` drawn from its policy.
-
-        One ``rng.random()`` per question.
-
-        >>> road = BrakingRoad()
-        >>> ask = road.labeller(rng=0)
-        >>> ask(road.to_state(3, 0)), ask(road.to_state(16, 0))     # near: brake; far: drive
-        (1, 0)
-        """
-        rng = check_rng(rng)
-        p = self.brake_probability()
-
-        def ask(s):
-            return int(rng.random() < p[int(s)])
-        return ask
-
-    def features(self, *, light=True, stretch=None):
-        """One-hot stretch of road (nearest first), then the brake light; terminal rows zero.
-
-        Parameters
-        ----------
-        light : bool, default True
-            Append the brake-light column.
-        stretch : int, optional
-            Width of a stretch; default ``self.stretch``. ``stretch=1`` is the exact distance.
-
-        >>> road = BrakingRoad(length=4, brake_steps=2, reaction=(2, 3), stretch=2)
-        >>> road.features()[road.to_state(3, 1)].tolist()       # far stretch, light on
-        [0.0, 1.0, 1.0]
-        """
-        width = self.stretch if stretch is None else check_int(stretch, "stretch", low=1)
-        n = -(-self.length // width)
-        live = ~self.terminal
-        out = np.zeros((self.n_states, n))
-        out[live, (self.distance[live] - 1) // width] = 1.0
-        if light:
-            out = np.hstack([out, (self.light & live).astype(float)[:, None]])
-        return out
-
-    def feature_names(self, *, light=True, stretch=None):
-        """Names of the columns of :meth:`features`, e.g. ``"distance 1-4"`` and ``"light"``."""
-        width = self.stretch if stretch is None else check_int(stretch, "stretch", low=1)
-        n = -(-self.length // width)
-        names = []
-        for j in range(n):
-            lo, hi = j * width + 1, min((j + 1) * width, self.length)
-            names.append(f"distance {lo}" if lo == hi else f"distance {lo}-{hi}")
-        return names + (["light"] if light else [])
-
-    def stretch_table(self, policy=None, demos=None):
-        """Action or data summary per (stretch, light) cell of the clone's input.
-
-        With ``policy`` (an action per state, (S,)): the action in each cell, -1 where no
-        state has that combination. With ``demos``: the number of demonstrated pairs in each
-        cell and the share of them labelled "brake" (NaN where there are none).
-
-        Returns
-        -------
-        ndarray (n_stretches, 2) of int, or a pair of arrays (counts, brake share)
-            Row ``j`` is stretch ``j`` (nearest first); columns are light off, light on.
-
-        Examples
-        --------
-        >>> road = BrakingRoad(length=4, brake_steps=2, reaction=(2, 3), stretch=2)
-        >>> road.stretch_table(policy=np.full(road.n_states, 1)).tolist()
-        [[1, 1], [1, 1]]
-        """
-        live = ~self.terminal
-        j = np.where(live, (self.distance - 1) // self.stretch, 0)
-        cell = j * 2 + self.light
-        if (policy is None) == (demos is None):
-            raise ValueError("give exactly one of policy and demos")
-        if policy is not None:
-            pol = as_index_array(policy, "policy", n=self.n_actions, ndim=1)
-            if pol.size != self.n_states:
-                raise ValueError(f"policy must have one action per state ({self.n_states})")
-            out = np.full(self.n_stretches * 2, -1, dtype=np.int64)
-            # All states of a cell share the clone's input, hence its action: take any one.
-            out[cell[live]] = pol[live]
-            return out.reshape(self.n_stretches, 2)
-        if not isinstance(demos, Demonstrations):
-            raise TypeError(f"demos must be a Demonstrations set, got {type(demos).__name__}")
-        c = cell[demos.states]
-        counts = np.bincount(c, minlength=self.n_stretches * 2)
-        brakes = np.bincount(c, weights=(demos.actions == BRAKE).astype(float),
-                             minlength=self.n_stretches * 2)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            share = np.where(counts > 0, brakes / np.maximum(counts, 1), np.nan)
-        return counts.reshape(-1, 2), share.reshape(-1, 2)
-
-    def __repr__(self):
-        return (f"BrakingRoad(length={self.length}, brake_steps={self.brake_steps}, "
-                f"reaction={self.reaction}, stretch={self.stretch})")
-
-
 @dataclass(frozen=True)
 class ConfusionStudy:
     """Results of :func:`causal_confusion_study`; arrays are indexed ``[size, seed]``.
@@ -608,7 +251,6 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
     >>> [float(x[0, 0]) for x in (study.confused, study.no_light, study.exact, study.dagger)]
     [0.0, 1.0, 1.0, 1.0]
     """
-    from .dagger import dagger      # DAgger builds on cloning; imported where it is used
 
     if not isinstance(road, BrakingRoad):
         raise TypeError(f"road must be a BrakingRoad, got {type(road).__name__}")
@@ -720,15 +362,13 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
 
     Examples
     --------
-    >>> from companion.rl import shortcut_worlds
+    >>> from companion.worlds.shortcut import shortcut_worlds
     >>> from companion.planning import value_iteration
     >>> maze, believed = shortcut_worlds()
     >>> study = clone_ceiling_study(maze, value_iteration(believed).policy, [200], [0])
     >>> round(float(study.clone_returns[0, 0]), 3), round(study.teacher_return, 3)
     (7.006, 7.006)
     """
-    from .compounding import record_demonstrations
-    from .planning import value_iteration
 
     check_mdp(mdp)
     if np.ndim(teacher) != 1:
@@ -745,7 +385,6 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     max_steps = check_int(max_steps, "max_steps", low=1)
     irl = None
     if irl_features is not None:
-        from .maxent import MaxEntIRL
         psi = as_float_array(irl_features, "irl_features", ndim=2)
         if psi.shape[0] != mdp.n_states:
             raise ValueError(f"irl_features must have one row per state ({mdp.n_states})")

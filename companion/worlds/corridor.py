@@ -37,8 +37,8 @@ import copy
 
 import numpy as np
 
-from ._checks import check_gamma, check_int
-from .mdp import TabularMDP, start_distribution
+from .._checks import check_gamma, check_int
+from ..mdp import TabularMDP, start_distribution
 
 __all__ = ["Corridor", "CORRIDOR_ACTIONS", "FORWARD", "LEFT", "RIGHT"]
 

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_index_array, check_int, check_probability
-from .cloning import BehaviouralCloning
-from .demos import collect_demonstrations
-from .evaluation import action_accuracy, evaluate_policy
-from .mdp import check_mdp
+from .._checks import as_index_array, check_int, check_probability
+from ..cloning import BehaviouralCloning
+from ..demos import collect_demonstrations
+from ..evaluation import action_accuracy, evaluate_policy
+from ..mdp import check_mdp
 
 __all__ = ["CloningSweep", "cloning_sweep"]
 

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._checks import as_index_array, check_int, check_probability, check_real
-from .mdp import TabularMDP
+from .._checks import as_index_array, check_int, check_probability, check_real
+from ..mdp import TabularMDP
 
 __all__ = ["GridWorld", "source_gridworld", "ACTIONS", "ACTION_DELTAS", "MAP_SYMBOLS"]
 

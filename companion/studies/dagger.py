@@ -1,0 +1,252 @@
+"""Studies of the page *DAgger* (``book/dagger.ipynb``).
+
+- :func:`cloning_baseline` -- behavioural cloning given the same number of expert labels;
+- :func:`dagger_vs_cloning` -- DAgger against cloning on a gridworld, over seeds.
+"""
+
+from __future__ import annotations
+from ..cloning import BehaviouralCloning
+from ..demos import Demonstrations
+from ..dagger import _expert_table, dagger
+from .._checks import as_float_array, as_index_array, check_int, check_probability
+from ..mdp import check_mdp
+from dataclasses import dataclass
+from ..evaluation import evaluate_policy
+import numpy as np
+from ..compounding import record_demonstrations
+
+
+__all__ = ["CloningBaseline", "cloning_baseline", "GridComparison", "dagger_vs_cloning"]
+
+
+@dataclass(frozen=True)
+class CloningBaseline:
+    """Behavioural cloning fitted on the first ``n`` pairs of one demonstration stream.
+
+    Attributes
+    ----------
+    n_labels : ndarray of int
+    success, returns : ndarray
+        Exact task performance of each clone.
+    policies : list of ndarray
+    """
+
+    n_labels: np.ndarray
+    success: np.ndarray
+    returns: np.ndarray
+    policies: list
+
+
+def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochastic=False,
+                     eval_starts=None, eval_max_steps=50, gamma=None):
+    """Behavioural cloning given the same number of expert labels as another method.
+
+    For each budget ``n`` in ``n_labels``, a clone is fitted on the first ``n`` pairs of
+    ``demos`` (episodes in recorded order, as an expert recording more would produce them)
+    and evaluated exactly with :func:`companion.evaluation.evaluate_policy`.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    demos : Demonstrations
+        Expert demonstrations, at least ``max(n_labels)`` pairs.
+    features : array (S, k)
+    n_labels : sequence of int >= 1
+    classifier : optional
+        As in :class:`BehaviouralCloning`.
+    stochastic : bool, default False
+        Evaluate the clone by its predicted probabilities instead of its most probable action.
+    eval_starts, eval_max_steps, gamma
+        As in :func:`companion.evaluation.evaluate_policy`.
+
+    Returns
+    -------
+    CloningBaseline
+
+    Examples
+    --------
+    >>> from sklearn.tree import DecisionTreeClassifier
+    >>> from companion.worlds.gridworld import source_gridworld
+    >>> from companion.planning import value_iteration
+    >>> from companion.features import row_col_onehot
+    >>> from companion.demos import collect_demonstrations
+    >>> world = source_gridworld()
+    >>> expert = value_iteration(world, terminal_value="reward").policy
+    >>> demos = collect_demonstrations(world, expert, 3, rng=0)      # 3 x the same 8 steps
+    >>> base = cloning_baseline(world, demos, row_col_onehot(world), [8, 24],
+    ...                         DecisionTreeClassifier(random_state=0))
+    >>> np.round(base.success, 3).tolist()
+    [0.913, 0.913]
+    """
+    check_mdp(mdp)
+    if not isinstance(demos, Demonstrations):
+        raise TypeError(f"demos must be a Demonstrations set, got {type(demos).__name__}")
+    budgets = as_index_array(np.atleast_1d(n_labels), "n_labels", ndim=1, allow_empty=False)
+    if budgets.min() < 1:
+        raise ValueError(f"n_labels must be >= 1, got {int(budgets.min())}")
+    if budgets.max() > demos.n_pairs:
+        raise ValueError(f"n_labels asks for {int(budgets.max())} pairs but demos holds only "
+                         f"{demos.n_pairs}; record more demonstrations")
+    phi = as_float_array(features, "features", ndim=2)
+    if phi.shape[0] != mdp.n_states:
+        raise ValueError(f"features must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
+    success, returns, policies = [], [], []
+    for n in budgets.tolist():
+        bc = BehaviouralCloning(phi, classifier).fit(demos.states[:n], demos.actions[:n])
+        pi = bc.policy_matrix(mdp.n_actions) if stochastic else bc.policy_
+        ev = evaluate_policy(mdp, pi, starts=eval_starts, max_steps=eval_max_steps, gamma=gamma)
+        success.append(ev.success_rate)
+        returns.append(ev.mean_return)
+        policies.append(pi)
+    return CloningBaseline(budgets, np.array(success), np.array(returns), policies)
+
+
+# ---------------------------------------------------------------------------- the gridworld
+@dataclass(frozen=True)
+class GridComparison:
+    """DAgger against behavioural cloning given the same expert labels, over seeds.
+
+    Arrays are indexed ``[seed, round]``; round 0 is the shared cloning round.
+
+    Attributes
+    ----------
+    seeds : ndarray of int
+    beta : float, str or callable
+        DAgger's schedule.
+    n_labels, n_queries : ndarray of int
+        DAgger's aggregated data size (every expert label) and the questions it asked itself.
+    dagger_success, dagger_returns : ndarray
+        Exact task performance of DAgger's policy after each round.
+    bc_success, bc_returns : ndarray
+        Behavioural cloning on the first ``n_labels`` pairs of the expert's demonstrations
+        (the recording that round 0 began).
+    control_success, control_returns : ndarray or None
+        Behavioural cloning on as many pairs of demonstrations started in ``starts``: what an
+        expert who could be sent to the learner's start states would give.
+    expert_success, expert_return : float
+    """
+
+    seeds: np.ndarray
+    beta: object
+    n_labels: np.ndarray
+    n_queries: np.ndarray
+    dagger_success: np.ndarray
+    dagger_returns: np.ndarray
+    bc_success: np.ndarray
+    bc_returns: np.ndarray
+    control_success: object
+    control_returns: object
+    expert_success: float
+    expert_return: float
+
+
+def _record(mdp, expert, rng, epsilon, max_steps, starts, *, n_episodes=0, need=0, demos=None):
+    """Expert demonstrations (labels: the expert's intended actions), recorded on ``rng``.
+
+    Records ``n_episodes`` episodes (appended to ``demos`` if given), then ten more at a time
+    until the set holds at least ``need`` pairs, as an expert who keeps recording would.
+    """
+
+    def more(n):
+        return record_demonstrations(mdp, expert, n, rng, episode_length=max_steps,
+                                     injected_noise=epsilon, starts=starts)
+    if n_episodes:
+        demos = more(n_episodes) if demos is None else demos + more(n_episodes)
+    while demos is None or demos.n_pairs < need:
+        demos = more(10) if demos is None else demos + more(10)
+    return demos
+
+
+def _first_episodes(demos, n):
+    """The first ``n`` episodes of a data set, labels kept."""
+    keep = demos.episode < n
+    return Demonstrations(demos.states[keep], demos.actions[keep], demos.episode[keep],
+                          list(demos.trajectories[:n]))
+
+
+def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", n_initial=10,
+                      n_iter=8, episodes_per_iter=5, demo_epsilon=0.15, starts=None,
+                      max_steps=50, control=True):
+    """Run DAgger and behavioural cloning with equal label budgets, once per seed.
+
+    Per seed: the expert records demonstrations from ``mdp.start_dist`` with execution noise
+    ``demo_epsilon`` (labels are its intended actions, see
+    :func:`companion.compounding.record_demonstrations`) on ``Generator([seed, 0])``. DAgger
+    clones its first ``n_initial`` episodes (round 0) and then rolls its learner out from
+    ``starts`` (on ``Generator([seed, 1])``). After every round, behavioural cloning is fitted
+    on as many pairs of the expert's recording (continued as needed) as DAgger has labels
+    (:func:`cloning_baseline`), and, with ``control``, on as many pairs of a second recording
+    whose episodes start in ``starts`` (``Generator([seed, 3])``). Every policy is evaluated
+    exactly from every non-terminal state.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    expert : int array (S,)
+    features : array (S, k)
+    classifier : object with ``fit`` and ``predict``
+    seeds : sequence of int
+    beta : DAgger's schedule, default "pure"
+    n_initial, n_iter, episodes_per_iter, max_steps : int
+        As in :func:`dagger`.
+    demo_epsilon : float, default 0.15
+        Execution noise of the demonstrations.
+    starts : array of int, optional
+        Where the learner is rolled out from (default: every non-terminal state).
+    control : bool, default True
+
+    Returns
+    -------
+    GridComparison
+
+    Examples
+    --------
+    >>> from sklearn.tree import DecisionTreeClassifier
+    >>> from companion.worlds.gridworld import source_gridworld
+    >>> from companion.planning import value_iteration
+    >>> from companion.features import row_col_onehot
+    >>> world = source_gridworld()
+    >>> expert = value_iteration(world, terminal_value="reward").policy
+    >>> cmp = dagger_vs_cloning(world, expert, row_col_onehot(world),
+    ...                         DecisionTreeClassifier(random_state=0), [0], n_iter=6)
+    >>> np.round(cmp.dagger_success[0, [0, -1]], 3).tolist(), round(float(cmp.bc_success[0, -1]), 3)
+    ([0.913, 1.0], 0.913)
+    """
+    check_mdp(mdp)
+    exp = _expert_table(expert, mdp.n_states, mdp.n_actions)
+    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    n_initial = check_int(n_initial, "n_initial", low=1)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    demo_epsilon = check_probability(demo_epsilon, "demo_epsilon")
+    starts = mdp.nonterminal_states if starts is None else as_index_array(
+        starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
+    out = {k: [] for k in ("n", "q", "ds", "dr", "bs", "br", "cs", "cr")}
+    for seed in seeds.tolist():
+        rec_rng = np.random.default_rng([seed, 0])
+        recording = _record(mdp, exp, rec_rng, demo_epsilon, max_steps, None, n_episodes=n_initial)
+        res = dagger(mdp, exp, features, classifier, n_iter=n_iter,
+                     episodes_per_iter=episodes_per_iter, beta=beta,
+                     initial_demos=_first_episodes(recording, n_initial), max_steps=max_steps,
+                     starts=starts, rng=np.random.default_rng([seed, 1]))
+        n = res.column("n_pairs")
+        # The expert goes on recording until it has given as many labels as DAgger used.
+        recording = _record(mdp, exp, rec_rng, demo_epsilon, max_steps, None, need=n[-1],
+                            demos=recording)
+        bc = cloning_baseline(mdp, recording, features, n, classifier, eval_max_steps=max_steps)
+        out["n"].append(n)
+        out["q"].append(res.column("n_queries"))
+        out["ds"].append(res.column("success_rate"))
+        out["dr"].append(res.column("mean_return"))
+        out["bs"].append(bc.success)
+        out["br"].append(bc.returns)
+        if control:
+            other = _record(mdp, exp, np.random.default_rng([seed, 3]), demo_epsilon, max_steps,
+                            starts, need=n[-1])
+            ctrl = cloning_baseline(mdp, other, features, n, classifier, eval_max_steps=max_steps)
+            out["cs"].append(ctrl.success)
+            out["cr"].append(ctrl.returns)
+    ev = evaluate_policy(mdp, exp, max_steps=max_steps)
+    arr = {k: np.array(v) for k, v in out.items()}
+    return GridComparison(seeds, beta, arr["n"], arr["q"], arr["ds"], arr["dr"], arr["bs"],
+                          arr["br"], arr["cs"] if control else None, arr["cr"] if control else None,
+                          ev.success_rate, ev.mean_return)

@@ -1,0 +1,204 @@
+"""Studies of the page *Relation to RL and RLHF* (``book/rl_and_rlhf.ipynb``).
+
+- :func:`learning_curves` -- Q-learning from scratch or warm-started, over seeds;
+- :func:`preference_sweep` -- Bradley-Terry reward learning over comparison budgets and seeds.
+"""
+
+from __future__ import annotations
+from ..preferences import PreferenceRewardModel, _check_beta, _count_differences, sample_trajectory_pairs, simulate_preferences
+from .._checks import as_float_array, as_index_array, check_int
+from ..mdp import check_mdp
+from dataclasses import dataclass
+from ..evaluation import evaluate_policy
+from dataclasses import field
+import numpy as np
+from ..rl import q_learning
+from ..planning import value_iteration
+
+
+__all__ = ["LearningCurves", "learning_curves", "PreferenceSweep", "preference_sweep"]
+
+
+@dataclass(frozen=True)
+class LearningCurves:
+    """Learning curves of several Q-learning runs, indexed ``[run, evaluation]``.
+
+    Attributes
+    ----------
+    steps : ndarray of int (n_evals,)
+        Environment steps of the evaluations (shared by all runs).
+    returns, success : ndarray (n_runs, n_evals)
+    seeds : ndarray of int (n_runs,)
+    final_policies : ndarray of int (n_runs, S)
+    """
+
+    steps: np.ndarray
+    returns: np.ndarray
+    success: np.ndarray
+    seeds: np.ndarray
+    final_policies: np.ndarray
+
+
+def learning_curves(mdp, n_steps, seeds, *, init_policies=None, **kwargs):
+    """Run :func:`q_learning` once per seed (numpy ``Generator(seed)``) and stack the curves.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    n_steps : int
+    seeds : sequence of int
+    init_policies : None, one policy (S,) or one policy per seed (n_seeds, S)
+        Warm starts; ``None`` runs from scratch. Runs with the same seed share their random
+        stream, so a warm and a scratch run of one seed differ only by the start.
+    **kwargs
+        Passed to :func:`q_learning` (``alpha``, ``epsilon``, ``bonus``, ``starts``,
+        ``eval_every``, ...).
+
+    Returns
+    -------
+    LearningCurves
+
+    Examples
+    --------
+    >>> from companion.worlds.gridworld import GridWorld
+    >>> curves = learning_curves(GridWorld((2, 2), traps=[]), 40, seeds=[0, 1], eval_every=20)
+    >>> curves.steps.tolist(), curves.returns.shape
+    ([0, 20, 40], (2, 3))
+    """
+    check_mdp(mdp)
+    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    if init_policies is None:
+        inits = [None] * seeds.size
+    else:
+        arr = as_index_array(init_policies, "init_policies", n=mdp.n_actions)
+        if arr.ndim == 1:
+            inits = [arr] * seeds.size
+        elif arr.ndim == 2 and arr.shape[0] == seeds.size:
+            inits = list(arr)
+        else:
+            raise ValueError(f"init_policies must be one policy (S,) or one per seed "
+                             f"({seeds.size}, S), got shape {arr.shape}")
+    runs = [q_learning(mdp, n_steps, np.random.default_rng(int(seed)), init_policy=init, **kwargs)
+            for seed, init in zip(seeds, inits)]
+    return LearningCurves(steps=runs[0].steps, returns=np.array([r.returns for r in runs]),
+                          success=np.array([r.success for r in runs]), seeds=seeds,
+                          final_policies=np.array([r.policy for r in runs]))
+# ---------------------------------------------------------------------------- the pipeline
+@dataclass(frozen=True)
+class PreferenceSweep:
+    """Results of :func:`preference_sweep`; arrays are indexed ``[budget, seed]``.
+
+    Attributes
+    ----------
+    n_comparisons : ndarray (n_budgets,)
+    seeds : ndarray (n_seeds,)
+    success, returns : ndarray
+        Success rate and mean discounted return, under the TRUE reward and from every
+        non-terminal start, of the policy planned on the learned reward.
+    agreement : ndarray
+        Fraction of held-out pairs (drawn from the same mix, never labelled) that the learned
+        reward orders like the true return (ties in the true return are skipped).
+    rewards : ndarray (n_budgets, n_seeds, S)
+        The learned rewards.
+    optimal_success, optimal_return : float
+        The same figures for the optimal policy of the true reward.
+    """
+
+    n_comparisons: np.ndarray
+    seeds: np.ndarray
+    success: np.ndarray
+    returns: np.ndarray
+    agreement: np.ndarray
+    rewards: np.ndarray = field(repr=False)
+    optimal_success: float
+    optimal_return: float
+
+
+def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0, epsilon=0.0,
+                     starts=None, l2=0.1, max_steps=50, n_test=200):
+    """Learn a reward from ``n`` comparisons, plan on it, score the plan on the true reward.
+
+    For every seed, the largest budget of trajectory pairs is drawn once with numpy's
+    ``Generator`` seeded by ``seed`` and labelled by the simulated annotator, then ``n_test``
+    held-out pairs are drawn; a budget of ``n`` comparisons uses the *first* ``n`` labelled
+    pairs (a growing annotation set, as in practice). The pairs and labels depend on the seed
+    only, so two feature maps swept with the same seeds see exactly the same comparisons.
+    For each budget a :class:`PreferenceRewardModel` is fitted, the policy is the value-
+    iteration policy of ``mdp.with_rewards(model.reward_)`` (terminal value 0), and it is
+    evaluated with :func:`companion.evaluation.evaluate_policy` under the true reward.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        Must carry an entering-state reward (``mdp.state_reward``), which the annotator uses.
+    policies, epsilon, starts, max_steps
+        As in :func:`sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
+    features : array (S, k)
+    n_comparisons : sequence of int
+    seeds : sequence of int
+    beta : float, default 1
+        Annotator rationality (:func:`simulate_preferences`).
+    l2 : float, default 0.1
+        Penalty of the reward model.
+    n_test : int, default 200
+        Held-out pairs for ``agreement``.
+
+    Returns
+    -------
+    PreferenceSweep
+
+    Examples
+    --------
+    Three features (goal, trap, constant) and 5 or 50 comparisons, two seeds:
+
+    >>> from companion.worlds.gridworld import GridWorld
+    >>> world = GridWorld()
+    >>> expert = value_iteration(world).policy
+    >>> uniform = np.full((world.n_states, world.n_actions), 0.25)
+    >>> phi = np.column_stack([world.goals, world.traps, np.ones(world.n_states)])
+    >>> sweep = preference_sweep(world, [expert, uniform], phi, [5, 50], seeds=[0, 1],
+    ...                          epsilon=[0.3, 0.0], starts=world.nonterminal_states)
+    >>> sweep.success.round(3).tolist(), sweep.optimal_success
+    ([[0.0, 1.0], [1.0, 1.0]], 1.0)
+    """
+    check_mdp(mdp)
+    if mdp.state_reward is None:
+        raise ValueError("mdp must be built from entering-state rewards (mdp.state_reward)")
+    phi = as_float_array(features, "features", ndim=2)
+    if phi.shape[0] != mdp.n_states:
+        raise ValueError(f"features must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
+    budgets = as_index_array(n_comparisons, "n_comparisons", ndim=1, allow_empty=False)
+    if budgets.min() < 1:
+        raise ValueError("n_comparisons must hold positive numbers of comparisons")
+    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    beta = _check_beta(beta)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    n_test = check_int(n_test, "n_test", low=1)
+
+    shape = (budgets.size, seeds.size)
+    success, returns, agreement = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    rewards = np.zeros(shape + (mdp.n_states,))
+    for j, seed in enumerate(seeds):
+        rng = np.random.default_rng(int(seed))
+        pairs = sample_trajectory_pairs(mdp, policies, int(budgets.max()), rng, epsilon=epsilon,
+                                        starts=starts, max_steps=max_steps)
+        g1, g2 = pairs.returns(mdp.gamma)
+        labels = simulate_preferences(g1, g2, beta, rng)
+        diffs = _count_differences(pairs, phi, mdp.gamma)
+        test = sample_trajectory_pairs(mdp, policies, n_test, rng, epsilon=epsilon,
+                                       starts=starts, max_steps=max_steps)
+        t1, t2 = test.returns(mdp.gamma)
+        decided = t1 != t2
+        test_sign = np.sign(t1 - t2)[decided]
+        test_diffs = _count_differences(test, phi, mdp.gamma)[decided]
+        for i, n in enumerate(budgets):
+            model = PreferenceRewardModel(phi, mdp.gamma, l2=l2).fit(diffs[:n], labels[:n])
+            plan = value_iteration(mdp.with_rewards(model.reward_)).policy
+            ev = evaluate_policy(mdp, plan, max_steps=max_steps)
+            success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
+            agreement[i, j] = (np.mean(np.sign(test_diffs @ model.weights_) == test_sign)
+                               if test_sign.size else np.nan)
+            rewards[i, j] = model.reward_
+    ev_opt = evaluate_policy(mdp, value_iteration(mdp).policy, max_steps=max_steps)
+    return PreferenceSweep(budgets, seeds, success, returns, agreement, rewards,
+                           ev_opt.success_rate, ev_opt.mean_return)
