@@ -7,7 +7,8 @@ module measures every quantity in that statement without sampling episodes:
 - :func:`expected_cost` -- ``J_T(pi) = E[sum_{t=1}^T c(s_t, a_t)]`` with ``c = -reward``, by the
   exact backward recursion of :func:`companion.evaluation.evaluate_policy` (``gamma = 1``);
 - :func:`expert_error` -- ``eps_T = (1/T) sum_t E_{s ~ d_t^E}[pi(a != pi_E(s) | s)]``, from the
-  expert's exact per-step state distributions (:func:`companion.occupancy.state_visitation`);
+  expert's exact per-step state distributions (:func:`companion.occupancy.state_visitation`),
+  and :func:`own_distribution_error`, the same on the learner's own distributions ``d_t^pi``;
 - :func:`cost_gap` -- ``J_T(pi) - J_T(pi_E)`` for a list of horizons and *any* policy, so a
   clone, a DAgger policy or a hand-made policy are measured the same way;
 - :func:`fit_loglog_slope` -- the growth exponent of the gap in the pre-saturation regime
@@ -19,12 +20,16 @@ Time convention: steps are ``t = 1..T``; ``eps_t`` is the error at the state of 
 (``s_1`` is the start). Costs are read as ``c(s, a) = -mdp.reward[s, a]`` and must lie in
 [0, 1] for the bounds to apply.
 
-The second half runs the experiments of the behavioural-cloning page on the tightrope
+The same error measured on the *learner's* own states, :func:`own_distribution_error`, is the
+``eps`` of DAgger's linear bound (:mod:`companion.dagger`); both come from one computation.
+
+The rest of the module is the tightrope's cloning protocol
 (:class:`companion.worlds.corridor.Corridor`): demonstrations recorded under a
-:class:`CloningProtocol` (label noise, injected execution noise as in DART, Laskey et al.
-2017, recovery takes from perturbed starts, optional previous-action input), clones fitted by
-:class:`companion.cloning.BehaviouralCloning` acting by their predicted probabilities, and
-the remedies of the page compared by their effect on the gap at a common horizon.
+:class:`CloningProtocol` (label noise, execution noise injected as in DART, Laskey et al. 2017,
+recovery takes from perturbed starts, optional previous-action input; see
+:func:`with_previous_action`) and cloned by :func:`clone_policy`, which acts by its predicted
+probabilities. The page's remedies, measured over seeds, are in
+:mod:`companion.studies.behavioural_cloning`.
 
 References
 ----------
@@ -35,7 +40,6 @@ robust imitation learning. *CoRL*.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,16 +52,17 @@ from ._checks import (
     check_real,
     check_rng,
 )
-from .cloning import BehaviouralCloning
-from .worlds.corridor import Corridor
-from .demos import Demonstrations, collect_demonstrations
+from .cloning import BehaviouralCloning, default_classifier
+from .demos import Demonstrations, check_action_table, collect_demonstrations
 from .evaluation import evaluate_policy
 from .mdp import TabularMDP, as_policy_matrix, check_mdp
 from .occupancy import _start, state_visitation   # _start: the start distribution, validated
+from .worlds.corridor import Corridor
 
 __all__ = [
     "expected_cost",
     "expert_error",
+    "own_distribution_error",
     "cost_gap",
     "LogLogFit",
     "fit_loglog_slope",
@@ -66,9 +71,7 @@ __all__ = [
     "with_previous_action",
     "history_features",
     "lift_to_history",
-    "record_demonstrations",
     "clone_policy",
-    "default_classifier",
     "CloningProtocol",
     "ProtocolRun",
     "run_protocol",
@@ -82,15 +85,6 @@ def _horizons(horizons, low=0):
     if arr.min() < low:
         raise ValueError(f"horizons must be >= {low}, got {int(arr.min())}")
     return arr
-
-
-def _expert(expert, mdp):
-    if np.ndim(expert) != 1:
-        raise ValueError("expert must be a deterministic policy: one action per state, shape (S,)")
-    exp = as_index_array(expert, "expert", n=mdp.n_actions, ndim=1)
-    if exp.size != mdp.n_states:
-        raise ValueError(f"expert must have one action per state ({mdp.n_states}), got {exp.size}")
-    return exp
 
 
 def expected_cost(mdp, policy, horizons, *, start=None):
@@ -133,14 +127,27 @@ def expected_cost(mdp, policy, horizons, *, start=None):
     return out + 0.0          # normalise -0.0
 
 
-def _per_step_error(mdp, policy, expert, n_steps, dist):
-    """``eps_t`` for ``t = 1..n_steps``: the clone's error at the expert's step-``t`` states."""
+def _per_step_error(mdp, policy, expert, n_steps, dist, visitor):
+    """``eps_t`` for ``t = 1..n_steps``: ``policy``'s error at the step-``t`` states of ``visitor``.
+
+    ``visitor`` is the expert (the cloning bound's ``eps``) or the policy itself (DAgger's).
+    """
     pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
     err = 1.0 - pi[np.arange(mdp.n_states), expert]           # pi(a != pi_E(s) | s)
     err = np.where(mdp.terminal, 0.0, err)                    # no action is taken there
-    _, per_step = state_visitation(mdp, expert, horizon=n_steps - 1, gamma=1.0, start=dist,
+    # Steps t = 1..T are the states s_1..s_T, i.e. time indices 0..T-1 of the forward pass.
+    _, per_step = state_visitation(mdp, visitor, horizon=n_steps - 1, gamma=1.0, start=dist,
                                    per_step=True)
     return per_step @ err
+
+
+def _error_rate(mdp, policy, expert, horizons, start, on_own):
+    check_mdp(mdp)
+    hs = _horizons(horizons, low=1)
+    exp = check_action_table(expert, mdp)
+    visitor = as_policy_matrix(policy, mdp.n_states, mdp.n_actions) if on_own else exp
+    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), _start(mdp, start), visitor)
+    return np.cumsum(eps_t)[hs - 1] / hs
 
 
 def expert_error(mdp, policy, expert, horizons, *, start=None):
@@ -173,11 +180,41 @@ def expert_error(mdp, policy, expert, horizons, *, start=None):
     >>> np.round(expert_error(c, pi, expert, [1, 10]), 6).tolist()
     [0.01, 0.01]
     """
-    check_mdp(mdp)
-    hs = _horizons(horizons, low=1)
-    exp = _expert(expert, mdp)
-    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), _start(mdp, start))
-    return np.cumsum(eps_t)[hs - 1] / hs
+    return _error_rate(mdp, policy, expert, horizons, start, on_own=False)
+
+
+def own_distribution_error(mdp, policy, expert, horizons, *, start=None):
+    """The learner's error on its *own* states, ``eps_T``, for each horizon ``T >= 1``.
+
+    ``eps_T = (1/T) sum_{t=1}^T E_{s ~ d_t^pi}[pi(a != pi_E(s) | s)]``, where ``d_t^pi`` is the
+    exact distribution of the state at step ``t`` when ``policy`` itself acts, and terminal
+    states count as no error. This is the ``eps`` of DAgger's linear bound; the
+    behavioural-cloning bound measures the same error on the expert's states instead
+    (:func:`expert_error`).
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    policy : array (S,) or (S, A)
+    expert : int array (S,)
+    horizons : int or sequence of int >= 1
+    start : None, int or array (S,), optional
+        Start state or distribution (default ``mdp.start_dist``).
+
+    Examples
+    --------
+    A walker that leaves the rope with probability 0.01 and then never climbs back errs at
+    every later step:
+
+    >>> from companion.worlds.corridor import Corridor
+    >>> c = Corridor(length=2)
+    >>> pi = np.zeros((c.n_states, 3))
+    >>> pi[:, 0] = 1.0
+    >>> pi[c.rope_states] = [0.99, 0.005, 0.005]
+    >>> np.round(own_distribution_error(c, pi, c.expert_policy(), [1, 2]), 6).tolist()
+    [0.01, 0.01495]
+    """
+    return _error_rate(mdp, policy, expert, horizons, start, on_own=True)
 
 
 def cost_gap(mdp, policy, expert, horizons, *, start=None):
@@ -356,10 +393,10 @@ def gap_curve(mdp, policy, expert, horizons, *, start=None, saturation=0.1):
     if np.any(cost < -1e-12) or np.any(cost > 1 + 1e-12):
         raise ValueError("mdp must have costs -reward in [0, 1] for the compounding bound")
     hs = _horizons(horizons, low=1)
-    exp = _expert(expert, mdp)
+    exp = check_action_table(expert, mdp)
     dist = _start(mdp, start)
     gaps = cost_gap(mdp, policy, exp, hs, start=dist)
-    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), dist)
+    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), dist, exp)
     steps = np.arange(1, eps_t.size + 1)
     cum, cum_t = np.cumsum(eps_t)[hs - 1], np.cumsum(steps * eps_t)[hs - 1]
     epsilons = cum / hs
@@ -429,90 +466,7 @@ def history_features(features, n_actions):
         phi.shape[0] * (n_actions + 1), -1)
 
 
-# ---------------------------------------------------------------------------- demonstrations
-def _restart(mdp, starts):
-    """A shallow copy of ``mdp`` starting uniformly among the state indices ``starts``."""
-    idx = np.unique(as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False))
-    new = copy.copy(mdp)
-    dist = np.zeros(mdp.n_states)
-    dist[idx] = 1.0 / idx.size
-    new.start_dist = dist
-    return new
-
-
-def record_demonstrations(mdp, expert, n_episodes, rng=None, *, episode_length=100,
-                          label_noise=0.0, injected_noise=0.0, starts=None):
-    """Record expert demonstrations: the expert's intended action at every visited state.
-
-    The demonstrator executes the expert's action, except that with probability
-    ``injected_noise`` a uniformly random action is executed instead (noise injected during
-    collection, DART; Laskey et al. 2017). The recorded label is always what the expert
-    *meant* to do in the state reached, so perturbed states come with corrective labels.
-    Each recorded label is then replaced by a uniformly random action with probability
-    ``label_noise`` (a slightly noisy demonstrator). With both noises zero this is the clean
-    expert's own data.
-
-    Parameters
-    ----------
-    mdp : TabularMDP
-    expert : array of int (S,)
-    n_episodes : int >= 1
-    rng : None, int, numpy Generator or RRandom
-    episode_length : int >= 1, default 100
-    label_noise, injected_noise : float in [0, 1]
-    starts : sequence of int, optional
-        Start every episode uniformly among these states (e.g. perturbed, off-rope states);
-        default ``mdp.start_dist``.
-
-    Returns
-    -------
-    Demonstrations
-        ``actions`` are the recorded labels; the trajectories keep the executed actions.
-
-    Examples
-    --------
-    >>> from companion.worlds.corridor import Corridor
-    >>> c = Corridor(length=5)
-    >>> demos = record_demonstrations(c, c.expert_policy(), 3, rng=0, episode_length=4)
-    >>> demos.n_pairs, bool(c.on_rope[demos.states].all()), demos.actions.tolist()[:4]
-    (12, True, [0, 0, 0, 0])
-    """
-    check_mdp(mdp)
-    exp = _expert(expert, mdp)
-    n_episodes = check_int(n_episodes, "n_episodes", low=1)
-    episode_length = check_int(episode_length, "episode_length", low=1)
-    label_noise = check_probability(label_noise, "label_noise")
-    injected_noise = check_probability(injected_noise, "injected_noise")
-    rng = check_rng(rng)
-    source = mdp if starts is None else _restart(mdp, starts)
-    demos = collect_demonstrations(source, exp, n_episodes, rng, epsilon=injected_noise,
-                                   max_steps=episode_length)
-    labels = exp[demos.states]                  # the expert's intended action (DART's label)
-    if label_noise > 0 and labels.size:
-        flip = rng.random(labels.size) < label_noise
-        random_action = np.minimum((rng.random(labels.size) * mdp.n_actions).astype(np.int64),
-                                   mdp.n_actions - 1)
-        labels = np.where(flip, random_action, labels)
-    return Demonstrations(demos.states, labels, demos.episode, demos.trajectories)
-
-
-def default_classifier():
-    """The tightrope clones' classifier: ``LogisticRegression(C=100.0, max_iter=1000)``.
-
-    Light regularisation, so that the fitted probabilities follow the data (the label
-    frequencies) rather than the penalty; scikit-learn's default ``C = 1`` would leak the
-    recovery labels of DART data onto the rope.
-
-    >>> default_classifier().C
-    100.0
-    """
-    from sklearn.linear_model import LogisticRegression
-    return LogisticRegression(C=100.0, max_iter=1000)
-
-
-_default_classifier = default_classifier          # kept: imported under this name elsewhere
-
-
+# ---------------------------------------------------------------------------- the clone
 def clone_policy(demos, features, n_actions, classifier=None):
     """Fit :class:`BehaviouralCloning` and return the clone as a stochastic policy (S, A).
 
@@ -528,7 +482,8 @@ def clone_policy(demos, features, n_actions, classifier=None):
     --------
     >>> from companion.worlds.corridor import Corridor
     >>> c = Corridor(length=4)
-    >>> demos = record_demonstrations(c, c.expert_policy(), 20, rng=1, label_noise=0.05)
+    >>> demos = collect_demonstrations(c, c.expert_policy(), 20, rng=1, max_steps=100,
+    ...                                labels="intended", label_noise=0.05)
     >>> pi = clone_policy(demos, c.lateral_features(), c.n_actions)
     >>> pi.shape, bool(np.allclose(pi.sum(axis=1), 1.0))
     ((12, 3), True)
@@ -536,10 +491,7 @@ def clone_policy(demos, features, n_actions, classifier=None):
     if not isinstance(demos, Demonstrations):
         raise TypeError(f"demos must be a Demonstrations set, got {type(demos).__name__}")
     n_actions = check_int(n_actions, "n_actions", low=1)
-    if np.unique(demos.actions).size < 2:
-        raise ValueError("demos must contain at least two distinct actions to fit a classifier; "
-                         "record more episodes or add label noise")
-    clf = _default_classifier() if classifier is None else classifier
+    clf = default_classifier() if classifier is None else classifier
     bc = BehaviouralCloning(features, clf).fit(demos)
     return bc.policy_matrix(n_actions)
 
@@ -656,15 +608,15 @@ def run_protocol(corridor, protocol=None, seed=0, *, classifier=None):
         A = corridor.n_actions
         mdp, expert = with_previous_action(corridor), lift_to_history(expert, A)
         phi, on_rope = history_features(phi, A), lift_to_history(on_rope, A)
-    demos = record_demonstrations(mdp, expert, protocol.n_episodes, rng,
-                                  episode_length=protocol.episode_length,
-                                  label_noise=protocol.label_noise,
-                                  injected_noise=protocol.injected_noise)
+    demos = collect_demonstrations(mdp, expert, protocol.n_episodes, rng,
+                                   max_steps=protocol.episode_length, labels="intended",
+                                   label_noise=protocol.label_noise,
+                                   epsilon=protocol.injected_noise)
     if protocol.recovery_episodes:
-        demos = demos + record_demonstrations(mdp, expert, protocol.recovery_episodes, rng,
-                                              episode_length=protocol.recovery_length,
-                                              label_noise=protocol.label_noise,
-                                              starts=corridor.ground_states)
+        demos = demos + collect_demonstrations(mdp, expert, protocol.recovery_episodes, rng,
+                                               max_steps=protocol.recovery_length,
+                                               labels="intended", label_noise=protocol.label_noise,
+                                               starts=corridor.ground_states)
     policy = clone_policy(demos, phi, corridor.n_actions, classifier)
     return ProtocolRun(mdp, policy, expert, demos, int(np.sum(~on_rope[demos.states])))
 

@@ -3,12 +3,27 @@
 A *demonstration set* is what imitation learning starts from: the state-action pairs an expert
 produced, kept together with the episodes they came from. :func:`rollout` runs one episode of
 a policy (optionally epsilon-greedy, as the source chapter's expert is), and
-:func:`collect_demonstrations` runs many and stacks them into :class:`Demonstrations`.
+:func:`collect_demonstrations` runs many and stacks them into :class:`Demonstrations`, labelled
+either with the actions executed (the source chapter's data) or with the actions the expert
+meant (noise injected while recording, DART). :func:`check_demonstrations` checks a data set
+against the MDP a learner is about to use it with; every learner of the package calls it.
 
-Random numbers come from ``rng``: a seed, a :class:`numpy.random.Generator`, or
-:class:`companion.rstats.RRandom` (R's stream, to reproduce the source's figures). Only two
-calls are used, ``rng.random()`` and ``rng.integers(n)``, and only when something is actually
-random, so a run on R's stream consumes exactly the draws the R code consumed.
+Random streams. ``rng`` is one of
+
+- an int or None: **numpy's** ``Generator``, ``numpy.random.default_rng(rng)`` (the streams of
+  the multi-seed experiments);
+- a :class:`numpy.random.Generator`, used as it is (and consumed);
+- :class:`companion.rstats.RRandom`: **R's** Mersenne-Twister stream, ``RRandom(42)`` being R's
+  ``set.seed(42)``, to reproduce the source chapter's figures digit for digit.
+
+An int never selects R's stream: pass ``RRandom(seed)`` for that. Only two calls are used,
+``rng.random()`` and ``rng.integers(n)``, and only when something is actually random, so a run
+on R's stream consumes exactly the draws the R code consumed.
+
+Start states, one rule everywhere (:func:`draw_start`): with ``starts`` omitted the start is
+drawn from ``mdp.start_dist`` by inversion of one ``rng.random()`` (none for a point mass);
+``starts=`` a set of states draws one ``rng.integers(len(starts))`` and starts in that entry
+(R's ``sample(starts, 1)``); ``start=`` one state draws nothing.
 """
 
 from __future__ import annotations
@@ -20,8 +35,15 @@ import numpy as np
 from ._checks import as_index_array, check_int, check_probability, check_real, check_rng
 from .mdp import as_policy_matrix, check_mdp
 
-__all__ = ["Trajectory", "Demonstrations", "rollout", "collect_demonstrations", "make_actor",
-           "epsilon_greedy"]
+__all__ = ["Trajectory", "Demonstrations", "check_demonstrations", "check_action_table",
+           "draw_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
+
+
+def _non_negative(arr, name):
+    if arr.size and arr.min() < 0:
+        raise ValueError(f"{name} must hold non-negative indices, got {int(arr.min())} "
+                         "(a negative index would silently count from the end)")
+    return arr
 
 
 @dataclass(frozen=True)
@@ -48,6 +70,9 @@ class Trajectory:
 class Demonstrations:
     """State-action pairs from one or more episodes.
 
+    The pairs are checked on construction (integer indices, none negative, one action per
+    state); whether they fit a particular MDP is checked by :func:`check_demonstrations`.
+
     Attributes
     ----------
     states, actions : ndarray of int, shape (N,)
@@ -55,13 +80,22 @@ class Demonstrations:
     episode : ndarray of int, shape (N,)
         Which episode each pair came from.
     trajectories : list of Trajectory
-        The episodes themselves (final states included).
+        The episodes themselves (final states included), with the actions *executed*; these
+        differ from ``actions`` where the labels are the expert's intended actions.
     """
 
     states: np.ndarray
     actions: np.ndarray
     episode: np.ndarray
     trajectories: list = field(default_factory=list, repr=False)
+
+    def __post_init__(self):
+        for name in ("states", "actions", "episode"):
+            arr = _non_negative(as_index_array(getattr(self, name), name, ndim=1), name)
+            object.__setattr__(self, name, arr)
+        if not self.states.shape == self.actions.shape == self.episode.shape:
+            raise ValueError(f"actions and episode must have the same length as states "
+                             f"({self.states.size}), got {self.actions.size} and {self.episode.size}")
 
     @classmethod
     def from_trajectories(cls, trajectories):
@@ -104,6 +138,10 @@ class Demonstrations:
             raise ValueError(f"n_states={n_states} is smaller than the largest state {self.states.max()}")
         return np.bincount(self.states, minlength=n_states)
 
+    def relabel(self, actions):
+        """The same visits with other labels (the trajectories keep the executed actions)."""
+        return Demonstrations(self.states, actions, self.episode, self.trajectories)
+
     def __add__(self, other):
         """Aggregate two data sets (DAgger's union), keeping episode ids distinct."""
         if not isinstance(other, Demonstrations):
@@ -114,6 +152,70 @@ class Demonstrations:
                               np.concatenate([self.actions, other.actions]),
                               np.concatenate([self.episode, other.episode + offset]),
                               list(self.trajectories) + list(other.trajectories))
+
+
+def check_demonstrations(demos, mdp, name="demos"):
+    """Check that ``demos`` can have come from ``mdp``; return ``demos``.
+
+    Every learner calls this at the door. It raises ``ValueError`` when a state or an action
+    is out of the MDP's range (a data set recorded in a larger world, say), and when an
+    episode makes a step the MDP cannot make: ``s_{t+1}`` (or the final state) must be a
+    successor of ``(s_t, a_t)`` with positive probability under the *executed* action, so
+    demonstrations that walk through a wall are refused.
+
+    Examples
+    --------
+    >>> from companion.worlds.gridworld import GridWorld
+    >>> demos = Demonstrations.from_pairs([0, 30], [1, 1])
+    >>> check_demonstrations(demos, GridWorld())
+    Traceback (most recent call last):
+    ...
+    ValueError: demos holds state 30, but the MDP has 25 states (states 0 to 24): demonstrations from another MDP?
+    """
+    if not isinstance(demos, Demonstrations):
+        raise TypeError(f"{name} must be a Demonstrations set, got {type(demos).__name__}")
+    check_mdp(mdp)
+    S, A = mdp.n_states, mdp.n_actions
+    for what, arr, n in (("state", demos.states, S), ("action", demos.actions, A)):
+        if arr.size and arr.max() >= n:
+            raise ValueError(f"{name} holds {what} {int(arr.max())}, but the MDP has {n} {what}s "
+                             f"({what}s 0 to {n - 1}): demonstrations from another MDP?")
+    trajs = [t for t in demos.trajectories if len(t)]
+    if not trajs:
+        return demos
+    s = np.concatenate([t.states for t in trajs]).astype(np.int64)
+    a = np.concatenate([t.actions for t in trajs]).astype(np.int64)
+    s2 = np.concatenate([np.append(t.states[1:], t.final_state) for t in trajs]).astype(np.int64)
+    for what, arr, n in (("state", np.concatenate([s, s2]), S), ("action", a, A)):
+        if arr.min() < 0 or arr.max() >= n:
+            raise ValueError(f"{name}.trajectories hold {what}s outside 0 to {n - 1}: "
+                             "demonstrations from another MDP?")
+    possible = np.any((mdp.next_states[s, a] == s2[:, None]) & (mdp.probs[s, a] > 0), axis=1)
+    if not possible.all():
+        k = int(np.argmin(possible))
+        raise ValueError(f"{name} has a step the MDP cannot make: from state {int(s[k])} action "
+                         f"{int(a[k])} leads to state {int(s2[k])} (through a wall, or recorded in "
+                         "another MDP?)")
+    return demos
+
+
+def check_action_table(policy, mdp, name="expert"):
+    """A deterministic policy: one action index per state of ``mdp``, as an int array (S,).
+
+    Examples
+    --------
+    >>> from companion.worlds.gridworld import GridWorld
+    >>> check_action_table([1] * 25, GridWorld()).shape
+    (25,)
+    """
+    check_mdp(mdp)
+    if np.ndim(policy) != 1:
+        raise ValueError(f"{name} must be a deterministic policy: one action per state, shape "
+                         f"({mdp.n_states},), got shape {np.shape(policy)}")
+    table = as_index_array(policy, name, n=mdp.n_actions, ndim=1)
+    if table.size != mdp.n_states:
+        raise ValueError(f"{name} must have one action per state ({mdp.n_states}), got {table.size}")
+    return table
 
 
 def make_actor(policy, n_states, n_actions):
@@ -141,7 +243,42 @@ def make_actor(policy, n_states, n_actions):
     return act
 
 
-def rollout(mdp, policy, rng=None, *, start=None, epsilon=0.0, max_steps=50):
+def _check_starts(mdp, start, starts):
+    if start is not None and starts is not None:
+        raise ValueError("give start (one state) or starts (a set of states), not both")
+    if start is not None:
+        return np.array([check_int(start, "start", low=0, high=mdp.n_states - 1)])
+    if starts is not None:
+        return as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
+    return None
+
+
+def _draw(mdp, rng, starts):
+    if starts is None:
+        return mdp.sample_start(rng)
+    return int(starts[0]) if starts.size == 1 else int(starts[rng.integers(starts.size)])
+
+
+def draw_start(mdp, rng=None, *, start=None, starts=None):
+    """Draw a start state by the package's one rule.
+
+    - ``start`` (one state): that state; no random number is drawn.
+    - ``starts`` (a set of states): one ``rng.integers(len(starts))`` picks an entry, in the
+      order given (R's ``sample(starts, 1)``); a single entry draws nothing.
+    - neither: ``mdp.start_dist`` by inversion of one ``rng.random()``, none for a point mass
+      (:meth:`companion.mdp.TabularMDP.sample_start`).
+
+    Examples
+    --------
+    >>> from companion.worlds.gridworld import GridWorld
+    >>> draw_start(GridWorld(), start=7), draw_start(GridWorld(), rng=0, starts=[3, 4, 5])
+    (7, 5)
+    """
+    check_mdp(mdp)
+    return _draw(mdp, check_rng(rng), _check_starts(mdp, start, starts))
+
+
+def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_steps=50):
     """Run one episode of ``policy`` in ``mdp``.
 
     At each step, if the current state is terminal the episode ends; otherwise, with
@@ -155,8 +292,13 @@ def rollout(mdp, policy, rng=None, *, start=None, epsilon=0.0, max_steps=50):
     policy : array (S,), array (S, A) or callable
         See :func:`make_actor`.
     rng : None, int, numpy Generator or RRandom
+        An int seeds numpy's Generator; R's stream only through ``RRandom`` (see the module
+        docstring).
     start : int, optional
-        Start state; drawn from ``mdp.start_dist`` when omitted.
+        Start state.
+    starts : array of int, optional
+        Start states to draw from; see :func:`draw_start` for the rule (``mdp.start_dist`` when
+        both are omitted).
     epsilon : float in [0, 1], default 0
         Exploration rate.
     max_steps : int, default 50
@@ -177,7 +319,7 @@ def rollout(mdp, policy, rng=None, *, start=None, epsilon=0.0, max_steps=50):
     (8, 24, True)
     """
     rng, epsilon, max_steps, act = _rollout_args(mdp, policy, rng, epsilon, max_steps)
-    return _rollout(mdp, act, rng, start, epsilon, max_steps)
+    return _rollout(mdp, act, rng, _check_starts(mdp, start, starts), epsilon, max_steps)
 
 
 def _rollout_args(mdp, policy, rng, epsilon, max_steps):
@@ -186,8 +328,9 @@ def _rollout_args(mdp, policy, rng, epsilon, max_steps):
             check_int(max_steps, "max_steps", low=0), make_actor(policy, mdp.n_states, mdp.n_actions))
 
 
-def _rollout(mdp, act, rng, start, epsilon, max_steps):
-    s = mdp.sample_start(rng) if start is None else check_int(start, "start", low=0, high=mdp.n_states - 1)
+def _rollout(mdp, act, rng, starts, epsilon, max_steps):
+    """The package's one environment step loop (``act(s, rng) -> a``; starts checked)."""
+    s = _draw(mdp, rng, starts)
     states, actions, rewards = [], [], []
     for _ in range(max_steps):
         if mdp.terminal[s]:
@@ -205,12 +348,44 @@ def _rollout(mdp, act, rng, start, epsilon, max_steps):
                       np.array(rewards, dtype=float), int(s), bool(mdp.terminal[s]))
 
 
+_LABELS = ("executed", "intended")
+
+
 def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, max_steps=50,
-                           start=None):
+                           start=None, starts=None, labels="executed", label_noise=0.0):
     """Run ``n_episodes`` rollouts of ``policy`` and stack them into :class:`Demonstrations`.
 
     The episodes share one random stream and run one after another, as the source chapter's
-    loop does, so ``rng=RRandom(42)`` reproduces its data set exactly.
+    loop does, so ``rng=RRandom(42)`` reproduces its data set exactly (an int seeds numpy's
+    Generator instead, see the module docstring).
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    policy : array (S,), array (S, A) or callable
+        The demonstrator. With ``labels="intended"`` it must be one action per state.
+    n_episodes : int >= 1
+    rng : None, int, numpy Generator or RRandom
+    epsilon : float in [0, 1], default 0
+        Execution noise: probability of executing a uniformly random action.
+    max_steps : int >= 0, default 50
+        Steps per episode at most.
+    start, starts : optional
+        A start state, or a set of start states; the rule is :func:`draw_start`'s.
+    labels : {"executed", "intended"}, default "executed"
+        Which action labels a visited state: the one executed (noise included; the source
+        chapter's data), or the one the demonstrator meant to take there, so that states
+        reached by noise come with corrective labels (noise injected while recording, DART;
+        Laskey et al. 2017).
+    label_noise : float in [0, 1], default 0
+        After recording, each label is replaced by a uniformly random action with this
+        probability (a slightly noisy demonstrator; two ``rng.random(N)`` arrays are drawn,
+        so it needs a numpy Generator).
+
+    Returns
+    -------
+    Demonstrations
+        The trajectories keep the executed actions whatever ``labels`` says.
 
     Examples
     --------
@@ -221,11 +396,27 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
     >>> demos = collect_demonstrations(world, expert, 5, rng=1, epsilon=0.15)
     >>> demos.n_episodes
     5
+    >>> dart = collect_demonstrations(world, expert, 5, rng=1, epsilon=0.15, labels="intended")
+    >>> bool((dart.actions == expert[dart.states]).all())
+    True
     """
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
     rng, epsilon, max_steps, act = _rollout_args(mdp, policy, rng, epsilon, max_steps)
-    trajs = [_rollout(mdp, act, rng, start, epsilon, max_steps) for _ in range(n_episodes)]
-    return Demonstrations.from_trajectories(trajs)
+    if labels not in _LABELS:
+        raise ValueError(f"labels must be one of {_LABELS}, got {labels!r}")
+    table = check_action_table(policy, mdp, "policy") if labels == "intended" else None
+    label_noise = check_probability(label_noise, "label_noise")
+    starts = _check_starts(mdp, start, starts)
+    trajs = [_rollout(mdp, act, rng, starts, epsilon, max_steps) for _ in range(n_episodes)]
+    demos = Demonstrations.from_trajectories(trajs)
+    if table is None and label_noise == 0:
+        return demos
+    y = table[demos.states] if table is not None else demos.actions
+    if label_noise > 0 and y.size:
+        flip = rng.random(y.size) < label_noise
+        noise = np.minimum((rng.random(y.size) * mdp.n_actions).astype(np.int64), mdp.n_actions - 1)
+        y = np.where(flip, noise, y)
+    return demos.relabel(y)
 
 
 def epsilon_greedy(policy, n_actions, epsilon):

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_index_array, check_int, check_real
+from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
 from .mdp import as_policy_matrix, check_mdp
 from .occupancy import state_visitation
 
@@ -108,22 +108,51 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     return PolicyEvaluation(starts=starts, success=succ[starts], returns=ret[starts])
 
 
-def action_accuracy(policy, states, actions):
-    """Fraction of ``(state, action)`` pairs on which a deterministic policy agrees.
+def action_accuracy(policy, states, actions, *, n_actions=None):
+    """Mean probability that ``policy`` takes the labelled action, over ``(state, action)`` pairs.
 
-    This is the *proxy* metric: how well a clone copies the labels it was trained on.
+    For a deterministic policy (S,) this is the fraction of pairs on which it agrees with the
+    label; for a stochastic policy (S, A) it is ``mean_i pi(a_i | s_i)``, so one minus it is
+    the policy's error rate on those states. This is the *proxy* metric: how well a clone copies
+    the labels it was trained on.
+
+    Parameters
+    ----------
+    policy : array (S,) of int or array (S, A)
+    states, actions : arrays of int (N,)
+    n_actions : int, optional
+        The number of actions, to check ``actions`` against (taken from a stochastic policy's
+        columns when omitted); negative actions are refused in any case.
 
     Examples
     --------
     >>> action_accuracy([1, 0, 3], states=[0, 1, 2, 2], actions=[1, 0, 3, 2])
     0.75
+    >>> action_accuracy([[0.9, 0.1], [0.5, 0.5]], states=[0, 1], actions=[0, 0])
+    0.7
     """
-    pol = as_index_array(policy, "policy", ndim=1)
-    states = as_index_array(states, "states", n=pol.size, ndim=1, allow_empty=False)
+    if np.ndim(policy) == 2:
+        pi = check_distribution(as_float_array(policy, "policy", ndim=2), "policy (rows)")
+        n_actions = pi.shape[1] if n_actions is None else check_int(n_actions, "n_actions", low=1)
+        if pi.shape[1] != n_actions:
+            raise ValueError(f"policy must have one column per action ({n_actions}), got {pi.shape[1]}")
+    else:
+        pi = as_index_array(policy, "policy", ndim=1)
+        if n_actions is not None:
+            n_actions = check_int(n_actions, "n_actions", low=1)
+            as_index_array(pi, "policy", n=n_actions)
+    n_states = pi.shape[0]
+    states = as_index_array(states, "states", n=n_states, ndim=1, allow_empty=False)
     actions = as_index_array(actions, "actions", ndim=1)
     if actions.shape != states.shape:
         raise ValueError(f"actions must have the same length as states ({states.size}), got {actions.size}")
-    return float(np.mean(pol[states] == actions))
+    if actions.min() < 0 or (n_actions is not None and actions.max() >= n_actions):
+        bound = "" if n_actions is None else f" below {n_actions}"
+        raise ValueError(f"actions must hold action indices >= 0{bound}, got values in "
+                         f"[{actions.min()}, {actions.max()}]")
+    if pi.ndim == 2:
+        return float(np.mean(pi[states, actions]))
+    return float(np.mean(pi[states] == actions))
 
 
 def episode_outcomes(mdp, policy, *, max_steps=50):

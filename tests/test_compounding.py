@@ -11,7 +11,7 @@ from threadpoolctl import threadpool_limits
 from companion.compounding import (
     CloningProtocol, clone_policy, compounding_experiment, cost_gap, expected_cost,
     expert_error, fit_loglog_slope, gap_curve, history_features, lift_to_history,
-    record_demonstrations, run_protocol, with_previous_action)
+    run_protocol, with_previous_action)
 from companion.studies.behavioural_cloning import (
     history_input, more_demonstrations, noise_injection, recovery_demonstrations)
 from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
@@ -186,46 +186,10 @@ def test_history_features_are_a_one_hot_of_the_pair():
         history_features(np.ones(3), 2)
 
 
-# --------------------------------------------------------------------------- demonstrations
-def test_record_demonstrations_clean_and_noisy():
-    c = Corridor()
-    expert = c.expert_policy()
-    clean = record_demonstrations(c, expert, 10, rng=0, episode_length=20)
-    assert clean.n_pairs == 200 and c.on_rope[clean.states].all()
-    assert np.array_equal(clean.actions, expert[clean.states])
-    noisy = record_demonstrations(c, expert, 200, rng=0, episode_length=50, label_noise=1.0)
-    assert c.on_rope[noisy.states].all()            # label noise does not move the walker
-    freq = np.bincount(noisy.actions, minlength=3) / noisy.n_pairs
-    assert np.allclose(freq, 1 / 3, atol=0.02)
-    dart = record_demonstrations(c, expert, 20, rng=0, episode_length=50, injected_noise=0.3)
-    assert (~c.on_rope[dart.states]).any()          # the injected noise reaches the ground ...
-    assert np.array_equal(dart.actions, expert[dart.states])   # ... and is labelled by the expert
-    rec = record_demonstrations(c, expert, 15, rng=0, episode_length=3, starts=c.ground_states)
-    firsts = np.array([t.states[0] for t in rec.trajectories])
-    assert (~c.on_rope[firsts]).all()
-
-
-def test_record_demonstrations_validation():
-    c = Corridor(length=3)
-    expert = c.expert_policy()
-    with pytest.raises(ValueError, match="n_episodes"):
-        record_demonstrations(c, expert, 0)
-    with pytest.raises(ValueError, match="episode_length"):
-        record_demonstrations(c, expert, 1, episode_length=0)
-    with pytest.raises(ValueError, match="label_noise"):
-        record_demonstrations(c, expert, 1, label_noise=1.5)
-    with pytest.raises(ValueError, match="injected_noise"):
-        record_demonstrations(c, expert, 1, injected_noise=-0.1)
-    with pytest.raises(ValueError, match="starts"):
-        record_demonstrations(c, expert, 1, starts=[])
-    with pytest.raises(ValueError, match="expert"):
-        record_demonstrations(c, np.eye(3)[expert], 1)
-
-
 def test_clone_policy_validation():
     c = Corridor(length=3)
     one_class = Demonstrations.from_pairs([1, 4], [0, 0])
-    with pytest.raises(ValueError, match="two distinct actions"):
+    with pytest.raises(ValueError, match="single action"):
         clone_policy(one_class, c.lateral_features(), 3)
     with pytest.raises(TypeError, match="demos"):
         clone_policy([1, 4], c.lateral_features(), 3)

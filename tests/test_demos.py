@@ -340,3 +340,48 @@ def test_from_trajectories_with_empty_episode(world, expert):
 def test_bad_input_names_the_argument(world, expert, call, exc, argname):
     with pytest.raises(exc, match=argname):
         call(world, expert)
+
+
+# ---------------------------------------------------------------------- intended labels (DART)
+def test_intended_labels_clean_and_noisy():
+    from companion.worlds.corridor import Corridor
+    c = Corridor()
+    expert = c.expert_policy()
+    clean = collect_demonstrations(c, expert, 10, rng=0, max_steps=20, labels="intended")
+    assert clean.n_pairs == 200 and c.on_rope[clean.states].all()
+    assert np.array_equal(clean.actions, expert[clean.states])
+    noisy = collect_demonstrations(c, expert, 200, rng=0, max_steps=50, labels="intended",
+                                   label_noise=1.0)
+    assert c.on_rope[noisy.states].all()            # label noise does not move the walker
+    freq = np.bincount(noisy.actions, minlength=3) / noisy.n_pairs
+    assert np.allclose(freq, 1 / 3, atol=0.02)
+    dart = collect_demonstrations(c, expert, 20, rng=0, max_steps=50, epsilon=0.3,
+                                  labels="intended")
+    assert (~c.on_rope[dart.states]).any()          # the injected noise reaches the ground ...
+    assert np.array_equal(dart.actions, expert[dart.states])   # ... and is labelled by the expert
+    executed = np.concatenate([t.actions for t in dart.trajectories])
+    assert (executed != dart.actions).any()         # the trajectories keep what was executed
+    rec = collect_demonstrations(c, expert, 15, rng=0, max_steps=3, labels="intended",
+                                 starts=c.ground_states)
+    firsts = np.array([t.states[0] for t in rec.trajectories])
+    assert (~c.on_rope[firsts]).all()
+
+
+def test_collector_validation():
+    from companion.worlds.corridor import Corridor
+    c = Corridor(length=3)
+    expert = c.expert_policy()
+    with pytest.raises(ValueError, match="n_episodes"):
+        collect_demonstrations(c, expert, 0)
+    with pytest.raises(ValueError, match="label_noise"):
+        collect_demonstrations(c, expert, 1, label_noise=1.5)
+    with pytest.raises(ValueError, match="epsilon"):
+        collect_demonstrations(c, expert, 1, epsilon=-0.1)
+    with pytest.raises(ValueError, match="starts"):
+        collect_demonstrations(c, expert, 1, starts=[])
+    with pytest.raises(ValueError, match="start"):
+        collect_demonstrations(c, expert, 1, start=0, starts=[0, 1])
+    with pytest.raises(ValueError, match="policy"):
+        collect_demonstrations(c, np.eye(3)[expert], 1, labels="intended")
+    with pytest.raises(ValueError, match="labels"):
+        collect_demonstrations(c, expert, 1, labels="meant")

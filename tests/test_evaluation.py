@@ -196,3 +196,22 @@ def test_action_accuracy_known_values(policy, states, actions, expected):
 def test_action_accuracy_errors(policy, states, actions, exc, argname):
     with pytest.raises(exc, match=argname):
         action_accuracy(policy, states, actions)
+
+
+@pytest.mark.parametrize("actions, kwargs", [
+    ([7, -3], {}),                      # a negative action used to index from the end
+    ([0, -1], {}),
+    ([7, 0], {"n_actions": 4}),         # beyond the MDP's actions
+])
+def test_action_accuracy_rejects_out_of_range_actions(actions, kwargs):
+    with pytest.raises(ValueError, match="actions"):
+        action_accuracy([1, 0, 3], [0, 1], actions, **kwargs)
+
+
+def test_action_accuracy_of_a_stochastic_policy_is_its_mean_probability_of_the_label():
+    pi = np.array([[0.9, 0.1], [0.25, 0.75]])
+    assert action_accuracy(pi, [0, 1, 1], [0, 1, 0]) == pytest.approx((0.9 + 0.75 + 0.25) / 3)
+    # a one-hot matrix scores as the deterministic policy it encodes
+    assert action_accuracy(np.eye(2)[[1, 0]], [0, 1], [1, 1]) == action_accuracy([1, 0], [0, 1], [1, 1])
+    with pytest.raises(ValueError, match="policy"):
+        action_accuracy([[0.5, 0.6]], [0], [0])
