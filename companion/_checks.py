@@ -8,8 +8,10 @@ passes something odd gets a sentence instead of a broadcasting error three calls
 from __future__ import annotations
 
 import numbers
+import warnings
 
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
 
 
 def check_int(value, name, *, low=None, high=None):
@@ -38,9 +40,81 @@ def check_real(value, name, *, low=None, high=None, low_open=False, high_open=Fa
     return value
 
 
-def check_gamma(gamma, name="gamma"):
-    """A discount factor in [0, 1)."""
-    return check_real(gamma, name, low=0.0, high=1.0, high_open=True)
+def check_gamma(gamma, name="gamma", *, finite_horizon=False):
+    """The package's one rule for a discount factor: a real number in [0, 1).
+
+    ``gamma = 1`` is accepted only with ``finite_horizon=True``, where the discounted sums
+    have finitely many terms and so stay finite; an infinite-horizon fixed point needs
+    ``gamma < 1`` to exist (and to be reached by a contraction).
+    """
+    return check_real(gamma, name, low=0.0, high=1.0, high_open=not finite_horizon)
+
+
+def check_seed(seed, name="seed"):
+    """A seed for numpy's Generator: ``None`` or a non-negative integer; returned as such."""
+    if seed is None:
+        return None
+    return check_int(seed, name, low=0)
+
+
+def check_features(features, n_states, name="features"):
+    """A finite feature matrix with one row per state, returned as a float array (S, k).
+
+    A 1-D array of length S is read as one feature per state (k = 1).
+    """
+    phi = as_float_array(features, name)
+    if phi.ndim == 1:
+        phi = phi[:, None]
+    if phi.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array (states x features), got shape {phi.shape}")
+    if phi.shape[0] != n_states:
+        raise ValueError(f"{name} must have one row per state ({n_states}), got {phi.shape[0]} rows")
+    if phi.shape[1] < 1:
+        raise ValueError(f"{name} must have at least one column")
+    return phi
+
+
+def check_reward(reward, n_states, n_actions, name="reward"):
+    """A finite reward of shape (S,) or (S, A), returned as a float array of that shape.
+
+    The one shape parser for rewards. The shape is kept because its meaning depends on the
+    caller: for an MDP an (S,) reward is received on *entering* a state, for the occupancy
+    methods (soft value iteration, MaxEnt) on *occupying* it, and only the caller can turn it
+    into an (S, A) table (``TabularMDP.expect`` for the first, a broadcast for the second).
+    """
+    r = as_float_array(reward, name)
+    if r.shape not in ((n_states,), (n_states, n_actions)):
+        raise ValueError(f"{name} must have shape (S,) = ({n_states},) or (S, A) = "
+                         f"({n_states}, {n_actions}), got {r.shape}")
+    return r
+
+
+def check_classifier(classifier, name="classifier", *, proba=False):
+    """A scikit-learn-style classifier *instance* with ``fit`` and ``predict``.
+
+    With ``proba=True`` it must also have ``predict_proba`` (scikit-learn hides that method
+    when it is unavailable, e.g. ``SVC(probability=False)``). A class passed instead of an
+    instance gets a TypeError saying so, rather than a failure inside ``fit``.
+    """
+    if isinstance(classifier, type):
+        raise TypeError(f"{name} must be a classifier instance, got the class "
+                        f"{classifier.__name__}; pass {classifier.__name__}() instead")
+    needed = ("fit", "predict", "predict_proba") if proba else ("fit", "predict")
+    missing = [m for m in needed if not callable(getattr(classifier, m, None))]
+    if missing:
+        raise TypeError(f"{name} must be a classifier with {', '.join(needed)}; "
+                        f"{type(classifier).__name__} lacks {', '.join(missing)}")
+    return classifier
+
+
+def warn_not_converged(what, max_iter, detail="", *, stacklevel=3):
+    """Warn with scikit-learn's ``ConvergenceWarning`` that an iteration cap was hit.
+
+    ``what`` names the algorithm, ``detail`` says what did not fall below its tolerance and
+    what to try. ``stacklevel=3`` points at the caller of the function that calls this one.
+    """
+    msg = f"{what} stopped at max_iter={max_iter} without converging"
+    warnings.warn(f"{msg}: {detail}" if detail else msg, ConvergenceWarning, stacklevel=stacklevel)
 
 
 def check_probability(p, name):

@@ -14,6 +14,8 @@ state (``rewards`` of shape ``(S,)``), and a general ``(S, A)`` reward is accept
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from scipy import sparse
 
@@ -23,6 +25,7 @@ from ._checks import (
     check_distribution,
     check_gamma,
     check_int,
+    check_reward,
 )
 
 __all__ = ["TabularMDP", "as_policy_matrix", "is_deterministic_policy", "check_mdp", "sample_index",
@@ -99,19 +102,7 @@ class TabularMDP:
 
         self.gamma = check_gamma(gamma)
 
-        rewards = as_float_array(rewards, "rewards")
-        if rewards.shape == (n_states,):
-            self.state_reward = rewards.copy()
-            # Expected reward of entering the successor: sum_k P_k R(s'_k).
-            self.reward = self.expect(rewards)
-        elif rewards.shape == (n_states, n_actions):
-            self.state_reward = None
-            self.reward = rewards.copy()
-        else:
-            raise ValueError(
-                f"rewards must have shape (S,) = ({n_states},) or (S, A) = ({n_states}, {n_actions}), "
-                f"got {rewards.shape}"
-            )
+        self._set_rewards(rewards)
 
         self.terminal = _as_mask(terminal, n_states, "terminal")
         self.goals = _as_mask(goals, n_states, "goals")
@@ -174,22 +165,64 @@ class TabularMDP:
         return sample_index(self.start_dist, rng)
 
     # ------------------------------------------------------------------ derived objects
-    def with_rewards(self, rewards):
-        """A copy of this MDP with other rewards (same dynamics), e.g. a learned reward."""
-        new = object.__new__(type(self))
-        new.__dict__.update(self.__dict__)
-        TabularMDP._set_rewards(new, rewards)
+    #: Names of a subclass's attributes that describe its rewards (e.g. a gridworld's goal
+    #: reward); :meth:`replace` sets them to None when it replaces the rewards.
+    _reward_attributes = ()
+
+    def replace(self, *, rewards=None, gamma=None, start=None, terminal=None, goals=None):
+        """A checked copy of this MDP with some parts replaced; the dynamics are shared.
+
+        Every argument left at None keeps this MDP's value. The copy has this MDP's own type
+        (a :class:`~companion.worlds.GridWorld` stays a GridWorld, with its layout attributes),
+        made by a shallow copy: the successor table and probabilities are shared, not copied
+        (nothing in the package changes them in place), and each replaced part is a new array.
+        Attributes of a subclass that describe the rewards (listed in its
+        ``_reward_attributes``) are set to None when ``rewards`` is given, since they no longer
+        describe the copy.
+
+        Parameters
+        ----------
+        rewards : array (S,) or (S, A), optional
+            As in the constructor: an entering-state reward (S,) or a state-action reward (S, A).
+        gamma : float in [0, 1), optional
+        start : int or array (S,), optional
+            A start state or distribution, parsed by :func:`start_distribution`.
+        terminal, goals : boolean mask (S,) or state indices, optional
+
+        Examples
+        --------
+        >>> mdp = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1])
+        >>> new = mdp.replace(rewards=[0.0, 2.0], gamma=0.5)
+        >>> new.reward.tolist(), new.gamma, mdp.gamma
+        ([[0.0, 2.0], [2.0, 2.0]], 0.5, 0.9)
+        """
+        new = copy.copy(self)
+        if gamma is not None:
+            new.gamma = check_gamma(gamma)
+        if start is not None:
+            new.start_dist = start_distribution(start, self.n_states)
+        if terminal is not None:
+            new.terminal = _as_mask(terminal, self.n_states, "terminal")
+        if goals is not None:
+            new.goals = _as_mask(goals, self.n_states, "goals")
+        if rewards is not None:
+            TabularMDP._set_rewards(new, rewards)
+            for attr in type(self)._reward_attributes:
+                setattr(new, attr, None)
         return new
 
+    def with_rewards(self, rewards):
+        """A copy of this MDP with other rewards (same dynamics): ``replace(rewards=rewards)``."""
+        return self.replace(rewards=rewards)
+
     def _set_rewards(self, rewards):
-        rewards = as_float_array(rewards, "rewards")
-        if rewards.shape == (self.n_states,):
-            self.state_reward, self.reward = rewards.copy(), self.expect(rewards)
-        elif rewards.shape == (self.n_states, self.n_actions):
-            self.state_reward, self.reward = None, rewards.copy()
+        """Parse ``rewards`` (S,) or (S, A) into ``reward`` (S, A) and ``state_reward``."""
+        r = check_reward(rewards, self.n_states, self.n_actions, "rewards")
+        if r.ndim == 1:
+            # Expected reward of entering the successor: sum_k P_k R(s'_k).
+            self.state_reward, self.reward = r.copy(), self.expect(r)
         else:
-            raise ValueError(f"rewards must have shape ({self.n_states},) or "
-                             f"({self.n_states}, {self.n_actions}), got {rewards.shape}")
+            self.state_reward, self.reward = None, r.copy()
 
     def policy_matrix(self, policy):
         """The state-to-state transition matrix under ``policy`` as a sparse CSR matrix.

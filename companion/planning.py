@@ -20,12 +20,13 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, check_int, check_real
+from ._checks import as_float_array, check_int, check_real, warn_not_converged
 from .mdp import as_policy_matrix, check_mdp
 
 __all__ = [
     "ValueIterationResult",
     "value_iteration",
+    "plan",
     "q_values",
     "greedy_policy",
     "policy_evaluation",
@@ -62,7 +63,11 @@ def q_values(mdp, values, terminal_value=0.0):
     """
     check_mdp(mdp)
     v = as_float_array(values, "values", shape=(mdp.n_states,))
-    v = np.where(mdp.terminal, terminal_values(mdp, terminal_value), v)
+    return _q(mdp, np.where(mdp.terminal, terminal_values(mdp, terminal_value), v))
+
+
+def _q(mdp, v):
+    """The backup of :func:`q_values` on checked values (terminal entries already fixed)."""
     return mdp.reward + mdp.gamma * mdp.expect(v)
 
 
@@ -145,16 +150,63 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
     converged = False
     n_iter = 0
     for n_iter in range(1, max_iter + 1):
-        q = mdp.reward + mdp.gamma * mdp.expect(v)
+        q = _q(mdp, v)
         v_new = np.where(mdp.terminal, fixed, q.max(axis=1))
         delta = np.max(np.abs(v_new - v))
         v = v_new
         if delta < tol:
             converged = True
             break
-    q = mdp.reward + mdp.gamma * mdp.expect(v)
+    if not converged:
+        warn_not_converged("value_iteration", max_iter,
+                           f"the last sweep changed the values by {delta:.3g} >= tol={tol:g} "
+                           f"(gamma={mdp.gamma:g}); raise max_iter or tol")
+    q = _q(mdp, v)
     return ValueIterationResult(values=v, q=q, policy=greedy_policy(q), n_iter=n_iter,
                                 converged=converged)
+
+
+def plan(mdp, reward, *, terminal_value=0.0, gamma=None, tol=1e-8, max_iter=10_000,
+         initial_values=None):
+    """Plan greedily on a (learned) reward: value iteration on ``mdp``'s dynamics with ``reward``.
+
+    The last step of every reward-learning method: the reward is put on the MDP's dynamics
+    (:meth:`~companion.mdp.TabularMDP.replace`) and solved by :func:`value_iteration`.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+        Dynamics, terminal states and (unless ``gamma`` is given) discount; its own reward is
+        not used.
+    reward : array (S,) or (S, A)
+        An entering-state reward (S,), the convention of the MDP constructor, or a
+        state-action reward (S, A).
+    terminal_value : float, array (S,) or "reward", default 0.0
+        Value of standing in a terminal state (as in :func:`value_iteration`). 0 makes the
+        greedy policy maximise the discounted reward of the states occupied before the end,
+        the convention of the occupancy-based methods.
+    gamma : float in [0, 1), optional
+        Discount to plan with; defaults to ``mdp.gamma``.
+    tol, max_iter, initial_values
+        As in :func:`value_iteration`.
+
+    Returns
+    -------
+    ValueIterationResult
+        ``.policy`` is the greedy policy, ``.values`` and ``.q`` its values.
+
+    Examples
+    --------
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld()
+    >>> learned = -world.state_reward              # a reward that prefers the trap
+    >>> int(plan(world, learned).policy[7])         # above the trap, go down into it
+    1
+    """
+    check_mdp(mdp)
+    model = mdp.replace(rewards=reward, gamma=gamma)
+    return value_iteration(model, tol=tol, max_iter=max_iter, terminal_value=terminal_value,
+                           initial_values=initial_values)
 
 
 def policy_evaluation(mdp, policy, *, terminal_value=0.0):

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_float_array, as_index_array, check_int, check_real
+from ._checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
 from .mdp import TabularMDP, check_mdp
 
 __all__ = ["SoftValueResult", "soft_value_iteration", "softmax_policy", "soft_log_probs"]
@@ -239,6 +239,10 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
         if delta < tol:
             converged = True
             break
+    if not converged:
+        warn_not_converged("soft_value_iteration", max_iter,
+                           f"the last sweep changed the values by {delta:.3g} >= tol={tol:g} "
+                           f"(gamma={gamma:g}); raise max_iter or tol, or use a finite horizon")
     q, v = backup(v, pi)
     return SoftValueResult(v, q, pi, r.copy(), None, gamma, temperature, n_iter, converged)
 

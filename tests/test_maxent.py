@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy import sparse
 from scipy.special import logsumexp
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
 from companion.cloning import BehaviouralCloning
@@ -112,7 +113,8 @@ def test_backward_pass_in_log_space_does_not_overflow():
     r = np.linspace(200.0, 2000.0, world.n_states)          # exp(r) overflows from r ~ 710
     with np.errstate(over="raise", invalid="raise", divide="raise"):
         fin = soft_value_iteration(world, r, horizon=150, gamma=1.0)
-        inf = soft_value_iteration(world, r, gamma=0.99, max_iter=200)
+        with pytest.warns(ConvergenceWarning):                 # 200 sweeps at gamma 0.99
+            inf = soft_value_iteration(world, r, gamma=0.99, max_iter=200)
         d = state_visitation(world, fin.policy, horizon=150, gamma=1.0)
     for res in (fin, inf):
         assert np.all(np.isfinite(res.values)) and np.all(np.isfinite(res.policy))
@@ -177,12 +179,15 @@ def test_soft_policy_tends_to_greedy_as_temperature_vanishes():
 
 def test_infinite_horizon_loop_is_capped():
     mdp = open_grid((6, 6))                     # no terminal state is ever reached
-    res = soft_value_iteration(mdp, np.ones(mdp.n_states), gamma=0.999999, tol=1e-12, max_iter=25)
+    with pytest.warns(ConvergenceWarning, match="max_iter=25"):
+        res = soft_value_iteration(mdp, np.ones(mdp.n_states), gamma=0.999999, tol=1e-12,
+                                   max_iter=25)
     assert res.n_iter == 25 and not res.converged
     fin = soft_value_iteration(mdp, np.ones(mdp.n_states), horizon=300, gamma=1.0)
     assert fin.converged and fin.values[0, 0] == pytest.approx(301 + 300 * np.log(4))
-    irl = MaxEntIRL(np.eye(mdp.n_states), horizon=None, gamma=0.9999, soft_max_iter=30,
-                    n_iter=3).fit(mdp, visitation=np.full(mdp.n_states, 10.0))
+    with pytest.warns(ConvergenceWarning, match="max_iter=30"):
+        irl = MaxEntIRL(np.eye(mdp.n_states), horizon=None, gamma=0.9999, soft_max_iter=30,
+                        n_iter=3).fit(mdp, visitation=np.full(mdp.n_states, 10.0))
     assert irl.n_iter_ <= 3 and not irl.soft_.converged
 
 

@@ -297,3 +297,68 @@ def test_sample_start_never_returns_a_zero_probability_state():
     mdp = TabularMDP([[0], [1], [2]], rewards=[0.0, 0.0, 0.0], gamma=0.5,
                      start=[0.5, 0.5 - 1e-8, 0.0])
     assert mdp.sample_start(ConstantStream(1 - 1e-9)) != 2
+
+
+# ---------------------------------------------------------------------- replace
+
+
+def test_replace_patches_only_what_it_is_given():
+    mdp = chain()
+    new = mdp.replace(rewards=[0.0, 1.0, 2.0], gamma=0.5, start=[0.5, 0.5, 0.0])
+    assert new.gamma == 0.5 and mdp.gamma == 0.9
+    np.testing.assert_array_equal(new.state_reward, [0.0, 1.0, 2.0])
+    np.testing.assert_array_equal(new.reward, mdp.expect(np.array([0.0, 1.0, 2.0])))
+    np.testing.assert_array_equal(new.start_dist, [0.5, 0.5, 0.0])
+    np.testing.assert_array_equal(mdp.start_dist, [1.0, 0.0, 0.0])       # original untouched
+    np.testing.assert_array_equal(mdp.state_reward, [-1.0, -1.0, 5.0])
+    assert new.next_states is mdp.next_states                             # dynamics shared
+    same = mdp.replace()
+    assert same is not mdp and same.gamma == mdp.gamma
+    np.testing.assert_array_equal(same.reward, mdp.reward)
+    moved = mdp.replace(terminal=[1], goals=np.array([False, True, False]), start=1)
+    np.testing.assert_array_equal(moved.terminal, [False, True, False])
+    np.testing.assert_array_equal(moved.goals, [False, True, False])
+    assert moved.start_state == 1 and mdp.terminal[2]
+
+
+def test_replace_state_action_rewards_and_with_rewards_agree():
+    mdp = stochastic_pair()
+    r = np.arange(4.0).reshape(2, 2)
+    a, b = mdp.replace(rewards=r), mdp.with_rewards(r)
+    assert a.state_reward is None and b.state_reward is None
+    np.testing.assert_array_equal(a.reward, r)
+    np.testing.assert_array_equal(b.reward, r)
+
+
+def test_replace_keeps_the_subclass_and_clears_its_reward_attributes():
+    class Labelled(TabularMDP):
+        _reward_attributes = ("bonus",)
+
+        def __init__(self):
+            super().__init__([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1])
+            self.bonus, self.label = 1.0, "two states"
+
+    world = Labelled()
+    new = world.replace(rewards=[0.0, 3.0])
+    assert type(new) is Labelled and new.label == "two states"
+    assert new.bonus is None and world.bonus == 1.0
+    assert world.replace(gamma=0.5).bonus == 1.0                 # rewards untouched: kept
+
+
+@pytest.mark.parametrize("kwargs, exc, argname", [
+    (dict(gamma=1.0), ValueError, "gamma"),
+    (dict(gamma=-0.5), ValueError, "gamma"),
+    (dict(gamma="0.9"), TypeError, "gamma"),
+    (dict(rewards=[0.0, 1.0]), ValueError, "rewards"),
+    (dict(rewards=np.zeros((3, 3))), ValueError, "rewards"),
+    (dict(rewards=[0.0, np.nan, 1.0]), ValueError, "rewards"),
+    (dict(start=3), ValueError, "start"),
+    (dict(start=[0.5, 0.4, 0.0]), ValueError, "start"),
+    (dict(terminal=[3]), ValueError, "terminal"),
+    (dict(goals=[-1]), ValueError, "goals"),
+])
+def test_replace_checks_what_it_patches(kwargs, exc, argname):
+    with pytest.raises(exc, match=argname):
+        chain().replace(**kwargs)
+    with pytest.raises(TypeError):
+        chain().replace([0.0, 1.0, 2.0])                       # keyword-only

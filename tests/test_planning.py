@@ -1,7 +1,10 @@
 """Tests for companion.planning: value iteration, greedy policies, exact policy evaluation."""
 
+import warnings
+
 import numpy as np
 import pytest
+from sklearn.exceptions import ConvergenceWarning
 
 from companion.evaluation import evaluate_policy
 from companion.gridworld import GridWorld, source_gridworld
@@ -9,6 +12,7 @@ from companion.mdp import TabularMDP
 from companion.planning import (
     ValueIterationResult,
     greedy_policy,
+    plan,
     policy_evaluation,
     q_values,
     terminal_values,
@@ -70,7 +74,8 @@ def test_source_expert_evaluation():
 
 
 def test_value_iteration_hits_max_iter():
-    res = value_iteration(GridWorld(), max_iter=1)
+    with pytest.warns(ConvergenceWarning, match="value_iteration stopped at max_iter=1"):
+        res = value_iteration(GridWorld(), max_iter=1)
     assert res.n_iter == 1 and not res.converged
     # after one sweep from zero, every non-terminal value is the best immediate reward
     assert res.values[19] == 10.0 and res.values[0] == -0.1
@@ -306,3 +311,60 @@ def test_reward_terminal_value_needs_state_rewards():
     mdp = TabularMDP([[0, 1], [1, 1]], rewards=np.zeros((2, 2)), gamma=0.5, terminal=[1])
     with pytest.raises(ValueError, match="terminal_value"):
         value_iteration(mdp, terminal_value="reward")
+
+
+def test_value_iteration_warns_when_gamma_is_too_close_to_one():
+    # No terminal state: the values grow like sum_t gamma^t and a sweep changes them by ~1.
+    loop = TabularMDP([[1, 0], [0, 1]], rewards=[1.0, 0.0], gamma=0.999999)
+    with pytest.warns(ConvergenceWarning, match=r"gamma=0\.999999"):
+        res = value_iteration(loop, max_iter=200)
+    assert not res.converged and res.n_iter == 200
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                     # a converged solve is silent
+        assert value_iteration(GridWorld()).converged
+
+
+# ---------------------------------------------------------------------- plan
+
+
+def test_plan_on_a_state_reward_is_value_iteration_on_the_replaced_mdp():
+    world = GridWorld()
+    learned = np.linspace(-1.0, 1.0, 25)
+    res = plan(world, learned, tol=1e-10)
+    ref = value_iteration(world.with_rewards(learned), tol=1e-10, terminal_value=0.0)
+    np.testing.assert_array_equal(res.values, ref.values)
+    np.testing.assert_array_equal(res.policy, ref.policy)
+    np.testing.assert_array_equal(world.state_reward, GridWorld().state_reward)   # untouched
+
+
+def test_plan_on_a_state_action_reward_with_terminal_values_and_gamma():
+    world = GridWorld()
+    r = np.random.default_rng(0).normal(size=(25, 4))
+    v_term = np.where(world.terminal, r.mean(axis=1) / (1 - 0.9), 0.0)
+    res = plan(world, r, terminal_value=v_term, gamma=0.9)
+    ref = value_iteration(TabularMDP(world.next_states, r, 0.9, terminal=world.terminal),
+                          terminal_value=v_term)
+    np.testing.assert_array_equal(res.q, ref.q)
+    np.testing.assert_array_equal(res.policy, ref.policy)
+    assert res.values[24] == v_term[24]
+
+
+def test_plan_terminal_value_reward_uses_the_new_reward():
+    world = GridWorld()
+    res = plan(world, 2 * world.state_reward, terminal_value="reward")
+    assert res.values[24] == 20.0 and res.values[12] == -20.0
+
+
+@pytest.mark.parametrize("kwargs, exc, argname", [
+    (dict(reward=np.zeros(24)), ValueError, "rewards"),
+    (dict(reward=np.zeros((25, 3))), ValueError, "rewards"),
+    (dict(reward=np.full(25, np.nan)), ValueError, "rewards"),
+    (dict(reward=np.zeros(25), gamma=1.0), ValueError, "gamma"),
+    (dict(reward=np.zeros(25), tol=-1.0), ValueError, "tol"),
+    (dict(reward=np.zeros(25), terminal_value="goal"), ValueError, "terminal_value"),
+])
+def test_plan_errors(kwargs, exc, argname):
+    with pytest.raises(exc, match=argname):
+        plan(GridWorld(), **kwargs)
+    with pytest.raises(TypeError, match="mdp"):
+        plan("world", np.zeros(25))
