@@ -1,29 +1,388 @@
-"""Pictures of gridworld policies and per-cell quantities.
+"""The book's figure style, and pictures of gridworld policies and per-cell quantities.
 
-:func:`plot_policy` draws a policy as arrows (goal ``G``, trap ``X``, start ``S``, walls in grey),
-and can colour in red the cells where it disagrees with a reference policy.
-:func:`plot_grid_values` shades cells by a number (visit counts, values, rewards) and can write
-the numbers in. Both draw on a given matplotlib ``Axes`` (or a new one) and return it, so pages
-compose them into multi-panel figures.
+The style
+---------
+The HTML book's text column is 672 CSS px wide at desktop width. Every figure is drawn for
+that column at **100 CSS px per inch**: a full-width figure is :data:`TEXT_WIDTH_IN` = 6.72 in
+wide and a font of F pt is shown ``F * 100 / 72`` CSS px tall (10 pt -> 13.9 px, 8 pt -> 11.1 px;
+the book's floor of :data:`MIN_DISPLAY_PX` = 9 px is 6.5 pt). A figure W inches wide shown
+scaled to the column instead shows F pt as ``F * 672 / (72 * W)`` px, which is why the
+11-inch figures of the first draft had 6-7 px tick labels.
+
+A page calls, once, in its set-up cell::
+
+    from companion.plotting import use_book_style
+    use_book_style()
+
+and then makes every figure with the size helpers, for example::
+
+    fig, ax = plotting.subplots()                      # one panel, 6.72 x 4.2 in
+    fig, axes = plotting.subplots(2)                   # two panels side by side, 6.72 x 2.9 in
+    fig, axes = plotting.subplots(4)                   # 2 x 2 (line plots: at most 2 columns)
+    fig, axes = plotting.subplots(3, kind="grid")      # three gridworlds in a row (at most 3)
+
+(:func:`figsize` gives the same sizes for code that calls ``plt.subplots`` itself). Labels are
+written in mathtext, ``ax.set_xlabel(r"$\\beta$")``, ``label=r"$\\pi_2$"``, never "beta" or "pi_2".
+
+:func:`use_book_style` sets the rcParams in :data:`BOOK_RC` (``book_style()`` is the same as a
+context manager) and, inside IPython, replaces the inline backend's PNG formatter with
+:func:`figure_png`: figures are saved at :data:`SAVE_DPI` = 150 dpi, the output's display
+width is set to 100 px per inch (so a narrow figure is not blown up to the column), and the
+PNG carries two ``tEXt`` chunks, ``companion.min_font_pt`` (the smallest font size, in points,
+of any text actually drawn; mathtext sub- and superscripts are drawn about 0.7 times smaller
+than that nominal size) and ``companion.dpi``. The browser check (``tools/check_html.py``) reads
+them and computes the smallest text as displayed: ``min_font_pt * dpi / 72`` image pixels,
+times the ratio of the image's displayed width to its natural width.
+
+Alt text: a figure made by a notebook cell gets its alt text from the cell's metadata,
+next to the caption::
+
+    "mystnb": {"figure": {"caption": "...", "name": "fig-..."},
+               "image": {"alt": "Two gridworlds of arrows: ..."}}
+
+The alt text says what the figure shows (not its file name).
+
+The grid pictures
+-----------------
+:func:`plot_policy` draws a policy as arrows (goal ``G``, trap ``X``, start ``S``, walls in
+grey) and can colour in red the cells where it disagrees with a reference policy.
+:func:`plot_grid_values` shades cells by a number (visit counts, values, rewards), writes the
+numbers in at a size that fits the cell, marks the goal and trap cells with coloured frames and
+letters, and can add a colour bar. :func:`plot_visit_counts` is the counts' version. All draw
+on a given ``Axes`` (or a new one) and return it.
 """
 
 from __future__ import annotations
 
+import base64
+import contextlib
+import math
+import struct
+import zlib
+from io import BytesIO
+
 import numpy as np
 
-from ._checks import as_float_array, as_index_array
+from ._checks import as_float_array, as_index_array, check_int, check_real
 from .gridworld import ACTION_DELTAS, GridWorld
 
-__all__ = ["plot_policy", "plot_grid_values", "plot_visit_counts"]
+__all__ = [
+    "BOOK_RC", "TEXT_WIDTH_IN", "CSS_PX_PER_IN", "SAVE_DPI", "MIN_DISPLAY_PX",
+    "use_book_style", "book_style", "figsize", "subplots", "displayed_px",
+    "smallest_font_pt", "figure_png", "read_png_text",
+    "plot_policy", "plot_grid_values", "plot_visit_counts",
+    "DISAGREE_COLOUR", "GOAL_COLOUR", "TRAP_COLOUR",
+]
+
+TEXT_COLUMN_PX = 672
+CSS_PX_PER_IN = 100
+TEXT_WIDTH_IN = TEXT_COLUMN_PX / CSS_PX_PER_IN       # 6.72 in: a full-width figure
+SAVE_DPI = 150                                       # 1.5 image px per CSS px: sharp on hi-dpi screens
+MIN_DISPLAY_PX = 9.0
+MIN_FONT_PT = MIN_DISPLAY_PX * 72 / CSS_PX_PER_IN    # 6.48 pt
+CELL_FONT_RANGE = (7.0, 10.0)                        # in-cell numbers: 9.7 to 13.9 px
 
 DISAGREE_COLOUR = "#d62728"
+GOAL_COLOUR = "#2ca02c"
+TRAP_COLOUR = "#d62728"
+START_COLOUR = "#1f4fbf"
+WALL_COLOUR = "0.55"
+
+PNG_KEY_FONT = "companion.min_font_pt"
+PNG_KEY_DPI = "companion.dpi"
+
+BOOK_RC = {
+    "figure.figsize": (TEXT_WIDTH_IN, 4.2),
+    "figure.dpi": CSS_PX_PER_IN,
+    "savefig.dpi": SAVE_DPI,
+    "figure.facecolor": "white",
+    "savefig.facecolor": "white",
+    "savefig.pad_inches": 0.03,                      # keeps a full-width figure within 6.8 in
+    "figure.constrained_layout.use": True,
+    "font.size": 10.0,
+    "axes.titlesize": 10.5,
+    "axes.labelsize": 10.0,
+    "xtick.labelsize": 9.0,
+    "ytick.labelsize": 9.0,
+    "legend.fontsize": 9.0,
+    "legend.title_fontsize": 9.0,
+    "legend.framealpha": 0.9,
+    "figure.titlesize": 11.0,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": False,
+    "axes.formatter.use_mathtext": True,
+    "mathtext.fontset": "dejavusans",
+    "lines.linewidth": 1.8,
+    "lines.markersize": 5.0,
+    "image.cmap": "viridis",
+}
+
+# The rows x columns a panel count is laid out in: line plots at most two side by side (a
+# 3.4 in panel still has room for 9 pt tick labels), square gridworlds at most three.
+_MAX_COLS = {"plot": 2, "grid": 3}
+_PANEL_ASPECT = {"plot": 0.62, "grid": 1.0}
 
 
-def _axes(ax):
+def use_book_style():
+    """Apply the book's figure style (call once, in a page's set-up cell).
+
+    Sets the rcParams in :data:`BOOK_RC` and, when running inside IPython, registers
+    :func:`figure_png` as the PNG formatter of matplotlib figures, so every figure shown by the
+    notebook carries its smallest font size and dpi for the browser check. Calling it again is
+    harmless.
+    """
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    matplotlib.rcParams.update(BOOK_RC)
+    # pyplot loads its backend lazily, with the first figure; the inline backend registers its
+    # own PNG formatter then, so load it now, before ours replaces it.
+    plt.close(plt.figure())
+    try:
+        from IPython import get_ipython
+    except ImportError:                                # plain Python: nothing to register
+        return
+    shell = get_ipython()
+    if shell is None:
+        return
+    from matplotlib.figure import Figure
+    formatters = shell.display_formatter.formatters
+    for mime in ("image/svg+xml", "image/jpeg", "application/pdf"):
+        formatters[mime].pop(Figure, None)             # one image per figure, the PNG below
+    formatters["image/png"].for_type(Figure, _ipython_png)
+
+
+@contextlib.contextmanager
+def book_style():
+    """The book's rcParams for the duration of a ``with`` block (no formatter is registered)."""
+    import matplotlib
+    with matplotlib.rc_context(BOOK_RC):
+        yield
+
+
+def _layout(n_panels, kind, cols):
+    n_panels = check_int(n_panels, "n_panels", low=1)
+    if kind not in _MAX_COLS:
+        raise ValueError(f"kind must be 'plot' or 'grid', got {kind!r}")
+    if cols is None:
+        cols = min(n_panels, _MAX_COLS[kind])
+    else:
+        cols = check_int(cols, "cols", low=1, high=n_panels)
+    return n_panels, math.ceil(n_panels / cols), cols
+
+
+def figsize(n_panels=1, *, kind="plot", cols=None, panel_aspect=None):
+    """Width and height (inches) of a figure of ``n_panels`` panels for the text column.
+
+    Parameters
+    ----------
+    n_panels : int, default 1
+    kind : {"plot", "grid"}
+        ``"plot"``: line/bar/scatter panels, at most two per row, full width (6.72 in); panel
+        height over width 0.62 for one column, 0.86 for two (one panel: 6.72 x 4.17 in, two:
+        6.72 x 2.89 in, three or four: 2 x 2, 6.72 x 5.78 in). ``"grid"``: square gridworld
+        panels, at most three per row, 0.3 in added per row for a title; one grid is 3.6 in wide
+        (shown 360 px), two or three fill the width (two: 6.72 x 3.66 in, three: 6.72 x 2.54 in).
+    cols : int, optional
+        Columns (at most ``n_panels``); rows follow.
+    panel_aspect : float, optional
+        Panel height over panel width.
+
+    Returns
+    -------
+    (float, float)
+
+    Examples
+    --------
+    >>> figsize()
+    (6.72, 4.17)
+    >>> figsize(2)
+    (6.72, 2.89)
+    >>> figsize(3, kind="grid")
+    (6.72, 2.54)
+    >>> figsize(3)
+    (6.72, 5.78)
+    >>> figsize(3, cols=3, panel_aspect=0.9)
+    (6.72, 2.02)
+    """
+    n_panels, rows, cols = _layout(n_panels, kind, cols)
+    aspect = _PANEL_ASPECT[kind] if panel_aspect is None else check_real(
+        panel_aspect, "panel_aspect", low=0.05, high=5.0)
+    if kind == "grid" and n_panels == 1 and cols == 1:
+        width = 3.6
+    else:
+        width = TEXT_WIDTH_IN
+    panel_w = width / cols
+    if kind == "plot":
+        # Axis labels and ticks take roughly the same height whatever the panel size, so a
+        # narrow panel gets a taller aspect than a wide one.
+        if panel_aspect is None and cols > 1:
+            aspect = 0.86
+        height = rows * panel_w * aspect
+    else:
+        height = rows * (panel_w * aspect + 0.3)     # room for a one-line title
+    return (round(width, 2), round(height, 2))
+
+
+def subplots(n_panels=1, *, kind="plot", cols=None, panel_aspect=None, **kwargs):
+    """A figure of ``n_panels`` axes sized by :func:`figsize`.
+
+    Returns ``(fig, ax)`` for one panel and ``(fig, axes)`` with a flat array of exactly
+    ``n_panels`` axes otherwise (unused cells of the last row are removed). Other keyword
+    arguments go to ``plt.subplots`` (e.g. ``sharey=True``).
+    """
+    import matplotlib.pyplot as plt
+    n_panels, rows, cols = _layout(n_panels, kind, cols)
+    if "figsize" in kwargs:
+        raise TypeError("subplots sets figsize itself; call plt.subplots to choose your own")
+    fig, axes = plt.subplots(rows, cols, squeeze=False,
+                             figsize=figsize(n_panels, kind=kind, cols=cols, panel_aspect=panel_aspect),
+                             **kwargs)
+    axes = axes.ravel()
+    for ax in axes[n_panels:]:
+        ax.remove()
+    axes = axes[:n_panels]
+    return (fig, axes[0]) if n_panels == 1 else (fig, axes)
+
+
+def displayed_px(font_pt, fig_width_in, *, column_px=TEXT_COLUMN_PX):
+    """CSS px height of a ``font_pt`` font in a figure ``fig_width_in`` wide, as shown in the book.
+
+    The book shows a figure at 100 CSS px per inch, shrunk to the column if wider.
+
+    >>> round(displayed_px(10, 6.72), 1), round(displayed_px(8, 11), 1)
+    (13.9, 6.8)
+    """
+    font_pt = check_real(font_pt, "font_pt", low=0, low_open=True)
+    fig_width_in = check_real(fig_width_in, "fig_width_in", low=0, low_open=True)
+    column_px = check_real(column_px, "column_px", low=0, low_open=True)
+    shown_width = min(fig_width_in * CSS_PX_PER_IN, column_px)
+    return font_pt / 72 * CSS_PX_PER_IN * shown_width / (fig_width_in * CSS_PX_PER_IN)
+
+
+class _TextRecorder:
+    """Collects the font size of every non-empty text a renderer draws."""
+
+    def __init__(self):
+        self.sizes = []
+
+    @contextlib.contextmanager
+    def recording(self):
+        from matplotlib.backends.backend_agg import RendererAgg
+        draw_text, draw_tex = RendererAgg.draw_text, RendererAgg.draw_tex
+        sizes = self.sizes
+
+        def text(renderer, gc, x, y, s, prop, angle, ismath=False, mtext=None):
+            if str(s).strip():
+                sizes.append(prop.get_size_in_points())
+            return draw_text(renderer, gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
+
+        def tex(renderer, gc, x, y, s, prop, angle, *, mtext=None):
+            if str(s).strip():
+                sizes.append(prop.get_size_in_points())
+            return draw_tex(renderer, gc, x, y, s, prop, angle, mtext=mtext)
+
+        RendererAgg.draw_text, RendererAgg.draw_tex = text, tex
+        try:
+            yield self
+        finally:
+            RendererAgg.draw_text, RendererAgg.draw_tex = draw_text, draw_tex
+
+
+def _render(fig, dpi, bbox_inches):
+    from matplotlib.figure import Figure
+    if not isinstance(fig, Figure):
+        raise TypeError(f"fig must be a matplotlib Figure, got {type(fig).__name__}")
+    dpi = check_real(dpi, "dpi", low=10, high=1200)
+    buf = BytesIO()
+    recorder = _TextRecorder()
+    with recorder.recording():
+        fig.savefig(buf, format="png", dpi=dpi, bbox_inches=bbox_inches,
+                    facecolor=fig.get_facecolor(), edgecolor=fig.get_edgecolor())
+    smallest = min(recorder.sizes) if recorder.sizes else None
+    return buf.getvalue(), smallest
+
+
+def smallest_font_pt(fig):
+    """The smallest font size (points) of any non-empty text drawn in ``fig`` (None if none).
+
+    Only text that is actually drawn counts (tick labels of hidden ticks do not).
+    """
+    return _render(fig, 72, "tight")[1]
+
+
+def figure_png(fig, *, dpi=SAVE_DPI, bbox_inches="tight"):
+    """PNG bytes of ``fig`` with its smallest font size and dpi in ``tEXt`` chunks.
+
+    Returns
+    -------
+    (bytes, dict)
+        The PNG and the recorded values ``{"min_font_pt": float or None, "dpi": float,
+        "width_px": int, "height_px": int}``.
+    """
+    png, smallest = _render(fig, dpi, bbox_inches)
+    text = {PNG_KEY_DPI: f"{float(dpi):g}"}
+    if smallest is not None:
+        text[PNG_KEY_FONT] = f"{smallest:.3f}"
+    png = _add_png_text(png, text)
+    width, height = struct.unpack(">II", png[16:24])
+    return png, {"min_font_pt": smallest, "dpi": float(dpi), "width_px": width, "height_px": height}
+
+
+def _ipython_png(fig):
+    if not fig.axes and not fig.lines:                 # as IPython does: no image for an empty figure
+        return None
+    png, info = figure_png(fig)
+    # Shown at 100 CSS px per inch of figure (the book column is 672 px = 6.72 in).
+    width = round(info["width_px"] * CSS_PX_PER_IN / info["dpi"])
+    return base64.b64encode(png).decode("ascii"), {"width": width}
+
+
+def _add_png_text(png, text):
+    """Insert ``tEXt`` chunks just before IEND."""
+    if png[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("png is not a PNG image")
+    chunks = b""
+    for key, value in text.items():
+        body = key.encode("latin-1") + b"\0" + value.encode("latin-1")
+        chunks += struct.pack(">I", len(body)) + b"tEXt" + body + struct.pack(
+            ">I", zlib.crc32(b"tEXt" + body) & 0xFFFFFFFF)
+    iend = png.rindex(b"IEND") - 4
+    return png[:iend] + chunks + png[iend:]
+
+
+def read_png_text(png):
+    """The ``tEXt`` chunks of PNG bytes, as a dict of str."""
+    if png[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("png is not a PNG image")
+    out, pos = {}, 8
+    while pos + 8 <= len(png):
+        length, kind = struct.unpack(">I4s", png[pos:pos + 8])
+        if kind == b"tEXt":
+            key, _, value = png[pos + 8:pos + 8 + length].partition(b"\0")
+            out[key.decode("latin-1")] = value.decode("latin-1")
+        if kind == b"IEND":
+            break
+        pos += 12 + length
+    return out
+
+
+# --------------------------------------------------------------------------- grid pictures
+
+def _axes(ax, grid):
     if ax is None:
         import matplotlib.pyplot as plt
-        _, ax = plt.subplots(figsize=(4, 4))
+        _, ax = plt.subplots(figsize=figsize(1, kind="grid"))
     return ax
+
+
+def _cell_pt(ax, grid):
+    """Approximate side of one cell in points (before the layout engine trims the axes)."""
+    box = ax.get_position()
+    w_in, h_in = ax.figure.get_size_inches()
+    side = min(box.width * w_in / grid.n_cols, box.height * h_in / grid.n_rows) * 72
+    return side
 
 
 def _frame(ax, grid, title):
@@ -40,6 +399,18 @@ def _frame(ax, grid, title):
         ax.plot([k - 0.5, k - 0.5], [-0.5, grid.n_rows - 0.5], color="0.75", lw=0.8, zorder=1)
     if title:
         ax.set_title(title)
+
+
+def _rect(c, r, colour, alpha=1.0, **kwargs):
+    from matplotlib.patches import Rectangle
+    kw = dict(facecolor=colour, edgecolor="0.75", alpha=alpha, zorder=0)
+    kw.update(kwargs)
+    return Rectangle((c - 0.5, r - 0.5), 1, 1, **kw)
+
+
+def _check_grid(grid):
+    if not isinstance(grid, GridWorld):
+        raise TypeError(f"grid must be a GridWorld, got {type(grid).__name__}")
 
 
 def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start=True):
@@ -61,8 +432,7 @@ def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start
     -------
     matplotlib Axes
     """
-    if not isinstance(grid, GridWorld):
-        raise TypeError(f"grid must be a GridWorld, got {type(grid).__name__}")
+    _check_grid(grid)
     policy = as_index_array(policy, "policy", n=grid.n_actions, ndim=1)
     if policy.size != grid.n_states:
         raise ValueError(f"policy must have {grid.n_states} entries, got {policy.size}")
@@ -70,65 +440,131 @@ def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start
         reference = as_index_array(reference, "reference", n=grid.n_actions, ndim=1)
         if reference.size != grid.n_states:
             raise ValueError(f"reference must have {grid.n_states} entries, got {reference.size}")
-    ax = _axes(ax)
+    ax = _axes(ax, grid)
     _frame(ax, grid, title)
+    cell = _cell_pt(ax, grid)
+    letter_pt = float(np.clip(0.4 * cell, 9.0, 15.0))
+    start_pt = float(np.clip(0.22 * cell, 7.5, 10.0))
+    arrow_scale = float(np.clip(0.35 * cell, 7.0, 14.0))
     rows, cols = np.divmod(np.arange(grid.n_states), grid.n_cols)
     for s in range(grid.n_states):
         r, c = rows[s], cols[s]
         if grid.walls[s]:
-            ax.add_patch(_rect(c, r, "0.55"))
+            ax.add_patch(_rect(c, r, WALL_COLOUR))
             continue
         if grid.goals[s]:
-            ax.text(c, r, "G", ha="center", va="center", fontsize=15, fontweight="bold", color="#2ca02c")
+            ax.text(c, r, "G", ha="center", va="center", fontsize=letter_pt, fontweight="bold",
+                    color=GOAL_COLOUR)
             continue
         if grid.traps[s]:
-            ax.text(c, r, "X", ha="center", va="center", fontsize=15, fontweight="bold", color=DISAGREE_COLOUR)
+            ax.text(c, r, "X", ha="center", va="center", fontsize=letter_pt, fontweight="bold",
+                    color=TRAP_COLOUR)
             continue
         dr, dc = ACTION_DELTAS[policy[s]]
         colour = DISAGREE_COLOUR if reference is not None and policy[s] != reference[s] else "black"
         ax.annotate("", xy=(c + 0.34 * dc, r + 0.34 * dr), xytext=(c - 0.2 * dc, r - 0.2 * dr),
-                    arrowprops=dict(arrowstyle="-|>", lw=2, color=colour, mutation_scale=14),
+                    arrowprops=dict(arrowstyle="-|>", lw=max(1.2, arrow_scale / 7), color=colour,
+                                    mutation_scale=arrow_scale),
                     zorder=3)
         if show_start and s == grid.start_state:
-            ax.text(c - 0.3, r + 0.3, "S", ha="center", va="center", fontsize=9, color="#1f4fbf",
-                    fontweight="bold")
+            ax.text(c - 0.3, r + 0.3, "S", ha="center", va="center", fontsize=start_pt,
+                    color=START_COLOUR, fontweight="bold")
     return ax
 
 
-def _rect(c, r, colour, alpha=1.0):
-    from matplotlib.patches import Rectangle
-    return Rectangle((c - 0.5, r - 0.5), 1, 1, facecolor=colour, edgecolor="0.75", alpha=alpha, zorder=0)
-
-
 def plot_grid_values(grid, values, *, ax=None, title=None, cmap="Blues", fmt="{:g}",
-                     annotate=True, vmin=None, vmax=None, colorbar=False):
-    """Shade each cell by ``values[s]`` (optionally writing the number in).
+                     annotate=True, vmin=None, vmax=None, colorbar=None, colorbar_label=None,
+                     markers=True, fontsize=None):
+    """Shade each cell by ``values[s]``, write the numbers in, mark the goal and trap cells.
 
-    Returns the Axes; the image (for a colour bar) is ``ax.images[-1]``.
+    Parameters
+    ----------
+    grid : GridWorld
+    values : array of float (S,)
+    ax : matplotlib Axes, optional
+    title : str, optional
+    cmap : str or Colormap, default "Blues"
+    fmt : str, default "{:g}"
+        Format of the numbers written in the cells.
+    annotate : bool, default True
+        Write the numbers in (wall cells get none).
+    vmin, vmax : float, optional
+        Colour scale limits.
+    colorbar : bool, optional
+        Add a colour bar. Default: only when the numbers are not written in (then colour is the
+        only way to read a cell's number).
+    colorbar_label : str, optional
+        The colour bar's label (mathtext welcome); passing one turns the colour bar on.
+    markers : bool, default True
+        Frame the goal cells in green and the trap cells in red, with a small ``G``/``X`` in
+        the cell's corner (or centred when the numbers are not written in); walls are grey.
+    fontsize : float, optional
+        Size (pt) of the numbers; by default the largest in 7-10 pt that fits the cell.
+
+    Returns
+    -------
+    matplotlib Axes
+        The image is ``ax.images[-1]``; the colour bar, if any, is ``ax.images[-1].colorbar``.
     """
-    if not isinstance(grid, GridWorld):
-        raise TypeError(f"grid must be a GridWorld, got {type(grid).__name__}")
+    _check_grid(grid)
     values = as_float_array(values, "values", shape=(grid.n_states,))
-    ax = _axes(ax)
+    if fontsize is not None:
+        fontsize = check_real(fontsize, "fontsize", low=MIN_FONT_PT, high=30)
+    ax = _axes(ax, grid)
     img = grid.as_grid(values)
     im = ax.imshow(img, cmap=cmap, vmin=vmin, vmax=vmax, zorder=0,
                    extent=(-0.5, grid.n_cols - 0.5, grid.n_rows - 0.5, -0.5))
     _frame(ax, grid, title)
+    cell = _cell_pt(ax, grid)
+    for s in np.flatnonzero(grid.walls):
+        r, c = divmod(int(s), grid.n_cols)
+        ax.add_patch(_rect(c, r, WALL_COLOUR, zorder=2))
     if annotate:
+        texts = [fmt.format(v) for v in values]
+        if fontsize is None:
+            # DejaVu Sans digits are about 0.6 em wide; leave a little margin in the cell.
+            widest = max(len(t) for t, w in zip(texts, grid.walls) if not w) if (~grid.walls).any() else 1
+            fontsize = float(np.clip(0.9 * cell / (0.6 * max(widest, 1)), *CELL_FONT_RANGE))
         # White text on dark cells, black on light ones, judged by the cell colour's luminance,
         # so that sequential and diverging colour maps both stay readable.
         rgba = im.cmap(im.norm(values))
         luminance = rgba[:, :3] @ np.array([0.299, 0.587, 0.114])
         for s in range(grid.n_states):
+            if grid.walls[s]:
+                continue
             r, c = divmod(s, grid.n_cols)
-            ax.text(c, r, fmt.format(values[s]), ha="center", va="center", fontsize=9,
-                    color="white" if luminance[s] < 0.5 else "black")
+            ax.text(c, r, texts[s], ha="center", va="center", fontsize=fontsize,
+                    color="white" if luminance[s] < 0.5 else "black", zorder=4)
+    if markers:
+        letter_pt = float(np.clip(0.22 * cell, 7.5, 10.0)) if annotate else float(
+            np.clip(0.4 * cell, 9.0, 15.0))
+        for cells, colour, letter in ((grid.goals, GOAL_COLOUR, "G"), (grid.traps, TRAP_COLOUR, "X")):
+            for s in np.flatnonzero(cells):
+                r, c = divmod(int(s), grid.n_cols)
+                ax.add_patch(_rect(c, r, "none", edgecolor=colour, lw=2.2, zorder=3))
+                if annotate:
+                    ax.text(c - 0.44, r - 0.42, letter, ha="left", va="top", fontsize=letter_pt,
+                            fontweight="bold", color=colour, zorder=5,
+                            bbox=dict(boxstyle="square,pad=0.08", fc="white", ec="none", alpha=0.85))
+                else:
+                    ax.text(c, r, letter, ha="center", va="center", fontsize=letter_pt,
+                            fontweight="bold", color=colour, zorder=5,
+                            bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.85))
+    if colorbar is None:
+        colorbar = (not annotate) or colorbar_label is not None
     if colorbar:
-        ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+        cb = ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+        if colorbar_label is not None:
+            cb.set_label(colorbar_label)
     return ax
 
 
-def plot_visit_counts(grid, counts, *, ax=None, title="Demonstration visit counts"):
-    """How often each cell appears in a data set, as a shaded, annotated grid."""
+def plot_visit_counts(grid, counts, *, ax=None, title="Demonstration visit counts", **kwargs):
+    """How often each cell appears in a data set, as a shaded, annotated grid.
+
+    Other keyword arguments go to :func:`plot_grid_values`.
+    """
     counts = np.asarray(counts)
-    return plot_grid_values(grid, counts, ax=ax, title=title, fmt="{:.0f}", vmin=0)
+    kwargs.setdefault("fmt", "{:.0f}")
+    kwargs.setdefault("vmin", 0)
+    return plot_grid_values(grid, counts, ax=ax, title=title, **kwargs)

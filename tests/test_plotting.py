@@ -12,8 +12,13 @@ from matplotlib.text import Annotation  # noqa: E402
 
 from companion.gridworld import GridWorld  # noqa: E402
 from companion.planning import value_iteration  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+from companion import plotting  # noqa: E402
 from companion.plotting import (  # noqa: E402
     DISAGREE_COLOUR,
+    GOAL_COLOUR,
+    TRAP_COLOUR,
     plot_grid_values,
     plot_policy,
     plot_visit_counts,
@@ -136,7 +141,7 @@ def test_plot_policy_errors(expert, kwargs, exc, argname):
 def test_plot_grid_values_labels_and_image():
     world = GridWorld((2, 3), goals=[(1, 2)], traps=[])
     values = np.array([0.0, 1.0, 2.0, 3.0, 4.5, 10.0])
-    ax = plot_grid_values(world, values, title="values")
+    ax = plot_grid_values(world, values, title="values", markers=False)
     assert [t.get_text() for t in ax.texts] == ["0", "1", "2", "3", "4.5", "10"]
     np.testing.assert_array_equal(ax.images[-1].get_array(), [[0, 1, 2], [3, 4.5, 10]])
     assert ax.get_title() == "values"
@@ -151,13 +156,13 @@ def test_plot_grid_values_without_annotation_and_with_colorbar():
     world = GridWorld()
     ax = plot_grid_values(world, np.arange(25.0), annotate=False, colorbar=True,
                           vmin=-5, vmax=30)
-    assert len(ax.texts) == 0
+    assert sorted(t.get_text() for t in ax.texts) == ["G", "X"]       # markers only, no numbers
     assert ax.images[-1].get_clim() == (-5, 30)
     assert len(ax.figure.axes) == 2                  # the colour bar has its own axes
 
 
 def test_plot_grid_values_constant_values_do_not_divide_by_zero():
-    ax = plot_grid_values(GridWorld(), np.ones(25), fmt="{:.1f}")
+    ax = plot_grid_values(GridWorld(), np.ones(25), fmt="{:.1f}", markers=False)
     assert len(ax.texts) == 25
     assert all(t.get_text() == "1.0" and t.get_color() == "black" for t in ax.texts)
 
@@ -178,9 +183,236 @@ def test_plot_visit_counts():
     world = GridWorld()
     counts = np.zeros(25, dtype=int)
     counts[[0, 5, 10]] = [7, 3, 1]
-    ax = plot_visit_counts(world, counts)
+    ax = plot_visit_counts(world, counts, markers=False)
     texts = [t.get_text() for t in ax.texts]
     assert len(texts) == 25
     assert texts[0] == "7" and texts[5] == "3" and texts[10] == "1" and texts[24] == "0"
     assert ax.images[-1].get_clim()[0] == 0
     assert ax.get_title() == "Demonstration visit counts"
+
+
+# ----------------------------------------------------------------- markers, colour bars, fonts
+
+def frame_cell(p):
+    x, y = p.get_xy()
+    return int(round(y + 0.5)), int(round(x + 0.5))
+
+
+def test_grid_values_mark_goal_and_trap_in_every_mode():
+    world = GridWorld()                          # goal (4, 4), trap (2, 2)
+    for kwargs in (dict(), dict(annotate=False)):
+        fig, ax = plt.subplots()
+        plot_grid_values(world, np.arange(25.0), ax=ax, **kwargs)
+        goal = [p for p in ax.patches if np.allclose(p.get_edgecolor(), to_rgba(GOAL_COLOUR))]
+        trap = [p for p in ax.patches if np.allclose(p.get_edgecolor(), to_rgba(TRAP_COLOUR))]
+        assert [frame_cell(p) for p in goal] == [(4, 4)]
+        assert [frame_cell(p) for p in trap] == [(2, 2)]
+        letters = {t.get_text(): t for t in ax.texts if t.get_text() in ("G", "X")}
+        assert set(letters) == {"G", "X"}
+        assert to_rgba(letters["G"].get_color()) == to_rgba(GOAL_COLOUR)
+        # the letter sits inside its cell
+        gx, gy = letters["G"].get_position()
+        assert 3.5 <= gx <= 4.5 and 3.5 <= gy <= 4.5
+        plt.close(fig)
+
+
+def test_visit_counts_also_carry_markers_and_walls_get_no_number():
+    world = GridWorld.from_map(["S#..",
+                                ".#X.",
+                                "...G"])
+    counts = np.arange(world.n_states)
+    ax = plot_visit_counts(world, counts)
+    texts = [t.get_text() for t in ax.texts]
+    assert "G" in texts and "X" in texts
+    numbers = [t for t in texts if t not in ("G", "X")]
+    # the two wall cells (states 1 and 5) get a grey patch and no number
+    assert "1" not in numbers and "5" not in numbers and len(numbers) == world.n_states - 2
+    greys = [p for p in ax.patches if np.allclose(p.get_facecolor(), to_rgba("0.55"))]
+    assert sorted(frame_cell(p) for p in greys) == [(0, 1), (1, 1)]
+
+
+def test_colour_bar_when_colour_alone_encodes_the_number():
+    world = GridWorld()
+    ax = plot_grid_values(world, np.arange(25.0), annotate=False)
+    cb = ax.images[-1].colorbar
+    assert cb is not None and len(ax.figure.axes) == 2
+    ax2 = plot_grid_values(world, np.arange(25.0))                     # numbers written in
+    assert ax2.images[-1].colorbar is None and len(ax2.figure.axes) == 1
+    ax3 = plot_grid_values(world, np.arange(25.0), colorbar_label=r"$r(s)$")
+    assert ax3.images[-1].colorbar.ax.get_ylabel() == r"$r(s)$"
+    ax4 = plot_grid_values(world, np.arange(25.0), annotate=False, colorbar=False)
+    assert ax4.images[-1].colorbar is None
+
+
+def test_cell_numbers_fit_the_cell_and_stay_readable():
+    world = GridWorld()
+    fig, axes = plotting.subplots(3, kind="grid")
+    short = plot_grid_values(world, np.arange(25.0), ax=axes[0], markers=False)
+    long_ = plot_grid_values(world, -np.linspace(10, 20, 25), ax=axes[1], fmt="{:.2f}", markers=False)
+    s_size = {t.get_fontsize() for t in short.texts}
+    l_size = {t.get_fontsize() for t in long_.texts}
+    assert len(s_size) == 1 and len(l_size) == 1
+    assert l_size.pop() < s_size.pop() <= plotting.CELL_FONT_RANGE[1]
+    fixed = plot_grid_values(world, np.arange(25.0), ax=axes[2], fontsize=9, markers=False)
+    assert {t.get_fontsize() for t in fixed.texts} == {9}
+    with pytest.raises(ValueError, match="fontsize"):
+        plot_grid_values(world, np.arange(25.0), fontsize=4)
+
+
+@pytest.mark.parametrize("n, kind, rows, cols", [
+    (1, "plot", 1, 1), (2, "plot", 1, 2), (3, "plot", 2, 2), (4, "plot", 2, 2),
+    (1, "grid", 1, 1), (3, "grid", 1, 3), (5, "grid", 2, 3),
+])
+def test_subplots_layout_and_width(n, kind, rows, cols):
+    fig, axes = plotting.subplots(n, kind=kind)
+    axes = np.atleast_1d(axes)
+    assert len(axes) == n == len(fig.axes)
+    spec = axes[0].get_subplotspec().get_gridspec()
+    assert (spec.nrows, spec.ncols) == (rows, cols)
+    w, h = fig.get_size_inches()
+    assert w <= plotting.TEXT_WIDTH_IN + 1e-9 and h > 0
+    assert (w, h) == pytest.approx(plotting.figsize(n, kind=kind))
+
+
+@pytest.mark.parametrize("kwargs, exc, name", [
+    (dict(n_panels=0), ValueError, "n_panels"),
+    (dict(n_panels=2.5), TypeError, "n_panels"),
+    (dict(kind="bars"), ValueError, "kind"),
+    (dict(n_panels=2, cols=3), ValueError, "cols"),
+    (dict(panel_aspect=0), ValueError, "panel_aspect"),
+])
+def test_figsize_errors(kwargs, exc, name):
+    with pytest.raises(exc, match=name):
+        plotting.figsize(**kwargs)
+
+
+def test_subplots_rejects_figsize():
+    with pytest.raises(TypeError, match="figsize"):
+        plotting.subplots(2, figsize=(3, 3))
+
+
+def test_displayed_px_matches_the_column_arithmetic():
+    # 10 pt in a full-width figure: 10/72 in at 100 px per inch
+    assert plotting.displayed_px(10, 6.72) == pytest.approx(13.89, abs=0.01)
+    # the first draft's 11 in figures with 8 pt ticks, shrunk to 672 px
+    assert plotting.displayed_px(8, 11) == pytest.approx(8 * 672 / (72 * 11))
+    # a narrow figure is not enlarged
+    assert plotting.displayed_px(10, 3) == pytest.approx(plotting.displayed_px(10, 6.72))
+    with pytest.raises(ValueError, match="font_pt"):
+        plotting.displayed_px(0, 5)
+    with pytest.raises(TypeError, match="fig_width_in"):
+        plotting.displayed_px(10, "5")
+
+
+def test_styled_figures_have_readable_smallest_text(expert):
+    world = GridWorld()
+    with plotting.book_style():
+        fig, axes = plotting.subplots(3, kind="grid")
+        plot_policy(world, expert, ax=axes[0], title=r"$\pi_E$")
+        plot_grid_values(world, np.linspace(-10, 10, 25), ax=axes[1], fmt="{:.1f}")
+        plot_visit_counts(world, np.arange(25) * 40, ax=axes[2])
+        grid_min = plotting.smallest_font_pt(fig)
+        fig2, axes2 = plotting.subplots(2)
+        axes2[0].plot([0, 1], [0, 1], label=r"$\mu_E$")
+        axes2[0].legend()
+        axes2[1].set_xlabel(r"$\beta$")
+        plot_min = plotting.smallest_font_pt(fig2)
+    for fig_, smallest in ((fig, grid_min), (fig2, plot_min)):
+        assert smallest >= plotting.MIN_FONT_PT
+        w = fig_.get_size_inches()[0]
+        assert plotting.displayed_px(smallest, w) >= plotting.MIN_DISPLAY_PX
+    assert plot_min == 9.0                           # tick and legend labels
+    # an unstyled 11 in figure with 8 pt ticks is what the checker must flag
+    bad, ax = plt.subplots(figsize=(11, 4))
+    ax.tick_params(labelsize=8)
+    ax.plot([0, 1])
+    assert plotting.smallest_font_pt(bad) == 8.0
+    assert plotting.displayed_px(8.0, 11) < plotting.MIN_DISPLAY_PX
+
+
+def test_smallest_font_ignores_hidden_and_empty_text():
+    fig, ax = plt.subplots()
+    ax.plot([0, 1])
+    ax.tick_params(labelsize=11)
+    ax.text(0.5, 0.5, "tiny", fontsize=3, visible=False)
+    ax.text(0.5, 0.5, "   ", fontsize=2)
+    ax.annotate("", xy=(0, 0), xytext=(1, 1), fontsize=1, arrowprops=dict(arrowstyle="->"))
+    assert plotting.smallest_font_pt(fig) == 11.0
+    ax.text(0.2, 0.2, "shown", fontsize=5)
+    assert plotting.smallest_font_pt(fig) == 5.0
+    empty = plt.figure()
+    assert plotting.smallest_font_pt(empty) is None
+    with pytest.raises(TypeError, match="fig"):
+        plotting.smallest_font_pt("figure")
+
+
+def test_figure_png_records_font_and_dpi_in_text_chunks():
+    fig, ax = plt.subplots(figsize=(4, 3))
+    ax.plot([0, 1])
+    ax.tick_params(labelsize=7.5)
+    png, info = plotting.figure_png(fig, dpi=120)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    text = plotting.read_png_text(png)
+    assert float(text["companion.min_font_pt"]) == 7.5 == info["min_font_pt"]
+    assert float(text["companion.dpi"]) == 120 == info["dpi"]
+    # the chunks keep the PNG valid: matplotlib reads it back at the recorded size
+    img = plt.imread(__import__("io").BytesIO(png))
+    assert img.shape[:2] == (info["height_px"], info["width_px"])
+    assert 4 * 120 * 0.8 < info["width_px"] < 4 * 120 * 1.05      # tight bounding box
+    with pytest.raises(ValueError, match="png"):
+        plotting.read_png_text(b"GIF89a")
+    with pytest.raises(ValueError, match="dpi"):
+        plotting.figure_png(fig, dpi=0)
+
+
+def test_ipython_formatter_sets_width_at_100_px_per_inch():
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.plot([0, 1])
+    data, md = plotting._ipython_png(fig)
+    png = __import__("base64").b64decode(data)
+    width_px = int.from_bytes(png[16:20], "big")
+    assert md["width"] == round(width_px * 100 / plotting.SAVE_DPI)
+    assert "companion.min_font_pt" in plotting.read_png_text(png)
+    assert plotting._ipython_png(plt.figure()) is None
+
+
+def test_use_book_style_sets_rcparams_and_registers_formatter(monkeypatch):
+    import IPython
+    from matplotlib.figure import Figure
+
+    class Formatter:
+        def __init__(self):
+            self.types = {}
+
+        def for_type(self, typ, func):
+            self.types[typ] = func
+
+        def pop(self, typ, default=None):
+            return self.types.pop(typ, default)
+
+    class Shell:
+        class display_formatter:
+            formatters = {m: Formatter() for m in
+                          ("image/png", "image/svg+xml", "image/jpeg", "application/pdf")}
+
+    Shell.display_formatter.formatters["image/svg+xml"].for_type(Figure, print)
+    monkeypatch.setattr(IPython, "get_ipython", lambda: Shell)
+    with matplotlib.rc_context():
+        plotting.use_book_style()
+        assert matplotlib.rcParams["font.size"] == 10
+        assert matplotlib.rcParams["savefig.dpi"] == plotting.SAVE_DPI
+        assert tuple(matplotlib.rcParams["figure.figsize"]) == pytest.approx((6.72, 4.2))
+    f = Shell.display_formatter.formatters
+    assert f["image/png"].types[Figure] is plotting._ipython_png
+    assert Figure not in f["image/svg+xml"].types
+
+
+def test_policy_arrows_and_letters_scale_with_the_cell(expert):
+    world = GridWorld()
+    big = plot_policy(world, expert)                       # one 3.6 in grid
+    fig, axes = plotting.subplots(3, kind="grid")
+    small = plot_policy(world, expert, ax=axes[0])
+    g_big = [t for t in labels(big) if t.get_text() == "G"][0].get_fontsize()
+    g_small = [t for t in labels(small) if t.get_text() == "G"][0].get_fontsize()
+    assert 9 <= g_small <= g_big <= 15
+    assert arrows(small)[0].arrow_patch.get_mutation_scale() <= arrows(big)[0].arrow_patch.get_mutation_scale()
