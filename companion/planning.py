@@ -197,7 +197,7 @@ def plan(mdp, reward, *, terminal_value=0.0, gamma=None, tol=1e-8, max_iter=10_0
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds import GridWorld
     >>> world = GridWorld()
     >>> learned = -world.state_reward              # a reward that prefers the trap
     >>> int(plan(world, learned).policy[7])         # above the trap, go down into it
