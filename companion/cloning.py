@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import BaseEstimator, clone
 
-from ._checks import as_float_array, as_index_array, check_int
+from ._checks import as_float_array, as_index_array, check_classifier, check_int
 from .demos import Demonstrations, check_demonstrations
 
 __all__ = ["BehaviouralCloning", "default_classifier"]
@@ -34,18 +34,6 @@ def default_classifier():
     """
     from sklearn.linear_model import LogisticRegression
     return LogisticRegression(C=100.0, max_iter=1000)
-
-
-def _check_classifier(classifier, name="classifier", *, proba=False):
-    if isinstance(classifier, type):
-        raise TypeError(f"{name} must be a classifier instance, got the class "
-                        f"{classifier.__name__}; pass {classifier.__name__}() instead")
-    needed = ("fit", "predict", "predict_proba") if proba else ("fit", "predict")
-    missing = [m for m in needed if not callable(getattr(classifier, m, None))]
-    if missing:
-        raise TypeError(f"{name} must be a classifier with {', '.join(needed)}; "
-                        f"{type(classifier).__name__} lacks {', '.join(missing)}")
-    return classifier
 
 
 class BehaviouralCloning(BaseEstimator):
@@ -127,7 +115,7 @@ class BehaviouralCloning(BaseEstimator):
         if self.classifier is None:
             from .rstats import OneVsRestGLM
             return OneVsRestGLM()
-        return _check_classifier(self.classifier)
+        return check_classifier(self.classifier)
 
     @staticmethod
     def _pairs(demos, actions, n_states, mdp):

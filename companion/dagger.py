@@ -13,13 +13,17 @@ slow search, a stub standing in for a human labeller such as :func:`noisy_labell
 asked exactly once per visited state, and the questions are counted, because expert time is
 what DAgger spends.
 
-The module also holds what the DAgger page measures: :func:`own_distribution_error` (the
-supervised error measured where the *learner* spends its time (averaged over the horizon), the ``eps`` of the
-linear bound), :func:`cloning_baseline` (behavioural cloning given the same number of expert
-labels), :func:`tightrope_dagger` (DAgger against behavioural cloning on the tightrope of
-:mod:`companion.worlds.corridor`, with the gap curves of :mod:`companion.compounding`) and
-:func:`dagger_vs_cloning` (the same comparison on a gridworld, over seeds, with equal label
-budgets).
+:class:`DAgger` is a scikit-learn-style estimator: hyper-parameters in the constructor,
+``fit(mdp, expert, features)`` returns it, and what it learned sits in attributes ending in an
+underscore (the rounds in ``rounds_``, the last policy in ``policy_``, the expert questions in
+``n_queries_``). Evaluation is separate: :func:`evaluate_rounds` measures every round's policy
+exactly and :func:`best_round` picks the best of the sequence. The error DAgger's bound is
+stated in, measured on the learner's own states, is
+:func:`companion.compounding.own_distribution_error`. :func:`tightrope_dagger` runs DAgger
+against the behavioural clone of the cloning page on the tightrope
+(:mod:`companion.worlds.corridor`), with the exact gap curves of :mod:`companion.compounding`;
+the gridworld comparison over seeds with equal label budgets is in
+:mod:`companion.studies.dagger`.
 
 References
 ----------
@@ -34,40 +38,33 @@ import numbers
 from dataclasses import dataclass, replace
 
 import numpy as np
+from sklearn.base import BaseEstimator
 
-from ._checks import as_float_array, as_index_array, check_int, check_probability, check_rng
-from .cloning import BehaviouralCloning
-from .demos import Demonstrations, make_actor, rollout
-from .evaluation import evaluate_policy
-from .mdp import as_policy_matrix, check_mdp
-from .occupancy import state_visitation
-from .compounding import CloningProtocol, default_classifier, fit_loglog_slope, gap_curve, run_protocol
+from ._checks import (as_index_array, check_classifier, check_features, check_int,
+                      check_probability)
+from .cloning import BehaviouralCloning, default_classifier
+from .compounding import (CloningProtocol, fit_loglog_slope, gap_curve, own_distribution_error,
+                          run_protocol)
+from .demos import Demonstrations, _check_starts, _rollout, as_stream, check_demonstrations, make_actor
+from .evaluation import action_accuracy, evaluate_policy
+from .mdp import check_mdp
 from .worlds.corridor import Corridor
 
 __all__ = [
     "as_expert",
     "noisy_labeller",
     "beta_schedule",
-    "DaggerIteration",
-    "DaggerResult",
-    "dagger",
-    "own_distribution_error",
+    "DaggerRound",
+    "DAgger",
+    "mixture_rollouts",
+    "evaluate_rounds",
+    "best_round",
     "TightropeDagger",
     "tightrope_dagger",
 ]
 
 
 # ---------------------------------------------------------------------------- the expert
-def _expert_table(expert, n_states, n_actions):
-    """Validate a deterministic expert given as one action per state, shape (S,)."""
-    if np.ndim(expert) != 1:
-        raise ValueError("expert must be a callable or one action per state, shape (S,)")
-    table = as_index_array(expert, "expert", n=n_actions, ndim=1)
-    if table.size != n_states:
-        raise ValueError(f"expert must have one action per state ({n_states}), got {table.size}")
-    return table
-
-
 def as_expert(expert, n_states, n_actions):
     """The expert as a validated callable ``state -> action``.
 
@@ -86,7 +83,11 @@ def as_expert(expert, n_states, n_actions):
         def ask(s):
             return check_int(expert(int(s)), "action returned by expert", low=0, high=n_actions - 1)
         return ask
-    table = _expert_table(expert, n_states, n_actions)
+    if np.ndim(expert) != 1:
+        raise ValueError("expert must be a callable or one action per state, shape (S,)")
+    table = as_index_array(expert, "expert", n=n_actions, ndim=1)
+    if table.size != n_states:
+        raise ValueError(f"expert must have one action per state ({n_states}), got {table.size}")
     return lambda s: int(table[s])
 
 
@@ -107,7 +108,7 @@ def noisy_labeller(expert, label_noise, n_actions, rng=None):
     if table.size and table.max() >= n_actions:
         raise ValueError(f"expert must hold actions in [0, {n_actions}), got {int(table.max())}")
     label_noise = check_probability(label_noise, "label_noise")
-    rng = check_rng(rng)
+    rng = as_stream(rng)
 
     def ask(s):
         if rng.random() < label_noise:
@@ -151,7 +152,7 @@ def beta_schedule(beta):
 
 # ---------------------------------------------------------------------------- DAgger
 @dataclass(frozen=True)
-class DaggerIteration:
+class DaggerRound:
     """What one DAgger round produced.
 
     Attributes
@@ -174,8 +175,6 @@ class DaggerIteration:
         out (the previous round's) disagrees with the expert's label (for a stochastic
         learner, its mean probability of another action): its supervised error on the
         states it helped to reach. ``nan`` in round 0, where no learner acted.
-    success_rate, mean_return : float
-        Task performance of ``policy``, exact, from :func:`companion.evaluation.evaluate_policy`.
     """
 
     iteration: int
@@ -185,223 +184,6 @@ class DaggerIteration:
     n_pairs: int
     n_queries: int
     learner_error: float
-    success_rate: float
-    mean_return: float
-
-
-@dataclass(frozen=True)
-class DaggerResult:
-    """Output of :func:`dagger`.
-
-    Attributes
-    ----------
-    records : list of DaggerIteration
-        One per round, round 0 (behavioural cloning) first.
-    best_index : int
-        Index into ``records`` of the best policy of the sequence by ``criterion``.
-    criterion : str or callable
-        The criterion used to pick it.
-    data : Demonstrations
-        The aggregated data set: visited states paired with the expert's labels; its
-        ``trajectories`` are the episodes as executed (actions of the rollout policy).
-    learner : BehaviouralCloning
-        The last fitted learner.
-    """
-
-    records: list
-    best_index: int
-    criterion: object
-    data: Demonstrations
-    learner: BehaviouralCloning
-
-    @property
-    def best(self):
-        """The record of the best policy in the sequence."""
-        return self.records[self.best_index]
-
-    @property
-    def best_policy(self):
-        """The best policy in the sequence (what the no-regret analysis guarantees)."""
-        return self.best.policy
-
-    @property
-    def final_policy(self):
-        """The policy of the last round."""
-        return self.records[-1].policy
-
-    def column(self, name):
-        """One scalar field of every record as an array, e.g. ``column("success_rate")``."""
-        if name not in DaggerIteration.__dataclass_fields__ or name == "policy":
-            raise ValueError(f"name must be a scalar field of DaggerIteration, got {name!r}")
-        return np.array([getattr(r, name) for r in self.records])
-
-
-_CRITERIA = {"return": lambda r: (r.mean_return, r.success_rate),
-             "success": lambda r: (r.success_rate, r.mean_return)}
-
-
-def dagger(mdp, expert, features, classifier=None, *, n_iter=10, episodes_per_iter=5,
-           beta="pure", n_initial=None, initial_demos=None, max_steps=50, epsilon=0.0,
-           starts=None, stochastic=False, rng=None, eval_starts=None, eval_max_steps=None,
-           gamma=None, criterion="return"):
-    """Dataset aggregation: behavioural cloning, then ``n_iter`` rounds on the learner's states.
-
-    Round 0 fits :class:`~companion.cloning.BehaviouralCloning` on ``n_initial`` expert
-    episodes (``beta_0 = 1``), or on a given data set ``initial_demos``. Round
-    ``i = 1, ..., n_iter`` then
-
-    1. rolls out ``episodes_per_iter`` episodes of the mixture
-       ``pi_i = beta_i * expert + (1 - beta_i) * learner_{i-1}``: at every step the expert's
-       action is taken with probability ``beta_i``, the current learner's otherwise;
-    2. asks the expert for its action in every state the episodes visited;
-    3. adds these (state, expert action) pairs to the data set
-       (:meth:`Demonstrations.__add__`) and refits the learner on all of it.
-
-    Parameters
-    ----------
-    mdp : TabularMDP
-        Episodes start from ``mdp.start_dist`` (or ``starts``) and stop at a terminal state or
-        after ``max_steps``.
-    expert : int array (S,) or callable ``state -> action``
-        The queryable expert: a planner's table, a value-iteration policy, a function that
-        runs a search, or a stub for a human labeller (:func:`noisy_labeller`). It is called
-        once per visited state and should answer for any state, including the odd ones the
-        learner reaches.
-    features : array (S, k)
-        State features for the classifier (see :mod:`companion.features`).
-    classifier : object with ``fit`` and ``predict``, optional
-        Any classifier (copied before every fit); default as in :class:`BehaviouralCloning`.
-    n_iter : int >= 0, default 10
-        DAgger rounds after the cloning round.
-    episodes_per_iter : int >= 1, default 5
-        Episodes rolled out per DAgger round.
-    beta : float p in [0, 1], "pure" or callable, default "pure"
-        Mixing schedule, see :func:`beta_schedule`: ``beta_i = p**i``, or the expert only in
-        round 0, or any ``i -> beta_i``.
-    n_initial : int >= 1, optional
-        Expert episodes of round 0; defaults to ``episodes_per_iter``.
-    initial_demos : Demonstrations, optional
-        A logged data set to clone in round 0 instead (its labels are not counted as queries).
-    max_steps : int >= 1, default 50
-        Step cap of every rollout.
-    epsilon : float in [0, 1], default 0
-        Exploration noise of the rollouts: a uniformly random action is executed with this
-        probability (the label is still the expert's answer for the state).
-    starts : array of int, optional
-        Start every rollout in a state drawn uniformly from these (one ``rng.integers``);
-        default ``mdp.start_dist``.
-    stochastic : bool, default False
-        Let the learner act by its classifier's predicted probabilities
-        (:meth:`BehaviouralCloning.policy_matrix`) instead of its most probable action; the
-        recorded policies are then (S, A).
-    rng : None, int, numpy Generator or RRandom
-        Random stream for start states, transitions, exploration and the mixture's coin flips.
-        A coin is flipped only when ``0 < beta_i < 1``, so rounds with ``beta_i = 1`` consume
-        the stream exactly as :func:`~companion.demos.collect_demonstrations` of the expert.
-    eval_starts : array of int, optional
-        Start states of the evaluation (default: every non-terminal state).
-    eval_max_steps : int, optional
-        Step cap of the evaluation (default ``max_steps``).
-    gamma : float in [0, 1], optional
-        Discount of the evaluated return (default ``mdp.gamma``).
-    criterion : "return", "success" or callable, default "return"
-        How the best policy in the sequence is chosen: the largest mean return (ties by
-        success), the largest success rate (ties by return), or the largest
-        ``criterion(record)``. Remaining ties go to the earliest round, which cost fewer
-        queries.
-
-    Returns
-    -------
-    DaggerResult
-
-    Notes
-    -----
-    Ross et al. (2011) number the rounds from 1 and write ``beta_i = p^(i-1)``; here the
-    cloning round is round 0, so the same schedule reads ``beta_i = p^i``. Their guarantee is
-    for the best policy of the sequence (or for the uniform mixture of all of them), which
-    ``best_policy`` returns, judged here by ``criterion`` on exact task performance rather
-    than by a held-out loss.
-
-    Examples
-    --------
-    >>> from sklearn.tree import DecisionTreeClassifier
-    >>> from companion.worlds.gridworld import source_gridworld
-    >>> from companion.planning import value_iteration
-    >>> from companion.features import onehot_states
-    >>> world = source_gridworld()
-    >>> expert = value_iteration(world, terminal_value="reward").policy
-    >>> res = dagger(world, expert, onehot_states(world), DecisionTreeClassifier(random_state=0),
-    ...              n_iter=6, episodes_per_iter=4, starts=world.nonterminal_states, rng=1)
-    >>> [round(r.success_rate, 3) for r in res.records][::2], res.records[-1].n_queries
-    ([0.913, 1.0, 1.0, 1.0], 115)
-    """
-    check_mdp(mdp)
-    phi = as_float_array(features, "features", ndim=2)
-    if phi.shape[0] != mdp.n_states:
-        raise ValueError(f"features must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
-    if classifier is not None:
-        for method in ("fit", "predict"):
-            if not callable(getattr(classifier, method, None)):
-                raise TypeError(f"classifier must have a {method}() method, got {type(classifier).__name__}")
-    n_iter = check_int(n_iter, "n_iter", low=0)
-    episodes_per_iter = check_int(episodes_per_iter, "episodes_per_iter", low=1)
-    schedule = beta_schedule(beta)
-    max_steps = check_int(max_steps, "max_steps", low=1)
-    epsilon = check_probability(epsilon, "epsilon")
-    if starts is not None:
-        starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
-    if not isinstance(stochastic, (bool, np.bool_)):
-        raise TypeError(f"stochastic must be a bool, got {type(stochastic).__name__}")
-    eval_max_steps = max_steps if eval_max_steps is None else check_int(eval_max_steps, "eval_max_steps", low=0)
-    if eval_starts is not None:
-        eval_starts = as_index_array(eval_starts, "eval_starts", n=mdp.n_states, ndim=1, allow_empty=False)
-    if gamma is not None:
-        gamma = check_probability(gamma, "gamma")
-    if not (callable(criterion) or (isinstance(criterion, str) and criterion in _CRITERIA)):
-        raise ValueError(f"criterion must be 'return', 'success' or a callable, got {criterion!r}")
-    if initial_demos is not None:
-        if n_initial is not None:
-            raise ValueError("n_initial must be omitted when initial_demos is given")
-        if not isinstance(initial_demos, Demonstrations):
-            raise TypeError(f"initial_demos must be a Demonstrations set, got {type(initial_demos).__name__}")
-        if initial_demos.n_pairs == 0:
-            raise ValueError("initial_demos must contain at least one state-action pair")
-    else:
-        n_initial = episodes_per_iter if n_initial is None else check_int(n_initial, "n_initial", low=1)
-    rng = check_rng(rng)
-    counter = _CountingExpert(as_expert(expert, mdp.n_states, mdp.n_actions))
-
-    def fit(data):
-        bc = BehaviouralCloning(phi, classifier).fit(data)
-        return bc, (bc.policy_matrix(mdp.n_actions) if stochastic else bc.policy_)
-
-    def record(i, b, policy, n_new, data, error):
-        ev = evaluate_policy(mdp, policy, starts=eval_starts, max_steps=eval_max_steps, gamma=gamma)
-        return DaggerIteration(i, b, policy, n_new, data.n_pairs, counter.calls, error,
-                               ev.success_rate, ev.mean_return)
-
-    # Round 0: behavioural cloning on expert episodes (beta_0 = 1) or on the given log.
-    if initial_demos is None:
-        data = _mixture_rollouts(mdp, counter, None, 1.0, n_initial, rng, max_steps, epsilon, starts)
-        beta0 = 1.0
-    else:
-        data, beta0 = initial_demos, float("nan")
-    learner, policy = fit(data)
-    records = [record(0, beta0, policy, data.n_pairs, data, float("nan"))]
-
-    for i in range(1, n_iter + 1):
-        b = schedule(i)
-        new = _mixture_rollouts(mdp, counter, policy, b, episodes_per_iter, rng, max_steps,
-                                epsilon, starts)
-        error = _disagreement(policy, new, mdp.n_actions)
-        data = data + new
-        learner, policy = fit(data)
-        records.append(record(i, b, policy, new.n_pairs, data, error))
-
-    key = _CRITERIA[criterion] if isinstance(criterion, str) else criterion
-    scores = [key(r) for r in records]
-    best = max(range(len(records)), key=lambda k: (scores[k], -k))
-    return DaggerResult(records, best, criterion, data, learner)
 
 
 class _CountingExpert:
@@ -415,90 +197,272 @@ class _CountingExpert:
         return self.ask(s)
 
 
-def _disagreement(policy, data, n_actions):
-    """Mean probability that ``policy`` picks another action than the label, over ``data``."""
-    if data.n_pairs == 0:
-        return float("nan")
-    pi = as_policy_matrix(policy, policy.shape[0], n_actions)
-    return float(np.mean(1.0 - pi[data.states, data.actions]))
+class DAgger(BaseEstimator):
+    """Dataset aggregation: behavioural cloning, then ``n_iter`` rounds on the learner's states.
 
+    Parameters
+    ----------
+    classifier : object with ``fit`` and ``predict``, optional
+        Any classifier instance (cloned before every fit); default as in
+        :class:`~companion.cloning.BehaviouralCloning`.
+    n_iter : int >= 0, default 10
+        DAgger rounds after the cloning round.
+    episodes_per_iter : int >= 1, default 5
+        Episodes rolled out per DAgger round.
+    beta : float p in [0, 1], "pure" or callable, default "pure"
+        Mixing schedule, see :func:`beta_schedule`: ``beta_i = p**i``, or the expert only in
+        round 0, or any ``i -> beta_i``.
+    n_initial : int >= 1, optional
+        Expert episodes of round 0 when no ``initial_demos`` are given to ``fit``; defaults to
+        ``episodes_per_iter``.
+    max_steps : int >= 1, default 50
+        Step cap of every rollout.
+    epsilon : float in [0, 1], default 0
+        Exploration noise of the rollouts: a uniformly random action is executed with this
+        probability (the label is still the expert's answer for the state).
+    starts : array of int, optional
+        Start states of the rollouts, drawn by :func:`companion.demos.draw_start`'s rule (one
+        ``rng.integers(len(starts))``); default ``mdp.start_dist``.
+    stochastic : bool, default False
+        Let the learner act by its classifier's predicted probabilities
+        (:meth:`BehaviouralCloning.policy_matrix`) instead of its most probable action; the
+        policies are then (S, A).
+    rng : None, int >= 0, numpy Generator or RRandom
+        Random stream for start states, transitions, exploration and the mixture's coin flips.
+        An int seeds numpy's Generator afresh at every ``fit``; a Generator or ``RRandom`` is
+        consumed (as scikit-learn consumes a ``RandomState``), so a labeller may share it. A
+        coin is flipped only when ``0 < beta_i < 1``, so rounds with ``beta_i = 1`` consume the
+        stream exactly as :func:`~companion.demos.collect_demonstrations` of the expert.
 
-def _mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng, max_steps, epsilon, starts):
-    """Episodes of ``beta * expert + (1 - beta) * learner``, labelled by the expert.
+    Attributes
+    ----------
+    rounds_ : list of DaggerRound
+        One per round, round 0 (behavioural cloning) first.
+    policy_ : ndarray
+        The last round's policy.
+    learner_ : BehaviouralCloning
+        The last fitted learner.
+    data_ : Demonstrations
+        The aggregated data set: visited states paired with the expert's labels; its
+        ``trajectories`` are the episodes as executed (actions of the rollout policy).
+    n_queries_ : int
+        Questions put to the expert.
 
-    The actor asks the expert in every state it acts in; that answer is the step's label and,
-    when the coin says so, its action. A step where exploration noise acted instead has not
-    asked, so it is asked afterwards. Either way each visited state costs exactly one query.
+    Notes
+    -----
+    Ross et al. (2011) number the rounds from 1 and write ``beta_i = p^(i-1)``; here the
+    cloning round is round 0, so the same schedule reads ``beta_i = p^i``. Their guarantee is
+    for the best policy of the sequence (or the uniform mixture of all of them): measure the
+    rounds with :func:`evaluate_rounds` and pick it with :func:`best_round`.
+
+    Examples
+    --------
+    >>> from sklearn.tree import DecisionTreeClassifier
+    >>> from companion.worlds.gridworld import source_gridworld
+    >>> from companion.planning import value_iteration
+    >>> from companion.features import onehot_states
+    >>> world = source_gridworld()
+    >>> expert = value_iteration(world, terminal_value="reward").policy
+    >>> model = DAgger(DecisionTreeClassifier(random_state=0), n_iter=6, episodes_per_iter=4,
+    ...                starts=world.nonterminal_states, rng=1).fit(world, expert, onehot_states(world))
+    >>> [round(ev.success_rate, 3) for ev in evaluate_rounds(model, world)][::2], model.n_queries_
+    ([0.913, 1.0, 1.0, 1.0], 115)
     """
-    learner_act = None if learner is None else make_actor(learner, mdp.n_states, mdp.n_actions)
-    trajectories, labels = [], []
-    for _ in range(n_episodes):
-        asked = {}
 
-        def act(s):
-            a_expert = expert(s)
-            asked.setdefault(s, []).append(a_expert)
-            # Flip a coin only when the choice is random, so beta in {0, 1} draws no numbers.
-            if beta >= 1.0 or (beta > 0.0 and rng.random() < beta):
-                return a_expert
-            return learner_act(s, rng)
+    def __init__(self, classifier=None, *, n_iter=10, episodes_per_iter=5, beta="pure",
+                 n_initial=None, max_steps=50, epsilon=0.0, starts=None, stochastic=False,
+                 rng=None):
+        self.classifier = classifier
+        self.n_iter = n_iter
+        self.episodes_per_iter = episodes_per_iter
+        self.beta = beta
+        self.n_initial = n_initial
+        self.max_steps = max_steps
+        self.epsilon = epsilon
+        self.starts = starts
+        self.stochastic = stochastic
+        self.rng = rng
 
-        start = None if starts is None else int(starts[rng.integers(starts.size)])
-        traj = rollout(mdp, act, rng, start=start, epsilon=epsilon, max_steps=max_steps)
-        # act() saw a subsequence of the visited states, in order; each of its answers
-        # labels the first visit of its state not yet labelled, the rest are asked now.
-        for s in traj.states.tolist():
-            pending = asked.get(s)
-            labels.append(pending.pop(0) if pending else expert(s))
-        trajectories.append(traj)
-    executed = Demonstrations.from_trajectories(trajectories)
-    return Demonstrations(executed.states, np.array(labels, dtype=np.int64), executed.episode,
-                          executed.trajectories)
+    def fit(self, mdp, expert, features, initial_demos=None):
+        """Run DAgger (Ross, Gordon & Bagnell 2011) in ``mdp`` with a queryable ``expert``.
+
+        Round 0 fits behavioural cloning on ``n_initial`` expert episodes (``beta_0 = 1``), or
+        on the logged ``initial_demos`` (whose labels are not counted as queries). Round
+        ``i = 1, ..., n_iter`` then
+
+        1. rolls out ``episodes_per_iter`` episodes of the mixture
+           ``pi_i = beta_i pi_E + (1 - beta_i) pi_hat_{i-1}`` (:func:`mixture_rollouts`),
+        2. labels every visited state with the expert's action, ``D_i = {(s, pi_E(s))}``,
+        3. aggregates, ``D <- D u D_i``, and refits ``pi_hat_i = argmin_pi sum_{(s,a) in D}
+           loss(pi(phi(s)), a)``.
+
+        Parameters
+        ----------
+        mdp : TabularMDP
+        expert : int array (S,) or callable ``state -> action``
+            A planner's table, a search, a stub for a human labeller (:func:`noisy_labeller`);
+            asked once per visited state, for any state the learner reaches.
+        features : array (S, k)
+        initial_demos : Demonstrations, optional
+
+        Returns
+        -------
+        self
+        """
+        phi, ask, rng, schedule = self._validate(mdp, expert, features, initial_demos)
+        roll = dict(max_steps=self.max_steps, epsilon=self.epsilon, starts=self.starts)
+        if initial_demos is None:
+            data, beta0 = mixture_rollouts(mdp, ask, None, 1.0, self._n_initial(), rng, **roll), 1.0
+        else:
+            data, beta0 = initial_demos, float("nan")
+        learner, policy = self._learn(mdp, phi, data)
+        rounds = [DaggerRound(0, beta0, policy, data.n_pairs, data.n_pairs, ask.calls, float("nan"))]
+        for i in range(1, self.n_iter + 1):
+            beta = schedule(i)
+            new = mixture_rollouts(mdp, ask, policy, beta, self.episodes_per_iter, rng, **roll)
+            error = 1.0 - action_accuracy(policy, new.states, new.actions) if new.n_pairs else float("nan")
+            data = data + new
+            learner, policy = self._learn(mdp, phi, data)
+            rounds.append(DaggerRound(i, beta, policy, new.n_pairs, data.n_pairs, ask.calls, error))
+        self.rounds_, self.policy_, self.learner_, self.data_ = rounds, policy, learner, data
+        self.n_queries_ = ask.calls
+        return self
+
+    def _learn(self, mdp, phi, data):
+        bc = BehaviouralCloning(phi, self.classifier).fit(data)
+        return bc, (bc.policy_matrix(mdp.n_actions) if self.stochastic else bc.policy_)
+
+    def _n_initial(self):
+        return self.episodes_per_iter if self.n_initial is None else self.n_initial
+
+    def _validate(self, mdp, expert, features, initial_demos):
+        """Check the hyper-parameters and ``fit``'s arguments, by the names the user gave."""
+        check_mdp(mdp)
+        phi = check_features(features, mdp.n_states)
+        if self.classifier is not None:
+            check_classifier(self.classifier)
+        check_int(self.n_iter, "n_iter", low=0)
+        check_int(self.episodes_per_iter, "episodes_per_iter", low=1)
+        schedule = beta_schedule(self.beta)
+        check_int(self.max_steps, "max_steps", low=1)
+        check_probability(self.epsilon, "epsilon")
+        _check_starts(mdp, None, self.starts)
+        if not isinstance(self.stochastic, (bool, np.bool_)):
+            raise TypeError(f"stochastic must be a bool, got {type(self.stochastic).__name__}")
+        if initial_demos is not None:
+            if self.n_initial is not None:
+                raise ValueError("n_initial must be left at None when initial_demos is given")
+            check_demonstrations(initial_demos, mdp, "initial_demos")
+            if initial_demos.n_pairs == 0:
+                raise ValueError("initial_demos must contain at least one state-action pair")
+        elif self.n_initial is not None:
+            check_int(self.n_initial, "n_initial", low=1)
+        rng = as_stream(self.rng)
+        return phi, _CountingExpert(as_expert(expert, mdp.n_states, mdp.n_actions)), rng, schedule
 
 
-# ---------------------------------------------------------------------------- measurements
-def own_distribution_error(mdp, policy, expert, horizons, *, start=None):
-    """The learner's error on its *own* states, ``eps_T``, for each horizon ``T >= 1``.
+def mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng=None, *, max_steps=50,
+                     epsilon=0.0, starts=None):
+    """Episodes of the mixture ``beta * expert + (1 - beta) * learner``, labelled by the expert.
 
-    ``eps_T = (1/T) sum_{t=1}^T E_{s ~ d_t^pi}[pi(a != pi_E(s) | s)]``, where ``d_t^pi`` is the
-    exact distribution of the state at step ``t`` when ``policy`` itself acts (from
-    :func:`companion.occupancy.state_visitation`), and terminal states count as no error.
-    This is the ``eps`` of DAgger's linear bound; the behavioural-cloning bound measures the
-    same error on the expert's states instead (:func:`companion.compounding.expert_error`).
+    At every step the actor asks the expert; that answer is the step's label and, with
+    probability ``beta``, its action (the learner acts otherwise; a coin is flipped only when
+    ``0 < beta < 1``). A step where exploration noise acted instead has not asked, so its state
+    is asked afterwards. Either way each visited state costs exactly one question.
 
     Parameters
     ----------
     mdp : TabularMDP
-    policy : array (S,) or (S, A)
-    expert : int array (S,)
-    horizons : int or sequence of int >= 1
-    start : None, int or array (S,), optional
-        Start state or distribution (default ``mdp.start_dist``).
+    expert : int array (S,) or callable ``state -> action``
+    learner : array (S,) or (S, A), or None (only with ``beta = 1``)
+    beta : float in [0, 1]
+    n_episodes : int >= 1
+    rng, max_steps, epsilon, starts
+        As in :func:`companion.demos.collect_demonstrations`.
+
+    Returns
+    -------
+    Demonstrations
+        Visited states with the expert's labels; the trajectories keep the executed actions.
 
     Examples
     --------
-    A walker that leaves the rope with probability 0.01 and then never climbs back errs at
-    every later step:
-
-    >>> from companion.worlds.corridor import Corridor
-    >>> c = Corridor(length=2)
-    >>> pi = np.zeros((c.n_states, 3))
-    >>> pi[:, 0] = 1.0
-    >>> pi[c.rope_states] = [0.99, 0.005, 0.005]
-    >>> np.round(own_distribution_error(c, pi, c.expert_policy(), [1, 2]), 6).tolist()
-    [0.01, 0.01495]
+    >>> from companion.worlds.gridworld import source_gridworld
+    >>> world = source_gridworld()
+    >>> new = mixture_rollouts(world, [3] * 25, [1] * 25, 0.0, 1, rng=0, max_steps=3)
+    >>> new.states.tolist(), new.actions.tolist()        # went down, labelled "right"
+    ([0, 5, 10], [3, 3, 3])
     """
     check_mdp(mdp)
-    hs = as_index_array(np.atleast_1d(horizons), "horizons", ndim=1, allow_empty=False)
-    if hs.min() < 1:
-        raise ValueError(f"horizons must be >= 1, got {int(hs.min())}")
-    exp = _expert_table(expert, mdp.n_states, mdp.n_actions)
-    pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
-    err = np.where(mdp.terminal, 0.0, 1.0 - pi[np.arange(mdp.n_states), exp])
-    # Steps t = 1..T are the states s_1..s_T, i.e. time indices 0..T-1 of the forward pass.
-    _, per_step = state_visitation(mdp, pi, horizon=int(hs.max()) - 1, gamma=1.0, start=start,
-                                   per_step=True)
-    return np.cumsum(per_step @ err)[hs - 1] / hs
+    ask = as_expert(expert, mdp.n_states, mdp.n_actions)
+    beta = check_probability(beta, "beta")
+    if learner is None and beta < 1.0:
+        raise ValueError("learner is required unless beta = 1")
+    learner_act = None if learner is None else make_actor(learner, mdp.n_states, mdp.n_actions)
+    rng, starts = as_stream(rng), _check_starts(mdp, None, starts)
+    epsilon = check_probability(epsilon, "epsilon")
+    max_steps = check_int(max_steps, "max_steps", low=0)
+    trajectories, labels = [], []
+    for _ in range(check_int(n_episodes, "n_episodes", low=1)):
+        asked = {}
+
+        def act(s, rng):
+            a_expert = ask(s)
+            asked.setdefault(s, []).append(a_expert)
+            if beta >= 1.0 or (beta > 0.0 and rng.random() < beta):
+                return a_expert
+            return learner_act(s, rng)
+
+        traj = _rollout(mdp, act, rng, starts, epsilon, max_steps)
+        # act() saw a subsequence of the visited states, in order; each of its answers labels
+        # the first visit of its state not yet labelled, the rest are asked now.
+        for s in traj.states.tolist():
+            pending = asked.get(s)
+            labels.append(pending.pop(0) if pending else ask(s))
+        trajectories.append(traj)
+    return Demonstrations.from_trajectories(trajectories).relabel(np.array(labels, dtype=np.int64))
+
+
+def evaluate_rounds(model, mdp, *, starts=None, max_steps=None, gamma=None):
+    """Exact task performance of every round's policy of a fitted :class:`DAgger`.
+
+    One :func:`companion.evaluation.evaluate_policy` per round, with the given ``starts``
+    (default every non-terminal state), ``max_steps`` (default the model's) and ``gamma``
+    (default ``mdp.gamma``). Returns a list of :class:`~companion.evaluation.PolicyEvaluation`.
+    """
+    if not isinstance(model, DAgger) or not hasattr(model, "rounds_"):
+        raise TypeError(f"model must be a fitted DAgger, got {type(model).__name__}")
+    steps = model.max_steps if max_steps is None else max_steps
+    return [evaluate_policy(mdp, r.policy, starts=starts, max_steps=steps, gamma=gamma)
+            for r in model.rounds_]
+
+
+_CRITERIA = {"return": lambda ev: (ev.mean_return, ev.success_rate),
+             "success": lambda ev: (ev.success_rate, ev.mean_return)}
+
+
+def best_round(evaluations, criterion="return"):
+    """Index of the best policy of the sequence (what DAgger's no-regret analysis guarantees).
+
+    ``criterion`` is ``"return"`` (largest mean return, ties by success), ``"success"``
+    (largest success rate, ties by return) or a callable of a
+    :class:`~companion.evaluation.PolicyEvaluation` returning a sortable score. Remaining ties
+    go to the earliest round, which cost fewer queries.
+
+    >>> from companion.evaluation import PolicyEvaluation
+    >>> evs = [PolicyEvaluation(np.array([0]), np.array([s]), np.array([r]))
+    ...        for s, r in [(0.5, 1.0), (1.0, 2.0), (1.0, 2.0)]]
+    >>> best_round(evs), best_round(evs, lambda ev: -ev.mean_return)
+    (1, 0)
+    """
+    evaluations = list(evaluations)
+    if not evaluations:
+        raise ValueError("evaluations must not be empty")
+    if not (callable(criterion) or (isinstance(criterion, str) and criterion in _CRITERIA)):
+        raise ValueError(f"criterion must be 'return', 'success' or a callable, got {criterion!r}")
+    key = _CRITERIA[criterion] if isinstance(criterion, str) else criterion
+    scores = [key(ev) for ev in evaluations]
+    return max(range(len(scores)), key=lambda k: (scores[k], -k))
 
 
 # ---------------------------------------------------------------------------- the tightrope
@@ -508,15 +472,15 @@ class TightropeDagger:
 
     Attributes
     ----------
-    result : DaggerResult
-        The DAgger run (round 0 is the behavioural clone).
+    result : DAgger
+        The fitted DAgger (its round 0 is the behavioural clone).
     bc_curve, dagger_curve : companion.compounding.GapCurve
         Exact cost gaps ``J_T(pi) - J_T(pi_E)`` of the clone and of DAgger's final policy, with
         the error on the expert's states and the bounds ``T eps``, ``T^2 eps``. The clone's
         log-log slope is fitted in its pre-saturation range (``T eps <= saturation``), and
         DAgger's on the same horizons.
     bc_own_error, dagger_own_error : ndarray
-        :func:`own_distribution_error` of both policies at each horizon.
+        :func:`companion.compounding.own_distribution_error` of both policies at each horizon.
     """
 
     result: DaggerResult
@@ -558,7 +522,7 @@ def tightrope_dagger(corridor, horizons, seed=0, *, protocol=None, n_iter=4,
         Default: the protocol's number of demonstration takes.
     beta : float, "pure" or callable, default "pure"
     classifier : optional
-        Default: the cloning page's, :func:`companion.compounding.default_classifier`.
+        Default: the cloning page's, :func:`companion.cloning.default_classifier`.
     saturation : float, default 0.1
         Slope fit range, as in :func:`companion.compounding.gap_curve`.
 
@@ -590,10 +554,10 @@ def tightrope_dagger(corridor, horizons, seed=0, *, protocol=None, n_iter=4,
            else corridor.contact_features())
     rng = np.random.default_rng([seed, 1])
     labeller = noisy_labeller(run.expert, protocol.label_noise, corridor.n_actions, rng)
-    res = dagger(corridor, labeller, phi, clf, n_iter=n_iter, episodes_per_iter=episodes_per_iter,
-                 beta=beta, initial_demos=run.demos, max_steps=protocol.episode_length,
-                 stochastic=True, rng=rng, eval_starts=corridor.rope_states, gamma=1.0)
-    bc_pi, dagger_pi = res.records[0].policy, res.final_policy
+    res = DAgger(clf, n_iter=n_iter, episodes_per_iter=episodes_per_iter, beta=beta,
+                 max_steps=protocol.episode_length, stochastic=True, rng=rng).fit(
+        corridor, labeller, phi, initial_demos=run.demos)
+    bc_pi, dagger_pi = res.rounds_[0].policy, res.policy_
     bc_curve = gap_curve(corridor, bc_pi, run.expert, horizons, saturation=saturation)
     dagger_curve = gap_curve(corridor, dagger_pi, run.expert, horizons, saturation=saturation)
     # Fit DAgger's slope on the clone's horizons, so that the two exponents are comparable.

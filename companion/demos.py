@@ -28,15 +28,37 @@ drawn from ``mdp.start_dist`` by inversion of one ``rng.random()`` (none for a p
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import as_index_array, check_int, check_probability, check_real, check_rng
+from ._checks import as_index_array, check_int, check_probability, check_real, check_rng, check_seed
 from .mdp import as_policy_matrix, check_mdp
 
 __all__ = ["Trajectory", "Demonstrations", "check_demonstrations", "check_action_table",
-           "draw_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
+           "as_stream", "draw_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
+
+
+def as_stream(rng, name="rng"):
+    """The random stream ``rng`` selects (see the module docstring).
+
+    None or an int >= 0 gives numpy's ``Generator`` (``numpy.random.default_rng(rng)``); a
+    Generator, :class:`companion.rstats.RRandom`, or any object with ``random()`` and
+    ``integers(n)`` is returned as it is. A negative seed is refused here, with the
+    argument's name, rather than inside numpy.
+
+    Examples
+    --------
+    >>> type(as_stream(3)).__name__
+    'Generator'
+    >>> from companion.rstats import RRandom
+    >>> type(as_stream(RRandom(42))).__name__
+    'RRandom'
+    """
+    if isinstance(rng, numbers.Integral) and not isinstance(rng, bool):
+        check_seed(rng, name)
+    return check_rng(rng, name)
 
 
 def _non_negative(arr, name):
@@ -275,7 +297,7 @@ def draw_start(mdp, rng=None, *, start=None, starts=None):
     (7, 5)
     """
     check_mdp(mdp)
-    return _draw(mdp, check_rng(rng), _check_starts(mdp, start, starts))
+    return _draw(mdp, as_stream(rng), _check_starts(mdp, start, starts))
 
 
 def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_steps=50):
@@ -324,7 +346,7 @@ def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_
 
 def _rollout_args(mdp, policy, rng, epsilon, max_steps):
     check_mdp(mdp)
-    return (check_rng(rng), check_probability(epsilon, "epsilon"),
+    return (as_stream(rng), check_probability(epsilon, "epsilon"),
             check_int(max_steps, "max_steps", low=0), make_actor(policy, mdp.n_states, mdp.n_actions))
 
 

@@ -165,3 +165,39 @@ def test_default_classifier_is_the_r_glm(world):
     bc = BehaviouralCloning(row_col_onehot(world)).fit(demos)
     np.testing.assert_array_equal(bc.classes_, [1, 3])
     np.testing.assert_array_equal(bc.policy_[[0, 5, 10]], [1, 1, 3])
+
+
+def test_cloning_is_a_scikit_learn_estimator(world, all_start_demos):
+    from sklearn.base import clone
+    bc = BehaviouralCloning(onehot_states(world), DecisionTreeClassifier(random_state=0, max_depth=3))
+    assert bc.get_params()["classifier__max_depth"] == 3
+    twin = clone(bc).set_params(classifier__max_depth=None)
+    assert twin.classifier.max_depth is None and bc.classifier.max_depth == 3
+    before = bc.get_params(deep=False)
+    bc.fit(all_start_demos)
+    assert bc.get_params(deep=False) == before and bc.classifier is before["classifier"]
+
+
+@pytest.mark.parametrize("make, exc, pattern", [
+    # the classifier's class instead of an instance
+    (lambda w: BehaviouralCloning(onehot_states(w), DecisionTreeClassifier).fit(
+        Demonstrations.from_pairs([0], [1])), TypeError, "instance.*DecisionTreeClassifier()"),
+    # one class: logistic regression cannot be fitted, and says so in our words
+    (lambda w: BehaviouralCloning(onehot_states(w), LogisticRegression()).fit(
+        Demonstrations.from_pairs([0, 1], [1, 1])), ValueError, "single action"),
+    (lambda w: BehaviouralCloning(onehot_states(w), DecisionTreeClassifier()).fit(
+        [0, 1], [1, -2]), ValueError, "actions"),
+    (lambda w: BehaviouralCloning(onehot_states(w), DecisionTreeClassifier()).fit(
+        [0, 1], [1, 4], mdp=w), ValueError, "actions"),
+    (lambda w: BehaviouralCloning(onehot_states(w), DecisionTreeClassifier()).fit(
+        Demonstrations.from_pairs([0, 1], [1, 9]), mdp=w), ValueError, "action 9"),
+])
+def test_bad_inputs_get_clear_errors(world, make, exc, pattern):
+    with pytest.raises(exc, match=pattern):
+        make(world)
+
+
+def test_one_class_is_fine_for_a_classifier_that_accepts_it(world):
+    bc = BehaviouralCloning(onehot_states(world), DecisionTreeClassifier()).fit(
+        Demonstrations.from_pairs([0, 1], [1, 1]))
+    assert set(bc.policy_.tolist()) == {1}

@@ -89,7 +89,7 @@ def test_cost_counts_match_the_fits(small_fit):
     assert all(cost.demo_pairs == n for cost in c.values())
     assert (c["cloning"].expert_queries, c["cloning"].env_steps, c["cloning"].planner_calls) == (0, 0, 0)
     # DAgger: one query per simulated step, all added to the aggregated data set.
-    assert c["dagger"].expert_queries == c["dagger"].env_steps == fit.dagger.data.n_pairs - n > 0
+    assert c["dagger"].expert_queries == c["dagger"].env_steps == fit.dagger.data_.n_pairs - n > 0
     assert c["dagger"].planner_calls == 0 and c["dagger"].iterations == 2
     assert c["apprenticeship"].planner_calls == fit.apprenticeship.n_iter >= 1
     for key, model in (("maxent_onehot", fit.maxent_onehot), ("maxent_task", fit.maxent_task)):

@@ -9,11 +9,14 @@ import pytest
 from sklearn.tree import DecisionTreeClassifier
 from threadpoolctl import threadpool_limits
 
+from sklearn.base import clone
+
 from companion.cloning import BehaviouralCloning
-from companion.compounding import cost_gap, expert_error
+from companion.compounding import cost_gap, expert_error, own_distribution_error
 from companion.worlds.corridor import Corridor
 from companion.dagger import (
-    as_expert, beta_schedule, dagger, noisy_labeller, own_distribution_error, tightrope_dagger)
+    DAgger, as_expert, best_round, beta_schedule, evaluate_rounds, mixture_rollouts,
+    noisy_labeller, tightrope_dagger)
 from companion.studies.dagger import cloning_baseline, dagger_vs_cloning
 from companion.demos import Demonstrations, collect_demonstrations
 from companion.evaluation import evaluate_policy
@@ -35,6 +38,16 @@ def one_thread():
 
 def tree():
     return DecisionTreeClassifier(random_state=0)
+
+
+def dagger(mdp, expert, features, classifier, initial_demos=None, **params):
+    """Fit a DAgger with these hyper-parameters (the tests' shorthand)."""
+    return DAgger(classifier, **params).fit(mdp, expert, features, initial_demos=initial_demos)
+
+
+def col(model, name):
+    """One field of every round, as an array."""
+    return np.array([getattr(r, name) for r in model.rounds_])
 
 
 @pytest.fixture(scope="module")
@@ -72,15 +85,15 @@ def test_beta_one_everywhere_is_cloning_on_expert_data(slippery, rng_factory):
     res = dagger(world, expert, phi, tree(), n_iter=3, episodes_per_iter=2, n_initial=3,
                  beta=lambda i: 1.0, rng=rng_factory())
     demos = collect_demonstrations(world, expert, 3 + 3 * 2, rng_factory())
-    np.testing.assert_array_equal(res.data.states, demos.states)
-    np.testing.assert_array_equal(res.data.actions, demos.actions)
+    np.testing.assert_array_equal(res.data_.states, demos.states)
+    np.testing.assert_array_equal(res.data_.actions, demos.actions)
     bc = BehaviouralCloning(phi, tree()).fit(demos)
-    np.testing.assert_array_equal(res.final_policy, bc.policy_)
+    np.testing.assert_array_equal(res.policy_, bc.policy_)
     # p = 1 is the same schedule
     res1 = dagger(world, expert, phi, tree(), n_iter=3, episodes_per_iter=2, n_initial=3,
                   beta=1.0, rng=rng_factory())
-    np.testing.assert_array_equal(res1.final_policy, bc.policy_)
-    assert res.column("beta").tolist() == [1.0, 1.0, 1.0, 1.0]
+    np.testing.assert_array_equal(res1.policy_, bc.policy_)
+    assert col(res, "beta").tolist() == [1.0, 1.0, 1.0, 1.0]
 
 
 def test_round_zero_is_behavioural_cloning(grid):
@@ -88,10 +101,10 @@ def test_round_zero_is_behavioural_cloning(grid):
     phi = row_col_onehot(world)
     res = dagger(world, expert, phi, tree(), n_iter=2, n_initial=4, rng=3)
     demos = collect_demonstrations(world, expert, 4, rng=3)
-    np.testing.assert_array_equal(res.records[0].policy, BehaviouralCloning(phi, tree()).fit(demos).policy_)
-    ev = evaluate_policy(world, res.records[0].policy)
-    assert res.records[0].success_rate == ev.success_rate
-    assert res.records[0].mean_return == ev.mean_return
+    np.testing.assert_array_equal(res.rounds_[0].policy, BehaviouralCloning(phi, tree()).fit(demos).policy_)
+    ev = evaluate_policy(world, res.rounds_[0].policy)
+    ev0 = evaluate_rounds(res, world)[0]
+    assert (ev0.success_rate, ev0.mean_return) == (ev.success_rate, ev.mean_return)
 
 
 def test_expert_queries_are_counted_exactly(grid):
@@ -104,13 +117,13 @@ def test_expert_queries_are_counted_exactly(grid):
 
     res = dagger(world, ask, onehot_states(world), tree(), n_iter=4, episodes_per_iter=3,
                  starts=world.nonterminal_states, epsilon=0.3, rng=5)
-    assert res.records[-1].n_queries == len(calls) == res.data.n_pairs
+    assert res.rounds_[-1].n_queries == len(calls) == res.data_.n_pairs
     # one question per visited state, and every label is the expert's answer for its state
-    assert sorted(calls) == sorted(res.data.states.tolist())
-    np.testing.assert_array_equal(res.data.actions, expert[res.data.states])
+    assert sorted(calls) == sorted(res.data_.states.tolist())
+    np.testing.assert_array_equal(res.data_.actions, expert[res.data_.states])
     # the running counts
-    q = res.column("n_queries")
-    assert np.all(np.diff(q) == res.column("n_new")[1:])
+    q = col(res, "n_queries")
+    assert np.all(np.diff(q) == col(res, "n_new")[1:])
 
 
 def test_logged_initial_data_is_not_counted_as_queries(grid):
@@ -118,23 +131,23 @@ def test_logged_initial_data_is_not_counted_as_queries(grid):
     log = collect_demonstrations(world, expert, 3, rng=0, epsilon=0.2)
     res = dagger(world, expert, row_col_onehot(world), tree(), n_iter=3, episodes_per_iter=2,
                  initial_demos=log, starts=world.nonterminal_states, rng=1)
-    assert res.records[0].n_queries == 0 and np.isnan(res.records[0].beta)
-    assert res.records[0].n_pairs == log.n_pairs
-    np.testing.assert_array_equal(res.column("n_pairs"), log.n_pairs + res.column("n_queries"))
-    np.testing.assert_array_equal(res.data.states[:log.n_pairs], log.states)
+    assert res.rounds_[0].n_queries == 0 and np.isnan(res.rounds_[0].beta)
+    assert res.rounds_[0].n_pairs == log.n_pairs
+    np.testing.assert_array_equal(col(res, "n_pairs"), log.n_pairs + col(res, "n_queries"))
+    np.testing.assert_array_equal(res.data_.states[:log.n_pairs], log.states)
 
 
 def test_aggregated_size_is_the_sum_of_rollout_lengths(grid):
     world, expert = grid
     res = dagger(world, expert, onehot_states(world), tree(), n_iter=5, episodes_per_iter=3,
                  beta=0.5, starts=world.nonterminal_states, rng=11)
-    lengths = np.array([len(t) for t in res.data.trajectories])
+    lengths = np.array([len(t) for t in res.data_.trajectories])
     assert lengths.size == 3 * 6
-    assert lengths.sum() == res.data.n_pairs == res.records[-1].n_pairs
-    np.testing.assert_array_equal(res.column("n_new"), lengths.reshape(6, 3).sum(axis=1))
-    np.testing.assert_array_equal(res.column("n_pairs"), np.cumsum(res.column("n_new")))
+    assert lengths.sum() == res.data_.n_pairs == res.rounds_[-1].n_pairs
+    np.testing.assert_array_equal(col(res, "n_new"), lengths.reshape(6, 3).sum(axis=1))
+    np.testing.assert_array_equal(col(res, "n_pairs"), np.cumsum(col(res, "n_new")))
     # episodes stay distinct after aggregation
-    assert np.unique(res.data.episode).size == np.count_nonzero(lengths)
+    assert np.unique(res.data_.episode).size == np.count_nonzero(lengths)
 
 
 def test_mixture_takes_the_expert_action_with_probability_beta():
@@ -143,29 +156,29 @@ def test_mixture_takes_the_expert_action_with_probability_beta():
     beta = 0.3
     res = dagger(c, expert, onehot_states(c), Constant(1), n_iter=1, episodes_per_iter=40,
                  n_initial=1, beta=lambda i: beta, max_steps=50, rng=2)
-    executed = np.concatenate([t.actions for t in res.data.trajectories[1:]])
-    states = np.concatenate([t.states for t in res.data.trajectories[1:]])
+    executed = np.concatenate([t.actions for t in res.data_.trajectories[1:]])
+    states = np.concatenate([t.states for t in res.data_.trajectories[1:]])
     took_expert = executed == expert[states]
     # the learner always says "left", which the expert never does where it acts
     assert np.all((executed == 1) | took_expert)
     assert abs(took_expert.mean() - beta) < 0.04              # 2000 coin flips: sd 0.01
     # the rolled-out learner was wrong on every labelled state of round 1
-    assert res.records[1].learner_error == 1.0
-    assert np.isnan(res.records[0].learner_error)
+    assert res.rounds_[1].learner_error == 1.0
+    assert np.isnan(res.rounds_[0].learner_error)
 
 
 def test_pure_schedule_rolls_out_the_learner_alone(grid):
     world, expert = grid
     res = dagger(world, expert, onehot_states(world), tree(), n_iter=3, episodes_per_iter=3,
                  starts=world.nonterminal_states, rng=4)
-    eps = res.data.episode
+    eps = res.data_.episode
     for i in range(1, 4):
-        previous = res.records[i - 1].policy
+        previous = res.rounds_[i - 1].policy
         mine = np.isin(eps, np.arange(3 * i, 3 * i + 3))
-        executed = np.concatenate([res.data.trajectories[k].actions for k in range(3 * i, 3 * i + 3)])
-        np.testing.assert_array_equal(executed, previous[res.data.states[mine]])
-        wrong = np.mean(previous[res.data.states[mine]] != expert[res.data.states[mine]])
-        assert res.records[i].learner_error == pytest.approx(wrong)
+        executed = np.concatenate([res.data_.trajectories[k].actions for k in range(3 * i, 3 * i + 3)])
+        np.testing.assert_array_equal(executed, previous[res.data_.states[mine]])
+        wrong = np.mean(previous[res.data_.states[mine]] != expert[res.data_.states[mine]])
+        assert res.rounds_[i].learner_error == pytest.approx(wrong)
 
 
 def test_tabular_learner_with_a_queryable_expert_reaches_expert_success(grid):
@@ -175,25 +188,29 @@ def test_tabular_learner_with_a_queryable_expert_reaches_expert_success(grid):
         res = dagger(world, lambda s: int(expert[s]), onehot_states(world), tree(), n_iter=12,
                      episodes_per_iter=5, n_initial=2, starts=world.nonterminal_states,
                      rng=np.random.default_rng(seed))
-        assert res.records[0].success_rate < expert_success
-        assert res.records[-1].success_rate == expert_success == 1.0
-        np.testing.assert_array_equal(res.final_policy[world.nonterminal_states],
+        evs = evaluate_rounds(res, world)
+        assert evs[0].success_rate < expert_success
+        assert evs[-1].success_rate == expert_success == 1.0
+        np.testing.assert_array_equal(res.policy_[world.nonterminal_states],
                                       expert[world.nonterminal_states])
 
 
 def test_best_policy_of_the_sequence(grid):
     world, expert = grid
-    kw = dict(n_iter=4, episodes_per_iter=2, n_initial=1, starts=world.nonterminal_states, rng=8)
-    res = dagger(world, expert, onehot_states(world), tree(), **kw)
-    ret = res.column("mean_return")
-    assert res.best_index == int(np.flatnonzero(ret == ret.max())[0])      # earliest of ties
-    assert res.best_policy is res.records[res.best_index].policy
-    by_success = dagger(world, expert, onehot_states(world), tree(), criterion="success", **kw)
-    succ = by_success.column("success_rate")
-    assert by_success.best.success_rate == succ.max()
-    cheapest = dagger(world, expert, onehot_states(world), tree(),
-                      criterion=lambda r: -r.n_queries, **kw)
-    assert cheapest.best_index == 0
+    res = dagger(world, expert, onehot_states(world), tree(), n_iter=4, episodes_per_iter=2,
+                 n_initial=1, starts=world.nonterminal_states, rng=8)
+    evs = evaluate_rounds(res, world)
+    ret = np.array([ev.mean_return for ev in evs])
+    assert best_round(evs) == int(np.flatnonzero(ret == ret.max())[0])      # earliest of ties
+    succ = np.array([ev.success_rate for ev in evs])
+    assert evs[best_round(evs, "success")].success_rate == succ.max()
+    assert best_round(evs, criterion=lambda ev: 0.0) == 0                  # all tied: the first
+    with pytest.raises(ValueError, match="criterion"):
+        best_round(evs, "accuracy")
+    with pytest.raises(ValueError, match="evaluations"):
+        best_round([])
+    with pytest.raises(TypeError, match="model"):
+        evaluate_rounds(DAgger(), world)                                   # not fitted
 
 
 def test_stochastic_learner_records_probabilities():
@@ -202,13 +219,13 @@ def test_stochastic_learner_records_probabilities():
     from sklearn.linear_model import LogisticRegression
     res = dagger(c, c.expert_policy(), c.lateral_features(), LogisticRegression(), n_iter=1,
                  episodes_per_iter=2, initial_demos=log, stochastic=True, max_steps=20, rng=0)
-    pi = res.final_policy
+    pi = res.policy_
     assert pi.shape == (c.n_states, 3) and np.allclose(pi.sum(axis=1), 1.0)
     # learner_error of a stochastic learner: mean probability of another action than the label
-    prev = res.records[0].policy
-    new = np.concatenate([t.states for t in res.data.trajectories[log.n_episodes:]])
+    prev = res.rounds_[0].policy
+    new = np.concatenate([t.states for t in res.data_.trajectories[log.n_episodes:]])
     want = np.mean(1 - prev[new, c.expert_policy()[new]])
-    assert res.records[1].learner_error == pytest.approx(want)
+    assert res.rounds_[1].learner_error == pytest.approx(want)
 
 
 def test_beta_schedules():
@@ -290,16 +307,16 @@ def test_dagger_validates_arguments(grid):
         (ValueError, "epsilon", dict(epsilon=-0.1)),
         (ValueError, "starts", dict(starts=[99])),
         (TypeError, "stochastic", dict(stochastic="yes")),
-        (ValueError, "eval_starts", dict(eval_starts=[])),
-        (ValueError, "eval_max_steps", dict(eval_max_steps=-1)),
-        (ValueError, "gamma", dict(gamma=2.0)),
-        (ValueError, "criterion", dict(criterion="accuracy")),
         (ValueError, "n_initial", dict(n_initial=0)),
         (TypeError, "initial_demos", dict(initial_demos=[0, 1])),
         (ValueError, "n_initial", dict(initial_demos=Demonstrations.from_pairs([0], [1]), n_initial=2)),
         (TypeError, "rng", dict(rng="seed")),
         (ValueError, "expert", dict(expert=expert[:3])),
         (ValueError, "expert", dict(expert=np.full(25, 7))),
+        (TypeError, "instance", dict(classifier=DecisionTreeClassifier)),     # the class itself
+        (ValueError, "rng", dict(rng=-1)),                                    # a negative seed
+        (ValueError, "initial_demos", dict(initial_demos=Demonstrations.from_pairs([30], [1]))),
+        (ValueError, "initial_demos", dict(initial_demos=Demonstrations.from_pairs([0], [4]))),
     ]
     for exc, name, change in cases:
         args = dict(mdp=world, expert=expert, features=phi, classifier=tree(), **ok)
@@ -310,6 +327,47 @@ def test_dagger_validates_arguments(grid):
         dagger(world, expert, phi, tree(), n_iter=1, beta=lambda i: -1.0)
     with pytest.raises(ValueError, match="action returned by expert"):
         dagger(world, lambda s: 9, phi, tree(), n_iter=0)
+
+
+def test_demonstrations_through_a_wall_are_refused(grid):
+    world, expert = grid
+    walled = GridWorld(walls=[(1, 0)])              # the cell below the start is a wall
+    demos = collect_demonstrations(world, expert, 1, rng=0)     # goes down through (1, 0)
+    with pytest.raises(ValueError, match="initial_demos has a step the MDP cannot make"):
+        dagger(walled, value_iteration(walled).policy, onehot_states(walled), tree(), n_iter=0,
+               initial_demos=demos)
+
+
+def test_dagger_is_a_scikit_learn_estimator(grid):
+    world, expert = grid
+    model = DAgger(tree(), n_iter=2, episodes_per_iter=2, beta=0.5, rng=3)
+    params = model.get_params(deep=False)
+    assert params["n_iter"] == 2 and params["beta"] == 0.5 and params["rng"] == 3
+    twin = clone(model).set_params(n_iter=1)
+    assert twin.n_iter == 1 and model.n_iter == 2
+    assert model.fit(world, expert, onehot_states(world)) is model
+    assert model.get_params(deep=False) == params               # fit changes no hyper-parameter
+    assert not hasattr(clone(model), "rounds_")                  # a clone is unfitted
+    # an int seed gives the same fit twice; the learned state ends in an underscore
+    again = clone(model).fit(world, expert, onehot_states(world))
+    np.testing.assert_array_equal(again.policy_, model.policy_)
+    assert again.n_queries_ == model.n_queries_ == model.rounds_[-1].n_queries
+    assert model.learner_.policy_ is model.policy_ and len(model.rounds_) == 3
+
+
+def test_mixture_rollouts_label_every_visit_once(grid):
+    world, expert = grid
+    calls = []
+
+    def ask(s):
+        calls.append(s)
+        return int(expert[s])
+    new = mixture_rollouts(world, ask, np.zeros(25, dtype=int), 0.5, 4, rng=0, epsilon=0.2,
+                           starts=world.nonterminal_states)
+    assert sorted(calls) == sorted(new.states.tolist())
+    np.testing.assert_array_equal(new.actions, expert[new.states])
+    with pytest.raises(ValueError, match="learner"):
+        mixture_rollouts(world, expert, None, 0.5, 1)
 
 
 def test_helpers_validate_arguments(grid):

@@ -385,3 +385,58 @@ def test_collector_validation():
         collect_demonstrations(c, np.eye(3)[expert], 1, labels="intended")
     with pytest.raises(ValueError, match="labels"):
         collect_demonstrations(c, expert, 1, labels="meant")
+
+
+# ---------------------------------------------------------------------- demonstrations against the MDP
+@pytest.mark.parametrize("states, actions", [([-1, 0], [1, 1]), ([0, 1], [1, -3])])
+def test_negative_indices_are_refused(states, actions):
+    # -1 used to index the last state silently
+    with pytest.raises(ValueError, match="non-negative"):
+        Demonstrations.from_pairs(states, actions)
+
+
+def test_demonstrations_from_another_mdp_are_refused(world, expert):
+    from companion.demos import check_demonstrations
+    big = GridWorld(shape=(6, 6))
+    demos = collect_demonstrations(big, value_iteration(big).policy, 2, rng=0)
+    with pytest.raises(ValueError, match="demos holds state .* the MDP has 25 states"):
+        check_demonstrations(demos, world)
+    with pytest.raises(ValueError, match="action 7"):
+        check_demonstrations(Demonstrations.from_pairs([0, 1], [1, 7]), world)
+    with pytest.raises(TypeError, match="demos"):
+        check_demonstrations([0, 1], world)
+    assert check_demonstrations(collect_demonstrations(world, expert, 2, rng=0), world) is not None
+
+
+def test_demonstrations_through_a_wall_are_refused(world, expert):
+    from companion.demos import check_demonstrations
+    demos = collect_demonstrations(world, expert, 1, rng=0)        # 0 -> 5 -> 10 -> ... (down)
+    walled = GridWorld(walls=[(2, 0)])
+    with pytest.raises(ValueError, match="from state 5 action 1 leads to state 10"):
+        check_demonstrations(demos, walled)
+    # the same states with noise-free labels but executed noisy actions: checked on execution
+    dart = collect_demonstrations(world, expert, 3, rng=0, epsilon=0.5, labels="intended")
+    assert check_demonstrations(dart, world) is dart
+
+
+def test_negative_seed_names_the_argument(world, expert):
+    with pytest.raises(ValueError, match="rng"):
+        rollout(world, expert, rng=-1)
+    with pytest.raises(ValueError, match="rng"):
+        collect_demonstrations(world, expert, 1, rng=-5)
+
+
+def test_one_start_rule_for_every_caller(world, expert):
+    from companion.demos import draw_start
+    starts = world.nonterminal_states
+    # a set of starts draws one rng.integers(len(starts)), in the order given
+    for seed in range(5):
+        want = int(starts[np.random.default_rng(seed).integers(starts.size)])
+        assert draw_start(world, seed, starts=starts) == want
+        assert rollout(world, expert, seed, starts=starts).states[0] == want
+        assert collect_demonstrations(world, expert, 1, seed, starts=starts).states[0] == want
+    # one start, or a point-mass start distribution, draws nothing
+    fake = FakeRRandom([0.5])
+    assert draw_start(world, fake, start=3) == 3 and draw_start(world, fake) == 0
+    assert draw_start(world, fake, starts=[7]) == 7
+    assert fake.n_random == fake.n_integers == 0

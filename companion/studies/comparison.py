@@ -44,10 +44,10 @@ import numpy as np
 
 from .._checks import as_index_array, check_int, check_real, check_rng
 from ..apprenticeship import MixturePolicy, apprenticeship_max_margin, best_response
-from ..cloning import BehaviouralCloning
+from ..cloning import BehaviouralCloning, default_classifier
 from ..compounding import cost_gap, run_protocol
 from ..worlds.corridor import Corridor
-from ..dagger import dagger, tightrope_dagger
+from ..dagger import DAgger, tightrope_dagger
 from ..demos import Demonstrations, collect_demonstrations, make_actor
 from ..evaluation import evaluate_policy
 from ..features import onehot_states
@@ -64,7 +64,6 @@ __all__ = [
     "ShiftEvidence",
     "distribution_shift",
     "task_features",
-    "default_classifier",
     "MethodCost",
     "FittedMethods",
     "fit_methods",
@@ -191,8 +190,8 @@ def distribution_shift(seeds, *, horizons=None, n_iter=2, corridor=None):
         np.array([r.dagger_curve.epsilon for r in runs]),
         np.array([r.bc_curve.gaps[-1] for r in runs]),
         np.array([r.dagger_curve.gaps[-1] for r in runs]),
-        np.array([r.result.records[-1].n_queries for r in runs], dtype=np.int64),
-        np.array([r.result.records[0].n_pairs for r in runs], dtype=np.int64),
+        np.array([r.result.n_queries_ for r in runs], dtype=np.int64),
+        np.array([r.result.rounds_[0].n_pairs for r in runs], dtype=np.int64),
         irl_gaps[:, 0], irl_gaps[:, 1], runs)
 
 
@@ -214,19 +213,6 @@ def task_features(world):
     if not isinstance(world, GridWorld):
         raise TypeError(f"world must be a GridWorld, got {type(world).__name__}")
     return np.c_[world.goals, world.traps, ~world.terminal].astype(float)
-
-
-def default_classifier():
-    """The clone's classifier on this page: ``LogisticRegression(C=100.0, max_iter=1000)``.
-
-    On one-hot state features it estimates the demonstrated action frequencies of every
-    visited cell (lightly smoothed), as on the GAIL page.
-
-    >>> default_classifier().C
-    100.0
-    """
-    from sklearn.linear_model import LogisticRegression
-    return LogisticRegression(C=100.0, max_iter=1000)
 
 
 @dataclass(frozen=True)
@@ -269,7 +255,7 @@ class FittedMethods:
         The world the methods were fitted in.
     demos : Demonstrations
     cloning : BehaviouralCloning
-    dagger : companion.dagger.DaggerResult
+    dagger : companion.dagger.DAgger
     apprenticeship : companion.apprenticeship.ApprenticeshipResult
         Max-margin, on :func:`task_features`.
     apprenticeship_direction : ndarray (3,)
@@ -311,7 +297,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     """Fit every method of the comparison to the same demonstrations, timing and counting.
 
     - behavioural cloning: :class:`~companion.cloning.BehaviouralCloning` on one-hot states;
-    - DAgger: :func:`~companion.dagger.dagger` started from the same data
+    - DAgger: :class:`~companion.dagger.DAgger` started from the same data
       (``initial_demos``), ``dagger_rounds`` rounds of ``dagger_episodes`` episodes of the
       greedy learner rolled out from every non-terminal cell, labelled by ``expert``;
     - apprenticeship learning: :func:`~companion.apprenticeship.apprenticeship_max_margin` on
@@ -333,7 +319,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     rng : None, int, numpy Generator
         DAgger's rollouts and labeller.
     classifier : optional
-        Classifier of cloning and DAgger; default :func:`default_classifier`.
+        Classifier of cloning and DAgger; default :func:`companion.cloning.default_classifier`.
     dagger_rounds, dagger_episodes, gail_iter : int
     horizon : int, default 50
         MaxEnt horizon and GAIL's step cap (at least the longest demonstration).
@@ -383,11 +369,11 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
         costs["cloning"] = MethodCost(time.perf_counter() - t0, n, 0, 0, 0, 1)
 
         t0 = time.perf_counter()
-        dag = dagger(mdp, labeller, onehot, clf, n_iter=dagger_rounds,
-                     episodes_per_iter=dagger_episodes, initial_demos=demos, max_steps=horizon,
-                     starts=mdp.nonterminal_states, rng=rng)
-        steps = int(sum(r.n_new for r in dag.records[1:]))
-        costs["dagger"] = MethodCost(time.perf_counter() - t0, n, dag.records[-1].n_queries,
+        dag = DAgger(clf, n_iter=dagger_rounds, episodes_per_iter=dagger_episodes,
+                     max_steps=horizon, starts=mdp.nonterminal_states, rng=rng).fit(
+            mdp, labeller, onehot, initial_demos=demos)
+        steps = int(sum(r.n_new for r in dag.rounds_[1:]))
+        costs["dagger"] = MethodCost(time.perf_counter() - t0, n, dag.n_queries_,
                                      steps, 0, dagger_rounds)
 
         t0 = time.perf_counter()
@@ -479,8 +465,8 @@ def method_policies(fitted, world=None):
     return {
         "Cloning, sampled": fitted.cloning.policy_matrix(A),
         "Cloning, greedy": fitted.cloning.policy_,
-        "DAgger, sampled": fitted.dagger.learner.policy_matrix(A),
-        "DAgger, greedy": fitted.dagger.final_policy,
+        "DAgger, sampled": fitted.dagger.learner_.policy_matrix(A),
+        "DAgger, greedy": fitted.dagger.policy_,
         "Apprenticeship: mixture": fitted.apprenticeship.mixture,
         "Apprenticeship: plan on its reward": best_response(world, phi, fitted.apprenticeship_direction),
         "MaxEnt, one-hot reward: plan": best_response(world, onehot_states(world),

@@ -5,15 +5,17 @@
 """
 
 from __future__ import annotations
-from ..cloning import BehaviouralCloning
-from ..demos import Demonstrations
-from ..dagger import _expert_table, dagger
-from .._checks import as_float_array, as_index_array, check_int, check_probability
-from ..mdp import check_mdp
+
 from dataclasses import dataclass
-from ..evaluation import evaluate_policy
+
 import numpy as np
-from ..compounding import record_demonstrations
+
+from .._checks import as_index_array, check_features, check_int, check_probability
+from ..cloning import BehaviouralCloning
+from ..dagger import DAgger, evaluate_rounds
+from ..demos import Demonstrations, check_action_table, check_demonstrations, collect_demonstrations
+from ..evaluation import evaluate_policy
+from ..mdp import check_mdp
 
 
 __all__ = ["CloningBaseline", "cloning_baseline", "GridComparison", "dagger_vs_cloning"]
@@ -78,18 +80,14 @@ def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochas
     >>> np.round(base.success, 3).tolist()
     [0.913, 0.913]
     """
-    check_mdp(mdp)
-    if not isinstance(demos, Demonstrations):
-        raise TypeError(f"demos must be a Demonstrations set, got {type(demos).__name__}")
+    check_demonstrations(demos, mdp)
     budgets = as_index_array(np.atleast_1d(n_labels), "n_labels", ndim=1, allow_empty=False)
     if budgets.min() < 1:
         raise ValueError(f"n_labels must be >= 1, got {int(budgets.min())}")
     if budgets.max() > demos.n_pairs:
         raise ValueError(f"n_labels asks for {int(budgets.max())} pairs but demos holds only "
                          f"{demos.n_pairs}; record more demonstrations")
-    phi = as_float_array(features, "features", ndim=2)
-    if phi.shape[0] != mdp.n_states:
-        raise ValueError(f"features must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
+    phi = check_features(features, mdp.n_states)
     success, returns, policies = [], [], []
     for n in budgets.tolist():
         bc = BehaviouralCloning(phi, classifier).fit(demos.states[:n], demos.actions[:n])
@@ -148,8 +146,8 @@ def _record(mdp, expert, rng, epsilon, max_steps, starts, *, n_episodes=0, need=
     """
 
     def more(n):
-        return record_demonstrations(mdp, expert, n, rng, episode_length=max_steps,
-                                     injected_noise=epsilon, starts=starts)
+        return collect_demonstrations(mdp, expert, n, rng, max_steps=max_steps, epsilon=epsilon,
+                                      labels="intended", starts=starts)
     if n_episodes:
         demos = more(n_episodes) if demos is None else demos + more(n_episodes)
     while demos is None or demos.n_pairs < need:
@@ -171,7 +169,7 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
 
     Per seed: the expert records demonstrations from ``mdp.start_dist`` with execution noise
     ``demo_epsilon`` (labels are its intended actions, see
-    :func:`companion.compounding.record_demonstrations`) on ``Generator([seed, 0])``. DAgger
+    :func:`companion.demos.collect_demonstrations` with ``labels="intended"``) on ``Generator([seed, 0])``. DAgger
     clones its first ``n_initial`` episodes (round 0) and then rolls its learner out from
     ``starts`` (on ``Generator([seed, 1])``). After every round, behavioural cloning is fitted
     on as many pairs of the expert's recording (continued as needed) as DAgger has labels
@@ -188,7 +186,7 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     seeds : sequence of int
     beta : DAgger's schedule, default "pure"
     n_initial, n_iter, episodes_per_iter, max_steps : int
-        As in :func:`dagger`.
+        As in :class:`companion.dagger.DAgger`.
     demo_epsilon : float, default 0.15
         Execution noise of the demonstrations.
     starts : array of int, optional
@@ -213,7 +211,7 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     ([0.913, 1.0], 0.913)
     """
     check_mdp(mdp)
-    exp = _expert_table(expert, mdp.n_states, mdp.n_actions)
+    exp = check_action_table(expert, mdp)
     seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
     n_initial = check_int(n_initial, "n_initial", low=1)
     max_steps = check_int(max_steps, "max_steps", low=1)
@@ -224,19 +222,19 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     for seed in seeds.tolist():
         rec_rng = np.random.default_rng([seed, 0])
         recording = _record(mdp, exp, rec_rng, demo_epsilon, max_steps, None, n_episodes=n_initial)
-        res = dagger(mdp, exp, features, classifier, n_iter=n_iter,
-                     episodes_per_iter=episodes_per_iter, beta=beta,
-                     initial_demos=_first_episodes(recording, n_initial), max_steps=max_steps,
-                     starts=starts, rng=np.random.default_rng([seed, 1]))
-        n = res.column("n_pairs")
+        model = DAgger(classifier, n_iter=n_iter, episodes_per_iter=episodes_per_iter, beta=beta,
+                       max_steps=max_steps, starts=starts, rng=np.random.default_rng([seed, 1]))
+        model.fit(mdp, exp, features, initial_demos=_first_episodes(recording, n_initial))
+        evs = evaluate_rounds(model, mdp)
+        n = np.array([r.n_pairs for r in model.rounds_])
         # The expert goes on recording until it has given as many labels as DAgger used.
         recording = _record(mdp, exp, rec_rng, demo_epsilon, max_steps, None, need=n[-1],
                             demos=recording)
         bc = cloning_baseline(mdp, recording, features, n, classifier, eval_max_steps=max_steps)
         out["n"].append(n)
-        out["q"].append(res.column("n_queries"))
-        out["ds"].append(res.column("success_rate"))
-        out["dr"].append(res.column("mean_return"))
+        out["q"].append([r.n_queries for r in model.rounds_])
+        out["ds"].append([ev.success_rate for ev in evs])
+        out["dr"].append([ev.mean_return for ev in evs])
         out["bs"].append(bc.success)
         out["br"].append(bc.returns)
         if control:

@@ -31,22 +31,23 @@ Bagnell, J. A. & Dey, A. K. (2008). Maximum entropy inverse reinforcement learni
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, as_index_array, check_int, check_probability
+from sklearn.base import clone
+from sklearn.tree import DecisionTreeClassifier
+
+from .._checks import as_index_array, check_classifier, check_features, check_int, check_probability
 from ..cloning import BehaviouralCloning
-from ..demos import collect_demonstrations
+from ..dagger import DAgger
+from ..demos import check_action_table, collect_demonstrations
 from ..evaluation import evaluate_policy
+from ..maxent import MaxEntIRL
 from ..mdp import check_mdp
+from ..planning import value_iteration
 from ..worlds.braking_road import BrakingRoad
 from ..worlds.cue_maze import CueMaze
-from ..dagger import dagger
-from ..compounding import record_demonstrations
-from ..planning import value_iteration
-from ..maxent import MaxEntIRL
 
 __all__ = [
     "HiddenStateStudy",
@@ -56,11 +57,6 @@ __all__ = [
     "CeilingStudy",
     "clone_ceiling_study",
 ]
-
-
-def _default_tree():
-    from sklearn.tree import DecisionTreeClassifier
-    return DecisionTreeClassifier(random_state=0)
 
 
 def _sizes(sizes, name="sizes"):
@@ -74,13 +70,11 @@ def _seeds(seeds):
     return as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
 
 
-def _check_classifier(classifier, proba=True):
+def _classifier(classifier, proba=True):
+    """The page's classifier: a decision tree unless another is given (then checked)."""
     if classifier is None:
-        return _default_tree()
-    for method in ("fit", "predict") + (("predict_proba",) if proba else ()):
-        if not callable(getattr(classifier, method, None)):
-            raise TypeError(f"classifier must have a {method}() method, got {type(classifier).__name__}")
-    return classifier
+        return DecisionTreeClassifier(random_state=0)
+    return check_classifier(classifier, proba=proba)
 
 
 @dataclass(frozen=True)
@@ -153,11 +147,9 @@ def hidden_state_study(maze, feature_maps, sizes, seeds, *, classifier=None):
         raise ValueError("feature_maps must be a non-empty dict of name -> (S, k) array")
     maps = {}
     for name, phi in feature_maps.items():
-        maps[str(name)] = as_float_array(phi, f"feature_maps[{name!r}]", ndim=2)
-        if maps[str(name)].shape[0] != maze.n_states:
-            raise ValueError(f"feature_maps[{name!r}] must have one row per state ({maze.n_states})")
+        maps[str(name)] = check_features(phi, maze.n_states, f"feature_maps[{name!r}]")
     sizes, seeds = _sizes(sizes), _seeds(seeds)
-    clf = _check_classifier(classifier)
+    clf = _classifier(classifier)
     expert = maze.expert_policy()
     steps = maze.length + 2
     shape = (len(maps), sizes.size, seeds.size)
@@ -226,7 +218,7 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
 
     For each size ``n`` and seed, ``n`` expert episodes are drawn with numpy's Generator
     seeded by ``(seed, n)``. On the same data, clones are fitted on (stretch, light), on the
-    stretch alone and on (exact distance, light); DAgger (:func:`companion.dagger.dagger`)
+    stretch alone and on (exact distance, light); DAgger (:class:`companion.dagger.DAgger`)
     starts from the first clone's data and runs ``n_rounds`` rounds of
     ``episodes_per_round`` learner episodes, labelled by :meth:`BrakingRoad.labeller` on
     ``Generator([seed, n, 1])``. Every policy is evaluated exactly from the start.
@@ -255,7 +247,7 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
     if not isinstance(road, BrakingRoad):
         raise TypeError(f"road must be a BrakingRoad, got {type(road).__name__}")
     sizes, seeds = _sizes(sizes), _seeds(seeds)
-    clf = _check_classifier(classifier)
+    clf = _classifier(classifier)
     n_rounds = check_int(n_rounds, "n_rounds", low=1)
     episodes_per_round = check_int(episodes_per_round, "episodes_per_round", low=1)
     expert = road.expert_policy()
@@ -284,12 +276,11 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
             out["copy"][i, j] = float(np.mean(bc.policy_[live] == road.light[live]))
             out["no_light"][i, j] = success(BehaviouralCloning(phi_stretch, clf).fit(demos).policy_)
             out["exact"][i, j] = success(BehaviouralCloning(phi_exact, clf).fit(demos).policy_)
-            run = dagger(road, road.labeller(np.random.default_rng([seed, n, 1])), phi, clf,
-                         n_iter=n_rounds, episodes_per_iter=episodes_per_round,
-                         initial_demos=demos, max_steps=steps, rng=np.random.default_rng([seed, n, 2]),
-                         eval_starts=start, eval_max_steps=steps)
-            out["dagger"][i, j] = run.records[-1].success_rate
-            queries[i, j] = run.records[-1].n_queries
+            run = DAgger(clf, n_iter=n_rounds, episodes_per_iter=episodes_per_round,
+                         max_steps=steps, rng=np.random.default_rng([seed, n, 2])).fit(
+                road, road.labeller(np.random.default_rng([seed, n, 1])), phi, initial_demos=demos)
+            out["dagger"][i, j] = success(run.policy_)
+            queries[i, j] = run.n_queries_
     return ConfusionStudy(sizes, seeds, out["confused"], out["no_light"], out["exact"],
                           out["dagger"], out["imp"], out["copy"], queries, pairs, success(expert))
 
@@ -332,7 +323,7 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
 
     For each size ``n`` and seed, the teacher records ``n`` episodes from uniformly drawn
     non-terminal starts with execution noise ``noise``, each state labelled with the action the
-    teacher meant (:func:`companion.compounding.record_demonstrations`, on
+    teacher meant (:func:`companion.demos.collect_demonstrations` with ``labels="intended"``, on
     ``Generator([seed, n])``). A :class:`~companion.cloning.BehaviouralCloning` policy is fitted
     and evaluated exactly from every non-terminal start. With ``irl_features``, a
     :class:`companion.maxent.MaxEntIRL` reward with those features is fitted to the same
@@ -370,24 +361,15 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     (7.006, 7.006)
     """
 
-    check_mdp(mdp)
-    if np.ndim(teacher) != 1:
-        raise ValueError("teacher must be one action per state, shape (S,)")
-    teacher = as_index_array(teacher, "teacher", n=mdp.n_actions, ndim=1)
-    if teacher.size != mdp.n_states:
-        raise ValueError(f"teacher must have one action per state ({mdp.n_states}), got {teacher.size}")
+    teacher = check_action_table(teacher, mdp, "teacher")
     sizes, seeds = _sizes(sizes), _seeds(seeds)
-    phi = np.eye(mdp.n_states) if features is None else as_float_array(features, "features", ndim=2)
-    if phi.shape[0] != mdp.n_states:
-        raise ValueError(f"features must have one row per state ({mdp.n_states})")
-    clf = _check_classifier(classifier, proba=False)
+    phi = np.eye(mdp.n_states) if features is None else check_features(features, mdp.n_states)
+    clf = _classifier(classifier, proba=False)
     noise = check_probability(noise, "noise")
     max_steps = check_int(max_steps, "max_steps", low=1)
     irl = None
     if irl_features is not None:
-        psi = as_float_array(irl_features, "irl_features", ndim=2)
-        if psi.shape[0] != mdp.n_states:
-            raise ValueError(f"irl_features must have one row per state ({mdp.n_states})")
+        psi = check_features(irl_features, mdp.n_states, "irl_features")
         irl = MaxEntIRL(psi, horizon=max_steps, l2=irl_l2)
     starts = mdp.nonterminal_states
 
@@ -399,14 +381,14 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     plans = clones.copy() if irl is not None else None
     for i, n in enumerate(sizes.tolist()):
         for j, seed in enumerate(seeds.tolist()):
-            demos = record_demonstrations(mdp, teacher, n, np.random.default_rng([seed, n]),
-                                          episode_length=max_steps, injected_noise=noise,
-                                          starts=starts)
+            demos = collect_demonstrations(mdp, teacher, n, np.random.default_rng([seed, n]),
+                                           max_steps=max_steps, epsilon=noise, labels="intended",
+                                           starts=starts)
             clones[i, j] = BehaviouralCloning(phi, clf).fit(demos).policy_
             ev = evaluate_policy(mdp, clones[i, j], max_steps=max_steps)
             returns[i, j], succ[i, j] = ev.mean_return, ev.success_rate
             if irl is not None:
-                model = copy.deepcopy(irl).fit(mdp, demos)
+                model = clone(irl, safe=False).fit(mdp, demos)
                 irl_weights[i, j] = model.weights_
                 plans[i, j] = model.planned_policy(mdp)
                 irl_returns[i, j] = evaluate_policy(mdp, plans[i, j], max_steps=max_steps).mean_return

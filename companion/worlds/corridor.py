@@ -33,11 +33,10 @@ The expert's cost is 0 at every horizon; a policy that always errs pays 1 at eve
 
 from __future__ import annotations
 
-import copy
 
 import numpy as np
 
-from .._checks import check_gamma, check_int
+from .._checks import as_index_array, check_gamma, check_int
 from ..mdp import TabularMDP, start_distribution
 
 __all__ = ["Corridor", "CORRIDOR_ACTIONS", "FORWARD", "LEFT", "RIGHT"]
@@ -161,18 +160,14 @@ class Corridor(TabularMDP):
         >>> bool(perturbed.start_dist[c.ground_states].sum() == 1.0)
         True
         """
-        new = copy.copy(self)
         arr = np.asarray(start) if start is not None else None
         if arr is not None and arr.ndim == 1 and np.issubdtype(arr.dtype, np.integer):
             # A list of state indices: start uniformly among them.
-            if arr.size == 0 or arr.min() < 0 or arr.max() >= self.n_states:
-                raise ValueError(f"start as a list must hold state indices in [0, {self.n_states})")
+            idx = np.unique(as_index_array(arr, "start", n=self.n_states, allow_empty=False))
             dist = np.zeros(self.n_states)
-            dist[np.unique(arr)] = 1.0 / np.unique(arr).size
-            new.start_dist = dist
-        else:
-            new.start_dist = self._start_distribution(start, self.n_states)
-        return new
+            dist[idx] = 1.0 / idx.size
+            return self.replace(start=dist)
+        return self.replace(start=self._start_distribution(start, self.n_states))
 
     # ------------------------------------------------------------------ policies and features
     def expert_policy(self):

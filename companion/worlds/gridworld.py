@@ -64,6 +64,9 @@ class GridWorld(TabularMDP):
     5
     """
 
+    # Cleared by replace(rewards=...): they no longer describe the copy's rewards.
+    _reward_attributes = ("goal_reward", "trap_reward", "step_reward")
+
     def __init__(self, shape=(5, 5), *, start=(0, 0), goals=None, traps=None,
                  walls=(), goal_reward=10.0, trap_reward=-10.0, step_reward=-0.1,
                  gamma=0.95, slip=0.0):
@@ -174,13 +177,6 @@ class GridWorld(TabularMDP):
         row = check_int(row, "row", low=0, high=self.n_rows - 1)
         col = check_int(col, "col", low=0, high=self.n_cols - 1)
         return row * self.n_cols + col
-
-    def with_rewards(self, rewards):
-        """A copy with other rewards; the named reward attributes are cleared (set to None)
-        because they no longer describe the copy."""
-        new = super().with_rewards(rewards)
-        new.goal_reward = new.trap_reward = new.step_reward = None
-        return new
 
     @property
     def nonterminal_states(self):
