@@ -53,7 +53,7 @@ from ._checks import (
     check_rng,
 )
 from .cloning import BehaviouralCloning, default_classifier
-from .demos import Demonstrations, check_action_table, collect_demonstrations
+from .demos import Demonstrations, check_action_table, collect_demonstrations, uniform_start
 from .evaluation import evaluate_policy
 from .mdp import TabularMDP, as_policy_matrix, check_mdp
 from .occupancy import _start, state_visitation   # _start: the start distribution, validated
@@ -616,7 +616,8 @@ def run_protocol(corridor, protocol=None, seed=0, *, classifier=None):
         demos = demos + collect_demonstrations(mdp, expert, protocol.recovery_episodes, rng,
                                                max_steps=protocol.recovery_length,
                                                labels="intended", label_noise=protocol.label_noise,
-                                               starts=corridor.ground_states)
+                                               start=uniform_start(corridor.ground_states,
+                                                                   corridor.n_states))
     policy = clone_policy(demos, phi, corridor.n_actions, classifier)
     return ProtocolRun(mdp, policy, expert, demos, int(np.sum(~on_rope[demos.states])))
 

@@ -22,8 +22,9 @@ on R's stream consumes exactly the draws the R code consumed.
 
 Start states, one rule everywhere (:func:`draw_start`): with ``starts`` omitted the start is
 drawn from ``mdp.start_dist`` by inversion of one ``rng.random()`` (none for a point mass);
-``starts=`` a set of states draws one ``rng.integers(len(starts))`` and starts in that entry
-(R's ``sample(starts, 1)``); ``start=`` one state draws nothing.
+``start=`` a start distribution is drawn the same way; ``starts=`` a set of states draws one
+``rng.integers(len(starts))`` and starts in that entry (R's ``sample(starts, 1)``);
+``start=`` one state draws nothing.
 """
 
 from __future__ import annotations
@@ -34,10 +35,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._checks import as_index_array, check_int, check_probability, check_real, check_rng, check_seed
-from .mdp import as_policy_matrix, check_mdp
+from .mdp import as_policy_matrix, check_mdp, sample_index, start_distribution
 
 __all__ = ["Trajectory", "Demonstrations", "check_demonstrations", "check_action_table",
-           "as_stream", "draw_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
+           "as_stream", "draw_start", "uniform_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
 
 
 def as_stream(rng, name="rng"):
@@ -265,11 +266,29 @@ def make_actor(policy, n_states, n_actions):
     return act
 
 
+def uniform_start(states, n_states, name="states"):
+    """The start distribution (S,) uniform over a set of states (repeats count once).
+
+    Pass it as ``start=`` to draw by inversion, as a start distribution is drawn, rather than
+    as ``starts=`` (one ``rng.integers``); see :func:`draw_start`.
+
+    >>> uniform_start([3, 1, 3], 4).tolist()
+    [0.0, 0.5, 0.0, 0.5]
+    """
+    n_states = check_int(n_states, "n_states", low=1)
+    idx = np.unique(as_index_array(states, name, n=n_states, ndim=1, allow_empty=False))
+    dist = np.zeros(n_states)
+    dist[idx] = 1.0 / idx.size
+    return dist
+
+
 def _check_starts(mdp, start, starts):
+    """``start``/``starts`` checked once: None, an (S,) distribution, or an int array (a set)."""
     if start is not None and starts is not None:
-        raise ValueError("give start (one state) or starts (a set of states), not both")
+        raise ValueError("give start (a state or a start distribution) or starts (a set of "
+                         "states), not both")
     if start is not None:
-        return np.array([check_int(start, "start", low=0, high=mdp.n_states - 1)])
+        return start_distribution(start, mdp.n_states)
     if starts is not None:
         return as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
     return None
@@ -278,23 +297,33 @@ def _check_starts(mdp, start, starts):
 def _draw(mdp, rng, starts):
     if starts is None:
         return mdp.sample_start(rng)
+    if starts.dtype.kind == "f":                      # a start distribution
+        return sample_index(starts, rng)
     return int(starts[0]) if starts.size == 1 else int(starts[rng.integers(starts.size)])
 
 
 def draw_start(mdp, rng=None, *, start=None, starts=None):
     """Draw a start state by the package's one rule.
 
-    - ``start`` (one state): that state; no random number is drawn.
-    - ``starts`` (a set of states): one ``rng.integers(len(starts))`` picks an entry, in the
-      order given (R's ``sample(starts, 1)``); a single entry draws nothing.
-    - neither: ``mdp.start_dist`` by inversion of one ``rng.random()``, none for a point mass
+    - ``start`` a state: that state; no random number is drawn.
+    - ``start`` a distribution (S,), or neither argument (``mdp.start_dist``): by inversion
+      of one ``rng.random()``, none for a point mass
       (:meth:`companion.mdp.TabularMDP.sample_start`).
+    - ``starts`` a set of states: one ``rng.integers(len(starts))`` picks an entry, in the
+      order given (R's ``sample(starts, 1)``); a single entry draws nothing.
+
+    The two ways to start uniformly among some states, ``starts=states`` and
+    ``start=uniform_start(states, S)``, have the same law but use the stream differently;
+    each page uses one of them and says which.
 
     Examples
     --------
     >>> from companion.worlds.gridworld import GridWorld
-    >>> draw_start(GridWorld(), start=7), draw_start(GridWorld(), rng=0, starts=[3, 4, 5])
+    >>> world = GridWorld()
+    >>> draw_start(world, start=7), draw_start(world, rng=0, starts=[3, 4, 5])
     (7, 5)
+    >>> draw_start(world, rng=0, start=uniform_start([3, 4, 5], 25))
+    4
     """
     check_mdp(mdp)
     return _draw(mdp, as_stream(rng), _check_starts(mdp, start, starts))
@@ -316,8 +345,8 @@ def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_
     rng : None, int, numpy Generator or RRandom
         An int seeds numpy's Generator; R's stream only through ``RRandom`` (see the module
         docstring).
-    start : int, optional
-        Start state.
+    start : int or array (S,), optional
+        Start state, or start distribution.
     starts : array of int, optional
         Start states to draw from; see :func:`draw_start` for the rule (``mdp.start_dist`` when
         both are omitted).
@@ -393,7 +422,8 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
     max_steps : int >= 0, default 50
         Steps per episode at most.
     start, starts : optional
-        A start state, or a set of start states; the rule is :func:`draw_start`'s.
+        A start state or distribution, or a set of start states; the rule is
+        :func:`draw_start`'s.
     labels : {"executed", "intended"}, default "executed"
         Which action labels a visited state: the one executed (noise included; the source
         chapter's data), or the one the demonstrator meant to take there, so that states

@@ -234,10 +234,8 @@ def test_collect_demonstrations_counts():
     assert demos.states.dtype == np.int64
     assert all(t.states[0] == 0 for t in demos.trajectories)
     # every consecutive pair within an episode is a possible transition
-    for t in demos.trajectories:
-        nxt = np.append(t.states[1:], t.final_state)
-        for s, a, s2 in zip(t.states, t.actions, nxt):
-            assert world.successor_distribution(s, a)[s2] > 0
+    from companion.demos import check_demonstrations
+    assert check_demonstrations(demos, world) is demos
 
 
 def test_collect_demonstrations_with_fixed_start(world, expert):
@@ -405,7 +403,8 @@ def test_demonstrations_from_another_mdp_are_refused(world, expert):
         check_demonstrations(Demonstrations.from_pairs([0, 1], [1, 7]), world)
     with pytest.raises(TypeError, match="demos"):
         check_demonstrations([0, 1], world)
-    assert check_demonstrations(collect_demonstrations(world, expert, 2, rng=0), world) is not None
+    ok = collect_demonstrations(world, expert, 2, rng=0)
+    assert check_demonstrations(ok, world) is ok
 
 
 def test_demonstrations_through_a_wall_are_refused(world, expert):
@@ -440,3 +439,16 @@ def test_one_start_rule_for_every_caller(world, expert):
     assert draw_start(world, fake, start=3) == 3 and draw_start(world, fake) == 0
     assert draw_start(world, fake, starts=[7]) == 7
     assert fake.n_random == fake.n_integers == 0
+
+
+def test_a_start_distribution_is_drawn_by_inversion(world, expert):
+    from companion.demos import draw_start, uniform_start
+    starts = world.nonterminal_states
+    dist = uniform_start(starts, world.n_states)
+    for seed in range(5):
+        u = np.random.default_rng(seed).random()
+        want = int(starts[int(u * starts.size)])                # inversion of one uniform
+        assert draw_start(world, seed, start=dist) == want
+        assert draw_start(world.replace(start=dist), seed) == want     # = the MDP's own start
+    with pytest.raises(ValueError, match="start"):
+        draw_start(world, 0, start=np.ones(25))

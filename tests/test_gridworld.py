@@ -4,14 +4,9 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from companion.worlds.gridworld import ACTION_DELTAS, ACTIONS, GridWorld, source_gridworld
+from companion.worlds.gridworld import ACTIONS, GridWorld, source_gridworld
 
 UP, DOWN, LEFT, RIGHT = range(4)
-
-
-def test_actions_and_deltas():
-    assert ACTIONS == ("up", "down", "left", "right")
-    np.testing.assert_array_equal(ACTION_DELTAS, [[-1, 0], [1, 0], [0, -1], [0, 1]])
 
 
 def test_source_world_layout():

@@ -13,7 +13,8 @@ import numpy as np
 from .._checks import as_index_array, check_features, check_int, check_probability
 from ..cloning import BehaviouralCloning
 from ..dagger import DAgger, evaluate_rounds
-from ..demos import Demonstrations, check_action_table, check_demonstrations, collect_demonstrations
+from ..demos import (Demonstrations, check_action_table, check_demonstrations,
+                     collect_demonstrations, uniform_start)
 from ..evaluation import evaluate_policy
 from ..mdp import check_mdp
 
@@ -138,7 +139,7 @@ class GridComparison:
     expert_return: float
 
 
-def _record(mdp, expert, rng, epsilon, max_steps, starts, *, n_episodes=0, need=0, demos=None):
+def _record(mdp, expert, rng, epsilon, max_steps, start, *, n_episodes=0, need=0, demos=None):
     """Expert demonstrations (labels: the expert's intended actions), recorded on ``rng``.
 
     Records ``n_episodes`` episodes (appended to ``demos`` if given), then ten more at a time
@@ -147,7 +148,7 @@ def _record(mdp, expert, rng, epsilon, max_steps, starts, *, n_episodes=0, need=
 
     def more(n):
         return collect_demonstrations(mdp, expert, n, rng, max_steps=max_steps, epsilon=epsilon,
-                                      labels="intended", starts=starts)
+                                      labels="intended", start=start)
     if n_episodes:
         demos = more(n_episodes) if demos is None else demos + more(n_episodes)
     while demos is None or demos.n_pairs < need:
@@ -238,8 +239,9 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
         out["bs"].append(bc.success)
         out["br"].append(bc.returns)
         if control:
+            # Uniform over ``starts``, drawn by inversion (demos.uniform_start).
             other = _record(mdp, exp, np.random.default_rng([seed, 3]), demo_epsilon, max_steps,
-                            starts, need=n[-1])
+                            uniform_start(starts, mdp.n_states), need=n[-1])
             ctrl = cloning_baseline(mdp, other, features, n, classifier, eval_max_steps=max_steps)
             out["cs"].append(ctrl.success)
             out["cr"].append(ctrl.returns)

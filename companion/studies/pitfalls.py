@@ -41,7 +41,7 @@ from sklearn.tree import DecisionTreeClassifier
 from .._checks import as_index_array, check_classifier, check_features, check_int, check_probability
 from ..cloning import BehaviouralCloning
 from ..dagger import DAgger
-from ..demos import check_action_table, collect_demonstrations
+from ..demos import check_action_table, collect_demonstrations, uniform_start
 from ..evaluation import evaluate_policy
 from ..maxent import MaxEntIRL
 from ..mdp import check_mdp
@@ -371,7 +371,7 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     if irl_features is not None:
         psi = check_features(irl_features, mdp.n_states, "irl_features")
         irl = MaxEntIRL(psi, horizon=max_steps, l2=irl_l2)
-    starts = mdp.nonterminal_states
+    start = uniform_start(mdp.nonterminal_states, mdp.n_states)
 
     shape = (sizes.size, seeds.size)
     returns, succ = np.zeros(shape), np.zeros(shape)
@@ -383,7 +383,7 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
         for j, seed in enumerate(seeds.tolist()):
             demos = collect_demonstrations(mdp, teacher, n, np.random.default_rng([seed, n]),
                                            max_steps=max_steps, epsilon=noise, labels="intended",
-                                           starts=starts)
+                                           start=start)
             clones[i, j] = BehaviouralCloning(phi, clf).fit(demos).policy_
             ev = evaluate_policy(mdp, clones[i, j], max_steps=max_steps)
             returns[i, j], succ[i, j] = ev.mean_return, ev.success_rate

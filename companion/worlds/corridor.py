@@ -36,7 +36,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_index_array, check_gamma, check_int
+from .._checks import check_gamma, check_int
+from ..demos import uniform_start
 from ..mdp import TabularMDP, start_distribution
 
 __all__ = ["Corridor", "CORRIDOR_ACTIONS", "FORWARD", "LEFT", "RIGHT"]
@@ -163,10 +164,7 @@ class Corridor(TabularMDP):
         arr = np.asarray(start) if start is not None else None
         if arr is not None and arr.ndim == 1 and np.issubdtype(arr.dtype, np.integer):
             # A list of state indices: start uniformly among them.
-            idx = np.unique(as_index_array(arr, "start", n=self.n_states, allow_empty=False))
-            dist = np.zeros(self.n_states)
-            dist[idx] = 1.0 / idx.size
-            return self.replace(start=dist)
+            return self.replace(start=uniform_start(arr, self.n_states, "start"))
         return self.replace(start=self._start_distribution(start, self.n_states))
 
     # ------------------------------------------------------------------ policies and features
