@@ -50,7 +50,6 @@ from ._checks import (
     check_int,
     check_probability,
     check_real,
-    check_rng,
 )
 from .cloning import BehaviouralCloning, default_classifier
 from .demos import Demonstrations, check_action_table, collect_demonstrations, uniform_start
@@ -468,7 +467,7 @@ def history_features(features, n_actions):
 
 # ---------------------------------------------------------------------------- the clone
 def clone_policy(demos, features, n_actions, classifier=None):
-    """Fit :class:`BehaviouralCloning` and return the clone as a stochastic policy (S, A).
+    """Fit :class:`~companion.cloning.BehaviouralCloning` and return the clone as a stochastic policy (S, A).
 
     The clone acts by the classifier's predicted probabilities (``predict_proba``), so a
     classifier that puts probability ``eps`` on wrong actions errs at rate ``eps``; actions
@@ -521,8 +520,8 @@ class CloningProtocol:
     recovery_length : int, default 5
         Steps per recovery take.
     observation : {"lateral", "contact"}, default "lateral"
-        The clone's features: the lateral offset (:meth:`Corridor.lateral_features`), or only
-        rope-versus-ground underfoot (:meth:`Corridor.contact_features`), which hides the side.
+        The clone's features: the lateral offset (:meth:`~companion.worlds.corridor.Corridor.lateral_features`), or only
+        rope-versus-ground underfoot (:meth:`~companion.worlds.corridor.Corridor.contact_features`), which hides the side.
     previous_action : bool, default False
         Give the clone the previous action as well (the MDP of :func:`with_previous_action`).
     """

@@ -225,7 +225,7 @@ class DAgger(BaseEstimator):
         ``rng.integers(len(starts))``); default ``mdp.start_dist``.
     stochastic : bool, default False
         Let the learner act by its classifier's predicted probabilities
-        (:meth:`BehaviouralCloning.policy_matrix`) instead of its most probable action; the
+        (:meth:`~companion.cloning.BehaviouralCloning.policy_matrix`) instead of its most probable action; the
         policies are then (S, A).
     rng : None, int >= 0, numpy Generator or RRandom
         Random stream for start states, transitions, exploration and the mixture's coin flips.
@@ -483,7 +483,7 @@ class TightropeDagger:
         :func:`companion.compounding.own_distribution_error` of both policies at each horizon.
     """
 
-    result: DaggerResult
+    result: DAgger
     bc_curve: object
     dagger_curve: object
     bc_own_error: np.ndarray

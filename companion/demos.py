@@ -38,7 +38,7 @@ from ._checks import as_index_array, check_int, check_probability, check_real, c
 from .mdp import as_policy_matrix, check_mdp, sample_index, start_distribution
 
 __all__ = ["Trajectory", "Demonstrations", "check_demonstrations", "check_action_table",
-           "as_stream", "draw_start", "uniform_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
+           "as_stream", "as_seeds", "draw_start", "uniform_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
 
 
 def as_stream(rng, name="rng"):
@@ -60,6 +60,19 @@ def as_stream(rng, name="rng"):
     if isinstance(rng, numbers.Integral) and not isinstance(rng, bool):
         check_seed(rng, name)
     return check_rng(rng, name)
+
+
+def as_seeds(seeds, name="seeds"):
+    """A non-empty 1-D array of seeds for numpy's Generator (ints >= 0), one per repetition.
+
+    >>> as_seeds(range(3)).tolist()
+    [0, 1, 2]
+    """
+    arr = as_index_array(np.atleast_1d(seeds), name, ndim=1, allow_empty=False)
+    if arr.min() < 0:
+        raise ValueError(f"{name} must be non-negative (numpy's Generator takes no negative "
+                         f"seed), got {int(arr.min())}")
+    return arr
 
 
 def _non_negative(arr, name):

@@ -63,3 +63,9 @@ def test_sweep_validates_arguments():
         cloning_sweep(world, expert, phi, [5], seeds=[0], epsilon=2.0)
     with pytest.raises(TypeError, match="mdp"):
         cloning_sweep("world", expert, phi, [5], seeds=[0])
+    with pytest.raises(ValueError, match="seeds must be non-negative"):
+        cloning_sweep(world, expert, phi, [5], seeds=[0, -1])
+    with pytest.raises(TypeError, match="instance"):
+        cloning_sweep(world, expert, phi, [5], seeds=[0], classifier=type(phi))
+    with pytest.raises(ValueError, match="expert"):
+        cloning_sweep(world, expert[:5], phi, [5], seeds=[0])

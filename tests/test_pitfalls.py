@@ -298,6 +298,11 @@ def test_study_input_checks():
         hidden_state_study(maze, {"bad": np.zeros((3, 2))}, [5], [0])
     with pytest.raises(ValueError, match="sizes"):
         hidden_state_study(maze, phi, [0], [0])
+    with pytest.raises(ValueError, match="seeds must be non-negative"):
+        hidden_state_study(maze, phi, [5], [-3])
+    from sklearn.tree import DecisionTreeClassifier
+    with pytest.raises(TypeError, match="classifier must be a classifier instance"):
+        causal_confusion_study(road, [5], [0], classifier=DecisionTreeClassifier)
     with pytest.raises(ValueError, match="seeds"):
         hidden_state_study(maze, phi, [5], [])
     with pytest.raises(TypeError, match="classifier"):

@@ -7,11 +7,13 @@ previous action as an input.
 
 from __future__ import annotations
 
-from dataclasses import replace
-from ..compounding import CloningProtocol, _check_corridor, cost_gap, expert_error, run_protocol
-from .._checks import as_index_array, check_int, check_probability
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
 import numpy as np
+
+from .._checks import check_int, check_probability
+from ..compounding import CloningProtocol, _check_corridor, cost_gap, expert_error, run_protocol
+from ..demos import as_seeds
 
 
 __all__ = ["RemedyEffect", "more_demonstrations", "noise_injection", "recovery_demonstrations", "history_input", "compare_remedies"]
@@ -64,7 +66,7 @@ def _gaps_over_seeds(corridor, protocol, seeds, horizon, classifier):
 
 def _remedy(name, corridor, seeds, horizon, baseline, remedy, classifier, baseline_from=None):
     _check_corridor(corridor)
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     horizon = check_int(horizon, "horizon", low=1)
     if baseline_from is None:
         b_gaps, b_eps, _ = _gaps_over_seeds(corridor, baseline, seeds, horizon, classifier)
@@ -231,7 +233,7 @@ def compare_remedies(corridor, seeds, *, horizon=100, base=None, factor=10, nois
         Passed to :func:`more_demonstrations`, :func:`noise_injection` (and
         :func:`history_input`) and :func:`recovery_demonstrations` (as ``length``).
     classifier : optional
-        Passed to :func:`clone_policy`.
+        Passed to :func:`companion.compounding.clone_policy`.
 
     The single-remedy functions take the same arguments and ``baseline_from``, an earlier
     :class:`RemedyEffect` with the same ``base``, ``seeds`` and ``horizon`` whose baseline
@@ -244,7 +246,7 @@ def compare_remedies(corridor, seeds, *, horizon=100, base=None, factor=10, nois
     """
     _check_corridor(corridor)
     base = _base(base)
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     horizon = check_int(horizon, "horizon", low=1)
     more = more_demonstrations(corridor, seeds, horizon=horizon, factor=factor, base=base,
                                classifier=classifier)

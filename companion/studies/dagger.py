@@ -13,7 +13,7 @@ import numpy as np
 from .._checks import as_index_array, check_features, check_int, check_probability
 from ..cloning import BehaviouralCloning
 from ..dagger import DAgger, evaluate_rounds
-from ..demos import (Demonstrations, check_action_table, check_demonstrations,
+from ..demos import (Demonstrations, as_seeds, check_action_table, check_demonstrations,
                      collect_demonstrations, uniform_start)
 from ..evaluation import evaluate_policy
 from ..mdp import check_mdp
@@ -56,7 +56,7 @@ def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochas
     features : array (S, k)
     n_labels : sequence of int >= 1
     classifier : optional
-        As in :class:`BehaviouralCloning`.
+        As in :class:`~companion.cloning.BehaviouralCloning`.
     stochastic : bool, default False
         Evaluate the clone by its predicted probabilities instead of its most probable action.
     eval_starts, eval_max_steps, gamma
@@ -213,7 +213,7 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     """
     check_mdp(mdp)
     exp = check_action_table(expert, mdp)
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     n_initial = check_int(n_initial, "n_initial", low=1)
     max_steps = check_int(max_steps, "max_steps", low=1)
     demo_epsilon = check_probability(demo_epsilon, "demo_epsilon")

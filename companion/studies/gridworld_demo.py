@@ -1,4 +1,7 @@
-"""Repeatable experiments that several pages and tests share.
+"""Studies of the page *Cloning an expert on a gridworld* (``book/gridworld_demo.ipynb``).
+
+:func:`cloning_sweep` clones the expert from demonstration sets of several sizes, over seeds
+(the pitfalls page reuses it for its policy classes).
 
 A page shows the result of an experiment; a test asserts the claim the page makes about it.
 Both call the same function here, so the claim that is tested is the one that is printed.
@@ -10,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_index_array, check_int, check_probability
+from .._checks import as_index_array, check_features, check_int, check_probability
 from ..cloning import BehaviouralCloning
-from ..demos import collect_demonstrations
+from ..demos import as_seeds, check_action_table, collect_demonstrations
 from ..evaluation import action_accuracy, evaluate_policy
 from ..mdp import check_mdp
 
@@ -70,7 +73,7 @@ def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max
     max_steps : int, default 50
         Step cap of demonstrations and of evaluation.
     classifier : optional
-        Passed to :class:`BehaviouralCloning` (default: R-style one-vs-rest logistic regression).
+        Passed to :class:`~companion.cloning.BehaviouralCloning` (default: R-style one-vs-rest logistic regression).
 
     Returns
     -------
@@ -80,10 +83,11 @@ def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max
     sizes = as_index_array(n_episodes, "n_episodes", ndim=1, allow_empty=False)
     if sizes.min() < 1:
         raise ValueError("n_episodes must hold positive episode counts")
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     epsilon = check_probability(epsilon, "epsilon")
     max_steps = check_int(max_steps, "max_steps", low=1)
-    expert = as_index_array(expert, "expert", n=mdp.n_actions, ndim=1)
+    expert = check_action_table(expert, mdp)
+    features = check_features(features, mdp.n_states)
 
     shape = (sizes.size, seeds.size)
     success, returns, accuracy = np.zeros(shape), np.zeros(shape), np.zeros(shape)

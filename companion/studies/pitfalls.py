@@ -3,13 +3,14 @@
 Three failure modes of the practical-guidance page need worlds of their own; everything else on
 that page reuses the experiments of the earlier pages.
 
-- **Hidden state.** :class:`CueMaze` is a T-maze whose correct arm is announced by a cue that
+- **Hidden state.** :class:`~companion.worlds.cue_maze.CueMaze` is a T-maze whose correct arm is announced by a cue that
   is visible only in the first cell. The expert remembers the cue; a clone that sees only the
-  current observation cannot (:meth:`CueMaze.observation_features`), and one given enough
-  history can (:meth:`CueMaze.window_features`, :meth:`CueMaze.memory_features`).
+  current observation cannot (:meth:`~companion.worlds.cue_maze.CueMaze.observation_features`), and one given enough
+  history can (:meth:`~companion.worlds.cue_maze.CueMaze.window_features`,
+  :meth:`~companion.worlds.cue_maze.CueMaze.memory_features`).
   :func:`hidden_state_study` clones the expert under several feature maps, over data sizes and
   seeds.
-- **Causal confusion** (de Haan, Jayaraman & Levine 2019). :class:`BrakingRoad` is a car
+- **Causal confusion** (de Haan, Jayaraman & Levine 2019). :class:`~companion.worlds.braking_road.BrakingRoad` is a car
   approaching an obstacle. The expert reacts at a random distance and then brakes until the car
   halts; the clone sees the stretch of road it is on and a *brake light* that is on exactly when
   the previous action was "brake". In the expert's data the light predicts the action at every
@@ -41,10 +42,9 @@ from sklearn.tree import DecisionTreeClassifier
 from .._checks import as_index_array, check_classifier, check_features, check_int, check_probability
 from ..cloning import BehaviouralCloning
 from ..dagger import DAgger
-from ..demos import check_action_table, collect_demonstrations, uniform_start
+from ..demos import as_seeds, check_action_table, collect_demonstrations, uniform_start
 from ..evaluation import evaluate_policy
 from ..maxent import MaxEntIRL
-from ..mdp import check_mdp
 from ..planning import value_iteration
 from ..worlds.braking_road import BrakingRoad
 from ..worlds.cue_maze import CueMaze
@@ -67,7 +67,7 @@ def _sizes(sizes, name="sizes"):
 
 
 def _seeds(seeds):
-    return as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    return as_seeds(seeds)
 
 
 def _classifier(classifier, proba=True):
@@ -220,7 +220,7 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
     seeded by ``(seed, n)``. On the same data, clones are fitted on (stretch, light), on the
     stretch alone and on (exact distance, light); DAgger (:class:`companion.dagger.DAgger`)
     starts from the first clone's data and runs ``n_rounds`` rounds of
-    ``episodes_per_round`` learner episodes, labelled by :meth:`BrakingRoad.labeller` on
+    ``episodes_per_round`` learner episodes, labelled by :meth:`~companion.worlds.braking_road.BrakingRoad.labeller` on
     ``Generator([seed, n, 1])``. Every policy is evaluated exactly from the start.
 
     Parameters
