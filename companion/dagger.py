@@ -45,7 +45,8 @@ from ._checks import (as_index_array, check_classifier, check_features, check_in
 from .cloning import BehaviouralCloning, default_classifier
 from .compounding import (CloningProtocol, fit_loglog_slope, gap_curve, own_distribution_error,
                           run_protocol)
-from .demos import Demonstrations, _check_starts, _rollout, as_stream, check_demonstrations, make_actor
+from .demos import (Demonstrations, _action_table, _check_starts, _rollout, as_stream,
+                    check_demonstrations, make_actor)
 from .evaluation import action_accuracy, evaluate_policy
 from .mdp import check_mdp
 from .worlds.corridor import Corridor
@@ -83,11 +84,7 @@ def as_expert(expert, n_states, n_actions):
         def ask(s):
             return check_int(expert(int(s)), "action returned by expert", low=0, high=n_actions - 1)
         return ask
-    if np.ndim(expert) != 1:
-        raise ValueError("expert must be a callable or one action per state, shape (S,)")
-    table = as_index_array(expert, "expert", n=n_actions, ndim=1)
-    if table.size != n_states:
-        raise ValueError(f"expert must have one action per state ({n_states}), got {table.size}")
+    table = _action_table(expert, n_states, n_actions, "expert")
     return lambda s: int(table[s])
 
 

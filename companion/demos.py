@@ -245,12 +245,16 @@ def check_action_table(policy, mdp, name="expert"):
     (25,)
     """
     check_mdp(mdp)
+    return _action_table(policy, mdp.n_states, mdp.n_actions, name)
+
+
+def _action_table(policy, n_states, n_actions, name):
     if np.ndim(policy) != 1:
         raise ValueError(f"{name} must be a deterministic policy: one action per state, shape "
-                         f"({mdp.n_states},), got shape {np.shape(policy)}")
-    table = as_index_array(policy, name, n=mdp.n_actions, ndim=1)
-    if table.size != mdp.n_states:
-        raise ValueError(f"{name} must have one action per state ({mdp.n_states}), got {table.size}")
+                         f"({n_states},), got shape {np.shape(policy)}")
+    table = as_index_array(policy, name, n=n_actions, ndim=1)
+    if table.size != n_states:
+        raise ValueError(f"{name} must have one action per state ({n_states}), got {table.size}")
     return table
 
 
