@@ -21,4 +21,5 @@ parts:
       - file: book/pitfalls
   - caption: Back matter
     chapters:
+      - file: book/glossary
       - file: book/bibliography
