@@ -31,8 +31,10 @@ book: $(STAMP)
 	$(BIN)/jupyter-book build . -W -n --keep-going
 
 # Unit tests, then every notebook re-executed and compared cell by cell with its stored output.
+# Both cores (pytest-xdist); --dist loadfile keeps each notebook, and each test module's shared
+# fixtures, on one worker.
 test: $(STAMP)
-	$(BIN)/python -m pytest $(NBVAL) --doctest-modules companion tests book
+	$(BIN)/python -m pytest -n 2 --dist loadfile $(NBVAL) --doctest-modules companion tests book
 
 # Re-execute every notebook in place (run this after any change a page depends on).
 notebooks: $(STAMP)
