@@ -56,6 +56,8 @@ __all__ = [
     "causal_confusion_study",
     "CeilingStudy",
     "clone_ceiling_study",
+    "NoisyDemonstratorStudy",
+    "noisy_demonstrator_study",
 ]
 
 
@@ -396,3 +398,106 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     optimal_return = evaluate_policy(mdp, value_iteration(mdp).policy, max_steps=max_steps).mean_return
     return CeilingStudy(sizes, seeds, returns, succ, irl_returns, irl_weights, clones, plans,
                         teacher_return, optimal_return)
+
+
+# ============================================================ the ceiling's scope: noise
+@dataclass(frozen=True)
+class NoisyDemonstratorStudy:
+    """Results of :func:`noisy_demonstrator_study`; clone arrays are indexed ``[seed]``.
+
+    Attributes
+    ----------
+    seeds : ndarray of int
+    n_episodes : int
+    epsilon : float
+    demonstrator_success, demonstrator_start_success : float
+        The epsilon-noisy demonstrator's success rate over every non-terminal start and from
+        ``mdp.start_state``, computed exactly.
+    clone_success, clone_start_success : ndarray (n_seeds,)
+        The same for the greedy clone of each data set.
+    clone_policies : ndarray of int (n_seeds, S)
+    expert_success : float
+        The noise-free expert's success rate over every non-terminal start.
+    """
+
+    seeds: np.ndarray
+    n_episodes: int
+    epsilon: float
+    demonstrator_success: float
+    demonstrator_start_success: float
+    clone_success: np.ndarray
+    clone_start_success: np.ndarray
+    clone_policies: np.ndarray
+    expert_success: float
+
+
+def noisy_demonstrator_study(mdp, expert, n_episodes, seeds, *, epsilon=0.15, features=None,
+                             classifier=None, max_steps=50):
+    """Clone an epsilon-noisy demonstrator from its executed actions and take the mode.
+
+    The demonstrator follows ``expert`` and, with probability ``epsilon`` at each step, acts
+    uniformly at random instead. It records ``n_episodes`` episodes from uniformly drawn
+    non-terminal starts, each state labelled with the action it *executed*, noise included
+    (:func:`companion.demos.collect_demonstrations` with ``labels="executed"``, on
+    ``Generator([seed, n_episodes])``). A greedy :class:`~companion.cloning.BehaviouralCloning`
+    policy (the most likely label of each state) is fitted and evaluated exactly. Because the
+    noise is unsystematic, the most likely label of a well-covered state is the expert's
+    action, so the clone can beat the demonstrator it copies: the counterpart of
+    :func:`clone_ceiling_study`, whose teacher errs systematically.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    expert : int array (S,)
+        The demonstrator's intended actions.
+    n_episodes : int >= 1
+    seeds : sequence of int
+    epsilon : float in [0, 1], default 0.15
+    features : array (S, k), optional
+        The clone's features; default one-hot states.
+    classifier : optional
+        Default ``DecisionTreeClassifier(random_state=0)``.
+    max_steps : int, default 50
+
+    Returns
+    -------
+    NoisyDemonstratorStudy
+
+    Examples
+    --------
+    >>> from companion.worlds.gridworld import source_gridworld
+    >>> from companion.planning import value_iteration
+    >>> world = source_gridworld()
+    >>> study = noisy_demonstrator_study(world, value_iteration(world).policy, 40, [0])
+    >>> bool(study.clone_success[0] > study.demonstrator_success)
+    True
+    """
+
+    from ..demos import epsilon_greedy
+
+    expert = check_action_table(expert, mdp, "expert")
+    n_episodes = check_int(n_episodes, "n_episodes", low=1)
+    seeds = _seeds(seeds)
+    epsilon = check_probability(epsilon, "epsilon")
+    phi = np.eye(mdp.n_states) if features is None else check_features(features, mdp.n_states)
+    clf = _classifier(classifier, proba=False)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    start = uniform_start(mdp.nonterminal_states, mdp.n_states)
+    s0 = [mdp.start_state]
+
+    demonstrator = epsilon_greedy(expert, mdp.n_actions, epsilon)
+    succ, succ0 = np.zeros(seeds.size), np.zeros(seeds.size)
+    clones = np.zeros((seeds.size, mdp.n_states), dtype=np.int64)
+    for j, seed in enumerate(seeds.tolist()):
+        demos = collect_demonstrations(mdp, expert, n_episodes,
+                                       np.random.default_rng([seed, n_episodes]),
+                                       max_steps=max_steps, epsilon=epsilon, labels="executed",
+                                       start=start)
+        clones[j] = BehaviouralCloning(phi, clf).fit(demos).policy_
+        succ[j] = evaluate_policy(mdp, clones[j], max_steps=max_steps).success_rate
+        succ0[j] = evaluate_policy(mdp, clones[j], starts=s0, max_steps=max_steps).success_rate
+    return NoisyDemonstratorStudy(
+        seeds, n_episodes, epsilon,
+        evaluate_policy(mdp, demonstrator, max_steps=max_steps).success_rate,
+        evaluate_policy(mdp, demonstrator, starts=s0, max_steps=max_steps).success_rate,
+        succ, succ0, clones, evaluate_policy(mdp, expert, max_steps=max_steps).success_rate)
