@@ -1,6 +1,7 @@
 # Jupyter Book 1.x configuration (https://jupyterbook.org/en/stable/customize/config.html)
 title: Imitation Learning and Inverse Reinforcement Learning
-author: The companion authors
+# No author line in the footer: the book is signed by no one in particular.
+author: ""
 copyright: "2026"
 logo: ""
 
@@ -34,6 +35,9 @@ html:
   home_page_in_navbar: true
 
 sphinx:
+  # _ext/book_sphinx.py: author-year bibliography labels, and sphinx-thebe switched off.
+  local_extensions:
+    book_sphinx: _ext
   extra_extensions:
     - sphinx_proof
     - sphinx_exercise
@@ -43,9 +47,16 @@ sphinx:
     math_eqref_format: "({number})"
     numfig_secnum_depth: 1
     bibtex_reference_style: author_year
+    bibtex_default_style: book_author_year
     nb_render_markdown_format: myst
     html_show_copyright: false
     suppress_warnings: []
     # MathJax is served from the book itself (see tools/vendor_mathjax.py), not from a CDN.
-    html_static_path: ["_build/mathjax_static"]
+    # The book's CSS is in _ext/static (a root _static folder would make Jupyter Book add
+    # every .js file of the static paths, MathJax's components included, to every page).
+    html_static_path: ["_build/mathjax_static", "_ext/static"]
+    html_css_files: ["book.css"]
+    # Light mode unless the reader picks another (an empty default logs a console error).
+    html_context:
+      default_mode: light
     mathjax_path: "mathjax/tex-mml-chtml.js"

@@ -1,0 +1,70 @@
+"""Sphinx settings for the book that `_config.yml` cannot express.
+
+1. Bibliography labels in author-year form. The text cites with sphinxcontrib-bibtex's
+   ``author_year`` reference style ("Abbeel and Ng [2004]"), but a pybtex formatting style
+   labels bibliography entries with its own label style, alpha by default ("[AN04]"). The
+   formatting style registered here, ``book_author_year`` (selected by ``bibtex_default_style``
+   in `_config.yml`), labels entries "Abbeel and Ng, 2004" and sorts them by author and year.
+2. No Thebe. Jupyter Book 1.x always loads sphinx-thebe, which adds an inline script declaring
+   ``const THEBE_JS_URL`` after the builder is initialised; Sphinx 7.4 then writes that inline
+   script into every page twice, and the second declaration is a console error
+   ("Identifier 'THEBE_JS_URL' has already been declared"). The book has no live-code cells,
+   so the extension's listeners are disconnected before they add anything.
+"""
+
+from collections import Counter
+
+import pybtex.plugin
+from pybtex.style.formatting.unsrt import Style as UnsrtStyle
+from pybtex.style.labels import BaseLabelStyle
+
+
+def _surname(person):
+    return " ".join(person.last_names).replace("{", "").replace("}", "")
+
+
+class AuthorYearLabelStyle(BaseLabelStyle):
+    """Labels "Ng and Russell, 2000", "Ross et al., 2011"; a, b, ... when two would collide."""
+
+    def format_label(self, entry):
+        people = entry.persons.get("author") or entry.persons.get("editor") or []
+        names = [_surname(p) for p in people]
+        if not names:
+            who = entry.fields.get("organization") or entry.fields.get("title", entry.key)
+        elif len(names) == 1:
+            who = names[0]
+        elif len(names) == 2:
+            who = f"{names[0]} and {names[1]}"
+        else:
+            who = f"{names[0]} et al."
+        year = entry.fields.get("year", "n.d.")
+        return f"{who}, {year}"
+
+    def format_labels(self, sorted_entries):
+        labels = [self.format_label(e) for e in sorted_entries]
+        count, seen = Counter(labels), Counter()
+        for label in labels:
+            if count[label] == 1:
+                yield label
+            else:
+                yield label + chr(ord("a") + seen[label])
+                seen[label] += 1
+
+
+class AuthorYearStyle(UnsrtStyle):
+    default_label_style = AuthorYearLabelStyle
+    default_sorting_style = "author_year_title"
+
+
+def _drop_thebe(app):
+    listeners = app.events.listeners
+    for event in ("env-before-read-docs", "doctree-resolved"):
+        for listener in list(listeners.get(event, [])):
+            if getattr(listener.handler, "__module__", "").startswith("sphinx_thebe"):
+                app.disconnect(listener.id)
+
+
+def setup(app):
+    pybtex.plugin.register_plugin("pybtex.style.formatting", "book_author_year", AuthorYearStyle)
+    app.connect("builder-inited", _drop_thebe)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}

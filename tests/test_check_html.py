@@ -1,0 +1,348 @@
+"""Tests of the browser check (tools/check_html.py) on small pages built here.
+
+One clean page must pass at both widths; pages with one of the first draft's defects put back
+(an equation wider than the column, an equation with no scroll box of its own, an output line
+too long, inline code that pushes the page sideways, a figure with tiny text, a figure with no
+text-size metadata, alt text that is the file name, raw TeX, a MathJax error, a console error,
+a network request, a missing image) must each fail, naming the page and the element.
+
+The browser tests need Debian's Chromium and Playwright (requirements-check.txt); without them
+they are skipped, unless REQUIRE_BROWSER=1 (set by .ci/run), when they fail instead.
+"""
+
+import importlib.util
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import pytest  # noqa: E402
+
+from companion import plotting  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+
+
+def _load(name, path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+check_html = _load("check_html", ROOT / "tools" / "check_html.py")
+
+
+def _browser_ready():
+    if importlib.util.find_spec("playwright") is None:
+        return "playwright is not installed (pip install -r requirements-check.txt)"
+    if not Path(CHROMIUM).is_file():
+        return f"no Chromium at {CHROMIUM} (apt-get install chromium)"
+    return None
+
+
+def need_browser():
+    reason = _browser_ready()
+    if reason:
+        if os.environ.get("REQUIRE_BROWSER") == "1":
+            pytest.fail(f"browser check required but {reason}")
+        pytest.skip(reason)
+
+
+# ------------------------------------------------------------------ pages
+
+HEAD = """<!DOCTYPE html><html><head><meta charset="utf-8"><title>{title}</title>
+<style>body {{ margin: 0; font: 16px sans-serif; }}
+article {{ max-width: 672px; margin: 0 auto; }}
+@media (max-width: 700px) {{ article {{ padding: 0 16px; }} }}
+div.math {{ display: flex; flex-direction: row-reverse; gap: .5em; align-items: center; }}
+div.math mjx-container {{ flex-grow: 1; }}
+img {{ max-width: 100%; height: auto; }} figure {{ margin: 0; }}</style>
+{css}
+<script>window.MathJax = {{options: {{processHtmlClass: "math"}}}};</script>
+<script defer src="_static/mathjax/tex-mml-chtml.js"></script>
+</head><body><article>
+"""
+TAIL = "</article></body></html>\n"
+BOOK_CSS = '<link rel="stylesheet" href="_static/book.css">'
+NO_SCROLL_CSS = "<style>div.math mjx-container { overflow: visible !important; }</style>"
+
+
+def eq(tex, number):
+    return (f'<div class="math notranslate nohighlight" id="equation-{number}">'
+            f'<span class="eqno">({number})</span>\\[{tex}\\]</div>')
+
+
+LONG_TEX = " + ".join(f"\\alpha_{{{i}}} \\beta_{{{i}}}" for i in range(40))
+MEDIUM_TEX = " + ".join(f"x_{{{i}}}" for i in range(13))          # ~570 px: fits 1280, not 420
+
+
+def figure(src, number, alt, width=None):
+    # MyST-NB writes the output's width metadata (100 CSS px per inch) as the image's width
+    style = f' style="width: {width}px;"' if width else ""
+    return (f'<figure><img src="{src}" alt="{alt}"{style}><figcaption><p>'
+            f'<span class="caption-number">Fig. {number} </span>A figure.</p></figcaption></figure>')
+
+
+def page(title, body, css=BOOK_CSS):
+    return HEAD.format(title=title, css=css) + body + TAIL
+
+
+def save_png(path, fig, *, metadata=True, dpi=plotting.SAVE_DPI):
+    if metadata:
+        data, _ = plotting.figure_png(fig, dpi=dpi)
+        path.write_bytes(data)
+    else:
+        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+
+
+def make_site(root, pages, figures):
+    static = root / "_static"
+    static.mkdir(parents=True)
+    vendor = _load("vendor_mathjax", ROOT / "tools" / "vendor_mathjax.py")
+    vendor.main(str(static / "mathjax"))
+    shutil.copy(ROOT / "_ext" / "static" / "book.css", static / "book.css")
+    for name, make in figures.items():
+        make(root / name)
+    for name, html in pages.items():
+        (root / name).write_text(html, encoding="utf-8")
+    (root / "index.html").write_text(page("index", "<p>Index.</p>"), encoding="utf-8")
+
+
+def good_figure(path):
+    with plotting.book_style():
+        fig, axes = plotting.subplots(2)
+        axes[0].plot([0, 1], [0, 1], label=r"$\mu_E$")
+        axes[0].legend()
+        axes[1].set_xlabel(r"$\beta$")
+        save_png(path, fig)
+
+
+def tiny_figure(path):
+    # the first draft's figures: 11 in wide, 8 pt ticks, shown in the 672 px column
+    fig, ax = plt.subplots(figsize=(11, 4))
+    ax.plot([0, 1])
+    ax.tick_params(labelsize=8)
+    ax.set_xlabel("horizon", fontsize=8)
+    save_png(path, fig, dpi=100)
+
+
+def unknown_figure(path):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot([0, 1])
+    save_png(path, fig, metadata=False, dpi=100)
+
+
+CLEAN = page("clean", "\n".join([
+    "<h1>A clean page</h1>",
+    r'<p>Inline math <span class="math notranslate nohighlight">\(\pi_E(a \mid s)\)</span> and the '
+    "name <code class=\"docutils literal notranslate\"><span class=\"pre\">"
+    "companion.apprenticeship.projection_iteration_bound_for_the_long_names</span></code> "
+    "wraps on a phone.</p>",
+    eq(r"G(\pi) = \sum_{t=0}^{T-1} \gamma^t r(s_t, a_t)", 1),
+    eq(MEDIUM_TEX, 2),
+    '<div class="cell_output docutils container"><pre>success rate 0.91 over 25 starts</pre></div>',
+    figure("good.png", 1, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683),
+]))
+
+DEFECTS = {
+    "wide_equation.html": page("wide", eq(LONG_TEX, 7)),
+    "no_scroll_box.html": page("noscroll", eq(MEDIUM_TEX, 8), css=NO_SCROLL_CSS),
+    "long_output.html": page("output", '<div class="cell"><div class="cell_output docutils container">'
+                             "<pre>IRLS iterations per model: " + "[6, 6, 6, 17]  " * 12 + "ranks</pre></div></div>"),
+    "inline_code.html": page("code", "<p>See <code class=\"docutils literal notranslate\"><span class=\"pre\">"
+                             "companion.apprenticeship.projection_iteration_bound_and_more_words</span></code>.</p>",
+                             css="<style>span.pre { white-space: nowrap; }</style>"),
+    "tiny_text.html": page("tiny", figure("tiny.png", 3, "A line against the horizon.")),
+    "no_metadata.html": page("unknown", figure("unknown.png", 4, "A line.")),
+    "alt_is_path.html": page("alt", figure("good.png", 5, "good.png")),
+    "raw_tex.html": page("rawtex", r"<p>The rate $\eta$ was left as typed in a caption.</p>"),
+    "mathjax_error.html": page("merror", r'<p><span class="math notranslate nohighlight">\(\frac{1}\)</span></p>'),
+    "console_error.html": page("console", "<script>const THEBE_JS_URL = 1;</script>"
+                               "<script>const THEBE_JS_URL = 2;</script><p>Twice.</p>"),
+    "network.html": page("network", '<p>A font from a CDN.</p><img src="https://cdn.example.invalid/x.png" alt="remote">'),
+    "missing_image.html": page("missing", figure("not_there.png", 6, "A figure that is not there.")),
+}
+
+
+@pytest.fixture(scope="module")
+def clean_report(tmp_path_factory):
+    need_browser()
+    root = tmp_path_factory.mktemp("clean")
+    make_site(root, {"clean.html": CLEAN}, {"good.png": good_figure})
+    report = check_html.check_site(root, pages=["clean.html"])
+    report.natural_width = int.from_bytes((root / "good.png").read_bytes()[16:20], "big")
+    return report
+
+
+@pytest.fixture(scope="module")
+def defect_report(tmp_path_factory):
+    need_browser()
+    root = tmp_path_factory.mktemp("defects")
+    make_site(root, DEFECTS, {"good.png": good_figure, "tiny.png": tiny_figure,
+                              "unknown.png": unknown_figure})
+    report = check_html.check_site(root, pages=sorted(DEFECTS))
+    report.tiny_natural_width = int.from_bytes((root / "tiny.png").read_bytes()[16:20], "big")
+    return report
+
+
+def failures(report, page, kind, width=None):
+    return [f for f in report.failures if f.page == page and f.kind == kind
+            and (width is None or f.width == width)]
+
+
+# ------------------------------------------------------------------ the clean page
+
+def test_clean_page_passes_at_both_widths(clean_report):
+    assert clean_report.failures == [], clean_report.text()
+    by_width = {r.width: r for r in clean_report.results}
+    assert set(by_width) == {1280, 420}
+    desktop, phone = by_width[1280], by_width[420]
+    assert desktop.n_equations == phone.n_equations == 2
+    assert desktop.n_images == 1 and desktop.n_outputs == 1
+    # the medium equation fits the desktop column and scrolls in its own box on the phone
+    assert desktop.widest_equation["content"] <= desktop.widest_equation["box"] + 1
+    assert phone.widest_equation["content"] > phone.widest_equation["box"]
+    assert phone.widest_equation["scrolls"]
+    # the styled figure's 9 pt text at 150 dpi, its 683 px display width capped by the
+    # 672 px column: 9 * 150 / 72 * 672 / natural width, about 12.3 CSS px
+    expected = 9 * plotting.SAVE_DPI / 72 * 672 / clean_report.natural_width
+    assert desktop.smallest_text["px"] == pytest.approx(expected, rel=0.01)
+    assert desktop.smallest_text["px"] > 12
+    assert not desktop.smallest_text["estimated"]
+    assert "0 failure(s)" in clean_report.text()
+
+
+# ------------------------------------------------------------------ each defect
+
+def test_equation_wider_than_the_desktop_column_fails(defect_report):
+    f = failures(defect_report, "wide_equation", "equation", 1280)
+    assert len(f) == 1 and f[0].element.startswith("equation (7)")
+    assert "break it over lines" in f[0].detail
+    # on the phone it scrolls inside its own box (book.css): no failure there
+    assert failures(defect_report, "wide_equation", "equation", 420) == []
+    assert failures(defect_report, "wide_equation", "sideways") == []
+
+
+def test_equation_without_a_scroll_box_fails_on_the_phone(defect_report):
+    assert failures(defect_report, "no_scroll_box", "equation", 1280) == []
+    f = failures(defect_report, "no_scroll_box", "equation", 420)
+    assert len(f) == 1 and f[0].element.startswith("equation (8)")
+    assert "no scroll box" in f[0].detail
+    # (centred, it spills out on the left, where no scroll reaches: the page itself does not
+    # scroll sideways, the equation is just cut off)
+
+
+def test_long_output_line_fails(defect_report):
+    f = failures(defect_report, "long_output", "output", 1280)
+    assert len(f) == 1
+    assert f[0].element.startswith('output of cell 1 "IRLS iterations per model')
+    assert "characters on its longest line" in f[0].detail
+
+
+def test_unbreakable_inline_code_scrolls_the_phone_page_sideways(defect_report):
+    f = failures(defect_report, "inline_code", "sideways", 420)
+    assert len(f) == 1 and "projection_iteration_bound" in f[0].detail
+    assert failures(defect_report, "inline_code", "sideways", 1280) == []
+
+
+def test_tiny_figure_text_fails_with_its_displayed_size(defect_report):
+    f = failures(defect_report, "tiny_text", "image-text", 1280)
+    assert len(f) == 1 and f[0].element.startswith("Fig. 3")
+    shown = float(f[0].detail.split("shown ")[1].split(" px")[0])
+    # 8 pt at 100 dpi in an image about 9 in wide once cropped, shown in the 672 px column
+    natural = defect_report.tiny_natural_width
+    assert natural > 672
+    assert shown == pytest.approx(8 * 100 / 72 * 672 / natural, abs=0.05)
+    assert shown < 9
+    # phone width: reported, not failed
+    assert failures(defect_report, "tiny_text", "image-text", 420) == []
+    phone = [r for r in defect_report.results if r.page == "tiny_text" and r.width == 420][0]
+    assert phone.smallest_text["px"] < shown
+
+
+def test_figure_without_metadata_is_reported_unknown(defect_report):
+    f = failures(defect_report, "no_metadata", "image-text", 1280)
+    assert len(f) == 1 and f[0].element.startswith("Fig. 4")
+    assert "no text-size metadata" in f[0].detail
+
+
+def test_alt_text_equal_to_the_file_name_fails_once(defect_report):
+    f = failures(defect_report, "alt_is_path", "alt-text")
+    assert len(f) == 1 and f[0].width == 1280 and f[0].element.startswith("Fig. 5")
+
+
+def test_raw_tex_fails(defect_report):
+    f = failures(defect_report, "raw_tex", "raw-tex")
+    assert f and all("$\\eta$" in x.detail for x in f)
+
+
+def test_mathjax_error_fails(defect_report):
+    f = failures(defect_report, "mathjax_error", "mathjax-error", 1280)
+    assert len(f) == 1 and "frac" in f[0].element + f[0].detail
+
+
+def test_console_error_fails(defect_report):
+    f = failures(defect_report, "console_error", "console", 1280)
+    assert len(f) == 1 and "THEBE_JS_URL" in f[0].detail and "already been declared" in f[0].detail
+
+
+def test_request_leaving_the_machine_is_blocked_and_fails(defect_report):
+    f = failures(defect_report, "network", "network", 1280)
+    assert [x.element for x in f] == ["https://cdn.example.invalid/x.png"]
+    assert "blocked" in f[0].detail
+
+
+def test_missing_image_fails(defect_report):
+    f = failures(defect_report, "missing_image", "image", 1280)
+    assert any(x.element.startswith("Fig. 6") and x.detail == "failed to load" for x in f)
+
+
+def test_every_defect_page_fails_and_the_report_names_it(defect_report):
+    failed = {f.page for f in defect_report.failures}
+    assert failed == {name[:-5] for name in DEFECTS}
+    text = defect_report.text()
+    for name in DEFECTS:
+        assert f"FAIL {name[:-5]} @" in text
+
+
+def test_main_exit_status_and_report_file(tmp_path):
+    need_browser()
+    make_site(tmp_path, {"raw_tex.html": DEFECTS["raw_tex.html"]}, {})
+    out = tmp_path / "report.txt"
+    code = check_html.main([str(tmp_path), "--pages", "raw_tex.html", "--widths", "1280",
+                            "--report", str(out)])
+    assert code == 1 and "[raw-tex]" in out.read_text()
+    assert check_html.main([str(tmp_path / "nowhere")]) == 2
+
+
+# ------------------------------------------------------------------ no browser needed
+
+def test_png_text_and_displayed_size_arithmetic(tmp_path):
+    fig, ax = plt.subplots(figsize=(6.72, 3))
+    ax.plot([0, 1])
+    ax.tick_params(labelsize=9)
+    data, info = plotting.figure_png(fig, dpi=150)
+    plt.close(fig)
+    meta = check_html.png_text(data)
+    assert float(meta["companion.min_font_pt"]) == 9.0 and meta["companion.dpi"] == "150"
+    # shown at 100 CSS px per inch: 9 pt -> 12.5 px
+    px, estimated = check_html.image_text_px(data, info["width_px"], info["width_px"] * 100 / 150)
+    assert not estimated and px == pytest.approx(12.5)
+    # no metadata: matplotlib's defaults, flagged as an estimate
+    px, estimated = check_html.image_text_px(b"GIF89a", 1100, 672)
+    assert estimated and px == pytest.approx(10 * 100 / 72 * 672 / 1100)
+    assert check_html.png_text(b"not a png") == {}
+
+
+def test_bad_widths_are_rejected():
+    with pytest.raises(SystemExit):
+        check_html.main(["--widths", "wide"])
