@@ -5,7 +5,19 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+CHECK_STAMP := $(VENV)/.installed-check
 NBVAL  := --nbval --nbval-current-env --nbval-sanitize-with book/nbval_sanitize.cfg
+# The pins in requirements*.txt were resolved for this Python; the installers are pinned too.
+PY_WANT   := 3.11
+BOOTSTRAP := pip==26.3 setuptools==84.2.1 wheel==0.48.0
+CHROMIUM  ?= /usr/bin/chromium
+PY_IS_WANTED := import sys; sys.exit(sys.version_info[:2] != tuple(map(int, "$(PY_WANT)".split("."))))
+
+# A venv whose interpreter is gone (Python removed or upgraded underneath it) or is not
+# $(PY_WANT) is not set up, whatever its stamp says: forget the stamps so it is rebuilt.
+ifneq ($(shell $(BIN)/python -c '$(PY_IS_WANTED)' >/dev/null 2>&1 && echo ok),ok)
+  $(shell rm -f $(STAMP) $(CHECK_STAMP))
+endif
 
 # One BLAS thread: small problems run faster without thread contention, and the floating-point
 # summation order (hence every printed digit) is the same on every machine and in every run.
@@ -13,12 +25,23 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup book test notebooks lab bench clean
+.PHONY: setup check-python check-setup check-html book test notebooks lab bench clean
 
 setup: $(STAMP)
 
+# Say clearly, before anything is installed, when the interpreter is not the one the pins are for.
+check-python:
+	@$(PYTHON) -c '$(PY_IS_WANTED)' 2>/dev/null || { \
+	  echo "error: '$(PYTHON)' is $$($(PYTHON) -V 2>&1 || echo 'not runnable'); the pinned requirements were resolved for Python $(PY_WANT)." >&2; \
+	  echo "       Install Python $(PY_WANT) and run make with PYTHON=python$(PY_WANT) (e.g. make setup PYTHON=python$(PY_WANT))." >&2; \
+	  exit 1; }
+
 $(STAMP): requirements.txt pyproject.toml
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@$(BIN)/python -c '$(PY_IS_WANTED)' >/dev/null 2>&1 || { \
+	  $(MAKE) --no-print-directory check-python PYTHON='$(PYTHON)' && \
+	  echo "creating $(VENV) with $(PYTHON) ($$($(PYTHON) -V))" && \
+	  rm -rf $(VENV) && $(PYTHON) -m venv $(VENV); }
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check $(BOOTSTRAP)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $(STAMP)
@@ -41,6 +64,20 @@ notebooks: $(STAMP)
 lab: $(STAMP)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-lab.txt
 	$(BIN)/jupyter lab book $(if $(filter 0,$(shell id -u)),--allow-root,)
+
+# The browser check's own packages (Playwright, pinned), on top of the book's.
+check-setup: $(CHECK_STAMP)
+
+$(CHECK_STAMP): requirements-check.txt $(STAMP)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-check.txt
+	touch $(CHECK_STAMP)
+
+# Every built page in headless Chromium at 1280 and 420 px (see tools/check_html.py); run
+# `make book` first. The full report is also written to _build/check_html.txt.
+check-html: $(CHECK_STAMP)
+	@test -x $(CHROMIUM) || { echo "error: no Chromium at $(CHROMIUM): install Debian's (apt-get install chromium) or pass CHROMIUM=/path/to/chromium" >&2; exit 1; }
+	@test -f _build/html/index.html || { echo "error: no built book in _build/html: run make book first" >&2; exit 1; }
+	$(BIN)/python tools/check_html.py _build/html --chromium $(CHROMIUM) --report _build/check_html.txt
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_planning.py

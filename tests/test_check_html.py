@@ -149,7 +149,9 @@ CLEAN = page("clean", "\n".join([
     "wraps on a phone.</p>",
     eq(r"G(\pi) = \sum_{t=0}^{T-1} \gamma^t r(s_t, a_t)", 1),
     eq(MEDIUM_TEX, 2),
-    '<div class="cell_output docutils container"><pre>success rate 0.91 over 25 starts</pre></div>',
+    # a printed line of 88 characters fits the desktop column at book.css's output size
+    '<div class="cell_output docutils container"><pre>success rate 0.91 over 25 starts\n'
+    + "x" * 88 + "</pre></div>",
     figure("good.png", 1, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683),
 ]))
 
@@ -208,6 +210,7 @@ def test_clean_page_passes_at_both_widths(clean_report):
     desktop, phone = by_width[1280], by_width[420]
     assert desktop.n_equations == phone.n_equations == 2
     assert desktop.n_images == 1 and desktop.n_outputs == 1
+    assert desktop.widest_output["chars"] == 88
     # the medium equation fits the desktop column and scrolls in its own box on the phone
     assert desktop.widest_equation["content"] <= desktop.widest_equation["box"] + 1
     assert phone.widest_equation["content"] > phone.widest_equation["box"]

@@ -307,12 +307,19 @@ class _Server:
         self.httpd.server_close()
 
 
+def is_redirect(path):
+    """A page that only forwards the reader elsewhere (Jupyter Book's root index.html)."""
+    head = Path(path).read_bytes()[:2048].decode("utf-8", "replace").lower()
+    return 'http-equiv="refresh"' in head and "<body" not in head
+
+
 def find_pages(root):
+    """Every HTML page of the build (not the theme's static files, not redirects)."""
     root = Path(root)
     pages = []
     for p in sorted(root.rglob("*.html")):
         rel = p.relative_to(root)
-        if rel.parts[0] in SKIP_DIRS:
+        if rel.parts[0] in SKIP_DIRS or is_redirect(p):
             continue
         pages.append(rel.as_posix())
     return pages
