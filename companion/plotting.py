@@ -64,7 +64,7 @@ from io import BytesIO
 import numpy as np
 
 from ._checks import as_float_array, as_index_array, check_int, check_real
-from .gridworld import ACTION_DELTAS, GridWorld
+from .worlds.gridworld import ACTION_DELTAS, GridWorld
 
 __all__ = [
     "BOOK_RC", "TEXT_WIDTH_IN", "CSS_PX_PER_IN", "SAVE_DPI", "MIN_DISPLAY_PX",
