@@ -19,7 +19,8 @@ naming the page and the element, when
   image pixels, times displayed width over natural width. An image without them fails too
   ("unknown"; ``--allow-unknown-images`` only reports it), with an estimate under matplotlib's
   defaults (10 pt text at 100 dpi) for orientation. At phone width text size is reported, not
-  checked: a figure made for the 672 px column is shown at about 57 % there;
+  checked (``--phone-text`` checks it too): a figure made for the 672 px column is shown at
+  about 58 % there, so 9 pt text shows about 7 px;
 * MathJax left TeX untypeset (a ``.math`` element with no typeset output, or TeX delimiters
   such as ``\\(``, ``$$`` or ``$...\\cmd...$`` in the page's text outside code) or reported
   an error (``mjx-merror``);
@@ -405,7 +406,7 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events):
         entry = {"px": px, "label": img["label"], "estimated": estimated}
         if result.smallest_text is None or px < result.smallest_text["px"]:
             result.smallest_text = entry
-        if not desktop:
+        if not desktop and not args.phone_text:
             continue
         if estimated and not args.allow_unknown_images:
             fail("image-text", img["label"],
@@ -432,8 +433,8 @@ def _local_path(url, base, root):
 
 
 def check_site(root, *, widths=(DESKTOP, PHONE), pages=None, screenshots=None,
-               min_text_px=MIN_TEXT_PX, allow_unknown_images=False, chromium=None,
-               timeout=60, progress=None):
+               min_text_px=MIN_TEXT_PX, allow_unknown_images=False, phone_text=False,
+               chromium=None, timeout=60, progress=None):
     """Check every page of the build in ``root``; returns a :class:`Report`."""
     from playwright.sync_api import sync_playwright
 
@@ -442,7 +443,7 @@ def check_site(root, *, widths=(DESKTOP, PHONE), pages=None, screenshots=None,
         raise FileNotFoundError(f"{root} has no index.html: build the book first (make book)")
     pages = list(pages) if pages else find_pages(root)
     args = argparse.Namespace(min_text_px=min_text_px, allow_unknown_images=allow_unknown_images,
-                              timeout=timeout, widths=tuple(widths))
+                              phone_text=phone_text, timeout=timeout, widths=tuple(widths))
     chromium = chromium or os.environ.get("CHROMIUM", "/usr/bin/chromium")
     if not Path(chromium).is_file():
         raise FileNotFoundError(f"no Chromium at {chromium}: install Debian's (apt-get install chromium)")
@@ -506,6 +507,8 @@ def main(argv=None):
     ap.add_argument("--min-text-px", type=float, default=MIN_TEXT_PX)
     ap.add_argument("--allow-unknown-images", action="store_true",
                     help="report, but do not fail on, images without text-size metadata")
+    ap.add_argument("--phone-text", action="store_true",
+                    help="check figure text size at widths under 1000 px too (default: report only)")
     ap.add_argument("--chromium", default=None)
     ap.add_argument("--timeout", type=float, default=60, help="seconds per page load")
     a = ap.parse_args(argv)
@@ -518,7 +521,8 @@ def main(argv=None):
     try:
         report = check_site(a.build, widths=widths, pages=a.pages.split(",") if a.pages else None,
                             screenshots=a.screenshots, min_text_px=a.min_text_px,
-                            allow_unknown_images=a.allow_unknown_images, chromium=a.chromium,
+                            allow_unknown_images=a.allow_unknown_images, phone_text=a.phone_text,
+                            chromium=a.chromium,
                             timeout=a.timeout, progress=lambda s: print(s, file=sys.stderr, flush=True))
     except (FileNotFoundError, ImportError) as exc:
         print(f"check_html: {exc}", file=sys.stderr)
