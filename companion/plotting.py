@@ -16,13 +16,20 @@ A page calls, once, in its set-up cell::
 
 and then makes every figure with the size helpers, for example::
 
-    fig, ax = plotting.subplots()                      # one panel, 6.72 x 4.2 in
-    fig, axes = plotting.subplots(2)                   # two panels side by side, 6.72 x 2.9 in
-    fig, axes = plotting.subplots(4)                   # 2 x 2 (line plots: at most 2 columns)
-    fig, axes = plotting.subplots(3, kind="grid")      # three gridworlds in a row (at most 3)
+    from companion import plotting
+    fig, ax = plotting.subplots()                      # one panel, 6.72 x 4.17 in
+    fig, axes = plotting.subplots(2)                   # two side by side, 6.72 x 2.89 in
+    fig, axes = plotting.subplots(3)                   # 2 x 2 minus one (line plots: <= 2 columns), 6.72 x 5.78 in
+    fig, ax = plotting.subplots(1, kind="grid")        # one gridworld, 3.6 x 3.9 in
+    fig, axes = plotting.subplots(3, kind="grid")      # three gridworlds in a row (<= 3), 6.72 x 2.54 in
 
-(:func:`figsize` gives the same sizes for code that calls ``plt.subplots`` itself). Labels are
-written in mathtext, ``ax.set_xlabel(r"$\\beta$")``, ``label=r"$\\pi_2$"``, never "beta" or "pi_2".
+(:func:`figsize` gives the same sizes for code that calls ``plt.subplots`` itself; never draw
+wider than 6.72 in, or everything shrinks). With the style, titles are 10.5 pt, body text and
+axis labels 10 pt (13.9 px), tick labels and legends 9 pt (12.5 px), numbers written in grid
+cells 7-10 pt (9.7-13.9 px; pass ``fontsize=`` to fix one). Labels are written in mathtext,
+``ax.set_xlabel(r"$\\beta$")``, ``label=r"$\\pi_2$"``, never "beta" or "pi_2". At a phone's 420 px
+the column is about 390 px, so a full-width figure is shown at 58 % (9 pt -> 7 px): a reader
+zooms; the browser check reports those sizes but checks text at desktop width only.
 
 :func:`use_book_style` sets the rcParams in :data:`BOOK_RC` (``book_style()`` is the same as a
 context manager) and, inside IPython, replaces the inline backend's PNG formatter with
