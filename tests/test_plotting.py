@@ -416,3 +416,30 @@ def test_policy_arrows_and_letters_scale_with_the_cell(expert):
     g_small = [t for t in labels(small) if t.get_text() == "G"][0].get_fontsize()
     assert 9 <= g_small <= g_big <= 15
     assert arrows(small)[0].arrow_patch.get_mutation_scale() <= arrows(big)[0].arrow_patch.get_mutation_scale()
+
+
+def test_notebook_figures_carry_width_and_text_size_through_the_kernel():
+    # The inline backend loads lazily and registers its own PNG formatter; use_book_style must
+    # win, so that the stored output is the PNG with the text-size record and a display width.
+    import base64
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        nbformat.v4.new_code_cell("from companion import plotting\nplotting.use_book_style()"),
+        nbformat.v4.new_code_cell("fig, axes = plotting.subplots(2)\naxes[0].plot([0, 1])\n"
+                                  "axes[1].set_title(r'$\\pi_2$');"),
+    ]
+    NotebookClient(nb, kernel_name="python3", timeout=60).execute()
+    images = [o for o in nb.cells[1].outputs if "image/png" in o.get("data", {})]
+    assert len(images) == 1
+    png = base64.b64decode(images[0]["data"]["image/png"])
+    text = plotting.read_png_text(png)
+    assert float(text["companion.min_font_pt"]) == 9.0
+    assert float(text["companion.dpi"]) == plotting.SAVE_DPI
+    width_px = int.from_bytes(png[16:20], "big")
+    shown = images[0]["metadata"]["image/png"]["width"]
+    assert shown == round(width_px * 100 / plotting.SAVE_DPI)
+    assert 640 <= shown <= 700                      # a full-width figure: about the 672 px column
