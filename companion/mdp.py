@@ -139,7 +139,43 @@ class TabularMDP:
         every planner in the package and costs O(S A K).
         """
         values = np.asarray(values, dtype=float)
-        return np.sum(self.probs * values[..., self.next_states], axis=-1)
+        gathered = values[..., self.next_states]
+        if self.n_successors >= 8:
+            # numpy sums eight or more terms pairwise; keep its order (and so its bits).
+            return np.sum(self.probs * gathered, axis=-1)
+        # A sum over a short last axis is slow in numpy (one tiny inner loop per pair), so the
+        # K terms are added one by one: the same order, hence the same bits, as np.sum.
+        if self._unit_probs:
+            return gathered[..., 0]               # p = 1 exactly: 1.0 * x == x
+        out = self.probs[:, :, 0] * gathered[..., 0]
+        for k in range(1, self.n_successors):
+            out += self.probs[:, :, k] * gathered[..., k]
+        return out
+
+    @property
+    def _unit_probs(self):
+        """True when every pair has one successor of probability exactly one."""
+        return self._tables()[1] is None
+
+    def _tables(self):
+        """Action-major successor tables for the planners' hot loops, built once and cached.
+
+        Returns ``(succ, prob)``: ``succ[k, a, s]`` is ``next_states[s, a, k]`` as a contiguous
+        intp array (K, A, S) and ``prob`` the matching probabilities, or None when every pair
+        has one successor of probability exactly one. In this layout a gather is one
+        ``np.take`` and every sum or maximum over actions or successors runs over the leading
+        axis, which numpy does as fast element-wise passes (a reduction over a short *last*
+        axis costs ten times more). The cache is keyed on the arrays themselves; the package
+        never changes an MDP's dynamics in place.
+        """
+        cache = self.__dict__.get("_tables_cache")
+        if cache is None or cache[0] is not self.next_states or cache[1] is not self.probs:
+            succ = np.ascontiguousarray(self.next_states.transpose(2, 1, 0), dtype=np.intp)
+            unit = self.n_successors == 1 and bool(np.all(self.probs == 1.0))
+            prob = None if unit else np.ascontiguousarray(self.probs.transpose(2, 1, 0))
+            cache = (self.next_states, self.probs, succ, prob)
+            self.__dict__["_tables_cache"] = cache
+        return cache[2], cache[3]
 
     def successor_distribution(self, state, action):
         """The next-state distribution of one state-action pair as a dense vector (S,)."""

@@ -20,12 +20,14 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, check_int, check_real, warn_not_converged
+from ._checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
 from .mdp import as_policy_matrix, check_mdp
 
 __all__ = [
     "ValueIterationResult",
     "value_iteration",
+    "PolicyIterationResult",
+    "policy_iteration",
     "plan",
     "q_values",
     "greedy_policy",
@@ -106,12 +108,60 @@ class ValueIterationResult:
     converged: bool
 
 
+class _Sweeper:
+    """The Bellman optimality sweep ``V <- max_a Q_V(s, a)`` on action-major tables.
+
+    The arithmetic is that of :func:`q_values` followed by ``q.max(axis=1)``, operation for
+    operation (so the values are bitwise the same), but laid out as (K, A, S) arrays
+    (:meth:`TabularMDP._tables`): one ``np.take`` gathers every successor value, and the sum
+    over successors and the maximum over actions run over the leading axis, as element-wise
+    passes over S, instead of as a short-axis reduction per state. Buffers are allocated once.
+    """
+
+    def __init__(self, mdp, fixed):
+        self.succ, self.prob = mdp._tables()
+        self.gamma = mdp.gamma
+        self.reward = np.ascontiguousarray(mdp.reward.T)           # (A, S)
+        self.term = np.flatnonzero(mdp.terminal)
+        self.fixed = fixed[self.term]
+        self.gathered = np.empty(self.succ.shape)
+        self.q = self.gathered[0] if self.prob is None else np.empty(self.reward.shape)
+        self.diff = np.empty(mdp.n_states)
+
+    def __call__(self, v, out):
+        """Write the swept values into ``out``; return the sup-norm change ``max |out - v|``."""
+        np.take(v, self.succ, out=self.gathered, mode="clip")      # indices checked at build
+        q = self.q
+        if self.prob is not None:
+            self.gathered *= self.prob
+            np.add.reduce(self.gathered, axis=0, out=q)            # k = 0, 1, ... in order
+        q *= self.gamma
+        q += self.reward
+        np.maximum.reduce(q, axis=0, out=out)
+        out[self.term] = self.fixed
+        np.subtract(out, v, out=self.diff)
+        np.abs(self.diff, out=self.diff)
+        return float(self.diff.max())
+
+
 def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initial_values=None):
     """Solve the Bellman optimality equation by synchronous value iteration.
 
-    Each sweep computes ``V_new(s) = max_a Q_V(s, a)`` for all states at once, with terminal
-    states held at their terminal value, and stops when ``max |V_new - V| < tol`` (the
-    source chapter's rule: values start at zero, tolerance 1e-8).
+    Each sweep computes ``V_{k+1}(s) = max_a Q_{V_k}(s, a)`` for all states at once, with
+    terminal states held at their terminal value, starting from ``V_0 = 0`` (or
+    ``initial_values``).
+
+    Stopping rule and guarantee. The sweeps stop at the first ``k`` with
+    ``max_s |V_{k+1}(s) - V_k(s)| < tol`` (the source chapter's rule, with tolerance 1e-8).
+    The sweep is a ``gamma``-contraction in the sup norm (terminal states are fixed), so then
+
+    ``max_s |V_{k+1}(s) - V*(s)| <= gamma / (1 - gamma) * tol``,
+
+    and the greedy policy of ``V_{k+1}`` (the returned ``policy``) is within
+    ``2 * gamma / (1 - gamma) * tol`` of optimal in every state (Puterman 1994, Theorem 6.3.1;
+    Bertsekas 2012, Vol. II, Section 1.3). For ``gamma = 0.95`` and ``tol = 1e-8`` the value
+    error is below 1.9e-7. The bound grows as ``gamma`` nears one, and so does the number of
+    sweeps (about ``log(tol) / log(gamma)``); :func:`policy_iteration` is exact instead.
 
     Parameters
     ----------
@@ -119,7 +169,8 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
     tol : float, default 1e-8
         Stopping tolerance on the sup-norm change of a sweep.
     max_iter : int, default 10000
-        Cap on the number of sweeps; ``converged`` reports whether the tolerance was met.
+        Cap on the number of sweeps; ``converged`` reports whether the tolerance was met, and
+        a :class:`~sklearn.exceptions.ConvergenceWarning` is issued when it was not.
     terminal_value : float, array (S,) or "reward", default 0.0
         Value of standing in a terminal state; see the module notes.
     initial_values : array (S,), optional
@@ -132,7 +183,8 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
     References
     ----------
     Bellman, R. (1957). *Dynamic Programming*. Puterman, M. L. (1994). *Markov Decision
-    Processes*, Section 6.3. Sutton & Barto (2018), Section 4.4.
+    Processes*, Section 6.3. Bertsekas, D. P. (2012). *Dynamic Programming and Optimal
+    Control*, Vol. II, 4th ed. Sutton & Barto (2018), Section 4.4.
 
     Examples
     --------
@@ -147,13 +199,13 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
     fixed = terminal_values(mdp, terminal_value)
     v = np.zeros(mdp.n_states) if initial_values is None else as_float_array(
         initial_values, "initial_values", shape=(mdp.n_states,)).copy()
+    sweep = _Sweeper(mdp, fixed)
+    v_new = np.empty_like(v)
     converged = False
     n_iter = 0
     for n_iter in range(1, max_iter + 1):
-        q = _q(mdp, v)
-        v_new = np.where(mdp.terminal, fixed, q.max(axis=1))
-        delta = np.max(np.abs(v_new - v))
-        v = v_new
+        delta = sweep(v, v_new)
+        v, v_new = v_new, v
         if delta < tol:
             converged = True
             break
@@ -232,3 +284,99 @@ def policy_evaluation(mdp, policy, *, terminal_value=0.0):
     r_pi = np.where(mdp.terminal, fixed, np.sum(pi * mdp.reward, axis=1))
     a = identity(mdp.n_states, format="csr") - mdp.gamma * mdp.policy_matrix(pi)
     return np.asarray(spsolve(a.tocsc(), r_pi), dtype=float)
+
+
+@dataclass(frozen=True)
+class PolicyIterationResult:
+    """Output of :func:`policy_iteration`; the fields mean what they mean for value iteration.
+
+    Attributes
+    ----------
+    values : ndarray (S,)
+        Exact values of the final policy (terminal states hold their terminal value).
+    q : ndarray (S, A)
+        One backup of ``values``.
+    policy : ndarray of int (S,)
+        Greedy policy of ``q``: the first action within rounding (``1e-12`` relative) of the
+        maximum, so that actions tied in exact arithmetic go to the lowest index, as in
+        :func:`value_iteration`.
+    n_iter : int
+        Policy evaluations performed.
+    converged : bool
+        Whether an improvement step left the policy unchanged before ``max_iter``.
+    """
+
+    values: np.ndarray
+    q: np.ndarray
+    policy: np.ndarray
+    n_iter: int
+    converged: bool
+
+
+def policy_iteration(mdp, *, terminal_value=0.0, max_iter=1_000, initial_policy=None):
+    """Solve the Bellman optimality equation by policy iteration (Howard 1960).
+
+    Alternates an exact evaluation of the current policy (:func:`policy_evaluation`, one sparse
+    solve) with a greedy improvement, ``pi_{k+1}(s) = argmax_a Q_{V_{pi_k}}(s, a)``. An action
+    is changed only when another is better by more than rounding (``1e-12`` relative to the
+    largest value), so ties cannot make it cycle; it stops when no action changes. Each
+    improvement is monotone, and there are finitely many policies, so it ends at an optimal
+    policy after finitely many (in practice a handful of) evaluations, with values exact to
+    the solver's rounding rather than within a tolerance (Puterman 1994, Theorem 6.4.2).
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    terminal_value : float, array (S,) or "reward", default 0.0
+        As in :func:`value_iteration`.
+    max_iter : int, default 1000
+        Cap on the evaluations; a :class:`~sklearn.exceptions.ConvergenceWarning` is issued if
+        it is reached.
+    initial_policy : array of int (S,), optional
+        The first policy evaluated; by default the greedy policy of the immediate reward.
+
+    Returns
+    -------
+    PolicyIterationResult
+
+    References
+    ----------
+    Howard, R. A. (1960). *Dynamic Programming and Markov Processes*. Puterman, M. L. (1994).
+    *Markov Decision Processes*, Section 6.4.
+
+    Examples
+    --------
+    >>> from companion.gridworld import GridWorld
+    >>> world = GridWorld()
+    >>> pi, vi = policy_iteration(world), value_iteration(world)
+    >>> pi.converged, bool(np.array_equal(pi.policy, vi.policy))
+    (True, True)
+    """
+    check_mdp(mdp)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+    fixed = terminal_values(mdp, terminal_value)
+    if initial_policy is None:
+        policy = greedy_policy(_q(mdp, fixed))
+    else:
+        policy = as_index_array(initial_policy, "initial_policy", n=mdp.n_actions, ndim=1)
+        if policy.shape != (mdp.n_states,):
+            raise ValueError(f"initial_policy must have one action per state, shape "
+                             f"({mdp.n_states},), got {policy.shape}")
+    rows = np.arange(mdp.n_states)
+    converged = False
+    for n_iter in range(1, max_iter + 1):
+        v = policy_evaluation(mdp, policy, terminal_value=terminal_value)
+        q = _q(mdp, v)
+        best = greedy_policy(q)
+        slack = 1e-12 * max(1.0, float(np.max(np.abs(v))))
+        better = q[rows, best] > q[rows, policy] + slack
+        if not np.any(better):
+            converged = True
+            break
+        policy = np.where(better, best, policy)
+    if not converged:
+        warn_not_converged("policy_iteration", max_iter, "the policy still changed")
+    # Exact ties come out of the solve a rounding error apart: give them to the first action.
+    near_best = q >= q.max(axis=1, keepdims=True) - slack
+    return PolicyIterationResult(values=v, q=q, policy=np.argmax(near_best, axis=1),
+                                 n_iter=n_iter, converged=converged)

@@ -13,6 +13,8 @@ from companion.planning import (
     ValueIterationResult,
     greedy_policy,
     plan,
+    policy_iteration,
+    PolicyIterationResult,
     policy_evaluation,
     q_values,
     terminal_values,
@@ -368,3 +370,117 @@ def test_plan_errors(kwargs, exc, argname):
         plan(GridWorld(), **kwargs)
     with pytest.raises(TypeError, match="mdp"):
         plan("world", np.zeros(25))
+
+
+# ---------------------------------------------------------------------- policy iteration
+
+
+@pytest.mark.parametrize("kwargs, terminal_value", [
+    (dict(), 0.0), (dict(), "reward"), (dict(slip=0.2), 0.0), (dict(slip=0.1, gamma=0.99), "reward"),
+])
+def test_policy_iteration_agrees_with_value_iteration_on_the_gridworld(kwargs, terminal_value):
+    world = GridWorld(**kwargs)
+    pi = policy_iteration(world, terminal_value=terminal_value)
+    vi = value_iteration(world, terminal_value=terminal_value, tol=1e-12)
+    assert isinstance(pi, PolicyIterationResult) and pi.converged and pi.n_iter < 20
+    np.testing.assert_allclose(pi.values, vi.values, atol=1e-9)
+    np.testing.assert_array_equal(pi.policy, vi.policy)
+    np.testing.assert_allclose(pi.values, policy_evaluation(world, pi.policy,
+                                                            terminal_value=terminal_value), atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_policy_iteration_matches_dense_value_iteration_on_random_mdps(seed):
+    mdp = random_mdp(seed)
+    fixed = np.where(mdp.terminal, 1.5, 0.0)
+    res = policy_iteration(mdp, terminal_value=1.5)
+    assert res.converged
+    np.testing.assert_allclose(res.values, dense_value_iteration(mdp, fixed), atol=1e-8)
+    # the returned policy is optimal: its exact value is the optimal value
+    np.testing.assert_allclose(policy_evaluation(mdp, res.policy, terminal_value=1.5),
+                               res.values, atol=1e-8)
+
+
+def test_policy_iteration_from_a_given_policy_and_at_its_cap():
+    world = GridWorld(slip=0.1)
+    stay_up = np.zeros(25, dtype=int)
+    res = policy_iteration(world, initial_policy=stay_up)
+    np.testing.assert_array_equal(res.policy, value_iteration(world, tol=1e-12).policy)
+    with pytest.warns(ConvergenceWarning, match="policy_iteration stopped at max_iter=1"):
+        capped = policy_iteration(world, initial_policy=stay_up, max_iter=1)
+    assert capped.n_iter == 1 and not capped.converged
+    np.testing.assert_allclose(capped.values, policy_evaluation(world, stay_up), atol=1e-12)
+
+
+@pytest.mark.parametrize("kwargs, exc, argname", [
+    (dict(max_iter=0), ValueError, "max_iter"),
+    (dict(initial_policy=np.zeros(3, int)), ValueError, "initial_policy"),
+    (dict(initial_policy=np.full(25, 4)), ValueError, "initial_policy"),
+    (dict(initial_policy=np.full(25, 0.5)), TypeError, "initial_policy"),
+    (dict(terminal_value="goal"), ValueError, "terminal_value"),
+])
+def test_policy_iteration_errors(kwargs, exc, argname):
+    with pytest.raises(exc, match=argname):
+        policy_iteration(GridWorld(), **kwargs)
+    with pytest.raises(TypeError, match="mdp"):
+        policy_iteration(None)
+
+
+# ---------------------------------------------------------------------- the fast sweep
+
+
+def reference_value_iteration(mdp, fixed, tol=1e-8, max_iter=10_000):
+    """The textbook sweep on the (S, A, K) table: ``q.max(axis=1)`` and an ``np.sum`` over K."""
+    v = np.zeros(mdp.n_states)
+    for n_iter in range(1, max_iter + 1):
+        q = mdp.reward + mdp.gamma * np.sum(mdp.probs * v[mdp.next_states], axis=-1)
+        v_new = np.where(mdp.terminal, fixed, q.max(axis=1))
+        delta = np.max(np.abs(v_new - v))
+        v = v_new
+        if delta < tol:
+            break
+    return v, n_iter
+
+
+def sized_mdp(seed, n_states, n_actions, n_succ, deterministic=False):
+    rng = np.random.default_rng(seed)
+    nxt = rng.integers(0, n_states, size=(n_states, n_actions, n_succ))
+    probs = (np.ones((n_states, n_actions, 1)) if deterministic
+             else rng.dirichlet(np.ones(n_succ), size=(n_states, n_actions)))
+    return TabularMDP(nxt, rng.normal(size=n_states), float(rng.uniform(0.5, 0.97)), probs=probs,
+                      terminal=np.flatnonzero(rng.random(n_states) < 0.05))
+
+
+@pytest.mark.parametrize("seed, shape, det", [
+    (0, (200, 4, 1), True), (1, (300, 4, 3), False), (2, (150, 2, 5), False),
+    (3, (100, 9, 2), False), (4, (120, 3, 7), False), (5, (80, 4, 1), False),
+])
+def test_sweep_is_bitwise_the_textbook_formula(seed, shape, det):
+    mdp = sized_mdp(seed, *shape, deterministic=det)
+    fixed = terminal_values(mdp, 0.7)
+    v_ref, n_ref = reference_value_iteration(mdp, fixed)
+    res = value_iteration(mdp, terminal_value=0.7)
+    assert res.n_iter == n_ref
+    np.testing.assert_array_equal(res.values, v_ref)       # same operations, same bits
+    np.testing.assert_array_equal(mdp.expect(v_ref),
+                                  np.sum(mdp.probs * v_ref[mdp.next_states], axis=-1))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sweep_with_many_successors_agrees_to_1e_12(seed):
+    # From 8 successors on, numpy's sum is pairwise and the sweep adds in order: other bits.
+    mdp = sized_mdp(seed, 150, 3, 9)
+    fixed = terminal_values(mdp, 0.0)
+    v_ref, n_ref = reference_value_iteration(mdp, fixed, tol=1e-10)
+    res = value_iteration(mdp, tol=1e-10)
+    assert abs(res.n_iter - n_ref) <= 1
+    np.testing.assert_allclose(res.values, v_ref, rtol=0, atol=1e-12)
+
+
+def test_sweep_on_the_books_gridworld_is_bitwise_the_textbook_formula():
+    for world, tv in [(GridWorld(), "reward"), (GridWorld(slip=0.2), 0.0),
+                      (GridWorld((30, 30), goals=[(29, 29)], traps=[(10, 10)]), 0.0)]:
+        v_ref, n_ref = reference_value_iteration(world, terminal_values(world, tv))
+        res = value_iteration(world, terminal_value=tv)
+        assert res.n_iter == n_ref
+        np.testing.assert_array_equal(res.values, v_ref)
