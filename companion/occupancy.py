@@ -72,10 +72,56 @@ def _policy_sequence(mdp, policy, horizon):
     return lambda t: pi, False
 
 
-def _flow(mdp, d, pi):
-    """One forward step: mass at the next time step, from mass ``d`` acting with ``pi``."""
-    w = (d * ~mdp.terminal)[:, None, None] * pi[:, :, None] * mdp.probs
-    return np.bincount(mdp.next_states.ravel(), weights=w.ravel(), minlength=mdp.n_states)
+class _Flow:
+    """The forward step ``d_{t+1}(s') = sum_{s, a, k} d_t(s) [s live] pi_t(a|s) p_k 1{s'_k = s'}``.
+
+    The weights are formed in one (S, A, K) buffer, allocated once, and scattered with one
+    ``np.bincount`` in the (s, a, k) order of the successor table, so the sums are those of the
+    textbook formula bit for bit; a multiplication by a probability of exactly one is skipped
+    (``x * 1.0 == x``).
+    """
+
+    def __init__(self, mdp):
+        self.n_states = mdp.n_states
+        self.live = ~mdp.terminal
+        self.succ = mdp.next_states.reshape(-1).astype(np.intp, copy=False)
+        self.probs = None if mdp._unit_probs else mdp.probs
+        self.w = np.empty(mdp.next_states.shape)
+        self.d_live = np.empty(mdp.n_states)
+
+    def __call__(self, d, pi):
+        np.multiply(d, self.live, out=self.d_live)
+        np.multiply(self.d_live[:, None, None], pi[:, :, None], out=self.w)
+        if self.probs is not None:
+            self.w *= self.probs
+        return np.bincount(self.succ, weights=self.w.reshape(-1), minlength=self.n_states)
+
+
+def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
+    """The finite-horizon forward pass on checked inputs (``pi_at(t)`` gives an (S, A) policy).
+
+    :func:`state_visitation` checks its arguments and calls this; a caller whose policy is
+    valid by construction (MaxEnt's evaluation, on a soft policy it has just computed) calls
+    it directly, so that an (H, S, A) policy is not re-validated on every evaluation.
+    """
+    flow = _Flow(mdp)
+    d_t = np.array(d0, dtype=float)
+    total = d_t.copy()
+    steps = [d_t] if per_step else None
+    disc = 1.0
+    for t in range(horizon):
+        d_t = flow(d_t, pi_at(t))
+        disc *= g
+        total += disc * d_t
+        if per_step:
+            steps.append(d_t)
+    return (total, np.array(steps)) if per_step else total
+
+
+def _visitation_infinite(mdp, pi, g, d0):
+    """``D = rho0 + gamma P_pi^T D`` by one sparse solve (terminal rows of P_pi are zero)."""
+    a = identity(mdp.n_states, format="csr") - g * mdp.policy_matrix(pi).T
+    return np.asarray(spsolve(a.tocsc(), d0), dtype=float)
 
 
 def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_step=False):
@@ -119,24 +165,10 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
 
     if horizon is None:
-        # D = rho0 + gamma P_pi^T D, with terminal rows of P_pi zero.
-        a = identity(mdp.n_states, format="csr") - g * mdp.policy_matrix(pi_at(0)).T
-        d = np.asarray(spsolve(a.tocsc(), d0), dtype=float)
         if per_step:
             raise ValueError("per_step needs a finite horizon")
-        return d
-
-    d_t = d0.copy()
-    total = d_t.copy()
-    steps = [d_t] if per_step else None
-    disc = 1.0
-    for t in range(horizon):
-        d_t = _flow(mdp, d_t, pi_at(t))
-        disc *= g
-        total += disc * d_t
-        if per_step:
-            steps.append(d_t)
-    return (total, np.array(steps)) if per_step else total
+        return _visitation_infinite(mdp, pi_at(0), g, d0)
+    return _visitation(mdp, pi_at, horizon, g, d0, per_step)
 
 
 def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None):
@@ -156,11 +188,12 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
         return d[:, None] * pi_at(0) * live
     d_t = _start(mdp, start).copy()
     rho = np.zeros((mdp.n_states, mdp.n_actions))
+    flow = _Flow(mdp)
     disc = 1.0
     for t in range(horizon):
         pi = pi_at(t)
         rho += disc * d_t[:, None] * pi * live
-        d_t = _flow(mdp, d_t, pi)
+        d_t = flow(d_t, pi)
         disc *= g
     return rho
 

@@ -170,16 +170,12 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
     """
     check_mdp(mdp)
     r = as_float_array(reward, "reward")
-    if r.shape == (mdp.n_states,):
-        r_sa, fixed = r[:, None], r
-    elif r.shape == (mdp.n_states, mdp.n_actions):
-        r_sa, fixed = r, np.zeros(mdp.n_states)
-    else:
+    if r.shape not in ((mdp.n_states,), (mdp.n_states, mdp.n_actions)):
         raise ValueError(f"reward must have shape ({mdp.n_states},) or ({mdp.n_states}, "
                          f"{mdp.n_actions}), got {r.shape}")
+    fixed = r if r.ndim == 1 else np.zeros(mdp.n_states)
     if terminal_values is not None:
         fixed = as_float_array(terminal_values, "terminal_values", shape=(mdp.n_states,))
-    fixed = np.where(mdp.terminal, fixed, 0.0)
     if horizon is not None:
         horizon = check_int(horizon, "horizon", low=0)
     if gamma is None:
@@ -188,54 +184,117 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
     temperature = check_real(temperature, "temperature", low=0.0, low_open=True)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
     max_iter = check_int(max_iter, "max_iter", low=1)
-
-    term = mdp.terminal
-    n_actions = mdp.n_actions
-    # Deterministic moves need no weighted sum: E[V(s')] is a plain gather.
-    moves = mdp.next_states[:, :, 0] if mdp.n_successors == 1 and np.all(mdp.probs == 1.0) \
-        else None
-
-    def backup(v_next, pi_out):
-        """One soft backup from ``V_{t+1}``; writes ``pi_t`` into ``pi_out``, returns Q, V."""
-        q = v_next[moves] if moves is not None else mdp.expect(v_next)
-        q *= gamma
-        q += r_sa
-        top = q.max(axis=1)
-        z = np.subtract(q, top[:, None], out=pi_out)      # <= 0: exp cannot overflow
-        if temperature != 1.0:
-            z /= temperature
-        np.exp(z, out=z)
-        total = z.sum(axis=1)
-        z /= total[:, None]
-        v = top + temperature * np.log(total)
-        v[term] = fixed[term]                              # counted once, then the end
-        pi_out[term] = 1.0 / n_actions
-        return q, v
-
     if horizon is not None:
-        values = np.empty((horizon + 1, mdp.n_states))
-        policy = np.empty((horizon, mdp.n_states, n_actions))
-        # At the last step no action follows: a state is worth its own reward (or its fixed
-        # terminal value); for an (S, A) reward nothing more is collected.
-        values[horizon] = np.where(term, fixed, r if r.ndim == 1 else 0.0)
-        q = np.broadcast_to(r_sa, (mdp.n_states, n_actions)).copy()
-        for t in range(horizon - 1, -1, -1):
-            q, values[t] = backup(values[t + 1], policy[t])
-        return SoftValueResult(values, q, policy, r.copy(), horizon, gamma, temperature,
-                               horizon, True)
-
+        return _finite_horizon(mdp, r, fixed, horizon, gamma, temperature)
     if initial_values is not None:
-        v = as_float_array(initial_values, "initial_values", shape=(mdp.n_states,)).copy()
+        initial_values = as_float_array(initial_values, "initial_values", shape=(mdp.n_states,))
+    return _stationary(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values)
+
+
+class _SoftBackup:
+    """The soft backup on action-major tables (see :class:`companion.planning._Sweeper`).
+
+    One call computes, from ``V_{t+1}``, ``Q_t = r + gamma E[V_{t+1}]`` as an (A, S) array,
+    ``V_t = top + tau log sum_a exp((Q_t - top) / tau)`` with ``top = max_a Q_t`` (so no
+    exponent is positive), and ``pi_t = exp((Q_t - top) / tau) / sum``. The operations and their
+    order are those of the (S, A) formula with ``max(axis=1)`` and ``sum(axis=1)``, so the
+    results are bitwise the same; only the sums and maxima over actions run over the leading
+    axis, as element-wise passes over S.
+    """
+
+    def __init__(self, mdp, r, fixed, gamma, temperature):
+        self.succ, self.prob = mdp._tables()
+        self.gamma, self.temperature = gamma, temperature
+        self.reward = r[None, :] if r.ndim == 1 else np.ascontiguousarray(r.T)   # (1|A, S)
+        self.term = np.flatnonzero(mdp.terminal)
+        self.fixed = np.asarray(fixed, dtype=float)[self.term]
+        self.uniform = 1.0 / mdp.n_actions
+        self.gathered = np.empty(self.succ.shape)
+        self.q = self.gathered[0] if self.prob is None else np.empty(self.succ.shape[1:])
+        self.top = np.empty(mdp.n_states)
+        self.total = np.empty(mdp.n_states)
+
+    def __call__(self, v_next, pi_out, v_out):
+        """Write ``pi_t`` (A, S) into ``pi_out`` and ``V_t`` (S,) into ``v_out``; return Q_t."""
+        np.take(v_next, self.succ, out=self.gathered, mode="clip")
+        q = self.q
+        if self.prob is not None:
+            self.gathered *= self.prob
+            np.add.reduce(self.gathered, axis=0, out=q)
+        q *= self.gamma
+        q += self.reward
+        np.maximum.reduce(q, axis=0, out=self.top)
+        z = np.subtract(q, self.top, out=pi_out)           # <= 0: exp cannot overflow
+        if self.temperature != 1.0:
+            z /= self.temperature
+        np.exp(z, out=z)
+        np.add.reduce(z, axis=0, out=self.total)
+        z /= self.total
+        np.log(self.total, out=self.total)
+        self.total *= self.temperature
+        np.add(self.top, self.total, out=v_out)
+        v_out[self.term] = self.fixed                      # counted once, then the end
+        pi_out[:, self.term] = self.uniform
+        return q
+
+
+def _finite_horizon(mdp, r, fixed, horizon, gamma, temperature, keep=None):
+    """The finite-horizon backward pass on checked inputs.
+
+    Returns a :class:`SoftValueResult`, or, with ``keep`` (a sequence of time steps), the pair
+    ``(policy, {t: V_t})``: the policy and only the value rows asked for, which is what an
+    objective evaluation needs (the full (H + 1, S) table would add a quarter to its memory).
+    The policy is stored action-major, (H, A, S), and handed out as a transposed view of shape
+    (H, S, A): the backup writes it with contiguous passes, and the forward pass reads it so.
+    """
+    n_states, n_actions = mdp.n_states, mdp.n_actions
+    term = mdp.terminal
+    fixed = np.where(term, fixed, 0.0)
+    backup = _SoftBackup(mdp, r, fixed, gamma, temperature)
+    store = np.empty((horizon, n_actions, n_states))
+    # At the last step no action follows: a state is worth its own reward (or its fixed
+    # terminal value); for an (S, A) reward nothing more is collected.
+    last = np.where(term, fixed, r if r.ndim == 1 else 0.0)
+    if keep is None:
+        values = np.empty((horizon + 1, n_states))
+        values[horizon] = last
+        q = None
+        for t in range(horizon - 1, -1, -1):
+            q = backup(values[t + 1], store[t], values[t])
+        q = (np.broadcast_to(r[:, None] if r.ndim == 1 else r, (n_states, n_actions)).copy()
+             if q is None else np.ascontiguousarray(q.T))
+        return SoftValueResult(values, q, store.transpose(0, 2, 1), r.copy(), horizon, gamma,
+                               temperature, horizon, True)
+    keep = set(keep)
+    kept = {horizon: last.copy()} if horizon in keep else {}
+    v_next, v_now = last.copy(), np.empty(n_states)
+    for t in range(horizon - 1, -1, -1):
+        backup(v_next, store[t], v_now)
+        if t in keep:
+            kept[t] = v_now.copy()
+        v_next, v_now = v_now, v_next
+    return store.transpose(0, 2, 1), kept
+
+
+def _stationary(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values):
+    """The discounted (infinite-horizon) fixed point on checked inputs."""
+    term = mdp.terminal
+    fixed = np.where(term, fixed, 0.0)
+    backup = _SoftBackup(mdp, r, fixed, gamma, temperature)
+    if initial_values is not None:
+        v = initial_values.copy()
     else:
         v = r.copy() if r.ndim == 1 else fixed.copy()
     v[term] = fixed[term]
-    pi = np.empty((mdp.n_states, n_actions))
+    v_new = np.empty(mdp.n_states)
+    pi = np.empty((mdp.n_actions, mdp.n_states))
     converged = False
     n_iter = 0
+    delta = np.inf
     for n_iter in range(1, max_iter + 1):
-        _, v_new = backup(v, pi)
+        backup(v, pi, v_new)
         delta = float(np.max(np.abs(v_new - v)))
-        v = v_new
+        v, v_new = v_new, v
         if delta < tol:
             converged = True
             break
@@ -243,8 +302,9 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
         warn_not_converged("soft_value_iteration", max_iter,
                            f"the last sweep changed the values by {delta:.3g} >= tol={tol:g} "
                            f"(gamma={gamma:g}); raise max_iter or tol, or use a finite horizon")
-    q, v = backup(v, pi)
-    return SoftValueResult(v, q, pi, r.copy(), None, gamma, temperature, n_iter, converged)
+    q = backup(v, pi, v_new)
+    return SoftValueResult(v_new.copy(), np.ascontiguousarray(q.T), pi.T, r.copy(), None, gamma,
+                           temperature, n_iter, converged)
 
 
 def soft_log_probs(mdp, soft, states, actions, times=None):

@@ -143,3 +143,35 @@ def test_bad_input():
         empirical_feature_expectations([], np.ones((6, 2)), 0.9)
     with pytest.raises(TypeError, match="mdp"):
         state_visitation("mdp", pi)
+
+
+# ---------------------------------------------------------------------- the fast forward pass
+
+
+def textbook_visitation(mdp, policies, horizon, gamma):
+    """The forward pass as first written: weights built per step, one bincount each."""
+    d = mdp.start_dist.copy()
+    total = d.copy()
+    disc = 1.0
+    for t in range(horizon):
+        w = (d * ~mdp.terminal)[:, None, None] * policies[t][:, :, None] * mdp.probs
+        d = np.bincount(mdp.next_states.ravel(), weights=w.ravel(), minlength=mdp.n_states)
+        disc *= gamma
+        total += disc * d
+    return total
+
+
+@pytest.mark.parametrize("seed, k, n_terminal", [(0, 1, 0), (1, 3, 2), (2, 2, 1), (3, 1, 3)])
+def test_forward_pass_is_bitwise_the_textbook_formula(seed, k, n_terminal):
+    from companion.soft import soft_value_iteration
+    mdp = random_mdp(seed, n_states=40, n_actions=4, k=k, n_terminal=n_terminal)
+    rng = np.random.default_rng(seed)
+    soft = soft_value_iteration(mdp, rng.normal(size=40), horizon=20, gamma=1.0)
+    assert not soft.policy.flags.c_contiguous                   # the action-major view
+    for pis, g in [(soft.policy, 1.0), (np.ascontiguousarray(soft.policy), 0.9),
+                   (rng.dirichlet(np.ones(4), size=(20, 40)), 0.95)]:
+        np.testing.assert_array_equal(state_visitation(mdp, pis, horizon=20, gamma=g),
+                                      textbook_visitation(mdp, pis, 20, g))
+    pi = random_policy(seed, 40, 4)
+    np.testing.assert_array_equal(state_visitation(mdp, pi, horizon=20, gamma=0.9),
+                                  textbook_visitation(mdp, [pi] * 20, 20, 0.9))
