@@ -54,9 +54,11 @@ from .cloning import BehaviouralCloning
 from .demos import Demonstrations, Trajectory, collect_demonstrations
 from .evaluation import evaluate_policy
 from .mdp import TabularMDP, check_mdp
-from .occupancy import state_visitation, trajectory_states
+from .occupancy import _visitation, _visitation_infinite, state_visitation, trajectory_states
 from .planning import value_iteration
 from .soft import SoftValueResult, soft_log_probs, soft_value_iteration
+from .soft import _finite_horizon as _soft_finite_horizon
+from .soft import _stationary as _soft_stationary
 
 __all__ = [
     "trajectory_log_likelihood",
@@ -321,7 +323,6 @@ def demo_log_likelihood(mdp, soft, demos):
 class _Evaluation:
     objective: float
     gradient: np.ndarray
-    soft: SoftValueResult
     visitation: np.ndarray
     model_features: np.ndarray
     expert_features: np.ndarray
@@ -448,30 +449,51 @@ class MaxEntIRL:
 
     # ------------------------------------------------------------------ the objective
     def _evaluate(self, mdp, phi, w, ev, p):
-        """Backward pass, forward pass(es), objective and gradient at weights ``w``."""
+        """Backward pass, forward pass(es), objective and gradient at weights ``w``.
+
+        Everything here was checked once by ``_setup``, so the passes run unchecked: the
+        backward pass keeps only the value rows the objective reads (times 0 and those at
+        which demonstrations were cut short), and the forward pass reads the soft policy it
+        was just given without re-validating it. Peak memory is then about the policy itself,
+        H x S x A floats.
+        """
         tau, gamma, horizon = p["temperature"], p["gamma"], p["horizon"]
         reward = np.asarray(phi @ w, dtype=float).ravel()
-        soft = soft_value_iteration(mdp, reward, horizon=horizon, gamma=gamma, temperature=tau,
-                                    tol=p["soft_tol"], max_iter=p["soft_max_iter"])
-        d_model = state_visitation(mdp, soft.policy, horizon=horizon, gamma=gamma, start=ev.start)
-        value = float(w @ ev.mu_fixed - ev.start @ soft.values_at(0))
+        if horizon is None:
+            soft = _soft_stationary(mdp, reward, reward, gamma, tau, p["soft_tol"],
+                                    p["soft_max_iter"], None)
+            policy, values = soft.policy, soft.values
+
+            def forward(start):
+                return _visitation_infinite(mdp, policy, gamma, start)
+
+            value = float(w @ ev.mu_fixed - ev.start @ values)
+        else:
+            keep = {0} | {t for t, _ in ev.censored}
+            policy, values = _soft_finite_horizon(mdp, reward, reward, horizon, gamma, tau,
+                                                  keep=keep)
+
+            def forward(start, t0=0):
+                return _visitation(mdp, lambda t: policy[t0 + t], horizon - t0, gamma, start)
+
+            value = float(w @ ev.mu_fixed - ev.start @ values[0])
+        d_model = forward(ev.start)
         d_cut = np.zeros(mdp.n_states)
         for t_cut, mass in ev.censored:
             # Cut-short demonstrations: the model continues them from where they stopped.
             total = mass.sum()
             if t_cut is None:
-                value += float(mass @ soft.values)
-                d_cut += total * state_visitation(mdp, soft.policy, gamma=gamma, start=mass / total)
+                value += float(mass @ values)
+                d_cut += total * forward(mass / total)
             else:
-                value += float(mass @ soft.values[t_cut])
-                d_cut += total * state_visitation(mdp, soft.policy[t_cut:], horizon=horizon - t_cut,
-                                                  gamma=gamma, start=mass / total)
+                value += float(mass @ values[t_cut])
+                d_cut += total * forward(mass / total, t_cut)
         mu_model = np.asarray(phi.T @ d_model, dtype=float).ravel()
         mu_hat = ev.mu_fixed + np.asarray(phi.T @ d_cut, dtype=float).ravel() if ev.censored \
             else ev.mu_fixed
         objective = value / tau - 0.5 * p["l2"] * float(w @ w)
         gradient = (mu_hat - mu_model) / tau - p["l2"] * w
-        return _Evaluation(objective, gradient, soft, d_model, mu_model, mu_hat)
+        return _Evaluation(objective, gradient, d_model, mu_model, mu_hat)
 
     def _setup(self, mdp, demos, visitation, feature_expectations, start):
         check_mdp(mdp)
@@ -572,9 +594,13 @@ class MaxEntIRL:
 
         self.weights_ = np.asarray(w, dtype=float).copy()
         self.reward_ = np.asarray(phi @ self.weights_, dtype=float).ravel()
-        self.soft_ = final.soft
-        self.policy_ = final.soft.policy
-        self.values_ = final.soft.values
+        # The evaluations kept only what the objective needs; the fitted model keeps the full
+        # soft solution of the final reward (the same arithmetic, so the same policy).
+        self.soft_ = soft_value_iteration(mdp, self.reward_, horizon=p["horizon"],
+                                          gamma=p["gamma"], temperature=p["temperature"],
+                                          tol=p["soft_tol"], max_iter=p["soft_max_iter"])
+        self.policy_ = self.soft_.policy
+        self.values_ = self.soft_.values
         self.visitation_ = final.visitation
         self.feature_expectations_ = final.model_features
         self.expert_feature_expectations_ = final.expert_features
@@ -582,7 +608,7 @@ class MaxEntIRL:
         self.objective_, self.grad_norm_ = hist[:, 0], hist[:, 1]
         self.n_iter_ = len(history) - 1
         self.converged_ = converged
-        self.log_likelihood_ = (demo_log_likelihood(mdp, final.soft, list(ev.trajectories))
+        self.log_likelihood_ = (demo_log_likelihood(mdp, self.soft_, list(ev.trajectories))
                                 if ev.trajectories else None)
         return self
 
