@@ -476,6 +476,219 @@ def _dqrls(x, y, tol):
 
 
 # --------------------------------------------------------------------------------------
+# The same QR for several weighted copies of one design at once (one-vs-rest fits)
+# --------------------------------------------------------------------------------------
+#
+# OneVsRestGLM fits one binomial GLM per class on the same design. Run one at a time, each
+# IRLS iteration is a few hundred numpy calls on small arrays, so Python's overhead, not the
+# arithmetic, sets the pace. The functions below run the classes in lockstep on (C, n, p)
+# stacks. They perform, for every class, exactly the floating-point operations of the
+# one-response port above, in the same order: a stacked ``np.matmul`` calls BLAS once per
+# class on the same strided vectors (checked bit for bit in the tests), element-wise
+# operations are the same whatever the stacking, and the norm downdate squares with ``pow`` as
+# the loop form does. Anything unusual (a pivoted column with zero norm, zero weights,
+# divergence) sends that class back to :func:`glm_binomial_fit`, so the results are the
+# port's, bit for bit.
+
+def _dot_rows(a, b):
+    """``a[c] @ b[c]`` for every row ``c``, one BLAS dot each (as ``np.dot`` on the vectors)."""
+    return np.matmul(a[:, None, :], b[:, :, None])[:, 0, 0]
+
+
+def _dqrdc2_many(x, tol):
+    """:func:`_dqrdc2` on a stack (C, n, p), in place; returns ``(qr, k, qraux, pivot)``.
+
+    """
+    n_c, n, p = x.shape
+    pivot = np.tile(np.arange(p), (n_c, 1))
+    qraux = np.empty((n_c, p))
+    for j in range(p):
+        qraux[:, j] = np.sqrt(_dot_rows(x[:, :, j], x[:, :, j]))
+    work1 = qraux.copy()
+    work2 = qraux.copy()
+    work2[work2 == 0.0] = 1.0
+    k = np.full(n_c, p)
+    for l in range(min(n, p)):
+        moving = (l < k) & (qraux[:, l] < work2[:, l] * tol)
+        for c in np.flatnonzero(moving):
+            while l < k[c] and qraux[c, l] < work2[c, l] * tol:
+                col = x[c, :, l].copy()
+                x[c, :, l:-1] = x[c, :, l + 1:]
+                x[c, :, -1] = col
+                for arr in (pivot, qraux, work1, work2):
+                    first = arr[c, l]
+                    arr[c, l:-1] = arr[c, l + 1:]
+                    arr[c, -1] = first
+                k[c] -= 1
+        if l == n - 1:
+            continue
+        v = x[:, l:, l]
+        nrmxl = np.sqrt(_dot_rows(v, v))
+        live = nrmxl != 0.0                     # a zero column is skipped, as in the port
+        if np.all(live):
+            _householder_step(x, qraux, work1, nrmxl, l)
+        elif np.any(live):
+            idx = np.flatnonzero(live)
+            xs, qs, ws = x[idx], qraux[idx], work1[idx]
+            _householder_step(xs, qs, ws, nrmxl[idx], l)
+            x[idx], qraux[idx], work1[idx] = xs, qs, ws
+    return x, np.minimum(k, n), qraux, pivot
+
+
+def _householder_step(x, qraux, work1, nrmxl, l):
+    """Step ``l`` of dqrdc2 for every class of the stack (all with a non-zero column)."""
+    p = x.shape[2]
+    xll = x[:, l, l]
+    nrmxl = np.where(xll != 0.0, np.copysign(nrmxl, xll), nrmxl)
+    v = x[:, l:, l]
+    v *= (1.0 / nrmxl)[:, None]
+    x[:, l, l] += 1.0
+    if l + 1 < p:
+        rest = x[:, l:, l + 1:]
+        t = -np.matmul(v[:, None, :], rest)[:, 0, :] / x[:, l, l][:, None]
+        rest += v[:, :, None] * t[:, None, :]
+        _downdate_norms_many(x, qraux, work1, l)
+    qraux[:, l] = x[:, l, l]
+    x[:, l, l] = -nrmxl
+
+
+def _downdate_norms_many(x, qraux, work1, l):
+    """dqrdc2's norm downdate after step ``l`` for every class and remaining column.
+
+    A few dozen scalars: plain Python floats (the same IEEE operations as the port's numpy
+    scalars, ``**`` being C's ``pow``) cost less than a dozen numpy calls on tiny arrays.
+    """
+    rows = x[:, l, l + 1:].tolist()
+    norms = qraux[:, l + 1:].tolist()
+    for c, (row, q) in enumerate(zip(rows, norms)):
+        for i, (xv, qj) in enumerate(zip(row, q)):
+            if qj == 0.0:
+                continue
+            tt = max(1.0 - (abs(xv) / qj) ** 2, 0.0)
+            if abs(tt) < 1e-6:
+                j = l + 1 + i
+                q[i] = _nrm2(x[c, l + 1:, j])
+                work1[c, j] = q[i]
+            else:
+                q[i] = qj * math.sqrt(tt)
+    qraux[:, l + 1:] = norms
+
+
+def _dqrsl_coef_many(qr, qraux, k, y):
+    """:func:`_dqrsl_coef` for every class of a stack; ``b[c, :k[c]]`` are the coefficients."""
+    n_c, n = y.shape
+    qty = y.copy()
+    ju = np.minimum(k, n - 1)
+    for j in range(int(ju.max())):
+        idx = np.flatnonzero((j < ju) & (qraux[:, j] != 0.0))
+        if idx.size == 0:
+            continue
+        v = qr[idx, j:, j]                             # a copy, as the port's .copy()
+        v[:, 0] = qraux[idx, j]
+        seg = qty[idx, j:]
+        t = -_dot_rows(v, seg) / v[:, 0]
+        seg += t[:, None] * v
+        qty[idx, j:] = seg
+    b = qty[:, :int(k.max())].copy()
+    alive = np.ones(n_c, dtype=bool)
+    for j in range(int(k.max()) - 1, -1, -1):
+        part = (j < k) & alive
+        diag = qr[:, j, j]
+        alive &= ~(part & (diag == 0.0))               # info = j: stop that class here
+        idx = np.flatnonzero(part & alive)
+        if idx.size == 0:
+            continue
+        b[idx, j] /= diag[idx]
+        if j > 0:
+            b[idx, :j] += (-b[idx, j])[:, None] * qr[idx, :j, j]
+    return b
+
+
+def _glm_binomial_fit_many(X, Y, max_iter, tol):
+    """:func:`glm_binomial_fit` (without warnings) for every row of ``Y`` on one design ``X``.
+
+    Runs the IRLS of all responses in lockstep; a response that meets a case the lockstep
+    does not cover is refitted alone by :func:`glm_binomial_fit`. Returns a list of GLMFit.
+    """
+    n, p = X.shape
+    n_c = Y.shape[0]
+    if p == 0 or n < 2:
+        return [glm_binomial_fit(X, y, max_iter=max_iter, tol=tol, warn=False) for y in Y]
+    qr_tol = min(1e-7, tol / 1000.0)
+    eta = _logit_link((Y + 0.5) / 2.0)
+    mu = _logit_linkinv(eta)
+    devold = np.sum(_binomial_dev_resids(Y, mu), axis=1)
+    history = [[float(d)] for d in devold]
+    start = np.zeros((n_c, p))
+    fits = [None] * n_c
+    alone = []                                          # classes refitted one at a time
+    act = np.arange(n_c)
+    rank = np.full(n_c, p)
+    pivot = np.tile(np.arange(p), (n_c, 1))
+    for it in range(1, max_iter + 1):
+        e, m, y = eta[act], mu[act], Y[act]
+        varmu = _binomial_variance(m)
+        mu_eta_val = _logit_mu_eta(e)
+        odd = (np.any(np.isnan(varmu) | (varmu == 0), axis=1)
+               | np.any(np.isnan(mu_eta_val) | (mu_eta_val == 0), axis=1))
+        z = e + (y - m) / mu_eta_val
+        w = np.sqrt(mu_eta_val ** 2 / varmu)
+        if np.any(odd):                                 # rare: leave it to the port
+            alone.extend(act.tolist())
+            break
+        qr, k, qraux, piv = _dqrdc2_many(X[None, :, :] * w[:, :, None], qr_tol)
+        b = _dqrsl_coef_many(qr, qraux, k, z * w)
+        coef = np.zeros((act.size, p))
+        for i in range(act.size):
+            coef[i, :k[i]] = b[i, :k[i]]
+        if not np.all(np.isfinite(coef)):
+            alone.extend(act.tolist())
+            break
+        new = start[act].copy()
+        new[np.arange(act.size)[:, None], piv] = coef
+        e = np.matmul(X, new[:, :, None])[:, :, 0]
+        m = _logit_linkinv(e)
+        dev = np.sum(_binomial_dev_resids(y, m), axis=1)
+        bad = ~np.isfinite(dev) | ~(np.all(np.isfinite(m), axis=1)
+                                    & np.all((m > 0) & (m < 1), axis=1))
+        if np.any(bad):                                 # step halving: leave it to the port
+            alone.extend(act[bad].tolist())
+        start[act], eta[act], mu[act] = new, e, m
+        rank[act], pivot[act] = k, piv
+        done = np.zeros(act.size, dtype=bool)
+        for i, c in enumerate(act):
+            if bad[i]:
+                done[i] = True
+                continue
+            history[c].append(float(dev[i]))
+            if abs(dev[i] - devold[c]) / (abs(dev[i]) + 0.1) < tol:
+                fits[c] = _glm_result(X, Y[c], start[c], rank[c], pivot[c], it, True,
+                                      eta[c], mu[c], history[c])
+                done[i] = True
+            else:
+                devold[c] = dev[i]
+        act = act[~done]
+        if act.size == 0:
+            break
+    else:
+        for c in act:                                   # max_iter reached: not converged
+            fits[c] = _glm_result(X, Y[c], start[c], rank[c], pivot[c], max_iter, False,
+                                  eta[c], mu[c], history[c])
+    for c in alone:
+        fits[c] = glm_binomial_fit(X, Y[c], max_iter=max_iter, tol=tol, warn=False)
+    return fits
+
+
+def _glm_result(X, y, coef, rank, pivot, it, conv, eta, mu, history):
+    coefficients = np.array(coef, dtype=float)
+    if rank < X.shape[1]:
+        coefficients[pivot[rank:]] = np.nan
+    return GLMFit(coefficients, int(rank), np.asarray(pivot, dtype=np.int64), int(it),
+                  bool(conv), False, float(np.sum(_binomial_dev_resids(y, mu))),
+                  eta.copy(), mu.copy(), tuple(history))
+
+
+# --------------------------------------------------------------------------------------
 # glm.fit
 # --------------------------------------------------------------------------------------
 
@@ -798,8 +1011,9 @@ class OneVsRestGLM:
             raise ValueError("y must not contain NaN or infinite labels")
         design = self._design(X)
         classes = np.unique(y)
-        fits = [glm_binomial_fit(design, (y == a).astype(float), max_iter=self.max_iter,
-                                 tol=self.tol, warn=False) for a in classes]
+        # All classes' IRLS in lockstep: the same arithmetic as one glm_binomial_fit each.
+        fits = _glm_binomial_fit_many(design, (y[None, :] == classes[:, None]).astype(float),
+                                      self.max_iter, self.tol)
         beta = np.array([f.coefficients for f in fits]).reshape(len(classes), design.shape[1])
         self.classes_ = classes
         self.fits_ = fits

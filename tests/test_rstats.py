@@ -515,3 +515,66 @@ def test_ovr_bad_inputs():
         clf.decision_function(np.zeros(2))
     assert clf.predict(np.zeros((0, 2))).shape == (0,)             # empty input is fine
     assert clf.predict_proba(np.zeros((0, 2))).shape == (0, 2)
+
+
+# ---------------------------------------------------------------------- lockstep one-vs-rest
+
+
+def _fits_equal(a, b):
+    """Two GLMFit objects bit for bit (NaN where R reports NA)."""
+    return (np.array_equal(a.coefficients, b.coefficients, equal_nan=True)
+            and a.rank == b.rank and np.array_equal(a.pivot, b.pivot)
+            and a.iterations == b.iterations and a.converged == b.converged
+            and a.boundary == b.boundary and a.deviance == b.deviance
+            and np.array_equal(a.linear_predictors, b.linear_predictors)
+            and np.array_equal(a.fitted_values, b.fitted_values)
+            and a.deviance_history == b.deviance_history)
+
+
+def _one_at_a_time(X, y):
+    design = np.column_stack([np.ones(len(X)), X])
+    return [glm_binomial_fit(design, (y == a).astype(float), warn=False) for a in np.unique(y)]
+
+
+def _random_problems(n_problems, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(n_problems):
+        n, p = int(rng.integers(2, 60)), int(rng.integers(1, 8))
+        X = rng.normal(size=(n, p))
+        if rng.random() < 0.3:
+            X[:, -1] = 2.0 * X[:, 0]                       # aliased column: NA coefficient
+        if rng.random() < 0.3:
+            X = np.round(X)                                # ties and exact zeros
+        if rng.random() < 0.2:
+            X[:, 0] = 0.0                                  # a zero column
+        yield X, rng.integers(0, int(rng.integers(2, 5)), size=n)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_one_vs_rest_lockstep_is_bitwise_the_one_response_port(seed):
+    for X, y in _random_problems(40, seed):
+        clf = OneVsRestGLM().fit(X, y)
+        for fast, slow in zip(clf.fits_, _one_at_a_time(X, y)):
+            assert _fits_equal(fast, slow)
+
+
+def test_one_vs_rest_lockstep_on_the_demos_cloning_fits():
+    from companion.demos import collect_demonstrations
+    from companion.features import onehot_states, row_col_onehot
+    from companion.gridworld import source_gridworld
+    from companion.planning import value_iteration
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    checked = 0
+    for phi in (row_col_onehot(world), onehot_states(world)):
+        for n_eps in (5, 20, 80):
+            for seed in range(3):
+                demos = collect_demonstrations(world, expert, n_eps,
+                                               np.random.default_rng([seed, n_eps]),
+                                               epsilon=0.15, max_steps=50)
+                X = np.asarray(phi)[demos.states]
+                clf = OneVsRestGLM().fit(X, demos.actions)
+                slow = _one_at_a_time(X, demos.actions)
+                assert all(_fits_equal(f, s) for f, s in zip(clf.fits_, slow))
+                checked += len(slow)
+    assert checked >= 60 and any(np.isnan(f.coefficients).any() for f in slow)
