@@ -42,9 +42,13 @@ lab: $(STAMP)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-lab.txt
 	$(BIN)/jupyter lab book $(if $(filter 0,$(shell id -u)),--allow-root,)
 
+# Speed against outside references (QuantEcon, plain numpy loops); prints ratios, asserts none.
+# QuantEcon is a benchmark-only dependency, installed here from its own pinned file.
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_planning.py
-	$(BIN)/python benchmarks/bench_maxent.py
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt
+	cd benchmarks && ../$(BIN)/python bench_planning.py
+	cd benchmarks && ../$(BIN)/python bench_maxent.py
+	cd benchmarks && ../$(BIN)/python bench_glm.py
 
 clean:
 	rm -rf _build .pytest_cache
