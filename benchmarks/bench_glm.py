@@ -14,7 +14,7 @@ import numpy as np
 
 from companion.demos import collect_demonstrations
 from companion.features import row_col_onehot
-from companion.gridworld import source_gridworld
+from companion.worlds import source_gridworld
 from companion.planning import value_iteration
 from companion.rstats import OneVsRestGLM, glm_binomial_fit
 

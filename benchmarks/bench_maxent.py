@@ -17,7 +17,7 @@ time-indexed policy the method must store is H x S x A floats.
 import numpy as np
 from scipy import sparse
 
-from companion.gridworld import GridWorld
+from companion.worlds import GridWorld
 from companion.maxent import MaxEntIRL
 from companion.occupancy import state_visitation
 from companion.soft import soft_value_iteration

@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 from scipy import sparse
 
-from companion.gridworld import GridWorld
+from companion.worlds import GridWorld
 from companion.mdp import TabularMDP
 from companion.planning import value_iteration
 

@@ -188,7 +188,7 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> res = value_iteration(GridWorld(), terminal_value="reward")
     >>> res.converged, int(res.policy[0])      # the expert goes down from the start
     (True, 1)
@@ -249,7 +249,7 @@ def plan(mdp, reward, *, terminal_value=0.0, gamma=None, tol=1e-8, max_iter=10_0
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds import GridWorld
     >>> world = GridWorld()
     >>> learned = -world.state_reward              # a reward that prefers the trap
     >>> int(plan(world, learned).policy[7])         # above the trap, go down into it
@@ -271,7 +271,7 @@ def policy_evaluation(mdp, policy, *, terminal_value=0.0):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds.gridworld import GridWorld
     >>> world = GridWorld()
     >>> res = value_iteration(world, terminal_value="reward")
     >>> v = policy_evaluation(world, res.policy, terminal_value="reward")
@@ -346,7 +346,7 @@ def policy_iteration(mdp, *, terminal_value=0.0, max_iter=1_000, initial_policy=
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds import GridWorld
     >>> world = GridWorld()
     >>> pi, vi = policy_iteration(world), value_iteration(world)
     >>> pi.converged, bool(np.array_equal(pi.policy, vi.policy))

@@ -7,7 +7,7 @@ import pytest
 from sklearn.exceptions import ConvergenceWarning
 
 from companion.evaluation import evaluate_policy
-from companion.gridworld import GridWorld, source_gridworld
+from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.mdp import TabularMDP
 from companion.planning import (
     ValueIterationResult,

@@ -561,7 +561,7 @@ def test_one_vs_rest_lockstep_is_bitwise_the_one_response_port(seed):
 def test_one_vs_rest_lockstep_on_the_demos_cloning_fits():
     from companion.demos import collect_demonstrations
     from companion.features import onehot_states, row_col_onehot
-    from companion.gridworld import source_gridworld
+    from companion.worlds import source_gridworld
     from companion.planning import value_iteration
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy

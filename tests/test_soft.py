@@ -96,7 +96,7 @@ def test_soft_backup_is_bitwise_the_textbook_formula(seed, shape, horizon, tempe
 
 
 def test_soft_backup_on_a_deterministic_grid_is_bitwise_the_textbook_formula():
-    from companion.gridworld import GridWorld
+    from companion.worlds import GridWorld
     world = GridWorld((12, 12), goals=[(11, 11)], traps=[(5, 5)])
     r = np.linspace(-1.0, 1.0, world.n_states)
     res = soft_value_iteration(world, r, horizon=24, gamma=1.0)
