@@ -168,14 +168,37 @@ class TabularMDP:
         axis costs ten times more). The cache is keyed on the arrays themselves; the package
         never changes an MDP's dynamics in place.
         """
+        cache = self._table_cache()
+        return cache[2], cache[3]
+
+    def _expectation_matrix(self):
+        """``E[v(s') | s, a]`` as a sparse (A * S, S) matrix, rows in (a, s) order, or None.
+
+        Row ``a * S + s`` holds the K successors of ``(s, a)`` in their table order, duplicates
+        kept, so ``matrix @ v`` adds ``p_k v(s'_k)`` for k = 0, 1, ... in turn: the sum of
+        :meth:`expect`, bit for bit, in one pass (None for unit-probability moves, where a
+        gather is all it takes).
+        """
+        return self._table_cache()[4]
+
+    def _table_cache(self):
         cache = self.__dict__.get("_tables_cache")
         if cache is None or cache[0] is not self.next_states or cache[1] is not self.probs:
             succ = np.ascontiguousarray(self.next_states.transpose(2, 1, 0), dtype=np.intp)
             unit = self.n_successors == 1 and bool(np.all(self.probs == 1.0))
             prob = None if unit else np.ascontiguousarray(self.probs.transpose(2, 1, 0))
-            cache = (self.next_states, self.probs, succ, prob)
+            matrix = None
+            if not unit:
+                n_rows = self.n_actions * self.n_states
+                order = self.next_states.transpose(1, 0, 2).reshape(n_rows, -1)
+                weights = self.probs.transpose(1, 0, 2).reshape(n_rows, -1)
+                matrix = sparse.csr_matrix(
+                    (weights.ravel(), order.ravel(),
+                     np.arange(0, n_rows * self.n_successors + 1, self.n_successors)),
+                    shape=(n_rows, self.n_states))
+            cache = (self.next_states, self.probs, succ, prob, matrix)
             self.__dict__["_tables_cache"] = cache
-        return cache[2], cache[3]
+        return cache
 
     def successor_distribution(self, state, action):
         """The next-state distribution of one state-action pair as a dense vector (S,)."""

@@ -120,21 +120,23 @@ class _Sweeper:
 
     def __init__(self, mdp, fixed):
         self.succ, self.prob = mdp._tables()
+        self.matrix = mdp._expectation_matrix()
         self.gamma = mdp.gamma
         self.reward = np.ascontiguousarray(mdp.reward.T)           # (A, S)
         self.term = np.flatnonzero(mdp.terminal)
         self.fixed = fixed[self.term]
-        self.gathered = np.empty(self.succ.shape)
-        self.q = self.gathered[0] if self.prob is None else np.empty(self.reward.shape)
+        # A gather buffer for unit moves; otherwise the sparse product allocates its result.
+        self.gathered = np.empty(self.succ.shape) if self.matrix is None else None
+        self.q = self.gathered[0] if self.matrix is None else None
         self.diff = np.empty(mdp.n_states)
 
     def __call__(self, v, out):
         """Write the swept values into ``out``; return the sup-norm change ``max |out - v|``."""
-        np.take(v, self.succ, out=self.gathered, mode="clip")      # indices checked at build
-        q = self.q
-        if self.prob is not None:
-            self.gathered *= self.prob
-            np.add.reduce(self.gathered, axis=0, out=q)            # k = 0, 1, ... in order
+        if self.matrix is None:                                    # unit moves: a gather
+            np.take(v, self.succ, out=self.gathered, mode="clip")  # indices checked at build
+            q = self.q
+        else:                                                      # k = 0, 1, ... in order
+            q = (self.matrix @ v).reshape(self.reward.shape)
         q *= self.gamma
         q += self.reward
         np.maximum.reduce(q, axis=0, out=out)

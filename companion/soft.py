@@ -204,23 +204,25 @@ class _SoftBackup:
 
     def __init__(self, mdp, r, fixed, gamma, temperature):
         self.succ, self.prob = mdp._tables()
+        self.matrix = mdp._expectation_matrix()
         self.gamma, self.temperature = gamma, temperature
         self.reward = r[None, :] if r.ndim == 1 else np.ascontiguousarray(r.T)   # (1|A, S)
         self.term = np.flatnonzero(mdp.terminal)
         self.fixed = np.asarray(fixed, dtype=float)[self.term]
         self.uniform = 1.0 / mdp.n_actions
-        self.gathered = np.empty(self.succ.shape)
-        self.q = self.gathered[0] if self.prob is None else np.empty(self.succ.shape[1:])
+        # A gather buffer for unit moves; otherwise the sparse product allocates its result.
+        self.gathered = np.empty(self.succ.shape) if self.matrix is None else None
+        self.q = self.gathered[0] if self.matrix is None else None
         self.top = np.empty(mdp.n_states)
         self.total = np.empty(mdp.n_states)
 
     def __call__(self, v_next, pi_out, v_out):
         """Write ``pi_t`` (A, S) into ``pi_out`` and ``V_t`` (S,) into ``v_out``; return Q_t."""
-        np.take(v_next, self.succ, out=self.gathered, mode="clip")
-        q = self.q
-        if self.prob is not None:
-            self.gathered *= self.prob
-            np.add.reduce(self.gathered, axis=0, out=q)
+        if self.matrix is None:
+            np.take(v_next, self.succ, out=self.gathered, mode="clip")
+            q = self.q
+        else:                                  # sum_k p_k V(s'_k), k in order (see _Sweeper)
+            q = (self.matrix @ v_next).reshape(self.succ.shape[1:])
         q *= self.gamma
         q += self.reward
         np.maximum.reduce(q, axis=0, out=self.top)
