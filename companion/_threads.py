@@ -19,7 +19,13 @@ __all__ = ["one_blas_thread"]
 
 
 def one_blas_thread():
-    """A context manager limiting BLAS to one thread (a no-op without threadpoolctl)."""
+    """Limit BLAS to one thread: the package's one mechanism for it (a no-op without threadpoolctl).
+
+    Used as a context manager (``with one_blas_thread(): ...``) the limit is lifted on exit.
+    Called bare, as a page or a test module does once at the top, the limit holds for the rest
+    of the process (threadpoolctl applies it when the object is made). The Makefile's
+    ``OPENBLAS_NUM_THREADS=1`` does the same for whole runs, before BLAS starts.
+    """
     if threadpool_limits is None:  # pragma: no cover
         return contextlib.nullcontext()
     return threadpool_limits(limits=1, user_api="blas")
