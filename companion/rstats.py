@@ -555,23 +555,35 @@ def _householder_step(x, qraux, work1, nrmxl, l):
 def _downdate_norms_many(x, qraux, work1, l):
     """dqrdc2's norm downdate after step ``l`` for every class and remaining column.
 
-    A few dozen scalars: plain Python floats (the same IEEE operations as the port's numpy
-    scalars, ``**`` being C's ``pow``) cost less than a dozen numpy calls on tiny arrays.
+    ``qraux[j] *= sqrt(max(1 - (|x[l, j]| / qraux[j])^2, 0))`` element-wise, the square taken
+    with C's ``pow`` as the port's numpy scalars do (``r * r`` differs in the last bit at
+    times), and the norm recomputed from the column where cancellation threatens.
     """
-    rows = x[:, l, l + 1:].tolist()
-    norms = qraux[:, l + 1:].tolist()
-    for c, (row, q) in enumerate(zip(rows, norms)):
-        for i, (xv, qj) in enumerate(zip(row, q)):
-            if qj == 0.0:
-                continue
-            tt = max(1.0 - (abs(xv) / qj) ** 2, 0.0)
-            if abs(tt) < 1e-6:
-                j = l + 1 + i
-                q[i] = _nrm2(x[c, l + 1:, j])
-                work1[c, j] = q[i]
-            else:
-                q[i] = qj * math.sqrt(tt)
-    qraux[:, l + 1:] = norms
+    q = qraux[:, l + 1:]
+    nz = q != 0.0                                       # zero norms stay zero
+    ratio = np.abs(x[:, l, l + 1:]) / np.where(nz, q, 1.0)
+    if ratio.max() > 1e150:                             # Python's pow would overflow: the loop
+        for c in range(q.shape[0]):
+            for j in range(l + 1, qraux.shape[1]):
+                if qraux[c, j] == 0.0:
+                    continue
+                tt = max(1.0 - (abs(x[c, l, j]) / qraux[c, j]) ** 2, 0.0)
+                if abs(tt) < 1e-6:
+                    qraux[c, j] = _nrm2(x[c, l + 1:, j])
+                    work1[c, j] = qraux[c, j]
+                else:
+                    qraux[c, j] *= math.sqrt(tt)
+        return
+    tt = np.array([1.0 - r ** 2 for r in ratio.ravel().tolist()]).reshape(q.shape)
+    np.maximum(tt, 0.0, out=tt)
+    small = (tt < 1e-6) & nz                            # tt >= 0 here, so |tt| < 1e-6
+    np.sqrt(tt, out=tt)
+    np.multiply(q, tt, out=q, where=nz & ~small)
+    if np.any(small):
+        for c, i in zip(*np.nonzero(small)):
+            j = l + 1 + i
+            qraux[c, j] = _nrm2(x[c, l + 1:, j])
+            work1[c, j] = qraux[c, j]
 
 
 def _dqrsl_coef_many(qr, qraux, k, y):
@@ -579,8 +591,17 @@ def _dqrsl_coef_many(qr, qraux, k, y):
     n_c, n = y.shape
     qty = y.copy()
     ju = np.minimum(k, n - 1)
+    everyone = np.arange(n_c)
     for j in range(int(ju.max())):
-        idx = np.flatnonzero((j < ju) & (qraux[:, j] != 0.0))
+        part = (j < ju) & (qraux[:, j] != 0.0)
+        if np.all(part):                               # views: nothing to gather back
+            v = qr[:, j:, j].copy()
+            v[:, 0] = qraux[:, j]
+            seg = qty[:, j:]
+            t = -_dot_rows(v, seg) / v[:, 0]
+            seg += t[:, None] * v
+            continue
+        idx = everyone[part]
         if idx.size == 0:
             continue
         v = qr[idx, j:, j]                             # a copy, as the port's .copy()
@@ -589,13 +610,20 @@ def _dqrsl_coef_many(qr, qraux, k, y):
         t = -_dot_rows(v, seg) / v[:, 0]
         seg += t[:, None] * v
         qty[idx, j:] = seg
-    b = qty[:, :int(k.max())].copy()
+    k_max = int(k.max())
+    b = qty[:, :k_max].copy()
     alive = np.ones(n_c, dtype=bool)
-    for j in range(int(k.max()) - 1, -1, -1):
-        part = (j < k) & alive
+    for j in range(k_max - 1, -1, -1):
         diag = qr[:, j, j]
+        part = (j < k) & alive
         alive &= ~(part & (diag == 0.0))               # info = j: stop that class here
-        idx = np.flatnonzero(part & alive)
+        part &= alive
+        if np.all(part):
+            b[:, j] /= diag
+            if j > 0:
+                b[:, :j] += (-b[:, j])[:, None] * qr[:, :j, j]
+            continue
+        idx = everyone[part]
         if idx.size == 0:
             continue
         b[idx, j] /= diag[idx]
