@@ -172,7 +172,7 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
         Stopping tolerance on the sup-norm change of a sweep.
     max_iter : int, default 10000
         Cap on the number of sweeps; ``converged`` reports whether the tolerance was met, and
-        a :class:`~sklearn.exceptions.ConvergenceWarning` is issued when it was not.
+        a ``sklearn.exceptions.ConvergenceWarning`` is issued when it was not.
     terminal_value : float, array (S,) or "reward", default 0.0
         Value of standing in a terminal state; see the module notes.
     initial_values : array (S,), optional
@@ -332,7 +332,7 @@ def policy_iteration(mdp, *, terminal_value=0.0, max_iter=1_000, initial_policy=
     terminal_value : float, array (S,) or "reward", default 0.0
         As in :func:`value_iteration`.
     max_iter : int, default 1000
-        Cap on the evaluations; a :class:`~sklearn.exceptions.ConvergenceWarning` is issued if
+        Cap on the evaluations; a ``sklearn.exceptions.ConvergenceWarning`` is issued if
         it is reached.
     initial_policy : array of int (S,), optional
         The first policy evaluated; by default the greedy policy of the immediate reward.
