@@ -48,9 +48,9 @@ from scipy.optimize import minimize
 
 
 from ._threads import one_blas_thread
-from ._checks import as_float_array, as_index_array, check_int, check_real
+from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_real
 from .demos import Demonstrations, Trajectory
-from .mdp import TabularMDP, check_mdp
+from .mdp import TabularMDP, check_mdp, start_distribution
 from .occupancy import _visitation, _visitation_infinite, state_visitation, trajectory_states
 from .planning import value_iteration
 from .soft import SoftValueResult, soft_log_probs, soft_value_iteration
@@ -225,15 +225,7 @@ def _evidence(mdp, phi, horizon, gamma, demos, visitation, feature_expectations,
         raise ValueError("give exactly one of demos, visitation or feature_expectations")
     n = mdp.n_states
     if demos is None:
-        if start is None:
-            rho0 = mdp.start_dist.copy()
-        elif np.ndim(start) == 0:
-            rho0 = np.zeros(n)
-            rho0[check_int(start, "start", low=0, high=n - 1)] = 1.0
-        else:
-            rho0 = as_float_array(start, "start", shape=(n,))
-            if np.any(rho0 < 0) or not np.isclose(rho0.sum(), 1.0):
-                raise ValueError("start must be a distribution over states")
+        rho0 = mdp.start_dist.copy() if start is None else start_distribution(start, n)
         if visitation is not None:
             d = as_float_array(visitation, "visitation", shape=(n,))
             if np.any(d < 0):
@@ -428,7 +420,7 @@ class MaxEntIRL:
     # ------------------------------------------------------------------ validation
     def _params(self):
         horizon = None if self.horizon is None else check_int(self.horizon, "horizon", low=1)
-        gamma = check_real(self.gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+        gamma = check_gamma(self.gamma, finite_horizon=horizon is not None)
         if self.optimizer not in ("lbfgs", "adam"):
             raise ValueError(f"optimizer must be 'lbfgs' or 'adam', got {self.optimizer!r}")
         return dict(

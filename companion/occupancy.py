@@ -27,7 +27,7 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
+from ._checks import as_float_array, as_index_array, check_distribution, check_gamma, check_int
 from .demos import Demonstrations, Trajectory
 from .mdp import TabularMDP, as_policy_matrix, check_mdp, start_distribution
 
@@ -47,7 +47,7 @@ def _gamma(mdp, gamma, horizon):
     if gamma is None:
         return mdp.gamma
     # gamma = 1 is allowed for finite horizons only (the sums are then finite).
-    return check_real(gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+    return check_gamma(gamma, finite_horizon=horizon is not None)
 
 
 def _start(mdp, start):
@@ -226,7 +226,7 @@ def empirical_feature_expectations(trajectories, phi, gamma):
     if not trajectories:
         raise ValueError("trajectories must not be empty")
     phi = as_float_array(phi, "phi", ndim=2)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    g = check_gamma(gamma, finite_horizon=True)              # trajectories are finite
     total = np.zeros(phi.shape[1])
     for traj in trajectories:
         states = as_index_array(trajectory_states(traj), "trajectory states", n=phi.shape[0])
@@ -274,7 +274,7 @@ def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=
         raise TypeError("demos must be a Demonstrations set or a sequence of Trajectory")
     n_states = check_int(n_states, "n_states", low=1)
     n_actions = check_int(n_actions, "n_actions", low=1)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    g = check_gamma(gamma, finite_horizon=True)              # episodes are finite
     states = np.concatenate([t.states for t in trajs]).astype(np.int64)
     actions = np.concatenate([t.actions for t in trajs]).astype(np.int64)
     times = np.concatenate([np.arange(len(t)) for t in trajs])
@@ -319,7 +319,7 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     """
     check_mdp(mdp)
     horizon = check_int(horizon, "horizon", low=1)
-    g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
+    g = mdp.gamma if gamma is None else check_gamma(gamma, finite_horizon=True)
     rho = state_action_occupancy(mdp, policy, horizon=horizon, gamma=g)
     # Pr(s_t = s) for a terminal s is the probability of entering it at step t.
     _, steps = state_visitation(mdp, policy, horizon=horizon, gamma=g, per_step=True)

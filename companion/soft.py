@@ -35,7 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
+from ._checks import (as_float_array, as_index_array, check_gamma, check_int, check_real,
+                      check_reward, warn_not_converged)
 from .mdp import TabularMDP, check_mdp
 
 __all__ = ["SoftValueResult", "soft_value_iteration", "softmax_policy", "soft_log_probs"]
@@ -169,10 +170,7 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
     [[0.333, 0.333, 0.333]]
     """
     check_mdp(mdp)
-    r = as_float_array(reward, "reward")
-    if r.shape not in ((mdp.n_states,), (mdp.n_states, mdp.n_actions)):
-        raise ValueError(f"reward must have shape ({mdp.n_states},) or ({mdp.n_states}, "
-                         f"{mdp.n_actions}), got {r.shape}")
+    r = check_reward(reward, mdp.n_states, mdp.n_actions)
     fixed = r if r.ndim == 1 else np.zeros(mdp.n_states)
     if terminal_values is not None:
         fixed = as_float_array(terminal_values, "terminal_values", shape=(mdp.n_states,))
@@ -180,7 +178,7 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
         horizon = check_int(horizon, "horizon", low=0)
     if gamma is None:
         gamma = mdp.gamma
-    gamma = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+    gamma = check_gamma(gamma, finite_horizon=horizon is not None)
     temperature = check_real(temperature, "temperature", low=0.0, low_open=True)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
     max_iter = check_int(max_iter, "max_iter", low=1)

@@ -469,3 +469,18 @@ def test_functions_validate_inputs():
     with pytest.raises(TypeError, match="cloner"):
         compare_with_cloning(world, np.full((9, 4), 0.25), irl, None, 2, [0])
     assert copy.deepcopy(irl).horizon == 5
+
+
+@pytest.mark.parametrize("start, exc", [
+    (25, ValueError), (-1, ValueError), (0.5, TypeError),
+    (np.full(25, 0.5), ValueError), (np.full(24, 1 / 24), ValueError),
+    (np.r_[1.5, -0.5, np.zeros(23)], ValueError),
+])
+def test_start_of_a_visitation_fit_is_parsed_by_the_mdps_start_parser(start, exc):
+    world = GridWorld()
+    irl = MaxEntIRL(np.eye(25), horizon=10, gamma=1.0)
+    with pytest.raises(exc, match="start"):
+        irl.objective(world, np.zeros(25), visitation=np.ones(25), start=start)
+    ok = irl.objective(world, np.zeros(25), visitation=np.ones(25), start=3)
+    ref = irl.objective(world.replace(start=3), np.zeros(25), visitation=np.ones(25))
+    assert ok[0] == ref[0] and np.array_equal(ok[1], ref[1])
