@@ -7,7 +7,7 @@ The setting
 - :mod:`companion.mdp` -- the tabular MDP type (sparse successor tables, S x A x K).
 - :mod:`companion.gridworld` -- gridworlds, including the source chapter's 5 x 5 world.
 - :mod:`companion.corridor` -- the tightrope corridor where one mistake is enough to be lost.
-- :mod:`companion.envs` -- a Gymnasium-style ``reset``/``step`` wrapper.
+- :mod:`companion.toy_text` -- the Gymnasium bridge: toy-text tables read exactly, worlds as ``gymnasium.Env``.
 - :mod:`companion.features` -- state feature maps ``phi(s)``.
 
 Solving and measuring
