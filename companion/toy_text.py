@@ -351,7 +351,7 @@ class MDPEnv(gym.Env):
 
     Examples
     --------
-    >>> from companion.gridworld import GridWorld
+    >>> from companion.worlds import GridWorld
     >>> env = MDPEnv(GridWorld.from_map(["SG"]), render_mode="ansi")
     >>> env.reset(seed=0)
     (0, {'state': 0})
@@ -462,29 +462,29 @@ class MDPEnv(gym.Env):
 
 # ============================================================================ registration
 def make_gridworld(render_mode=None, desc=None, **kwargs):
-    """``companion/GridWorld-v0``: :class:`~companion.gridworld.GridWorld` (the source's 5 x 5
+    """``companion/GridWorld-v0``: :class:`~companion.worlds.gridworld.GridWorld` (the source's 5 x 5
     world by default); ``desc`` is an ASCII map for :meth:`GridWorld.from_map`, the other
     keywords go to the world."""
-    from .gridworld import GridWorld
+    from .worlds.gridworld import GridWorld
     world = GridWorld(**kwargs) if desc is None else GridWorld.from_map(desc, **kwargs)
     return MDPEnv(world, render_mode=render_mode)
 
 
 def make_corridor(render_mode=None, **kwargs):
-    """``companion/Corridor-v0``: the tightrope :class:`~companion.corridor.Corridor`."""
-    from .corridor import Corridor
+    """``companion/Corridor-v0``: the tightrope :class:`~companion.worlds.corridor.Corridor`."""
+    from .worlds.corridor import Corridor
     return MDPEnv(Corridor(**kwargs), render_mode=render_mode)
 
 
 def make_cue_maze(render_mode=None, **kwargs):
-    """``companion/CueMaze-v0``: the T-maze :class:`~companion.pitfalls.CueMaze`."""
-    from .pitfalls import CueMaze
+    """``companion/CueMaze-v0``: the T-maze :class:`~companion.worlds.cue_maze.CueMaze`."""
+    from .worlds.cue_maze import CueMaze
     return MDPEnv(CueMaze(**kwargs), render_mode=render_mode)
 
 
 def make_braking_road(render_mode=None, **kwargs):
-    """``companion/BrakingRoad-v0``: :class:`~companion.pitfalls.BrakingRoad`."""
-    from .pitfalls import BrakingRoad
+    """``companion/BrakingRoad-v0``: :class:`~companion.worlds.braking_road.BrakingRoad`."""
+    from .worlds.braking_road import BrakingRoad
     return MDPEnv(BrakingRoad(**kwargs), render_mode=render_mode)
 
 

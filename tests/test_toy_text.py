@@ -11,15 +11,13 @@ from gymnasium import spaces
 from gymnasium.error import DeprecatedEnv
 from gymnasium.utils.env_checker import check_env
 
-from companion.corridor import Corridor
 from companion.demos import rollout
 from companion.evaluation import evaluate_policy
-from companion.gridworld import GridWorld
 from companion.mdp import TabularMDP
-from companion.pitfalls import BrakingRoad, CueMaze
 from companion.planning import policy_evaluation, value_iteration
 from companion.toy_text import (COMPANION_ENV_IDS, GymnasiumMDP, MDPEnv, from_gymnasium,
                                 register_envs)
+from companion.worlds import BrakingRoad, Corridor, CueMaze, GridWorld
 
 UP, DOWN, LEFT, RIGHT = range(4)
 
