@@ -68,6 +68,7 @@ Studies (:mod:`companion.studies`), one per page
 - :mod:`companion.studies.comparison` -- the measured comparison table.
 - :mod:`companion.studies.rl_and_rlhf` -- learning curves and preference sweeps.
 - :mod:`companion.studies.pitfalls` -- hidden state, causal confusion, the clone's ceiling.
+- :mod:`companion.studies.beyond_gridworld` -- the methods on Gymnasium's toy-text environments.
 
 Private helpers: ``companion._checks`` (argument checks shared by every module) and
 ``companion._threads`` (the one BLAS-thread limit).

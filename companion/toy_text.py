@@ -54,11 +54,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ._checks import as_float_array, as_index_array, check_gamma, check_int
+from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_probability
+from .demos import Demonstrations, Trajectory, make_actor
 from .mdp import TabularMDP, check_mdp, sample_index, start_distribution
 
-__all__ = ["GymnasiumMDP", "from_gymnasium", "MDPEnv", "register_envs", "COMPANION_ENV_IDS",
-           "make_gridworld", "make_corridor", "make_cue_maze", "make_braking_road"]
+__all__ = ["GymnasiumMDP", "from_gymnasium", "record_episodes", "MDPEnv", "register_envs",
+           "COMPANION_ENV_IDS", "make_gridworld", "make_corridor", "make_cue_maze",
+           "make_braking_road"]
 
 # Entries whose probabilities sum to one within this tolerance are accepted (Taxi's rainy
 # 0.8 + 0.1 + 0.1 is off by one rounding error).
@@ -308,6 +310,77 @@ def from_gymnasium(env, *, gamma=0.99, start=None, goals=None):
     spec = getattr(env, "spec", None) or getattr(u, "spec", None)
     mdp.env_id = getattr(spec, "id", None)
     return mdp
+
+
+def record_episodes(env, policy, n_episodes, *, mdp, seed=None, epsilon=0.0):
+    """Play ``policy`` in the real Gymnasium environment and keep the episodes as
+    :class:`~companion.demos.Demonstrations` over ``mdp``'s states.
+
+    This is how demonstrations come from a Gymnasium environment (and how a learned policy is
+    checked there): observations are the live states, rewards are what ``env.step`` paid, and
+    an episode that *terminated* ends in the ended-in copy of its last observation (so its
+    ``final_state`` is terminal in ``mdp``, as the companion's own rollouts are); a truncated
+    one (``gym.make``'s step cap) ends in its last live state.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        The environment ``mdp`` was read from (with its wrappers: the step cap applies).
+    policy : array (S,) or (S, A), or callable ``state -> action``
+        A policy over ``mdp``'s states (only the live ones are ever asked).
+    n_episodes : int >= 1
+    mdp : GymnasiumMDP
+        From :func:`from_gymnasium` on this environment.
+    seed : int, optional
+        Seeds the environment at the first reset (later resets continue its stream) and the
+        policy's own random choices.
+    epsilon : float in [0, 1], default 0
+        Probability of a uniformly random action instead of the policy's at each step.
+
+    Returns
+    -------
+    Demonstrations
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> from companion.planning import value_iteration
+    >>> env = gym.make("CliffWalking-v1", max_episode_steps=100)
+    >>> mdp = from_gymnasium(env)
+    >>> demos = record_episodes(env, value_iteration(mdp).policy, 2, mdp=mdp, seed=0)
+    >>> demos.n_pairs, [t.discounted_return(1.0) for t in demos.trajectories]
+    (26, [-13.0, -13.0])
+    """
+    if not isinstance(mdp, GymnasiumMDP):
+        raise TypeError(f"mdp must be a GymnasiumMDP from from_gymnasium, got {type(mdp).__name__}")
+    n_episodes = check_int(n_episodes, "n_episodes", low=1)
+    epsilon = check_probability(epsilon, "epsilon")
+    space = getattr(env, "observation_space", None)
+    if not isinstance(space, spaces.Discrete) or int(space.n) != mdp.n_observations:
+        raise ValueError(f"env must have a Discrete({mdp.n_observations}) observation space "
+                         f"to match mdp, got {space!r}")
+    act = make_actor(policy, mdp.n_states, mdp.n_actions)
+    rng = np.random.default_rng(seed)
+    trajs = []
+    for i in range(n_episodes):
+        obs, _ = env.reset(seed=seed if i == 0 else None)
+        states, actions, rewards = [], [], []
+        terminated = truncated = False
+        while not (terminated or truncated):
+            s = int(obs)
+            a = int(rng.integers(mdp.n_actions)) if epsilon > 0 and rng.random() < epsilon \
+                else act(s, rng)
+            obs, r, terminated, truncated, _ = env.step(a)
+            states.append(s)
+            actions.append(a)
+            rewards.append(float(r))
+        final = int(mdp.terminal_copy[int(obs)]) if terminated else int(obs)
+        if final < 0:
+            raise ValueError(f"env terminated in state {int(obs)}, which env.P never ends in; "
+                             "was mdp read from this environment?")
+        trajs.append(Trajectory(np.array(states, dtype=np.int64), np.array(actions, dtype=np.int64),
+                                np.array(rewards), final, bool(terminated)))
+    return Demonstrations.from_trajectories(trajs)
 
 
 # Action names of the toy-text environments, in index order (from their documentation).

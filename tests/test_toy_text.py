@@ -15,7 +15,7 @@ from companion.demos import rollout
 from companion.evaluation import evaluate_policy
 from companion.mdp import TabularMDP
 from companion.planning import policy_evaluation, value_iteration
-from companion.toy_text import (COMPANION_ENV_IDS, GymnasiumMDP, MDPEnv, from_gymnasium,
+from companion.toy_text import (COMPANION_ENV_IDS, GymnasiumMDP, MDPEnv, from_gymnasium, record_episodes,
                                 register_envs)
 from companion.worlds import BrakingRoad, Corridor, CueMaze, GridWorld
 
@@ -463,3 +463,37 @@ def test_render():
     assert plain.render().endswith("(after forward)")
     with pytest.warns(UserWarning, match="render_mode"):
         assert MDPEnv(GridWorld()).render() is None
+
+
+# ---------------------------------------------------------------------------- episodes from Gymnasium
+def test_record_episodes_follow_the_companion_conventions(lake):
+    env = gym.make("FrozenLake8x8-v1", max_episode_steps=30)
+    policy = value_iteration(lake).policy
+    demos = record_episodes(env, policy, 40, mdp=lake, seed=5)
+    assert demos.n_episodes == 40
+    for t in demos.trajectories:
+        assert len(t) <= 30 and np.array_equal(t.actions, policy[t.states])
+        if t.terminated:                                  # ended in the copy of its last cell
+            assert lake.terminal[t.final_state] and t.rewards[-1] == float(lake.goals[t.final_state])
+        else:                                             # truncated by the step cap
+            assert len(t) == 30 and not lake.terminal[t.final_state]
+    assert {t.terminated for t in demos.trajectories} == {True, False}
+    again = record_episodes(env, policy, 40, mdp=lake, seed=5)
+    assert np.array_equal(again.states, demos.states)     # seeded: reproducible
+    noisy = record_episodes(env, policy, 40, mdp=lake, seed=5, epsilon=0.5)
+    assert np.mean(noisy.actions != policy[noisy.states]) > 0.2
+
+
+@pytest.mark.parametrize("kwargs, exc, match", [
+    (dict(mdp=GridWorld()), TypeError, "mdp"),
+    (dict(mdp=None), TypeError, "mdp"),
+    (dict(epsilon=2.0), ValueError, "epsilon"),
+    (dict(n_episodes=0), ValueError, "n_episodes"),
+    (dict(env=gym.make("Taxi-v4")), ValueError, "observation space"),
+])
+def test_record_episodes_errors(lake, kwargs, exc, match):
+    args = dict(env=gym.make("FrozenLake8x8-v1"), policy=np.zeros(lake.n_states, int), n_episodes=1,
+                mdp=lake)
+    args.update(kwargs)
+    with pytest.raises(exc, match=match):
+        record_episodes(args.pop("env"), args.pop("policy"), args.pop("n_episodes"), **args)
