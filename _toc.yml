@@ -17,6 +17,7 @@ parts:
   - caption: Putting it together
     chapters:
       - file: book/comparison
+      - file: book/beyond_gridworld
       - file: book/rl_and_rlhf
       - file: book/pitfalls
   - caption: Back matter

@@ -39,7 +39,7 @@ from ..toy_text import from_gymnasium, record_episodes
 __all__ = ["GAMMA", "MAX_STEPS", "METHODS", "Task", "make_task", "lake_task", "cloner",
            "fit_policy", "performance", "monte_carlo", "MethodTable", "method_table",
            "BudgetSweep", "budget_sweep", "SlipStudy", "slip_study", "TransferStudy",
-           "transfer_study", "TRANSFER_TARGETS"]
+           "transfer_study", "TRANSFER_TARGETS", "slippery_cliff_task", "taxi_clones"]
 
 #: Discount of every MDP on the page (Gymnasium defines none).
 GAMMA = 0.99
@@ -149,7 +149,8 @@ def fit_policy(task, demos, method, *, seed=0):
 
     Cloning and DAgger return their greedy policy (S,), MaxEnt the plan on its learned reward
     (value iteration with the MDP's discount), GAIL its stochastic learner (S, A). ``info``
-    holds ``"queries"`` (DAgger's extra expert labels) and, for MaxEnt, ``"weights"``.
+    holds ``"queries"`` (DAgger's extra expert labels; ``"distinct"``: in how many states) and,
+    for MaxEnt, ``"weights"``.
     """
     mdp = task.mdp
     if method == "cloning":
@@ -158,7 +159,9 @@ def fit_policy(task, demos, method, *, seed=0):
         res = dagger(mdp, task.expert, task.onehot, cloner(), n_iter=DAGGER_ROUNDS,
                      episodes_per_iter=DAGGER_EPISODES, initial_demos=demos, max_steps=MAX_STEPS,
                      rng=seed, eval_starts=np.flatnonzero(mdp.start_dist))
-        return res.final_policy, {"queries": int(res.records[-1].n_queries)}
+        asked = res.data.states[demos.n_pairs:]
+        return res.final_policy, {"queries": int(res.records[-1].n_queries),
+                                  "distinct": int(np.unique(asked).size)}
     if method in ("MaxEnt, hand-made", "MaxEnt, one-hot"):
         phi = task.features if method == "MaxEnt, hand-made" else np.eye(mdp.n_states)
         irl = MaxEntIRL(phi, horizon=task.irl_horizon, gamma=GAMMA, l2=1e-3).fit(mdp, demos)
@@ -200,8 +203,8 @@ class MethodTable:
         The same by ``n_rollouts`` episodes in the Gymnasium environment.
     pairs : ndarray of int (task,)
         Demonstrated state-action pairs.
-    queries : ndarray of int
-        Extra expert labels (DAgger's).
+    queries, distinct : ndarray of int
+        Extra expert labels (DAgger's), and the number of distinct states they were asked in.
     """
 
     tasks: tuple
@@ -216,6 +219,7 @@ class MethodTable:
     mc_returns_se: np.ndarray
     pairs: np.ndarray
     queries: np.ndarray
+    distinct: np.ndarray
     weights: dict
 
 
@@ -228,7 +232,7 @@ def method_table(tasks, *, n_episodes=10, seed=0, n_rollouts=200, methods=METHOD
     rows = ("expert",) + tuple(methods)
     shape = (len(tasks), len(rows))
     out = {k: np.zeros(shape) for k in ("success", "returns", "mc_success", "mc_success_se",
-                                        "mc_returns", "mc_returns_se", "queries")}
+                                        "mc_returns", "mc_returns_se", "queries", "distinct")}
     pairs = np.zeros(len(tasks), dtype=int)
     weights = {}
     for i, task in enumerate(tasks):
@@ -245,6 +249,7 @@ def method_table(tasks, *, n_episodes=10, seed=0, n_rollouts=200, methods=METHOD
             (out["mc_success"][i, j], out["mc_success_se"][i, j], out["mc_returns"][i, j],
              out["mc_returns_se"][i, j]) = monte_carlo(task, policy, n_rollouts, seed + 1)
             out["queries"][i, j] = info["queries"]
+            out["distinct"][i, j] = info.get("distinct", 0)
     return MethodTable(tuple(t.name for t in tasks), rows, n_episodes, n_rollouts,
                        pairs=pairs, weights=weights, **out)
 
@@ -417,3 +422,24 @@ def transfer_study(seeds, *, n_episodes=10):
     expert = np.array([performance(t.mdp, t.expert)[0] for t in targets.values()])
     return TransferStudy(tuple(s.name for s in sources), tuple(targets), seeds, n_episodes,
                          plan, clone, expert, weights)
+
+
+# ============================================================================ exercises
+def slippery_cliff_task():
+    """``CliffWalkingSlippery-v1`` with CliffWalking's hand-made features (an exercise)."""
+    env = gym.make("CliffWalkingSlippery-v1", max_episode_steps=MAX_STEPS)
+    return _task("CliffWalking, slippery", env, _cliff_features,
+                 ("reached the goal", "distance to the goal"), MAX_STEPS)
+
+
+def taxi_clones(task, demos):
+    """Two Taxi clones fitted to ``demos`` (an exercise), as greedy policies: the page's one-hot
+    logistic regression, and a decision tree on the decoded state (taxi row, taxi column,
+    passenger location, destination)."""
+    from sklearn.tree import DecisionTreeClassifier
+    u = task.env.unwrapped
+    decoded = np.array([u.decode(int(o)) for o in task.mdp.observation], dtype=float)
+    return {"one-hot, logistic regression":
+            BehaviouralCloning(task.onehot, cloner()).fit(demos).policy_,
+            "decoded, decision tree":
+            BehaviouralCloning(decoded, DecisionTreeClassifier(random_state=0)).fit(demos).policy_}
