@@ -28,7 +28,7 @@ from sklearn.linear_model import LogisticRegression
 
 from .._checks import as_index_array, check_int
 from ..cloning import BehaviouralCloning
-from ..dagger import dagger
+from ..dagger import DAgger
 from ..evaluation import evaluate_policy
 from ..gail import GAIL
 from ..maxent import MaxEntIRL
@@ -156,12 +156,12 @@ def fit_policy(task, demos, method, *, seed=0):
     if method == "cloning":
         return BehaviouralCloning(task.onehot, cloner()).fit(demos).policy_, {"queries": 0}
     if method == "DAgger":
-        res = dagger(mdp, task.expert, task.onehot, cloner(), n_iter=DAGGER_ROUNDS,
-                     episodes_per_iter=DAGGER_EPISODES, initial_demos=demos, max_steps=MAX_STEPS,
-                     rng=seed, eval_starts=np.flatnonzero(mdp.start_dist))
-        asked = res.data.states[demos.n_pairs:]
-        return res.final_policy, {"queries": int(res.records[-1].n_queries),
-                                  "distinct": int(np.unique(asked).size)}
+        model = DAgger(cloner(), n_iter=DAGGER_ROUNDS, episodes_per_iter=DAGGER_EPISODES,
+                       max_steps=MAX_STEPS, rng=seed).fit(mdp, task.expert, task.onehot,
+                                                          initial_demos=demos)
+        asked = model.data_.states[demos.n_pairs:]
+        return model.policy_, {"queries": int(model.n_queries_),
+                               "distinct": int(np.unique(asked).size)}
     if method in ("MaxEnt, hand-made", "MaxEnt, one-hot"):
         phi = task.features if method == "MaxEnt, hand-made" else np.eye(mdp.n_states)
         irl = MaxEntIRL(phi, horizon=task.irl_horizon, gamma=GAMMA, l2=1e-3).fit(mdp, demos)
