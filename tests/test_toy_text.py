@@ -349,7 +349,7 @@ def test_round_trip_of_companion_worlds_keeps_values(world):
 
 
 def test_registration_is_idempotent_and_makes_worlds():
-    assert register_envs() == register_envs() == sorted(COMPANION_ENV_IDS, key=list(COMPANION_ENV_IDS).index)
+    assert register_envs() == register_envs() == list(COMPANION_ENV_IDS)
     env = gym.make("companion/GridWorld-v0", desc=["S.", ".G"], slip=0.1)
     assert env.unwrapped.mdp.n_states == 4 and env.unwrapped.mdp.slip == 0.1
     assert gym.make("companion/CueMaze-v0", length=3).unwrapped.mdp.length == 3
