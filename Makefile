@@ -81,9 +81,13 @@ check-html: $(CHECK_STAMP)
 	@test -f _build/html/index.html || { echo "error: no built book in _build/html: run make book first" >&2; exit 1; }
 	$(BIN)/python tools/check_html.py _build/html --chromium $(CHROMIUM) --report _build/check_html.txt
 
+# Speed against outside references (QuantEcon, plain numpy loops); prints ratios, asserts none.
+# QuantEcon is a benchmark-only dependency, installed here from its own pinned file.
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_planning.py
-	$(BIN)/python benchmarks/bench_maxent.py
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt
+	cd benchmarks && ../$(BIN)/python bench_planning.py
+	cd benchmarks && ../$(BIN)/python bench_maxent.py
+	cd benchmarks && ../$(BIN)/python bench_glm.py
 
 clean:
 	rm -rf _build .pytest_cache

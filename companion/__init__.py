@@ -43,7 +43,8 @@ Learning from demonstrations and preferences
 
 Support
 
-- :mod:`companion.envs` -- a Gymnasium-style ``reset``/``step`` wrapper.
+- :mod:`companion.toy_text` -- the Gymnasium bridge: toy-text tables read exactly, the worlds
+  as ``gymnasium.Env`` (registered as ``companion/GridWorld-v0`` and so on).
 - :mod:`companion.rstats` -- R's random stream and R's ``glm``, to reproduce the source's numbers.
 - :mod:`companion.plotting` -- policy arrows and per-cell maps.
 - :mod:`companion.reporting` -- rounded tables for the pages.
@@ -67,6 +68,7 @@ Studies (:mod:`companion.studies`), one per page
 - :mod:`companion.studies.comparison` -- the measured comparison table.
 - :mod:`companion.studies.rl_and_rlhf` -- learning curves and preference sweeps.
 - :mod:`companion.studies.pitfalls` -- hidden state, causal confusion, the clone's ceiling.
+- :mod:`companion.studies.beyond_gridworld` -- the methods on Gymnasium's toy-text environments.
 
 Private helpers: ``companion._checks`` (argument checks shared by every module) and
 ``companion._threads`` (the one BLAS-thread limit).
