@@ -26,7 +26,9 @@ from companion.planning import value_iteration
 from companion.rstats import RRandom
 
 HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))   # the cloning page's
-GRID_SEEDS = list(range(300, 320))
+# Ten seeds (300-309) for the gridworld claims, the smallest set that keeps every margin of
+# the twenty (300-319) the tests first ran on; see the two claim tests for the numbers.
+GRID_SEEDS = list(range(300, 310))
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -424,6 +426,9 @@ def grid_comparison(grid):
 
 
 def test_dagger_beats_cloning_with_the_same_labels_on_the_gridworld(grid_comparison):
+    # On seeds 300-309 (as on 300-319): DAgger ends at success 1 on every seed, cloning on
+    # none (two of 300-319), and DAgger's mean success leads cloning's by at least 0.035
+    # after every round (0.035 on the twenty).
     cmp = grid_comparison
     assert np.all(cmp.dagger_success[:, 0] == cmp.bc_success[:, 0])     # shared round 0
     d, b = cmp.dagger_success.mean(axis=0), cmp.bc_success.mean(axis=0)
@@ -441,6 +446,12 @@ def test_dagger_beats_cloning_with_the_same_labels_on_the_gridworld(grid_compari
 
 
 def test_schedule_table_orderings(grid):
+    # The page's table on ten seeds (8 runs of DAgger per seed: this is the module's cost).
+    # On the cell features the pure schedule asks more only because of learners stuck against
+    # a wall, which happens on seeds 301 and 307; on 300-309 the pure/mixed ratios of the mean
+    # queries are 1.14 after round 8 and 1.29 after round 1 (1.05 and 1.09 on 300-319), and on
+    # row/col features the largest mean is 1.03x the smallest (bound 1.1). Every schedule ends
+    # at success 1 on every seed.
     world, expert = grid
     for name, phi in [("row/col", row_col_onehot(world)), ("cell", onehot_states(world))]:
         runs = {beta: dagger_vs_cloning(world, expert, phi, tree(), GRID_SEEDS, beta=beta,

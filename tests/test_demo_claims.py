@@ -1,6 +1,6 @@
 """The claims the gridworld demo page makes about its seed sweep, re-checked on other seeds.
 
-The page runs 200 seeds (0-199); here 60 different seeds (1000-1059) must lead to the same
+The page runs 200 seeds (0-199); here 40 different seeds (1000-1039) must lead to the same
 conclusions, so that they are properties of the method and not of one lucky draw.
 """
 
@@ -15,11 +15,19 @@ from companion.planning import value_iteration
 BUDGETS = [5, 10, 20, 40, 80, 160]
 
 
+# 40 seeds, not more: the sweep is this module's whole cost (240 clones). The tightest claims
+# are the mean-accuracy spread (< 0.02) and the success gain from 10 to 160 episodes (> 0.05).
+# On seeds 1000-1039 they are 0.013 and 0.084 (on 1000-1059: 0.009 and 0.089); every other
+# window of 40 consecutive seeds of 1000-1059 we tried (1010-1049, 1020-1059) keeps them
+# below 0.014 and above 0.063. Windows of 30 do not: on 1030-1059 the spread is 0.0199.
+SEEDS = range(1000, 1040)
+
+
 @pytest.fixture(scope="module")
 def sweep():
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy
-    return cloning_sweep(world, expert, row_col_onehot(world), BUDGETS, seeds=range(1000, 1060),
+    return cloning_sweep(world, expert, row_col_onehot(world), BUDGETS, seeds=SEEDS,
                          epsilon=0.15, max_steps=50)
 
 
