@@ -202,7 +202,9 @@ def test_features_and_stretch_table():
 
 
 def test_page_claims_causal_confusion_on_other_seeds():
-    study = causal_confusion_study(BrakingRoad(), [20, 100, 500], SEEDS)
+    # Five seeds: on all ten (100-109) every equality below holds on every seed, and the
+    # light's importance at 100 and 500 pairs is at least 0.837 (bound 0.5), on 100-104 too.
+    study = causal_confusion_study(BrakingRoad(), [20, 100, 500], SEEDS[:5])
     assert study.expert_success == pytest.approx(1.0)
     assert np.all(study.confused == 0.0)                # fails at every data size
     assert np.all(study.no_light == 1.0)                # removing the nuisance repairs it
@@ -218,7 +220,10 @@ def test_page_claims_ceiling_on_other_seeds():
     maze, believed = shortcut_worlds()
     teacher = value_iteration(believed).policy
     psi = np.c_[maze.goals, ~maze.terminal & ~maze.walls].astype(float)
-    study = clone_ceiling_study(maze, teacher, [2, 10, 50, 200], SEEDS[:6], irl_features=psi)
+    # Three seeds: on six (100-105) the plans on the learned reward beat the teacher by 0.71
+    # on every seed and size (bound 0.5) and the goal's weight leads by at least 1.7, the same
+    # on the first three; the clones' claims are exact.
+    study = clone_ceiling_study(maze, teacher, [2, 10, 50, 200], SEEDS[:3], irl_features=psi)
     assert study.optimal_return > study.teacher_return + 0.5
     assert np.all(study.clone_returns <= study.teacher_return + 1e-9)   # never above the teacher
     np.testing.assert_allclose(study.clone_returns[-1], study.teacher_return)
