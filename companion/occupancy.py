@@ -27,7 +27,8 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
+from ._checks import (as_float_array, as_index_array, check_distribution, check_gamma, check_int,
+                      check_real)
 from .demos import Demonstrations, Trajectory
 from .mdp import TabularMDP, as_policy_matrix, check_mdp, start_distribution
 
@@ -36,6 +37,7 @@ __all__ = [
     "state_action_occupancy",
     "feature_expectations",
     "empirical_feature_expectations",
+    "trajectory_feature_counts",
     "trajectory_states",
     "empirical_occupancy",
     "absorbing_occupancy",
@@ -183,22 +185,52 @@ def trajectory_states(trajectory):
     return np.append(trajectory.states, trajectory.final_state).astype(np.int64)
 
 
-def empirical_feature_expectations(trajectories, phi, gamma):
-    """Monte-Carlo estimate ``(1/m) sum_i sum_t gamma^t phi(s_t^(i))`` from trajectories.
+def trajectory_feature_counts(trajectories, phi, gamma, *, include_start=True):
+    """Discounted feature counts of every trajectory, shape (n, k): the one implementation.
 
-    Uses the convention of :func:`feature_expectations` (final states included), so the
-    estimate is unbiased for the exact value with ``horizon`` equal to the step cap.
+    ``include_start=True`` (the convention of :func:`feature_expectations`) counts the states
+    a trajectory occupies, ``Phi(tau) = sum_{t=0}^{T} gamma^t phi(s_t)``, final state included.
+    ``include_start=False`` counts the states it *enters*, ``sum_{t=0}^{T-1} gamma^t
+    phi(s_{t+1})``: with a reward received on entering a state (the MDP constructor's
+    convention), a linear reward ``R = w . phi`` then gives each trajectory the return
+    ``w . Phi(tau)`` exactly. The two differ by ``Phi_start = phi(s_0) + gamma Phi_enter``.
+    Computed for all trajectories with one scatter-add.
+
+    Examples
+    --------
+    >>> from companion.demos import Trajectory
+    >>> tau = Trajectory(np.array([0, 1]), np.array([1, 1]), np.array([0.0, 1.0]), 2, True)
+    >>> trajectory_feature_counts([tau], np.eye(3), gamma=0.5).tolist()
+    [[1.0, 0.5, 0.25]]
+    >>> trajectory_feature_counts([tau], np.eye(3), gamma=0.5, include_start=False).tolist()
+    [[0.0, 1.0, 0.5]]
     """
     trajectories = list(trajectories)
     if not trajectories:
         raise ValueError("trajectories must not be empty")
+    if not all(isinstance(t, Trajectory) for t in trajectories):
+        raise TypeError("trajectories must be a sequence of Trajectory objects")
     phi = as_float_array(phi, "phi", ndim=2)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0)
-    total = np.zeros(phi.shape[1])
-    for traj in trajectories:
-        states = as_index_array(trajectory_states(traj), "trajectory states", n=phi.shape[0])
-        total += (g ** np.arange(states.size)) @ phi[states]
-    return total / len(trajectories)
+    g = check_gamma(gamma, finite_horizon=True)          # trajectories are finite
+    first = 0 if include_start else 1
+    counted = [trajectory_states(t)[first:] for t in trajectories]
+    lengths = np.array([c.size for c in counted])
+    states = as_index_array(np.concatenate(counted), "trajectory states", n=phi.shape[0])
+    owner = np.repeat(np.arange(len(counted)), lengths)
+    # time index within each trajectory: position minus the trajectory's offset
+    t = np.arange(states.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    out = np.zeros((len(counted), phi.shape[1]))
+    np.add.at(out, owner, (g ** t)[:, None] * phi[states])
+    return out
+
+
+def empirical_feature_expectations(trajectories, phi, gamma):
+    """Monte-Carlo estimate ``(1/m) sum_i sum_t gamma^t phi(s_t^(i))`` from trajectories.
+
+    The mean of :func:`trajectory_feature_counts` (final states included), so the estimate
+    is unbiased for :func:`feature_expectations` with ``horizon`` equal to the step cap.
+    """
+    return trajectory_feature_counts(trajectories, phi, gamma).mean(axis=0)
 
 
 def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=None):

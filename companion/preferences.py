@@ -12,9 +12,11 @@ module does each step on a tabular MDP:
    ``P(first preferred) = sigma(beta * (G_first - G_second))`` (Bradley & Terry 1952).
 3. :class:`PreferenceRewardModel` is a reward linear in state features, ``r(s) = w . phi(s)``,
    fitted by maximum likelihood of the same model on the trajectories' discounted feature
-   counts (L-BFGS with the exact gradient and a small L2 penalty).
-4. :func:`preference_sweep` plans on the learned reward with value iteration and evaluates the
-   induced policy under the *true* reward, for several comparison budgets and many seeds.
+   counts (:func:`fit_bradley_terry`: L-BFGS with the exact gradient of
+   :func:`bradley_terry_loss` and a small L2 penalty).
+4. Planning on the learned reward is :func:`companion.planning.plan`; the page's sweep over
+   comparison budgets and seeds, which scores those plans under the *true* reward, is
+   :func:`companion.studies.rl_and_rlhf.preference_sweep`.
 
 Identifiability. The likelihood sees the reward only through differences of returns between
 the two members of a pair. Its scale is tied to the annotator's ``beta`` (the model learns
@@ -32,28 +34,31 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 from scipy.special import expit
+from sklearn.base import BaseEstimator
 
 from ._threads import one_blas_thread
 from ._checks import (
     as_float_array,
     as_index_array,
+    check_gamma,
     check_int,
     check_probability,
     check_real,
     check_rng,
+    warn_not_converged,
 )
-from .demos import Trajectory, make_actor, rollout
-from .occupancy import trajectory_states
+from .demos import make_actor, rollout
 from .mdp import check_mdp
+from .occupancy import trajectory_feature_counts
 
 
 __all__ = [
     "TrajectoryPairs",
     "sample_trajectory_pairs",
-    "trajectory_feature_counts",
     "bradley_terry_probability",
     "simulate_preferences",
     "bradley_terry_loss",
+    "fit_bradley_terry",
     "PreferenceRewardModel",
 ]
 
@@ -92,7 +97,7 @@ class TrajectoryPairs:
 
     def returns(self, gamma):
         """Discounted returns ``(G_first, G_second)``, two arrays of length ``len(self)``."""
-        g = check_real(gamma, "gamma", low=0.0, high=1.0)
+        g = check_gamma(gamma, finite_horizon=True)
         return (np.array([t.discounted_return(g) for t in self.first]),
                 np.array([t.discounted_return(g) for t in self.second]))
 
@@ -170,43 +175,14 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     return TrajectoryPairs(first, second, src[:, 0], src[:, 1], s0)
 
 
-def trajectory_feature_counts(trajectories, phi, gamma):
-    """Discounted feature counts of the states each trajectory *enters*, shape (n, k).
-
-    ``Phi(tau) = sum_{t=0}^{T-1} gamma^t phi(s_{t+1})``. Rewards are received on entering a
-    state, so a linear reward ``R(s) = w . phi(s)`` gives every trajectory the return
-    ``G(tau) = w . Phi(tau)`` exactly (the start state, entered before the episode, does not
-    count). Computed for all trajectories with one scatter-add.
-
-    Examples
-    --------
-    >>> from companion.demos import Trajectory
-    >>> tau = Trajectory(np.array([0, 1]), np.array([1, 1]), np.array([0.0, 1.0]), 2, True)
-    >>> trajectory_feature_counts([tau], np.eye(3), gamma=0.5).tolist()
-    [[0.0, 1.0, 0.5]]
-    """
-    trajectories = list(trajectories)
-    if not trajectories:
-        raise ValueError("trajectories must not be empty")
-    if not all(isinstance(t, Trajectory) for t in trajectories):
-        raise TypeError("trajectories must be a sequence of Trajectory objects")
-    phi = as_float_array(phi, "phi", ndim=2)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0)
-    entered = [trajectory_states(t)[1:] for t in trajectories]
-    lengths = np.array([e.size for e in entered])
-    states = as_index_array(np.concatenate(entered), "trajectory states", n=phi.shape[0])
-    owner = np.repeat(np.arange(len(entered)), lengths)
-    # time index within each trajectory: position minus the trajectory's offset
-    t = np.arange(states.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
-    out = np.zeros((len(entered), phi.shape[1]))
-    np.add.at(out, owner, (g ** t)[:, None] * phi[states])
-    return out
-
-
 def _count_differences(pairs, phi, gamma):
-    """``Phi(first_i) - Phi(second_i)`` for every pair, shape (n, k)."""
-    return (trajectory_feature_counts(pairs.first, phi, gamma)
-            - trajectory_feature_counts(pairs.second, phi, gamma))
+    """``Phi(first_i) - Phi(second_i)`` for every pair, shape (n, k), over the entered states.
+
+    Rewards are received on entering a state, so ``w . Phi`` is a trajectory's return under
+    ``R = w . phi``; the start state, which both members share, does not count.
+    """
+    return (trajectory_feature_counts(pairs.first, phi, gamma, include_start=False)
+            - trajectory_feature_counts(pairs.second, phi, gamma, include_start=False))
 
 
 # ---------------------------------------------------------------------------- annotator
@@ -286,13 +262,48 @@ def bradley_terry_loss(weights, diffs, labels, l2=0.0):
     return loss, grad
 
 
-class PreferenceRewardModel:
+def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=1000):
+    """The Bradley-Terry fit: ``w`` minimising :func:`bradley_terry_loss` by L-BFGS.
+
+    Maximum likelihood of ``P(y_i = 1) = sigma(w . d_i)`` with the penalty ``(l2 / 2) |w|^2``;
+    the loss is convex, so L-BFGS with the exact gradient finds its unique minimiser (for
+    ``l2 > 0``) from ``w = 0``.
+
+    Parameters
+    ----------
+    diffs : array (n, k)
+        Feature-count differences ``Phi(first_i) - Phi(second_i)``.
+    labels : array of {0, 1} (n,)
+        1 where the first member was preferred.
+    l2 : float >= 0, default 0.1
+    max_iter : int, default 1000
+
+    Returns
+    -------
+    scipy.optimize.OptimizeResult
+        ``.x`` the weights, ``.fun`` the loss, ``.nit``, ``.success``.
+
+    Examples
+    --------
+    >>> res = fit_bradley_terry([[1.0]] * 10, [1] * 8 + [0] * 2, l2=0.0)
+    >>> round(float(res.x[0]), 3)             # log(8 / 2)
+    1.386
+    """
+    d = as_float_array(diffs, "diffs", ndim=2)
+    with one_blas_thread():       # tiny dense updates: one thread is the fastest
+        return minimize(bradley_terry_loss, np.zeros(d.shape[1]), args=(d, labels, l2),
+                        jac=True, method="L-BFGS-B", options={"maxiter": max_iter, "gtol": 1e-8})
+
+
+class PreferenceRewardModel(BaseEstimator):
     """A reward ``r(s) = w . phi(s)`` fitted to pairwise preferences by maximum likelihood.
 
     The model says ``P(first preferred) = sigma(w . (Phi(first) - Phi(second)))`` where
-    ``Phi`` are the discounted feature counts of :func:`trajectory_feature_counts`; ``w``
-    minimises :func:`bradley_terry_loss` (a small L2 penalty keeps it finite when the
-    preferences are separable and sets unseen directions to zero).
+    ``Phi`` are the discounted feature counts of the states each trajectory enters
+    (:func:`companion.occupancy.trajectory_feature_counts` with ``include_start=False``);
+    ``w`` is :func:`fit_bradley_terry`'s minimiser of :func:`bradley_terry_loss` (a small L2
+    penalty keeps it finite when the preferences are separable and sets unseen directions to
+    zero).
 
     Parameters
     ----------
@@ -303,7 +314,7 @@ class PreferenceRewardModel:
     l2 : float, default 0.1
         Penalty weight.
     max_iter : int, default 1000
-        L-BFGS iterations.
+        L-BFGS iterations; a fit that stops there warns with ``ConvergenceWarning``.
 
     Attributes
     ----------
@@ -335,6 +346,9 @@ class PreferenceRewardModel:
         self.l2 = l2
         self.max_iter = max_iter
 
+    def _phi(self):
+        return as_float_array(self.features, "features", ndim=2)
+
     def _diffs(self, pairs, phi, gamma):
         if isinstance(pairs, TrajectoryPairs):
             return _count_differences(pairs, phi, gamma)
@@ -347,8 +361,8 @@ class PreferenceRewardModel:
     def fit(self, pairs, labels):
         """Fit on :class:`TrajectoryPairs` (or an (n, k) array of feature-count differences)
         and the labels of :func:`simulate_preferences`; returns ``self``."""
-        phi = as_float_array(self.features, "features", ndim=2)
-        gamma = check_real(self.gamma, "gamma", low=0.0, high=1.0)
+        phi = self._phi()
+        gamma = check_gamma(self.gamma, finite_horizon=True)
         l2 = check_real(self.l2, "l2", low=0.0)
         max_iter = check_int(self.max_iter, "max_iter", low=1)
         d = self._diffs(pairs, phi, gamma)
@@ -357,9 +371,9 @@ class PreferenceRewardModel:
         y = as_index_array(labels, "labels", n=2, ndim=1)
         if y.shape != (d.shape[0],):
             raise ValueError(f"labels must have one entry per pair ({d.shape[0]}), got {y.size}")
-        with one_blas_thread():
-            res = minimize(bradley_terry_loss, np.zeros(phi.shape[1]), args=(d, y, l2), jac=True,
-                           method="L-BFGS-B", options={"maxiter": max_iter, "gtol": 1e-8})
+        res = fit_bradley_terry(d, y, l2=l2, max_iter=max_iter)
+        if not res.success:
+            warn_not_converged("PreferenceRewardModel", max_iter, str(res.message))
         self.weights_ = res.x
         self.reward_ = phi @ res.x
         self.loss_ = float(res.fun)
@@ -374,11 +388,10 @@ class PreferenceRewardModel:
     def returns(self, trajectories):
         """Learned discounted returns ``w . Phi(tau)`` of some trajectories."""
         self._check_fitted()
-        phi = as_float_array(self.features, "features", ndim=2)
-        return trajectory_feature_counts(trajectories, phi, self.gamma) @ self.weights_
+        return trajectory_feature_counts(trajectories, self._phi(), self.gamma,
+                                         include_start=False) @ self.weights_
 
     def predict_proba(self, pairs):
         """The model's probability that the first member of each pair is preferred."""
         self._check_fitted()
-        phi = as_float_array(self.features, "features", ndim=2)
-        return expit(self._diffs(pairs, phi, self.gamma) @ self.weights_)
+        return expit(self._diffs(pairs, self._phi(), self.gamma) @ self.weights_)

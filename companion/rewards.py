@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_float_array, as_index_array, check_int, check_real
+from ._checks import as_float_array, as_index_array, check_features, check_int, check_real, check_reward
 from .mdp import TabularMDP, as_policy_matrix, check_mdp
-from .planning import terminal_values, value_iteration
+from .planning import plan, terminal_values, value_iteration
 
 __all__ = [
     "RewardSpec",
@@ -61,13 +61,6 @@ class RewardSpec:
     terminal_value: np.ndarray
 
 
-def _phi(phi, n_states=None):
-    phi = as_float_array(phi, "phi", ndim=2)
-    if n_states is not None and phi.shape[0] != n_states:
-        raise ValueError(f"phi must have one row per state ({n_states}), got {phi.shape[0]}")
-    return phi
-
-
 def linear_reward(phi, w):
     """The state reward ``R(s) = w . phi(s)`` for every state, shape (S,).
 
@@ -83,7 +76,7 @@ def linear_reward(phi, w):
     >>> linear_reward([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]], [2.0, -1.0]).tolist()
     [2.0, -1.0, 1.0]
     """
-    phi = _phi(phi)
+    phi = as_float_array(phi, "phi", ndim=2)
     w = as_float_array(w, "w", shape=(phi.shape[1],))
     return phi @ w
 
@@ -123,10 +116,7 @@ def features_from_function(n_states, fn, *, vectorized=False):
     else:
         # A Python callable per state cannot be vectorised; this runs once per feature map.
         out = np.array([np.asarray(fn(s), dtype=float).reshape(-1) for s in range(n_states)])
-    out = as_float_array(out, "fn output", ndim=2)
-    if out.shape[0] != n_states:
-        raise ValueError(f"fn output must have one row per state ({n_states}), got {out.shape}")
-    return out
+    return check_features(out, n_states, "fn output")
 
 
 def fit_linear_reward(phi, reward):
@@ -148,7 +138,7 @@ def fit_linear_reward(phi, reward):
     >>> [round(float(v), 6) for v in w], round(res, 9)
     ([2.0, -1.0], 0.0)
     """
-    phi = _phi(phi)
+    phi = as_float_array(phi, "phi", ndim=2)
     reward = as_float_array(reward, "reward", shape=(phi.shape[0],))
     w, *_ = np.linalg.lstsq(phi, reward, rcond=None)
     return w, float(np.max(np.abs(phi @ w - reward)))
@@ -160,13 +150,9 @@ def _reward_sa(mdp, reward):
         return mdp.reward.copy()
     if isinstance(reward, RewardSpec):
         reward = reward.reward
-    r = as_float_array(reward, "reward")
-    if r.shape == (mdp.n_states,):
-        return mdp.expect(r)              # reward for entering s', in expectation over s'
-    if r.shape == (mdp.n_states, mdp.n_actions):
-        return r.copy()
-    raise ValueError(f"reward must have shape ({mdp.n_states},) or "
-                     f"({mdp.n_states}, {mdp.n_actions}), got {r.shape}")
+    r = check_reward(reward, mdp.n_states, mdp.n_actions)
+    # An (S,) reward is received on entering s': its expectation over s' is the (S, A) reward.
+    return mdp.expect(r) if r.ndim == 1 else r.copy()
 
 
 def reward_spec(mdp, reward=None, *, terminal_value=0.0):
@@ -262,7 +248,7 @@ def potential_shaping(mdp, potential, *, reward=None, terminal_value=0.0, adjust
     >>> world = source_gridworld()
     >>> phi = np.linspace(0.0, 1.0, world.n_states)
     >>> spec = potential_shaping(world, phi)
-    >>> q = value_iteration(world.with_rewards(spec.reward), terminal_value=spec.terminal_value).q
+    >>> q = plan(world, spec.reward, terminal_value=spec.terminal_value).q
     >>> q0 = value_iteration(world).q
     >>> bool(np.allclose(q, q0 - phi[:, None], atol=1e-6))   # Q' = Q - Phi(s)
     True
@@ -354,8 +340,8 @@ def is_policy_optimal(mdp, policy, *, reward=None, terminal_value=0.0, states=No
     scale = max(1.0, float(np.abs(spec.reward).max()) / (1.0 - mdp.gamma),
                 float(np.abs(spec.terminal_value).max()))
     vi_tol = max(min(1e-10, tol * (1.0 - mdp.gamma) / 10.0), 1e-13 * scale)
-    q = value_iteration(mdp.with_rewards(spec.reward), tol=vi_tol, max_iter=100_000,
-                        terminal_value=spec.terminal_value).q
+    q = plan(mdp, spec.reward, terminal_value=spec.terminal_value, tol=vi_tol,
+             max_iter=100_000).q
     short = q.max(axis=1, keepdims=True) - q                     # (S, A), >= 0
     gaps = np.zeros(mdp.n_states)
     gaps[states] = np.max(np.where(pi[states] > 0, short[states], 0.0), axis=1)

@@ -4,11 +4,12 @@ Everything else in the package plans with the model. Here the agent only *acts* 
 ``(s, a, r, s')``, as in the chapter's picture of RL as the forward map from a reward to a
 policy, and this module records what that costs: the number of environment steps.
 
-:func:`q_learning` runs Watkins' tabular Q-learning (Watkins & Dayan 1992; Sutton & Barto
-2018, Section 6.5) with an epsilon-greedy behaviour policy and a constant step size. Every
-``eval_every`` steps it evaluates the *greedy* policy of the current table exactly with
-:func:`companion.evaluation.evaluate_policy` (no Monte-Carlo noise in the learning curve), so a
-curve is a function of environment steps and nothing else.
+:class:`QLearning` runs Watkins' tabular Q-learning (Watkins & Dayan 1992; Sutton & Barto
+2018, Section 6.5) with an epsilon-greedy behaviour policy and a constant step size, and
+records the *greedy* policy of its table every ``record_every`` steps. The page's learning
+curves (:func:`companion.studies.rl_and_rlhf.learning_curves`) evaluate those policies exactly
+with :func:`companion.evaluation.evaluate_policy` (no Monte-Carlo noise), so a curve is a
+function of environment steps and nothing else.
 
 Warm start. Given ``init_policy`` (for instance a behavioural-cloning policy), the initial
 table is the base table with the policy's action in each state raised to ``bonus`` above the
@@ -22,58 +23,20 @@ tabular version of "supervised fine-tuning, then RL".
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+from sklearn.base import BaseEstimator
 
 from ._checks import as_float_array, as_index_array, check_int, check_probability, check_real, check_rng
-from .evaluation import evaluate_policy
 from .mdp import check_mdp
 from .planning import greedy_policy
 
 __all__ = [
-    "QLearningResult",
     "warm_start_q",
-    "q_learning",
+    "q_learning_update",
+    "run_q_learning",
+    "QLearning",
     "steps_to_reach",
 ]
-
-
-@dataclass(frozen=True)
-class QLearningResult:
-    """Output of :func:`q_learning`.
-
-    Attributes
-    ----------
-    q : ndarray (S, A)
-        The final table.
-    initial_q : ndarray (S, A)
-        The table the run started from.
-    policy : ndarray of int (S,)
-        Greedy policy of ``q`` (ties to the lowest action).
-    steps : ndarray of int (n_evals,)
-        Environment steps taken when each evaluation was made: ``0, eval_every, 2 eval_every,
-        ...`` and ``n_steps`` (always the last entry).
-    returns, success : ndarray (n_evals,)
-        Mean discounted return and success rate of the greedy policy at those steps, over the
-        evaluation starts (exact, :func:`companion.evaluation.evaluate_policy`).
-    episode_lengths : ndarray of int
-        Steps of every episode, the last (possibly unfinished) one included; they sum to
-        ``n_steps``.
-    """
-
-    q: np.ndarray
-    initial_q: np.ndarray
-    policy: np.ndarray
-    steps: np.ndarray
-    returns: np.ndarray
-    success: np.ndarray
-    episode_lengths: np.ndarray
-
-    @property
-    def n_episodes(self):
-        """Number of episodes begun (the last may be unfinished)."""
-        return int(self.episode_lengths.size)
 
 
 def warm_start_q(policy, base, *, bonus=1.0):
@@ -104,10 +67,60 @@ def warm_start_q(policy, base, *, bonus=1.0):
     return q0
 
 
-def q_learning(mdp, n_steps, rng=None, *, alpha=0.5, epsilon=0.1, init_q=0.0, init_policy=None,
-               bonus=1.0, starts=None, max_episode_steps=50, eval_every=100, eval_starts=None,
-               eval_max_steps=50):
-    """Tabular Q-learning for ``n_steps`` environment steps, with an exact learning curve.
+def q_learning_update(q, s, a, r, s_next, terminal, alpha, gamma):
+    """One Watkins update, in place: ``Q(s, a) += alpha * (target - Q(s, a))``.
+
+    The target is ``r + gamma * max_a' Q(s', a')``, or just ``r`` when ``s'`` is terminal
+    (nothing follows the end of an episode).
+    """
+    target = r if terminal else r + gamma * q[s_next].max()
+    q[s, a] += alpha * (target - q[s, a])
+
+
+def _behaviour_action(row, epsilon, rng):
+    """Epsilon-greedy on one row of Q, greedy ties broken uniformly at random."""
+    if epsilon > 0 and rng.random() < epsilon:
+        return int(rng.integers(row.size))
+    best = np.flatnonzero(row == row.max())
+    return int(best[0]) if best.size == 1 else int(best[rng.integers(best.size)])
+
+
+def run_q_learning(mdp, q, n_steps, rng, *, alpha, epsilon, new_start, max_episode_steps,
+                   record_every):
+    """The Q-learning loop: ``n_steps`` transitions, each followed by :func:`q_learning_update`.
+
+    The agent acts epsilon-greedily on ``q`` (updated in place), observes the reward ``r`` of
+    entering ``s'`` (the MDP's ``state_reward[s']``, else ``reward[s, a]``) and updates. An
+    episode ends on entering a terminal state or after ``max_episode_steps`` steps (a time
+    limit, after which the last update still bootstrapped); ``new_start()`` gives the next
+    start. Returns the steps at which the greedy policy was recorded (0, every
+    ``record_every`` steps and ``n_steps``), those greedy policies, and the episode lengths.
+    """
+    sr = mdp.state_reward
+    steps, policies, lengths = [0], [greedy_policy(q)], []
+    s, t_ep = (new_start() if n_steps > 0 else None), 0
+    for t in range(1, n_steps + 1):
+        a = _behaviour_action(q[s], epsilon, rng)
+        s2 = mdp.sample_next(s, a, rng)          # no random number for a deterministic move
+        r = sr[s2] if sr is not None else mdp.reward[s, a]
+        q_learning_update(q, s, a, r, s2, mdp.terminal[s2], alpha, mdp.gamma)
+        t_ep += 1
+        if mdp.terminal[s2] or t_ep >= max_episode_steps:
+            lengths.append(t_ep)
+            if t < n_steps:
+                s, t_ep = new_start(), 0
+        else:
+            s = s2
+        if t % record_every == 0 or t == n_steps:
+            steps.append(t)
+            policies.append(greedy_policy(q))
+    if n_steps > 0 and sum(lengths) < n_steps:
+        lengths.append(t_ep)                     # the unfinished last episode
+    return np.array(steps, dtype=np.int64), np.array(policies), np.array(lengths, dtype=np.int64)
+
+
+class QLearning(BaseEstimator):
+    """Tabular Q-learning (Watkins & Dayan 1992), from scratch or warm-started.
 
     At each step in state ``s`` the agent takes a uniformly random action with probability
     ``epsilon`` and otherwise a greedy one (ties broken uniformly at random), observes the
@@ -115,18 +128,13 @@ def q_learning(mdp, n_steps, rng=None, *, alpha=0.5, epsilon=0.1, init_q=0.0, in
 
     ``Q(s, a) <- Q(s, a) + alpha * (r + gamma * max_a' Q(s', a') - Q(s, a))``,
 
-    with no bootstrap when ``s'`` is terminal. An episode ends on entering a terminal state or
-    after ``max_episode_steps`` steps (a time limit: the last update still bootstraps), and the
-    next one starts from ``starts``.
+    with no bootstrap when ``s'`` is terminal (:func:`q_learning_update`, looped by
+    :func:`run_q_learning`). The greedy policy of the table is recorded every
+    ``record_every`` steps: the learning curve, which
+    :func:`companion.studies.rl_and_rlhf.learning_curves` evaluates exactly.
 
     Parameters
     ----------
-    mdp : TabularMDP
-        The reward used is the entering-state reward ``mdp.state_reward[s']`` when the MDP has
-        one, else ``mdp.reward[s, a]``.
-    n_steps : int
-        Environment steps (transitions) to take in total.
-    rng : None, int, numpy Generator or RRandom
     alpha : float in (0, 1], default 0.5
         Step size.
     epsilon : float in [0, 1], default 0.1
@@ -143,16 +151,26 @@ def q_learning(mdp, n_steps, rng=None, *, alpha=0.5, epsilon=0.1, init_q=0.0, in
         default from ``mdp.start_dist``.
     max_episode_steps : int, default 50
         Time limit of a training episode.
-    eval_every : int, default 100
-        Evaluate the greedy policy after every ``eval_every`` steps (and at 0 and ``n_steps``).
-    eval_starts : array of int, optional
-        Start states of the evaluation (default: every non-terminal state).
-    eval_max_steps : int, default 50
-        Step cap of the evaluation.
+    record_every : int, default 100
+        Record the greedy policy after every ``record_every`` steps (and at 0 and ``n_steps``).
+    random_state : None, int, numpy Generator or RRandom
+        The random stream (a Generator or RRandom is consumed, not copied).
 
-    Returns
-    -------
-    QLearningResult
+    Attributes
+    ----------
+    q_ : ndarray (S, A)
+        The final table.
+    initial_q_ : ndarray (S, A)
+    policy_ : ndarray of int (S,)
+        Greedy policy of ``q_`` (ties to the lowest action).
+    steps_ : ndarray of int (n_records,)
+        Environment steps at which the greedy policy was recorded.
+    greedy_policies_ : ndarray of int (n_records, S)
+        The greedy policy at those steps: the learning curve, as policies.
+    episode_lengths_ : ndarray of int
+        Steps of every episode, the last (possibly unfinished) one included; they sum to
+        ``n_steps``.
+    n_episodes_ : int
 
     References
     ----------
@@ -166,91 +184,64 @@ def q_learning(mdp, n_steps, rng=None, *, alpha=0.5, epsilon=0.1, init_q=0.0, in
     >>> from companion.mdp import TabularMDP
     >>> chain = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1],
     ...                    goals=[1])
-    >>> res = q_learning(chain, 200, rng=0, alpha=1.0, epsilon=1.0, eval_every=100)
-    >>> res.q[0].round(3).tolist(), res.steps.tolist(), res.success.tolist()
-    ([0.9, 1.0], [0, 100, 200], [0.0, 1.0, 1.0])
+    >>> agent = QLearning(alpha=1.0, epsilon=1.0, record_every=100, random_state=0).fit(chain, 200)
+    >>> agent.q_[0].round(3).tolist(), agent.steps_.tolist(), agent.greedy_policies_[:, 0].tolist()
+    ([0.9, 1.0], [0, 100, 200], [0, 1, 1])
     """
-    check_mdp(mdp)
-    n_steps = check_int(n_steps, "n_steps", low=0)
-    rng = check_rng(rng)
-    alpha = check_real(alpha, "alpha", low=0.0, high=1.0, low_open=True)
-    epsilon = check_probability(epsilon, "epsilon")
-    max_episode_steps = check_int(max_episode_steps, "max_episode_steps", low=1)
-    eval_every = check_int(eval_every, "eval_every", low=1)
-    eval_max_steps = check_int(eval_max_steps, "eval_max_steps", low=0)
-    n_s, n_a = mdp.n_states, mdp.n_actions
-    if np.ndim(init_q) == 0:
-        q = np.full((n_s, n_a), check_real(init_q, "init_q"))
-    else:
-        q = as_float_array(init_q, "init_q", shape=(n_s, n_a)).copy()
-    if init_policy is not None:
-        q = warm_start_q(init_policy, q, bonus=bonus)
-    if starts is not None:
-        starts = as_index_array(starts, "starts", n=n_s, ndim=1, allow_empty=False)
-        if np.any(mdp.terminal[starts]):
-            raise ValueError("starts must not contain terminal states")
-    if eval_starts is not None:
-        eval_starts = as_index_array(eval_starts, "eval_starts", n=n_s, ndim=1, allow_empty=False)
-    initial_q = q.copy()
 
-    # Python scalars and lists in the step loop: it is sequential, so keep each step cheap.
-    gamma = mdp.gamma
-    terminal = mdp.terminal.tolist()
-    deterministic = mdp.is_deterministic
-    table = mdp.next_states[:, :, 0].tolist()
-    state_reward = None if mdp.state_reward is None else mdp.state_reward.tolist()
-    reward = mdp.reward.tolist()
+    def __init__(self, *, alpha=0.5, epsilon=0.1, init_q=0.0, init_policy=None, bonus=1.0,
+                 starts=None, max_episode_steps=50, record_every=100, random_state=None):
+        self.alpha = alpha
+        self.epsilon = epsilon
+        self.init_q = init_q
+        self.init_policy = init_policy
+        self.bonus = bonus
+        self.starts = starts
+        self.max_episode_steps = max_episode_steps
+        self.record_every = record_every
+        self.random_state = random_state
 
-    def new_start():
-        s0 = mdp.sample_start(rng) if starts is None else int(starts[rng.integers(starts.size)])
-        if terminal[s0]:
-            raise ValueError("the start distribution puts mass on a terminal state; pass starts")
-        return s0
-
-    cache = {}
-
-    def evaluate():
-        # Exact evaluation, computed once per distinct greedy policy.
-        pi = greedy_policy(q)
-        key = pi.tobytes()
-        if key not in cache:
-            ev = evaluate_policy(mdp, pi, starts=eval_starts, max_steps=eval_max_steps)
-            cache[key] = (ev.mean_return, ev.success_rate)
-        return cache[key]
-
-    steps, rets, succ, lengths = [0], [], [], []
-    r0, s0 = evaluate()
-    rets.append(r0)
-    succ.append(s0)
-    s, t_ep = (new_start() if n_steps > 0 else None), 0
-    for t in range(1, n_steps + 1):
-        row = q[s]
-        if epsilon > 0 and rng.random() < epsilon:
-            a = int(rng.integers(n_a))
+    def _initial_q(self, n_s, n_a):
+        if np.ndim(self.init_q) == 0:
+            q = np.full((n_s, n_a), check_real(self.init_q, "init_q"))
         else:
-            best = np.flatnonzero(row == row.max())
-            a = int(best[0]) if best.size == 1 else int(best[rng.integers(best.size)])
-        s2 = table[s][a] if deterministic else mdp.sample_next(s, a, rng)
-        r = state_reward[s2] if state_reward is not None else reward[s][a]
-        target = r if terminal[s2] else r + gamma * q[s2].max()
-        row[a] += alpha * (target - row[a])
-        t_ep += 1
-        if terminal[s2] or t_ep >= max_episode_steps:
-            lengths.append(t_ep)
-            if t < n_steps:
-                s, t_ep = new_start(), 0
-        else:
-            s = s2
-        if t % eval_every == 0 or t == n_steps:
-            steps.append(t)
-            r_t, s_t = evaluate()
-            rets.append(r_t)
-            succ.append(s_t)
-    if n_steps > 0 and (not lengths or sum(lengths) < n_steps):
-        lengths.append(t_ep)                     # the unfinished last episode
-    return QLearningResult(q=q, initial_q=initial_q, policy=greedy_policy(q),
-                           steps=np.array(steps, dtype=np.int64), returns=np.array(rets),
-                           success=np.array(succ), episode_lengths=np.array(lengths, dtype=np.int64))
+            q = as_float_array(self.init_q, "init_q", shape=(n_s, n_a)).copy()
+        return q if self.init_policy is None else warm_start_q(self.init_policy, q, bonus=self.bonus)
+
+    def fit(self, mdp, n_steps):
+        """Run ``n_steps`` environment steps (transitions) on ``mdp``; returns ``self``.
+
+        The reward used is the entering-state reward ``mdp.state_reward[s']`` when the MDP
+        has one, else ``mdp.reward[s, a]``.
+        """
+        check_mdp(mdp)
+        n_steps = check_int(n_steps, "n_steps", low=0)
+        rng = check_rng(self.random_state, "random_state")
+        alpha = check_real(self.alpha, "alpha", low=0.0, high=1.0, low_open=True)
+        epsilon = check_probability(self.epsilon, "epsilon")
+        max_episode_steps = check_int(self.max_episode_steps, "max_episode_steps", low=1)
+        record_every = check_int(self.record_every, "record_every", low=1)
+        q = self._initial_q(mdp.n_states, mdp.n_actions)
+        starts = self.starts
+        if starts is not None:
+            starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
+            if np.any(mdp.terminal[starts]):
+                raise ValueError("starts must not contain terminal states")
+
+        def new_start():
+            s0 = mdp.sample_start(rng) if starts is None else int(starts[rng.integers(starts.size)])
+            if mdp.terminal[s0]:
+                raise ValueError("the start distribution puts mass on a terminal state; pass starts")
+            return s0
+
+        self.initial_q_ = q.copy()
+        self.steps_, self.greedy_policies_, self.episode_lengths_ = run_q_learning(
+            mdp, q, n_steps, rng, alpha=alpha, epsilon=epsilon, new_start=new_start,
+            max_episode_steps=max_episode_steps, record_every=record_every)
+        self.q_ = q
+        self.policy_ = greedy_policy(q)
+        self.n_episodes_ = int(self.episode_lengths_.size)
+        return self
 
 
 def steps_to_reach(steps, curve, threshold):

@@ -16,7 +16,8 @@ from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.planning import value_iteration
 from companion.preferences import (
     PreferenceRewardModel, TrajectoryPairs, bradley_terry_loss, bradley_terry_probability,
-    sample_trajectory_pairs, simulate_preferences, trajectory_feature_counts)
+    fit_bradley_terry, sample_trajectory_pairs, simulate_preferences)
+from companion.occupancy import empirical_feature_expectations, trajectory_feature_counts
 from companion.studies.rl_and_rlhf import preference_sweep
 from companion.rstats import RRandom
 
@@ -84,11 +85,12 @@ def test_pairs_default_start_and_reproducibility(world, policies):
 def test_feature_counts_give_returns_exactly(world, pairs):
     # With one-hot features and the true entering-state reward, w . Phi(tau) = G(tau).
     trajs = pairs.first + pairs.second
-    counts = trajectory_feature_counts(trajs, onehot_states(world), world.gamma)
+    counts = trajectory_feature_counts(trajs, onehot_states(world), world.gamma, include_start=False)
     g = np.array([t.discounted_return(world.gamma) for t in trajs])
     np.testing.assert_allclose(counts @ world.state_reward, g, atol=1e-12)
     # The constant feature counts the discounted length.
-    const = trajectory_feature_counts(trajs, np.ones((world.n_states, 1)), world.gamma)[:, 0]
+    const = trajectory_feature_counts(trajs, np.ones((world.n_states, 1)), world.gamma,
+                                      include_start=False)[:, 0]
     lengths = np.array([len(t) for t in trajs])
     np.testing.assert_allclose(const, (1 - world.gamma ** lengths) / (1 - world.gamma))
 
@@ -97,9 +99,14 @@ def test_feature_counts_hand_example():
     tau = Trajectory(np.array([0, 1, 1]), np.array([1, 0, 1]), np.zeros(3), 2, True)
     empty = Trajectory(np.array([], dtype=np.int64), np.array([], dtype=np.int64), np.zeros(0),
                        2, True)
-    counts = trajectory_feature_counts([tau, empty], np.eye(3), gamma=0.5)
+    counts = trajectory_feature_counts([tau, empty], np.eye(3), gamma=0.5, include_start=False)
     # entered states: 1 (t=0), 1 (t=1), 2 (t=2)
     np.testing.assert_allclose(counts, [[0.0, 1.5, 0.25], [0.0, 0.0, 0.0]])
+    # occupied states s_0..s_T: the start counts too, and Phi_occupied = phi(s_0) + gamma Phi_entered
+    occupied = trajectory_feature_counts([tau, empty], np.eye(3), gamma=0.5)
+    np.testing.assert_allclose(occupied, [[1.0, 0.75, 0.125], [0.0, 0.0, 1.0]])
+    np.testing.assert_allclose(empirical_feature_expectations([tau, empty], np.eye(3), 0.5),
+                               occupied.mean(axis=0))
 
 
 # ---------------------------------------------------------------------------- annotator
@@ -157,7 +164,7 @@ def test_constant_shift_is_invisible_when_lengths_are_equal():
     trajs = [Trajectory(np.array([0, s1]), np.array([0, 0]), np.zeros(2), int(s2), False)
              for s1, s2 in rng.integers(0, 4, size=(30, 2))]
     phi = np.eye(4)
-    counts = trajectory_feature_counts(trajs, phi, 0.9)
+    counts = trajectory_feature_counts(trajs, phi, 0.9, include_start=False)
     d = counts[:15] - counts[15:]
     y = rng.integers(0, 2, size=15)
     w = rng.normal(size=4)
@@ -219,8 +226,8 @@ def test_step_constant_trades_against_terminal_rewards(world, pairs):
     phi = three_features(world)
     both = np.array([a.terminated and b.terminated for a, b in zip(pairs.first, pairs.second)])
     sub = pairs[np.flatnonzero(both)]
-    d = (trajectory_feature_counts(sub.first, phi, world.gamma)
-         - trajectory_feature_counts(sub.second, phi, world.gamma))
+    d = (trajectory_feature_counts(sub.first, phi, world.gamma, include_start=False)
+         - trajectory_feature_counts(sub.second, phi, world.gamma, include_start=False))
     y = np.random.default_rng(2).integers(0, 2, size=len(sub))
     w = np.array([10.1, -9.9, -0.1])
     c = 0.7
@@ -232,8 +239,8 @@ def test_step_constant_trades_against_terminal_rewards(world, pairs):
     cut = np.flatnonzero([not (a.terminated and b.terminated)
                           for a, b in zip(pairs.first, pairs.second)])
     sub = pairs[cut]
-    d = (trajectory_feature_counts(sub.first, phi, world.gamma)
-         - trajectory_feature_counts(sub.second, phi, world.gamma))
+    d = (trajectory_feature_counts(sub.first, phi, world.gamma, include_start=False)
+         - trajectory_feature_counts(sub.second, phi, world.gamma, include_start=False))
     assert np.max(np.abs(d @ (shifted - w))) > 0.1
 
 
@@ -302,9 +309,9 @@ def test_input_validation(world, policies, pairs):
     with pytest.raises(ValueError, match="starts"):
         sample_trajectory_pairs(world, pols, 3, starts=[99])
     with pytest.raises(ValueError, match="trajectories"):
-        trajectory_feature_counts([], phi, 0.9)
+        trajectory_feature_counts([], phi, 0.9, include_start=False)
     with pytest.raises(ValueError, match="gamma"):
-        trajectory_feature_counts(pairs.first, phi, 1.5)
+        trajectory_feature_counts(pairs.first, phi, 1.5, include_start=False)
     with pytest.raises(ValueError, match="beta"):
         bradley_terry_probability([1.0], [0.0], beta=-1.0)
     with pytest.raises(ValueError, match="g_second"):
@@ -339,3 +346,26 @@ def test_input_validation(world, policies, pairs):
     with pytest.raises(ValueError, match="state_reward"):
         preference_sweep(no_state_reward, [np.zeros(4, dtype=int)], np.eye(4), [5], seeds=[0])
     assert isinstance(pairs, TrajectoryPairs)
+
+
+def test_reward_model_is_a_scikit_learn_estimator():
+    from sklearn.base import clone
+    model = PreferenceRewardModel(np.eye(2), gamma=1.0, l2=0.5)
+    assert model.get_params()["l2"] == 0.5
+    twin = clone(model).set_params(l2=0.0)
+    diffs, labels = np.array([[1.0, -1.0]] * 10), [1] * 8 + [0] * 2
+    twin.fit(diffs, labels)
+    assert not hasattr(model, "weights_") and twin.get_params()["l2"] == 0.0
+    # the fit is fit_bradley_terry's minimiser: without a penalty r(0) - r(1) = log(8 / 2)
+    np.testing.assert_allclose(twin.weights_, fit_bradley_terry(diffs, labels, l2=0.0).x)
+    assert twin.reward_[0] - twin.reward_[1] == pytest.approx(np.log(4.0), abs=1e-6)
+
+
+def test_reward_model_warns_when_it_stops_at_max_iter(world, pairs):
+    from sklearn.exceptions import ConvergenceWarning
+    phi = onehot_states(world)
+    g1, g2 = pairs.returns(world.gamma)
+    labels = simulate_preferences(g1, g2, beta=1.0, rng=0)
+    with pytest.warns(ConvergenceWarning, match="max_iter=1"):
+        model = PreferenceRewardModel(phi, world.gamma, l2=0.01, max_iter=1).fit(pairs, labels)
+    assert not model.converged_

@@ -10,6 +10,7 @@ from functools import reduce
 
 import numpy as np
 import pytest
+from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
 from companion.cloning import BehaviouralCloning
@@ -20,7 +21,7 @@ from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.mdp import TabularMDP
 from companion.planning import greedy_policy, value_iteration
 from companion.studies.rl_and_rlhf import learning_curves
-from companion.rl import q_learning, steps_to_reach, warm_start_q
+from companion.rl import QLearning, q_learning_update, steps_to_reach, warm_start_q
 from companion.worlds.shortcut import shortcut_worlds
 from companion.rstats import RRandom
 
@@ -34,19 +35,23 @@ def chain(n=4, gamma=0.9):
     return TabularMDP(nxt, rewards, gamma, terminal=[n - 1], goals=[n - 1])
 
 
+def run(mdp, n_steps, rng=None, **params):
+    """One QLearning fit (the old q_learning(mdp, n_steps, rng, ...) call)."""
+    return QLearning(random_state=rng, **params).fit(mdp, n_steps)
+
+
 # ---------------------------------------------------------------------------- known answers
 def test_q_learning_converges_to_the_optimal_q_on_a_chain():
     mdp = chain()
     q_star = value_iteration(mdp, tol=1e-12).q
     starts = mdp.nonterminal_states
     for alpha in (1.0, 0.5):
-        res = q_learning(mdp, 6000, rng=0, alpha=alpha, epsilon=1.0, starts=starts,
-                         eval_every=1000)
-        np.testing.assert_allclose(res.q[starts], q_star[starts], atol=1e-8)
-        np.testing.assert_array_equal(res.policy[starts], [1, 1, 1])
-        assert res.success[-1] == 1.0
+        agent = run(mdp, 6000, rng=0, alpha=alpha, epsilon=1.0, starts=starts, record_every=1000)
+        np.testing.assert_allclose(agent.q_[starts], q_star[starts], atol=1e-8)
+        np.testing.assert_array_equal(agent.policy_[starts], [1, 1, 1])
+        assert evaluate_policy(mdp, agent.greedy_policies_[-1]).success_rate == 1.0
     # terminal rows are never updated
-    np.testing.assert_array_equal(res.q[3], res.initial_q[3])
+    np.testing.assert_array_equal(agent.q_[3], agent.initial_q_[3])
 
 
 def test_q_learning_on_a_slippery_grid_approaches_the_optimal_q():
@@ -54,11 +59,19 @@ def test_q_learning_on_a_slippery_grid_approaches_the_optimal_q():
     grid = GridWorld((2, 3), traps=[], slip=0.2, gamma=0.9)
     q_star = value_iteration(grid, tol=1e-12).q
     live = grid.nonterminal_states
-    res = q_learning(grid, 80000, rng=1, alpha=0.02, epsilon=1.0, starts=live, eval_every=80000)
-    err = np.abs(res.q[live] - q_star[live])
+    agent = run(grid, 80000, rng=1, alpha=0.02, epsilon=1.0, starts=live, record_every=80000)
+    err = np.abs(agent.q_[live] - q_star[live])
     assert err.max() < 0.4 and err.mean() < 0.15
-    np.testing.assert_array_equal(greedy_policy(res.q)[live],
+    np.testing.assert_array_equal(greedy_policy(agent.q_)[live],
                                   value_iteration(grid).policy[live])
+
+
+def test_one_update_is_watkins_rule():
+    q = np.array([[0.0, 1.0], [2.0, 4.0]])
+    q_learning_update(q, 0, 1, 0.5, 1, False, 0.5, 0.9)      # target 0.5 + 0.9 * 4 = 4.1
+    assert q[0, 1] == pytest.approx(1.0 + 0.5 * (4.1 - 1.0))
+    q_learning_update(q, 0, 0, 0.5, 1, True, 1.0, 0.9)       # terminal: no bootstrap
+    assert q[0, 0] == 0.5 and q[1].tolist() == [2.0, 4.0]
 
 
 def test_warm_start_makes_the_given_policy_greedy():
@@ -78,60 +91,67 @@ def test_warm_start_makes_the_given_policy_greedy():
 
 def test_warm_started_learner_starts_as_the_clone(world_and_clone):
     world, clone = world_and_clone
-    res = q_learning(world, 300, rng=3, init_policy=clone, starts=world.nonterminal_states,
-                     eval_every=50)
-    np.testing.assert_array_equal(greedy_policy(res.initial_q), clone)
-    ev = evaluate_policy(world, clone)
-    assert res.returns[0] == ev.mean_return
-    assert res.success[0] == ev.success_rate
-    scratch = q_learning(world, 0, rng=3)
-    assert scratch.returns[0] == evaluate_policy(world, np.zeros(world.n_states, int)).mean_return
+    agent = run(world, 300, rng=3, init_policy=clone, starts=world.nonterminal_states,
+                record_every=50)
+    np.testing.assert_array_equal(greedy_policy(agent.initial_q_), clone)
+    np.testing.assert_array_equal(agent.greedy_policies_[0], clone)
+    scratch = run(world, 0, rng=3)
+    np.testing.assert_array_equal(scratch.greedy_policies_, [np.zeros(world.n_states, int)])
 
 
 def test_step_bookkeeping_is_exact():
     world = source_gridworld()
-    res = q_learning(world, 1037, rng=5, eval_every=100, starts=world.nonterminal_states,
-                     max_episode_steps=7)
-    np.testing.assert_array_equal(res.steps, list(range(0, 1001, 100)) + [1037])
-    assert res.returns.shape == res.success.shape == res.steps.shape
-    assert res.episode_lengths.sum() == 1037
-    assert res.episode_lengths.max() <= 7 and res.episode_lengths.min() >= 1
-    assert res.n_episodes == res.episode_lengths.size
+    agent = run(world, 1037, rng=5, record_every=100, starts=world.nonterminal_states,
+                max_episode_steps=7)
+    np.testing.assert_array_equal(agent.steps_, list(range(0, 1001, 100)) + [1037])
+    assert agent.greedy_policies_.shape == (agent.steps_.size, world.n_states)
+    assert agent.episode_lengths_.sum() == 1037
+    assert agent.episode_lengths_.max() <= 7 and agent.episode_lengths_.min() >= 1
+    assert agent.n_episodes_ == agent.episode_lengths_.size
     # one action, one step to the terminal goal: every episode lasts exactly one step
     one_step = TabularMDP([[1], [1]], rewards=[0.0, 1.0], gamma=0.5, terminal=[1], goals=[1])
-    res = q_learning(one_step, 25, rng=0, eval_every=10)
-    np.testing.assert_array_equal(res.episode_lengths, np.ones(25))
-    np.testing.assert_array_equal(res.steps, [0, 10, 20, 25])
+    agent = run(one_step, 25, rng=0, record_every=10)
+    np.testing.assert_array_equal(agent.episode_lengths_, np.ones(25))
+    np.testing.assert_array_equal(agent.steps_, [0, 10, 20, 25])
     # no terminal state reachable: episodes are cut at the time limit
     loop = TabularMDP([[0, 1], [0, 1], [2, 2]], rewards=[0.0, 0.0, 1.0], gamma=0.5,
                       terminal=[2], goals=[2])
-    res = q_learning(loop, 23, rng=0, max_episode_steps=5)
-    np.testing.assert_array_equal(res.episode_lengths, [5, 5, 5, 5, 3])
-    res = q_learning(loop, 0, rng=0)
-    assert res.episode_lengths.size == 0 and res.steps.tolist() == [0]
+    agent = run(loop, 23, rng=0, max_episode_steps=5)
+    np.testing.assert_array_equal(agent.episode_lengths_, [5, 5, 5, 5, 3])
+    agent = run(loop, 0, rng=0)
+    assert agent.episode_lengths_.size == 0 and agent.steps_.tolist() == [0]
 
 
-def test_curve_equals_exact_evaluation_of_the_table_at_that_step():
+def test_recorded_policy_is_the_greedy_policy_of_the_table_at_that_step():
     # A run of m steps consumes the same random numbers as the first m steps of a longer run,
     # so its final table is the longer run's table at step m.
     world = source_gridworld()
-    long = q_learning(world, 600, rng=9, eval_every=150, starts=world.nonterminal_states)
+    long = run(world, 600, rng=9, record_every=150, starts=world.nonterminal_states)
     for m in (150, 300, 450):
-        short = q_learning(world, m, rng=9, eval_every=150, starts=world.nonterminal_states)
-        ev = evaluate_policy(world, greedy_policy(short.q))
-        k = int(np.flatnonzero(long.steps == m)[0])
-        assert long.returns[k] == ev.mean_return
-        assert long.success[k] == ev.success_rate
-    assert long.returns[-1] == evaluate_policy(world, long.policy).mean_return
+        short = run(world, m, rng=9, record_every=150, starts=world.nonterminal_states)
+        k = int(np.flatnonzero(long.steps_ == m)[0])
+        np.testing.assert_array_equal(long.greedy_policies_[k], greedy_policy(short.q_))
+    np.testing.assert_array_equal(long.greedy_policies_[-1], long.policy_)
 
 
 def test_rng_kinds_and_reproducibility():
     world = source_gridworld()
-    a = q_learning(world, 200, rng=2)
-    b = q_learning(world, 200, rng=np.random.default_rng(2))
-    np.testing.assert_array_equal(a.q, b.q)
-    c = q_learning(world, 200, rng=RRandom(2))
-    assert c.episode_lengths.sum() == 200
+    a = run(world, 200, rng=2)
+    b = run(world, 200, rng=np.random.default_rng(2))
+    np.testing.assert_array_equal(a.q_, b.q_)
+    c = run(world, 200, rng=RRandom(2))
+    assert c.episode_lengths_.sum() == 200
+
+
+def test_q_learning_is_a_scikit_learn_estimator():
+    world = source_gridworld()
+    agent = QLearning(alpha=0.3, random_state=4, record_every=50)
+    twin = clone(agent)
+    assert twin.get_params() == agent.get_params() and not hasattr(twin, "q_")
+    a, b = agent.fit(world, 120), twin.fit(world, 120)
+    np.testing.assert_array_equal(a.q_, b.q_)             # an int seed: fit is repeatable
+    assert agent.get_params()["alpha"] == 0.3
+    np.testing.assert_array_equal(agent.fit(world, 120).q_, b.q_)
 
 
 def test_steps_to_reach_known_answers():
@@ -142,15 +162,18 @@ def test_steps_to_reach_known_answers():
         steps_to_reach([0, 5, 10], [[1.0, 2.0, 3.0], [3.0, 0.0, 0.0]], 2.0), [5.0, 0.0])
 
 
-def test_learning_curves_stack_individual_runs():
+def test_learning_curves_evaluate_individual_runs_exactly():
     world = source_gridworld()
     clone = value_iteration(world).policy
     curves = learning_curves(world, 120, seeds=[4, 5], init_policies=clone, eval_every=40,
                              starts=world.nonterminal_states)
-    single = q_learning(world, 120, np.random.default_rng(5), init_policy=clone, eval_every=40,
-                        starts=world.nonterminal_states)
-    np.testing.assert_array_equal(curves.returns[1], single.returns)
-    np.testing.assert_array_equal(curves.final_policies[1], single.policy)
+    single = run(world, 120, np.random.default_rng(5), init_policy=clone, record_every=40,
+                 starts=world.nonterminal_states)
+    np.testing.assert_array_equal(
+        curves.returns[1], [evaluate_policy(world, p).mean_return for p in single.greedy_policies_])
+    np.testing.assert_array_equal(
+        curves.success[1], [evaluate_policy(world, p).success_rate for p in single.greedy_policies_])
+    np.testing.assert_array_equal(curves.final_policies[1], single.policy_)
     np.testing.assert_array_equal(curves.steps, [0, 40, 80, 120])
     per_seed = learning_curves(world, 40, seeds=[4, 5], init_policies=np.stack([clone, clone]),
                                eval_every=40)
@@ -161,29 +184,27 @@ def test_learning_curves_stack_individual_runs():
 def test_input_validation():
     world = source_gridworld()
     with pytest.raises(TypeError, match="mdp"):
-        q_learning("world", 10)
+        run("world", 10)
     with pytest.raises(ValueError, match="n_steps"):
-        q_learning(world, -1)
+        run(world, -1)
     with pytest.raises(ValueError, match="alpha"):
-        q_learning(world, 10, alpha=0.0)
+        run(world, 10, alpha=0.0)
     with pytest.raises(ValueError, match="epsilon"):
-        q_learning(world, 10, epsilon=1.5)
+        run(world, 10, epsilon=1.5)
     with pytest.raises(ValueError, match="init_q"):
-        q_learning(world, 10, init_q=np.zeros((3, 4)))
+        run(world, 10, init_q=np.zeros((3, 4)))
     with pytest.raises(ValueError, match="policy"):
-        q_learning(world, 10, init_policy=np.zeros(3, dtype=int))
+        run(world, 10, init_policy=np.zeros(3, dtype=int))
     with pytest.raises(ValueError, match="bonus"):
-        q_learning(world, 10, init_policy=np.zeros(25, dtype=int), bonus=0.0)
+        run(world, 10, init_policy=np.zeros(25, dtype=int), bonus=0.0)
     with pytest.raises(ValueError, match="starts"):
-        q_learning(world, 10, starts=[24])                  # the goal is terminal
-    with pytest.raises(ValueError, match="eval_every"):
-        q_learning(world, 10, eval_every=0)
+        run(world, 10, starts=[24])                  # the goal is terminal
+    with pytest.raises(ValueError, match="record_every"):
+        run(world, 10, record_every=0)
     with pytest.raises(ValueError, match="max_episode_steps"):
-        q_learning(world, 10, max_episode_steps=0)
-    with pytest.raises(ValueError, match="eval_starts"):
-        q_learning(world, 10, eval_starts=[])
-    with pytest.raises(TypeError, match="rng"):
-        q_learning(world, 10, rng="seed")
+        run(world, 10, max_episode_steps=0)
+    with pytest.raises(TypeError, match="random_state"):
+        run(world, 10, rng="seed")
     with pytest.raises(ValueError, match="bonus"):
         warm_start_q([0], np.zeros((1, 2)), bonus=-1.0)
     with pytest.raises(ValueError, match="curve"):
@@ -192,6 +213,10 @@ def test_input_validation():
         learning_curves(world, 10, seeds=[0, 1, 2], init_policies=np.zeros((2, 25), dtype=int))
     with pytest.raises(ValueError, match="seeds"):
         learning_curves(world, 10, seeds=[])
+    with pytest.raises(ValueError, match="eval_every"):
+        learning_curves(world, 10, seeds=[0], eval_every=0)
+    with pytest.raises(ValueError, match="eval_starts"):
+        learning_curves(world, 10, seeds=[0], eval_starts=[])
 
 
 # ---------------------------------------------------------------------------- the page's claims

@@ -1,19 +1,22 @@
 """Studies of the page *Relation to RL and RLHF* (``book/rl_and_rlhf.ipynb``).
 
-- :func:`learning_curves` -- Q-learning from scratch or warm-started, over seeds;
+- :func:`learning_curves` -- Q-learning (:class:`companion.rl.QLearning`) from scratch or
+  warm-started, over seeds, evaluated exactly;
 - :func:`preference_sweep` -- Bradley-Terry reward learning over comparison budgets and seeds.
 """
 
 from __future__ import annotations
-from ..preferences import PreferenceRewardModel, _check_beta, _count_differences, sample_trajectory_pairs, simulate_preferences
-from .._checks import as_float_array, as_index_array, check_int
-from ..mdp import check_mdp
-from dataclasses import dataclass
-from ..evaluation import evaluate_policy
-from dataclasses import field
+from dataclasses import dataclass, field
+
 import numpy as np
-from ..rl import q_learning
-from ..planning import value_iteration
+
+from .._checks import as_index_array, check_features, check_int
+from ..evaluation import evaluate_policy
+from ..mdp import check_mdp
+from ..planning import plan, value_iteration
+from ..preferences import (PreferenceRewardModel, _check_beta, _count_differences,
+                           sample_trajectory_pairs, simulate_preferences)
+from ..rl import QLearning
 
 
 __all__ = ["LearningCurves", "learning_curves", "PreferenceSweep", "preference_sweep"]
@@ -39,20 +42,31 @@ class LearningCurves:
     final_policies: np.ndarray
 
 
-def learning_curves(mdp, n_steps, seeds, *, init_policies=None, **kwargs):
-    """Run :func:`q_learning` once per seed (numpy ``Generator(seed)``) and stack the curves.
+def learning_curves(mdp, n_steps, seeds, *, init_policies=None, eval_every=100, eval_starts=None,
+                    eval_max_steps=50, **params):
+    """Run :class:`~companion.rl.QLearning` once per seed and evaluate its curves exactly.
+
+    Every ``eval_every`` steps of each run, the greedy policy of the table is evaluated with
+    :func:`companion.evaluation.evaluate_policy` (once per distinct policy).
 
     Parameters
     ----------
     mdp : TabularMDP
     n_steps : int
     seeds : sequence of int
+        Run ``i`` uses numpy's ``Generator(seeds[i])``.
     init_policies : None, one policy (S,) or one policy per seed (n_seeds, S)
         Warm starts; ``None`` runs from scratch. Runs with the same seed share their random
         stream, so a warm and a scratch run of one seed differ only by the start.
-    **kwargs
-        Passed to :func:`q_learning` (``alpha``, ``epsilon``, ``bonus``, ``starts``,
-        ``eval_every``, ...).
+    eval_every : int, default 100
+        Steps between evaluations (and at 0 and ``n_steps``).
+    eval_starts : array of int, optional
+        Start states of the evaluation (default: every non-terminal state).
+    eval_max_steps : int, default 50
+        Step cap of the evaluation.
+    **params
+        Hyper-parameters of :class:`~companion.rl.QLearning` (``alpha``, ``epsilon``,
+        ``bonus``, ``starts``, ``max_episode_steps``, ...).
 
     Returns
     -------
@@ -67,6 +81,11 @@ def learning_curves(mdp, n_steps, seeds, *, init_policies=None, **kwargs):
     """
     check_mdp(mdp)
     seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    eval_every = check_int(eval_every, "eval_every", low=1)
+    eval_max_steps = check_int(eval_max_steps, "eval_max_steps", low=0)
+    if eval_starts is not None:
+        eval_starts = as_index_array(eval_starts, "eval_starts", n=mdp.n_states, ndim=1,
+                                     allow_empty=False)
     if init_policies is None:
         inits = [None] * seeds.size
     else:
@@ -78,11 +97,23 @@ def learning_curves(mdp, n_steps, seeds, *, init_policies=None, **kwargs):
         else:
             raise ValueError(f"init_policies must be one policy (S,) or one per seed "
                              f"({seeds.size}, S), got shape {arr.shape}")
-    runs = [q_learning(mdp, n_steps, np.random.default_rng(int(seed)), init_policy=init, **kwargs)
+    cache = {}
+
+    def evaluate(pi):
+        key = pi.tobytes()
+        if key not in cache:
+            ev = evaluate_policy(mdp, pi, starts=eval_starts, max_steps=eval_max_steps)
+            cache[key] = (ev.mean_return, ev.success_rate)
+        return cache[key]
+
+    runs = [QLearning(init_policy=init, record_every=eval_every,
+                      random_state=np.random.default_rng(int(seed)), **params).fit(mdp, n_steps)
             for seed, init in zip(seeds, inits)]
-    return LearningCurves(steps=runs[0].steps, returns=np.array([r.returns for r in runs]),
-                          success=np.array([r.success for r in runs]), seeds=seeds,
-                          final_policies=np.array([r.policy for r in runs]))
+    curves = np.array([[evaluate(pi) for pi in run.greedy_policies_] for run in runs])
+    return LearningCurves(steps=runs[0].steps_, returns=curves[:, :, 0], success=curves[:, :, 1],
+                          seeds=seeds, final_policies=np.array([r.policy_ for r in runs]))
+
+
 # ---------------------------------------------------------------------------- the pipeline
 @dataclass(frozen=True)
 class PreferenceSweep:
@@ -124,7 +155,8 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     pairs (a growing annotation set, as in practice). The pairs and labels depend on the seed
     only, so two feature maps swept with the same seeds see exactly the same comparisons.
     For each budget a :class:`PreferenceRewardModel` is fitted, the policy is the value-
-    iteration policy of ``mdp.with_rewards(model.reward_)`` (terminal value 0), and it is
+    iteration policy of the learned reward (:func:`companion.planning.plan`, terminal value
+    0), and it is
     evaluated with :func:`companion.evaluation.evaluate_policy` under the true reward.
 
     Parameters
@@ -164,9 +196,7 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     check_mdp(mdp)
     if mdp.state_reward is None:
         raise ValueError("mdp must be built from entering-state rewards (mdp.state_reward)")
-    phi = as_float_array(features, "features", ndim=2)
-    if phi.shape[0] != mdp.n_states:
-        raise ValueError(f"features must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
+    phi = check_features(features, mdp.n_states)
     budgets = as_index_array(n_comparisons, "n_comparisons", ndim=1, allow_empty=False)
     if budgets.min() < 1:
         raise ValueError("n_comparisons must hold positive numbers of comparisons")
@@ -193,8 +223,8 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
         test_diffs = _count_differences(test, phi, mdp.gamma)[decided]
         for i, n in enumerate(budgets):
             model = PreferenceRewardModel(phi, mdp.gamma, l2=l2).fit(diffs[:n], labels[:n])
-            plan = value_iteration(mdp.with_rewards(model.reward_)).policy
-            ev = evaluate_policy(mdp, plan, max_steps=max_steps)
+            planned = plan(mdp, model.reward_).policy
+            ev = evaluate_policy(mdp, planned, max_steps=max_steps)
             success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
             agreement[i, j] = (np.mean(np.sign(test_diffs @ model.weights_) == test_sign)
                                if test_sign.size else np.nan)
