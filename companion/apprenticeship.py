@@ -12,9 +12,10 @@ found so far, then solve the RL problem for that reward. This module implements
   ``w . mu_E >= w . mu_j + t`` for all ``j`` (:func:`max_margin_step`, SLSQP), and the
   mixture that comes closest to ``mu_E`` (:func:`closest_mixture`, a QP over the simplex);
 - the **projection** variant, which needs no QP (:func:`projection_step`);
-- both loops, :func:`apprenticeship_max_margin` and :func:`apprenticeship_projection`, with
-  :func:`companion.planning.value_iteration` as the RL step;
-- :class:`MixturePolicy`, the object the algorithms actually return: one of the policies
+- both loops in one estimator, :class:`Apprenticeship` (``method="max-margin"`` or
+  ``"projection"``), with :func:`best_response` (:func:`companion.planning.plan`) as the RL
+  step;
+- :class:`MixturePolicy`, what the algorithms actually learn: one of the policies
   ``pi_j`` is drawn at the start of each episode with probability ``lambda_j`` and followed
   throughout, so its feature expectations are exactly ``sum_j lambda_j mu(pi_j)``;
 - the iteration bound of the projection algorithm (:func:`projection_iteration_bound`) and the
@@ -38,28 +39,27 @@ JASA 58, 13-30.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize
+from sklearn.base import BaseEstimator
 
-from ._checks import as_float_array, check_distribution, check_int, check_real, check_rng
+from ._checks import (as_float_array, check_distribution, check_features, check_gamma, check_int,
+                      check_real, check_rng, warn_not_converged)
 from .demos import Demonstrations, rollout
 from .evaluation import PolicyEvaluation, evaluate_policy
 from .mdp import as_policy_matrix, check_mdp, sample_index
 from .occupancy import feature_expectations
-from .planning import value_iteration
+from .planning import plan, value_iteration
 from .rewards import linear_reward
 
 __all__ = [
     "MixturePolicy",
-    "ApprenticeshipResult",
+    "Apprenticeship",
     "best_response",
     "max_margin_step",
     "closest_mixture",
     "projection_step",
-    "apprenticeship_max_margin",
-    "apprenticeship_projection",
     "projection_iteration_bound",
     "distance_envelope",
     "hoeffding_radius",
@@ -175,16 +175,13 @@ def _mus(mus, k=None, name="mus"):
 
 
 def best_response(mdp, phi, w, *, tol=1e-10):
-    """The RL step: the value-iteration policy for the reward ``R(s) = w . phi(s)``.
+    """The RL step: the greedy policy for the reward ``R(s) = w . phi(s)``, an int array (S,).
 
-    Planned with entering rewards and terminal value 0, which makes it maximise
-    ``w . mu(pi)`` (module notes). Returns an int array (S,).
+    :func:`companion.planning.plan` with entering rewards and terminal value 0, which makes
+    it maximise ``w . mu(pi)`` (module notes).
     """
     check_mdp(mdp)
-    reward = linear_reward(phi, w)
-    if reward.shape != (mdp.n_states,):
-        raise ValueError(f"phi must have one row per state ({mdp.n_states}), got {reward.shape[0]}")
-    return value_iteration(mdp.with_rewards(reward), tol=tol, terminal_value=0.0).policy
+    return plan(mdp, linear_reward(check_features(phi, mdp.n_states, "phi"), w), tol=tol).policy
 
 
 def closest_mixture(mu_expert, mus):
@@ -330,119 +327,68 @@ def projection_step(mu_bar, mu_new, mu_expert):
     return mb + alpha * u, alpha
 
 
-# --------------------------------------------------------------------------- the loops
-@dataclass(frozen=True)
-class ApprenticeshipResult:
-    """Output of :func:`apprenticeship_max_margin` and :func:`apprenticeship_projection`.
-
-    Attributes
-    ----------
-    method : str
-        ``"max-margin"`` or ``"projection"``.
-    policies : list of ndarray
-        ``pi_0`` (the initial policy) and the RL policies ``pi_1..pi_n``.
-    mus : ndarray (n + 1, k)
-        Their exact feature expectations.
-    directions : ndarray (n, k)
-        The unit reward direction ``w_i`` that produced ``pi_i``.
-    mu_bars : ndarray (n + 1, k)
-        The best mixture point ``mu_bar_j`` once ``pi_0..pi_j`` are known: for the projection
-        algorithm its running projection point, for max-margin the point of the convex hull of
-        ``mu_0..mu_j`` closest to ``mu_E``.
-    distances : ndarray (n + 1,)
-        ``||mu_E - mu_bar_j||_2``.
-    margins : ndarray (n + 1,) or None
-        Max-margin only: ``t`` of the max-margin programme over ``mu_0..mu_j`` (equal to
-        ``distances[j]`` by duality); ``margins[j]`` gave ``directions[j]``.
-    mixture_weights : ndarray (n + 1,)
-        Final weights ``lambda`` over the policies.
-    mu_mixture : ndarray (k,)
-        ``sum_j lambda_j mu_j``.
-    converged : bool
-        Whether the stopping test (distance or margin ``<= epsilon``) was met.
-    epsilon : float
-    """
-
-    method: str
-    policies: list
-    mus: np.ndarray
-    directions: np.ndarray
-    mu_bars: np.ndarray
-    distances: np.ndarray
-    margins: np.ndarray | None
-    mixture_weights: np.ndarray
-    mu_mixture: np.ndarray
-    converged: bool
-    epsilon: float
-    mu_expert: np.ndarray = field(repr=False, default=None)
-
-    @property
-    def n_iter(self):
-        """Number of RL steps taken (policies found after ``pi_0``)."""
-        return len(self.policies) - 1
-
-    @property
-    def mixture(self):
-        """The learned :class:`MixturePolicy` (components with zero weight dropped)."""
-        keep = np.flatnonzero(self.mixture_weights > 0)
-        w = self.mixture_weights[keep]
-        return MixturePolicy([self.policies[j] for j in keep], w / w.sum())
-
-    @property
-    def component_distances(self):
-        """``||mu_E - mu(pi_j)||_2`` of every single policy found."""
-        return np.linalg.norm(self.mus - self.mu_expert, axis=1)
-
-
-def _setup(mdp, phi, mu_expert, epsilon, max_iter, initial_policy):
-    check_mdp(mdp)
-    phi = as_float_array(phi, "phi", ndim=2)
-    if phi.shape[0] != mdp.n_states:
-        raise ValueError(f"phi must have one row per state ({mdp.n_states}), got {phi.shape[0]}")
-    mu_e = as_float_array(mu_expert, "mu_expert", shape=(phi.shape[1],))
-    epsilon = check_real(epsilon, "epsilon", low=0.0, low_open=True)
-    max_iter = check_int(max_iter, "max_iter", low=0)
-    if initial_policy is None:
-        initial_policy = np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
-    else:
-        initial_policy = np.asarray(initial_policy)
-        try:
-            as_policy_matrix(initial_policy, mdp.n_states, mdp.n_actions)
-        except (ValueError, TypeError) as exc:
-            raise ValueError(f"initial_policy is not a policy of this MDP: {exc}") from None
-    return phi, mu_e, epsilon, max_iter, initial_policy
-
-
+# --------------------------------------------------------------------------- the estimator
 def _unit(w):
     n = np.linalg.norm(w)
     return w / n if n > 0 else w
 
 
-def apprenticeship_max_margin(mdp, phi, mu_expert, *, epsilon=0.1, max_iter=50, initial_policy=None):
-    """Abbeel & Ng's max-margin apprenticeship learning.
+class Apprenticeship(BaseEstimator):
+    """Abbeel & Ng's apprenticeship learning: max-margin or projection.
 
-    Repeat: solve the max-margin programme over ``mu_E`` and the ``mu_j`` found so far
-    (:func:`max_margin_step`); stop if the margin ``t <= epsilon``; otherwise add the
-    value-iteration policy for ``R = w . phi`` (:func:`best_response`). Finally the mixture
-    closest to ``mu_E`` is found by :func:`closest_mixture`.
+    ``method="max-margin"`` repeats: solve the max-margin programme over ``mu_E`` and the
+    ``mu_j`` found so far (:func:`max_margin_step`); stop if the margin ``t <= epsilon``;
+    otherwise add the value-iteration policy for ``R = w . phi`` (:func:`best_response`).
+    The mixture closest to ``mu_E`` is then found by :func:`closest_mixture`.
+
+    ``method="projection"`` starts from ``mu_bar_0 = mu(pi_0)``. At step ``i``: stop if
+    ``||mu_E - mu_bar_{i-1}|| <= epsilon``; otherwise take ``w_i = mu_E - mu_bar_{i-1}``, let
+    ``pi_i`` be the RL policy for ``R = w_i . phi`` and ``mu_bar_i`` the projection of
+    ``mu_E`` onto the segment from ``mu_bar_{i-1}`` to ``mu(pi_i)`` (:func:`projection_step`).
+    Every ``mu_bar_i`` is a mixture of the policies found, and its weights are carried along,
+    so no QP is needed.
 
     Parameters
     ----------
-    mdp : TabularMDP
-    phi : array (S, k)
-        Feature map (Abbeel & Ng assume values in [0, 1]).
-    mu_expert : array (k,)
-        The expert's feature expectations, exact or estimated.
-    epsilon : float, default 0.1
-        Stopping threshold on the margin.
-    max_iter : int, default 50
-        Cap on the number of RL steps.
+    method : {"projection", "max-margin"}, default "projection"
+    epsilon : float > 0, default 0.1
+        Stopping threshold on the margin (max-margin) or the distance (projection).
+    max_iter : int >= 0, default 50
+        Cap on the number of RL steps; a fit that stops there warns with
+        ``ConvergenceWarning`` (e.g. a target ``mu_E`` no mixture can reach).
     initial_policy : array (S,) or (S, A), optional
         ``pi_0``; the uniform random policy by default.
 
-    Returns
-    -------
-    ApprenticeshipResult
+    Attributes
+    ----------
+    policies_ : list of ndarray
+        ``pi_0`` (the initial policy) and the RL policies ``pi_1..pi_n``.
+    mus_ : ndarray (n + 1, k)
+        Their exact feature expectations.
+    directions_ : ndarray (n, k)
+        The unit reward direction ``w_i`` that produced ``pi_i``.
+    mu_bars_ : ndarray (n + 1, k)
+        The best mixture point ``mu_bar_j`` once ``pi_0..pi_j`` are known: for projection its
+        running projection point, for max-margin the point of the convex hull of
+        ``mu_0..mu_j`` closest to ``mu_E``.
+    distances_ : ndarray (n + 1,)
+        ``||mu_E - mu_bar_j||_2``.
+    margins_ : ndarray (n + 1,) or None
+        Max-margin only: ``t`` of the programme over ``mu_0..mu_j`` (equal to
+        ``distances_[j]`` by duality); ``margins_[j]`` gave ``directions_[j]``.
+    mixture_weights_ : ndarray (n + 1,)
+        Final weights ``lambda`` over the policies.
+    mu_mixture_ : ndarray (k,)
+        ``sum_j lambda_j mu_j``.
+    mixture_ : MixturePolicy
+        The learned mixture (components with zero weight dropped).
+    component_distances_ : ndarray (n + 1,)
+        ``||mu_E - mu(pi_j)||_2`` of every single policy found.
+    mu_expert_ : ndarray (k,)
+    n_iter_ : int
+        RL steps taken (policies found after ``pi_0``).
+    converged_ : bool
+        Whether the stopping test was met.
 
     Examples
     --------
@@ -450,93 +396,131 @@ def apprenticeship_max_margin(mdp, phi, mu_expert, *, epsilon=0.1, max_iter=50, 
     >>> world = source_gridworld()
     >>> phi = np.c_[world.goals, world.traps, ~world.terminal].astype(float)
     >>> expert = value_iteration(world, terminal_value="reward").policy
-    >>> res = apprenticeship_max_margin(world, phi, feature_expectations(world, expert, phi),
-    ...                                 epsilon=1e-3)
-    >>> res.converged, res.n_iter, round(float(res.distances[-1]), 4)
+    >>> mu_e = feature_expectations(world, expert, phi)
+    >>> app = Apprenticeship("max-margin", epsilon=1e-3).fit(world, phi, mu_e)
+    >>> app.converged_, app.n_iter_, round(float(app.distances_[-1]), 4)
     (True, 2, 0.0)
-    """
-    phi, mu_e, epsilon, max_iter, pi0 = _setup(mdp, phi, mu_expert, epsilon, max_iter, initial_policy)
-    policies = [pi0]
-    mus = [feature_expectations(mdp, pi0, phi)]
-    directions, margins, distances, mu_bars = [], [], [], []
-    converged = False
-    while True:
-        w, t = max_margin_step(mu_e, np.array(mus))
-        margins.append(t)
-        lam, dist = closest_mixture(mu_e, np.array(mus))
-        distances.append(dist)
-        mu_bars.append(lam @ np.array(mus))
-        if t <= epsilon:
-            converged = True
-            break
-        if len(policies) - 1 >= max_iter:
-            break
-        pi = best_response(mdp, phi, w)
-        directions.append(_unit(w))
-        policies.append(pi)
-        mus.append(feature_expectations(mdp, pi, phi))
-    mus = np.array(mus)
-    lam, _ = closest_mixture(mu_e, mus)
-    return ApprenticeshipResult("max-margin", policies, mus, np.array(directions).reshape(-1, mu_e.size),
-                                np.array(mu_bars), np.array(distances), np.array(margins), lam, lam @ mus, converged,
-                                epsilon, mu_e)
 
-
-def apprenticeship_projection(mdp, phi, mu_expert, *, epsilon=0.1, max_iter=50, initial_policy=None):
-    """Abbeel & Ng's projection algorithm.
-
-    Start from ``mu_bar_0 = mu(pi_0)``. At step ``i``: stop if ``||mu_E - mu_bar_{i-1}|| <=
-    epsilon``; otherwise take ``w_i = mu_E - mu_bar_{i-1}``, let ``pi_i`` be the RL policy for
-    ``R = w_i . phi`` and ``mu_bar_i`` the projection of ``mu_E`` onto the segment from
-    ``mu_bar_{i-1}`` to ``mu(pi_i)`` (:func:`projection_step`). Every ``mu_bar_i`` is a
-    mixture of the policies found, and its weights are carried along, so no QP is needed.
-
-    Parameters and return value as :func:`apprenticeship_max_margin` (``margins`` is None).
-
-    Examples
-    --------
-    A chain ``0 -> 1 -> 2`` (terminal) with features "at the end" and "on the way"; the expert
-    walks to the end in half of its episodes and stays put in the others. Starting from
-    "stay", one projection reaches it exactly:
+    A chain ``0 -> 1 -> 2`` (terminal) with features "at the end" and "on the way"; the
+    expert walks to the end in half of its episodes and stays put in the others. Starting
+    from "stay", one projection reaches it exactly:
 
     >>> from companion.mdp import TabularMDP
     >>> chain = TabularMDP([[0, 1], [1, 2], [2, 2]], [0.0, 0.0, 1.0], 0.9, terminal=[2])
     >>> phi = np.array([[0.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
     >>> walk, stay = np.array([1, 1, 1]), np.array([0, 1, 1])
     >>> mu_e = 0.5 * (feature_expectations(chain, walk, phi) + feature_expectations(chain, stay, phi))
-    >>> res = apprenticeship_projection(chain, phi, mu_e, epsilon=1e-9, initial_policy=stay)
-    >>> res.n_iter, [round(float(v), 3) for v in res.mixture_weights], res.policies[1][:2].tolist()
+    >>> app = Apprenticeship("projection", epsilon=1e-9, initial_policy=stay).fit(chain, phi, mu_e)
+    >>> app.n_iter_, [round(float(v), 3) for v in app.mixture_weights_], app.policies_[1][:2].tolist()
     (1, [0.5, 0.5], [1, 1])
     """
-    phi, mu_e, epsilon, max_iter, pi0 = _setup(mdp, phi, mu_expert, epsilon, max_iter, initial_policy)
-    policies = [pi0]
-    mus = [feature_expectations(mdp, pi0, phi)]
-    mu_bar = mus[0].copy()
-    lam = np.ones(1)
-    directions = []
-    mu_bars = [mu_bar]
-    distances = [float(np.linalg.norm(mu_e - mu_bar))]
-    while distances[-1] > epsilon and len(policies) - 1 < max_iter:
-        w = mu_e - mu_bar
-        pi = best_response(mdp, phi, w)
-        mu = feature_expectations(mdp, pi, phi)
-        mu_bar, alpha = projection_step(mu_bar, mu, mu_e)
-        lam = np.append((1.0 - alpha) * lam, alpha)
-        directions.append(_unit(w))
-        policies.append(pi)
-        mus.append(mu)
-        mu_bars.append(mu_bar)
-        distances.append(float(np.linalg.norm(mu_e - mu_bar)))
-    mus = np.array(mus)
-    return ApprenticeshipResult("projection", policies, mus, np.array(directions).reshape(-1, mu_e.size),
-                                np.array(mu_bars), np.array(distances), None, lam, lam @ mus,
-                                bool(distances[-1] <= epsilon), epsilon, mu_e)
+
+    def __init__(self, method="projection", *, epsilon=0.1, max_iter=50, initial_policy=None):
+        self.method = method
+        self.epsilon = epsilon
+        self.max_iter = max_iter
+        self.initial_policy = initial_policy
+
+    def _fit_max_margin(self, mdp, phi, mu_e, pi0, epsilon, max_iter):
+        """The max-margin loop; returns its record as a dict."""
+        policies, mus = [pi0], [feature_expectations(mdp, pi0, phi)]
+        directions, margins, distances, mu_bars = [], [], [], []
+        while True:
+            w, t = max_margin_step(mu_e, np.array(mus))
+            lam, dist = closest_mixture(mu_e, np.array(mus))
+            margins.append(t)
+            distances.append(dist)
+            mu_bars.append(lam @ np.array(mus))
+            if t <= epsilon or len(policies) - 1 >= max_iter:
+                break
+            pi = best_response(mdp, phi, w)
+            directions.append(_unit(w))
+            policies.append(pi)
+            mus.append(feature_expectations(mdp, pi, phi))
+        lam, _ = closest_mixture(mu_e, np.array(mus))
+        return dict(policies=policies, mus=mus, directions=directions, margins=margins,
+                    distances=distances, mu_bars=mu_bars, weights=lam,
+                    converged=margins[-1] <= epsilon)
+
+    def _fit_projection(self, mdp, phi, mu_e, pi0, epsilon, max_iter):
+        """The projection loop; returns its record as a dict."""
+        policies, mus = [pi0], [feature_expectations(mdp, pi0, phi)]
+        mu_bar, lam = mus[0].copy(), np.ones(1)
+        directions, mu_bars = [], [mu_bar]
+        distances = [float(np.linalg.norm(mu_e - mu_bar))]
+        while distances[-1] > epsilon and len(policies) - 1 < max_iter:
+            w = mu_e - mu_bar
+            pi = best_response(mdp, phi, w)
+            mu = feature_expectations(mdp, pi, phi)
+            mu_bar, alpha = projection_step(mu_bar, mu, mu_e)
+            lam = np.append((1.0 - alpha) * lam, alpha)     # the new point's mixture weights
+            directions.append(_unit(w))
+            policies.append(pi)
+            mus.append(mu)
+            mu_bars.append(mu_bar)
+            distances.append(float(np.linalg.norm(mu_e - mu_bar)))
+        return dict(policies=policies, mus=mus, directions=directions, margins=None,
+                    distances=distances, mu_bars=mu_bars, weights=lam,
+                    converged=distances[-1] <= epsilon)
+
+    def fit(self, mdp, phi, mu_expert):
+        """Learn a mixture whose feature expectations match ``mu_expert``; returns ``self``.
+
+        Parameters
+        ----------
+        mdp : TabularMDP
+        phi : array (S, k)
+            Feature map (Abbeel & Ng assume values in [0, 1]).
+        mu_expert : array (k,)
+            The expert's feature expectations, exact or estimated
+            (:func:`companion.occupancy.empirical_feature_expectations`).
+        """
+        check_mdp(mdp)
+        phi = check_features(phi, mdp.n_states, "phi")
+        mu_e = as_float_array(mu_expert, "mu_expert", shape=(phi.shape[1],))
+        if self.method not in ("projection", "max-margin"):
+            raise ValueError(f"method must be 'projection' or 'max-margin', got {self.method!r}")
+        epsilon = check_real(self.epsilon, "epsilon", low=0.0, low_open=True)
+        max_iter = check_int(self.max_iter, "max_iter", low=0)
+        if self.initial_policy is None:
+            pi0 = np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
+        else:
+            pi0 = np.asarray(self.initial_policy)
+            try:
+                as_policy_matrix(pi0, mdp.n_states, mdp.n_actions)
+            except (ValueError, TypeError) as exc:
+                raise ValueError(f"initial_policy is not a policy of this MDP: {exc}") from None
+        loop = self._fit_max_margin if self.method == "max-margin" else self._fit_projection
+        out = loop(mdp, phi, mu_e, pi0, epsilon, max_iter)
+        if not out["converged"]:
+            test, left = (("margin", out["margins"][-1]) if self.method == "max-margin"
+                          else ("distance", out["distances"][-1]))
+            warn_not_converged(f"Apprenticeship({self.method!r})", max_iter,
+                               f"the {test} is still {left:.3g} > epsilon={epsilon:g}; raise "
+                               f"max_iter, unless mu_expert lies outside what mixtures of "
+                               f"policies reach with these features")
+        self.policies_ = out["policies"]
+        self.mus_ = np.array(out["mus"])
+        self.directions_ = np.array(out["directions"]).reshape(-1, mu_e.size)
+        self.mu_bars_ = np.array(out["mu_bars"])
+        self.distances_ = np.array(out["distances"])
+        self.margins_ = None if out["margins"] is None else np.array(out["margins"])
+        self.mixture_weights_ = out["weights"]
+        self.mu_mixture_ = out["weights"] @ self.mus_
+        self.mu_expert_ = mu_e
+        self.n_iter_ = len(self.policies_) - 1
+        self.converged_ = bool(out["converged"])
+        keep = np.flatnonzero(self.mixture_weights_ > 0)
+        w = self.mixture_weights_[keep]
+        self.mixture_ = MixturePolicy([self.policies_[j] for j in keep], w / w.sum())
+        self.component_distances_ = np.linalg.norm(self.mus_ - mu_e, axis=1)
+        return self
 
 
 # --------------------------------------------------------------------------- theory
 def _diameter_sq(n_features, gamma, feature_bound):
     k = check_int(n_features, "n_features", low=1)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
+    g = check_gamma(gamma)
     b = check_real(feature_bound, "feature_bound", low=0.0, low_open=True)
     return k * (b / (1.0 - g)) ** 2
 
@@ -602,7 +586,7 @@ def hoeffding_radius(n_trajectories, n_features, gamma, delta, *, feature_bound=
     """
     m = check_int(n_trajectories, "n_trajectories", low=1)
     k = check_int(n_features, "n_features", low=1)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
+    g = check_gamma(gamma)
     delta = check_real(delta, "delta", low=0.0, high=1.0, low_open=True, high_open=True)
     b = check_real(feature_bound, "feature_bound", low=0.0, low_open=True)
     return b / (1.0 - g) * math.sqrt(math.log(2 * k / delta) / (2 * m))

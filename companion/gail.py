@@ -36,7 +36,10 @@ time spent in an absorbing terminal state (Kostrikov et al. 2019): it gets a dis
 reward of its own, and every policy's occupancy has the same total mass.
 
 The policy step is the package's soft value iteration (:func:`companion.soft.soft_value_iteration`,
-shared with maximum-entropy IRL) on the discriminator's (S, A) reward.
+shared with maximum-entropy IRL) on the discriminator's (S, A) reward (:func:`policy_update`);
+one iteration of the game, policy update then discriminator update, is :func:`gail_step`, and
+:class:`GAIL` loops it. The page's comparison with cloning over seeds is
+:func:`companion.studies.gail.imitation_study`.
 
 References
 ----------
@@ -53,8 +56,9 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.special import expit
+from sklearn.base import BaseEstimator
 
-from ._checks import as_float_array, check_int, check_real
+from ._checks import as_float_array, check_gamma, check_int, check_real
 # epsilon_greedy, episode_outcomes and the two occupancy estimators live in the general
 # modules; they are re-exported here because the GAIL page introduced them.
 from .demos import Demonstrations, Trajectory, epsilon_greedy
@@ -70,6 +74,10 @@ __all__ = [
     "occupancy_distance",
     "optimal_discriminator",
     "OccupancyDiscriminator",
+    "newton_discriminator",
+    "learner_occupancy",
+    "policy_update",
+    "gail_step",
     "GAIL",
     "REWARD_KINDS",
     "epsilon_greedy",
@@ -143,9 +151,61 @@ def optimal_discriminator(rho_expert, rho_learner):
     return np.where(total > 0, p / np.where(total > 0, total, 1.0), 0.5)
 
 
-# ---------------------------------------------------------------------------- the policy step
 # ---------------------------------------------------------------------------- the discriminator
-class OccupancyDiscriminator:
+def _logistic_loss(x, p, q, w, b, l2):
+    z = (w if x is None else x @ w) + b
+    return float(-(p @ _log_sigmoid(z) + q @ _log_sigmoid(-z)) + 0.5 * l2 * w @ w)
+
+
+def _newton_direction(x, curv, grad_w, grad_b, l2, fit_intercept):
+    """Solve ``H step = grad`` for the Newton step of the logistic loss."""
+    ridge = max(l2, 1e-12)                   # keeps the system solvable where curv = 0
+    if x is None and not fit_intercept:
+        return grad_w / (curv + ridge), 0.0  # one-hot: the Hessian is diagonal
+    xm = np.eye(curv.size) if x is None else x
+    h = xm.T @ (curv[:, None] * xm) + ridge * np.eye(xm.shape[1])
+    if not fit_intercept:
+        return np.linalg.solve(h, grad_w), 0.0
+    hb = xm.T @ curv
+    full = np.block([[h, hb[:, None]], [hb[None, :], np.array([[curv.sum() + 1e-12]])]])
+    sol = np.linalg.solve(full, np.append(grad_w, grad_b))
+    return sol[:-1], float(sol[-1])
+
+
+def newton_discriminator(x, p, q, w, b, *, l2, n_steps, tol, fit_intercept=False):
+    """Newton (IRLS) steps on the discriminator's loss, from ``(w, b)``.
+
+    ``L(w, b) = -sum [p log D + q log(1 - D)] + (l2 / 2) |w|^2`` with ``D = sigmoid(z)``,
+    ``z = x w + b`` (``x = None``: one-hot pairs, ``z = w + b``). With ``dL/dz = (p + q) D - p``
+    and ``d2L/dz2 = (p + q) D (1 - D)``, each step solves the Newton system and halves the step
+    until the loss does not increase (Newton overshoots where one occupancy is almost zero).
+    Stops after ``n_steps`` steps or when the gradient's largest entry is below ``tol``.
+
+    Returns
+    -------
+    (w, b, loss, n_steps_taken)
+    """
+    loss = _logistic_loss(x, p, q, w, b, l2)
+    for k in range(n_steps):
+        d = expit((w if x is None else x @ w) + b)
+        resid, curv = (p + q) * d - p, (p + q) * d * (1.0 - d)
+        grad_w = (resid if x is None else x.T @ resid) + l2 * w
+        grad_b = resid.sum() if fit_intercept else 0.0
+        if max(np.max(np.abs(grad_w)), abs(grad_b)) < tol:
+            return w, b, loss, k
+        step_w, step_b = _newton_direction(x, curv, grad_w, grad_b, l2, fit_intercept)
+        for halvings in range(60):
+            t = 0.5 ** halvings
+            new_loss = _logistic_loss(x, p, q, w - t * step_w, b - t * step_b, l2)
+            if new_loss <= loss + 1e-14:
+                break
+        else:
+            return w, b, loss, k + 1
+        w, b, loss = w - t * step_w, b - t * step_b, new_loss
+    return w, b, loss, n_steps
+
+
+class OccupancyDiscriminator(BaseEstimator):
     """Logistic regression ``D(s, a) = sigmoid(w . f(s, a) + b)`` between two occupancies.
 
     Fitted by minimising the weighted logistic loss of the GAIL game on the normalised
@@ -154,10 +214,10 @@ class OccupancyDiscriminator:
         L(w, b) = - sum_{s,a} [ p log D + q log(1 - D) ] + (l2 / 2) |w|^2,
 
     exactly (no sampled minibatches), with Newton steps (iteratively reweighted least squares)
-    and a backtracking line search, so every step decreases ``L``. Log-sigmoids are computed
-    stably. Without regularisation and with one-hot features the minimiser is the optimal
-    discriminator ``p / (p + q)`` (:func:`optimal_discriminator`); ``L = log 4 - 2 JS(p, q)``
-    there (Goodfellow et al. 2014).
+    and a backtracking line search, so every step decreases ``L``
+    (:func:`newton_discriminator`). Log-sigmoids are computed stably. Without regularisation
+    and with one-hot features the minimiser is the optimal discriminator ``p / (p + q)``
+    (:func:`optimal_discriminator`); ``L = log 4 - 2 JS(p, q)`` there (Goodfellow et al. 2014).
 
     Parameters
     ----------
@@ -167,8 +227,7 @@ class OccupancyDiscriminator:
         Ridge penalty on ``w`` (not on ``b``). It keeps the logits finite where one occupancy
         is zero; the occupancies are normalised, so ``l2`` is on the scale of a probability.
     max_iter : int >= 1, default 50
-        Newton steps per call to :meth:`fit` (GAIL calls it once per iteration, warm-started,
-        so a small number is "a few steps" of the usual alternating scheme).
+        Newton steps of :meth:`fit`.
     tol : float > 0, default 1e-10
         Stop when the gradient's largest entry falls below ``tol``.
     fit_intercept : bool, default False
@@ -179,9 +238,9 @@ class OccupancyDiscriminator:
     coef_ : ndarray (k,)
     intercept_ : float
     loss_ : float
-        The (regularised) loss after the last :meth:`fit`.
+        The (regularised) loss after the last :meth:`fit` or :meth:`partial_fit`.
     n_iter_ : int
-        Newton steps taken by the last :meth:`fit`.
+        Newton steps taken by the last :meth:`fit` or :meth:`partial_fit`.
 
     References
     ----------
@@ -222,72 +281,38 @@ class OccupancyDiscriminator:
     def _logits(self, x, w, b):
         return (w if x is None else x @ w) + b
 
-    def fit(self, rho_expert, rho_learner, *, warm_start=False):
-        """Fit to two occupancy measures of shape (S, A); ``warm_start`` continues from the
-        current coefficients (GAIL's alternating updates)."""
+    def _run(self, rho_expert, rho_learner, n_steps, warm):
         p = normalise_occupancy(rho_expert, "rho_expert")
         q = normalise_occupancy(rho_learner, "rho_learner")
         if p.shape != q.shape:
             raise ValueError(f"rho_expert and rho_learner must have the same shape, "
                              f"got {p.shape} and {q.shape}")
         l2 = check_real(self.l2, "l2", low=0.0)
-        max_iter = check_int(self.max_iter, "max_iter", low=1)
         tol = check_real(self.tol, "tol", low=0.0, low_open=True)
         if not isinstance(self.fit_intercept, (bool, np.bool_)):
             raise TypeError(f"fit_intercept must be a bool, got {type(self.fit_intercept).__name__}")
-        shape = p.shape
-        x = self._design(shape)
+        x = self._design(p.shape)
         k = p.size if x is None else x.shape[1]
-        p, q = p.ravel(), q.ravel()
         w, b = np.zeros(k), 0.0
-        if warm_start and getattr(self, "coef_", None) is not None and self.coef_.shape == (k,):
+        if warm and getattr(self, "coef_", None) is not None and self.coef_.shape == (k,):
             w, b = self.coef_.copy(), float(self.intercept_)
-        loss = self._loss(x, p, q, w, b, l2)
-        n_iter = 0
-        for n_iter in range(1, max_iter + 1):
-            z = self._logits(x, w, b)
-            d = expit(z)
-            resid = (p + q) * d - p                  # dL/dz
-            curv = (p + q) * d * (1.0 - d)           # d2L/dz2
-            grad_w = (resid if x is None else x.T @ resid) + l2 * w
-            grad_b = resid.sum() if self.fit_intercept else 0.0
-            if max(np.max(np.abs(grad_w)), abs(grad_b)) < tol:
-                n_iter -= 1
-                break
-            step_w, step_b = self._newton_step(x, curv, grad_w, grad_b, l2)
-            # Backtracking: halve until the loss does not increase (Newton can overshoot
-            # where the curvature is tiny, i.e. where one occupancy is almost zero).
-            t = 1.0
-            for _ in range(60):
-                w_new, b_new = w - t * step_w, b - t * step_b
-                new_loss = self._loss(x, p, q, w_new, b_new, l2)
-                if new_loss <= loss + 1e-14:
-                    break
-                t *= 0.5
-            else:
-                break
-            w, b, loss = w_new, b_new, new_loss
+        w, b, loss, n_iter = newton_discriminator(x, p.ravel(), q.ravel(), w, b, l2=l2,
+                                                  n_steps=n_steps, tol=tol,
+                                                  fit_intercept=bool(self.fit_intercept))
         self.coef_, self.intercept_ = w, float(b)
         self.loss_, self.n_iter_ = float(loss), n_iter
-        self._shape = shape
+        self._shape = p.shape
         return self
 
-    def _newton_step(self, x, curv, grad_w, grad_b, l2):
-        ridge = max(l2, 1e-12)                   # keeps the system solvable where curv = 0
-        if x is None and not self.fit_intercept:
-            return grad_w / (curv + ridge), 0.0  # one-hot: the Hessian is diagonal
-        xm = np.eye(curv.size) if x is None else x
-        h = xm.T @ (curv[:, None] * xm) + ridge * np.eye(xm.shape[1])
-        if not self.fit_intercept:
-            return np.linalg.solve(h, grad_w), 0.0
-        hb = xm.T @ curv
-        full = np.block([[h, hb[:, None]], [hb[None, :], np.array([[curv.sum() + 1e-12]])]])
-        sol = np.linalg.solve(full, np.append(grad_w, grad_b))
-        return sol[:-1], float(sol[-1])
+    def fit(self, rho_expert, rho_learner):
+        """Fit to two occupancy measures of shape (S, A), from zero; returns ``self``."""
+        return self._run(rho_expert, rho_learner, check_int(self.max_iter, "max_iter", low=1),
+                         warm=False)
 
-    def _loss(self, x, p, q, w, b, l2):
-        z = self._logits(x, w, b)
-        return float(-(p @ _log_sigmoid(z) + q @ _log_sigmoid(-z)) + 0.5 * l2 * w @ w)
+    def partial_fit(self, rho_expert, rho_learner, *, n_steps):
+        """``n_steps`` more Newton steps from the current coefficients (GAIL's alternating
+        updates); from zero when not fitted yet. Returns ``self``."""
+        return self._run(rho_expert, rho_learner, check_int(n_steps, "n_steps", low=1), warm=True)
 
     def _check_fitted(self):
         if not hasattr(self, "coef_"):
@@ -316,25 +341,75 @@ class OccupancyDiscriminator:
         raise ValueError(f"kind must be one of {REWARD_KINDS}, got {kind!r}")
 
 
+# ---------------------------------------------------------------------------- the GAIL step
+def learner_occupancy(mdp, policy, *, horizon, absorbing=True):
+    """The learner's exact occupancy over ``horizon`` steps, in GAIL's convention.
+
+    :func:`~companion.occupancy.absorbing_occupancy` (time absorbed in terminal states
+    counted) or, with ``absorbing=False``, :func:`~companion.occupancy.state_action_occupancy`.
+    """
+    if absorbing:
+        return absorbing_occupancy(mdp, policy, horizon=horizon)
+    return state_action_occupancy(mdp, policy, horizon=horizon)
+
+
+def policy_update(mdp, policy, reward, *, eta, entropy, absorbing=True, values=None):
+    """The learner's step: mix a soft best response to ``reward`` into ``policy``.
+
+    ``pi' = (1 - eta) pi + eta soft_opt(r)``, where ``soft_opt(r)`` is the soft-optimal
+    policy of the (S, A) reward at temperature ``entropy``
+    (:func:`companion.soft.soft_value_iteration`). With ``absorbing`` ends, a terminal state
+    collects its (action-independent) reward at every later step, a value
+    ``mean_a r(s, a) / (1 - gamma)``. ``values`` warm-starts the soft backup.
+
+    Returns
+    -------
+    (policy, values) : the new policy (S, A) and the soft values of the best response.
+    """
+    v_term = reward.mean(axis=1) / (1.0 - mdp.gamma) if absorbing else None
+    best = soft_value_iteration(mdp, reward, temperature=entropy, tol=1e-8,
+                                terminal_values=v_term, initial_values=values)
+    return (1.0 - eta) * policy + eta * best.policy, best.values
+
+
+def gail_step(mdp, policy, discriminator, rho_expert, *, eta, entropy, reward="logit",
+              horizon, absorbing=True, disc_steps=5, values=None):
+    """One iteration of the GAIL game: the policy update, then the discriminator update.
+
+    The learner moves towards the soft best response to the discriminator's reward
+    (:func:`policy_update`); the discriminator then takes ``disc_steps`` Newton steps
+    against the new learner's exact occupancy (:meth:`OccupancyDiscriminator.partial_fit`),
+    warm-started: the alternating updates of Goodfellow et al. (2014).
+
+    Returns
+    -------
+    (policy, rho, values) : the new learner, its occupancy and the soft values.
+    """
+    policy, values = policy_update(mdp, policy, discriminator.reward(reward), eta=eta,
+                                   entropy=entropy, absorbing=absorbing, values=values)
+    rho = learner_occupancy(mdp, policy, horizon=horizon, absorbing=absorbing)
+    discriminator.partial_fit(rho_expert, rho, n_steps=disc_steps)
+    return policy, rho, values
+
+
 # ---------------------------------------------------------------------------- the estimator
-class GAIL:
+class GAIL(BaseEstimator):
     """Generative adversarial imitation learning on a tabular MDP, with exact occupancies.
 
-    Each iteration ``k``:
+    The discriminator is first fitted against the initial learner (``10 * disc_steps`` Newton
+    steps). Each iteration ``k`` is then one :func:`gail_step`:
 
-    1. computes the learner's occupancy ``rho_k`` of ``pi_k`` exactly, over the same step cap
-       as the demonstrations (:func:`absorbing_occupancy`, or
-       :func:`~companion.occupancy.state_action_occupancy` when ``absorbing=False``);
-    2. refits the discriminator against it (``disc_steps`` Newton steps, warm-started from the
-       previous discriminator: the alternating updates of Goodfellow et al. 2014);
-    3. turns the discriminator into a reward ``r_k`` (``reward``, default its logit);
-    4. computes the soft-optimal policy for ``r_k`` with entropy weight ``entropy``
-       (:func:`soft_value_iteration`) and moves part of the way to it,
-       ``pi_{k+1} = (1 - eta_k) pi_k + eta_k * soft_opt(r_k)``, a conservative policy update
-       (Kakade & Langford 2002) that damps the oscillations of the two-player game. With the
-       default ``eta_k = 1 / (k + 2)`` the learner is the running average of the initial policy
-       and all soft best responses so far, as in fictitious play; a constant ``eta`` keeps
-       reacting to the latest discriminator and can cycle.
+    1. the discriminator's reward ``r_k`` (``reward``, default its logit) gets a soft-optimal
+       policy with entropy weight ``entropy`` (:func:`soft_value_iteration`), and the learner
+       moves part of the way to it, ``pi_{k+1} = (1 - eta_k) pi_k + eta_k * soft_opt(r_k)``, a
+       conservative policy update (Kakade & Langford 2002) that damps the oscillations of the
+       two-player game. With the default ``eta_k = 1 / (k + 2)`` the learner is the running
+       average of the initial policy and all soft best responses so far, as in fictitious
+       play; a constant ``eta`` keeps reacting to the latest discriminator and can cycle;
+    2. the learner's occupancy ``rho_{k+1}`` is computed exactly, over the same step cap as
+       the demonstrations (:func:`absorbing_occupancy`, or
+       :func:`~companion.occupancy.state_action_occupancy` when ``absorbing=False``), and the
+       discriminator takes ``disc_steps`` Newton steps against it, warm-started.
 
     Parameters
     ----------
@@ -428,16 +503,16 @@ class GAIL:
         self.gamma = gamma
         self.init_policy = init_policy
 
-    def _occupancy(self, mdp, policy, max_steps, gamma):
-        if self.absorbing:
-            return absorbing_occupancy(mdp, policy, horizon=max_steps, gamma=gamma)
-        return state_action_occupancy(mdp, policy, horizon=max_steps, gamma=gamma)
-
-    def _expert_occupancy(self, mdp, expert, max_steps, gamma):
+    def _expert_occupancy(self, mdp, expert, max_steps):
         is_trajs = isinstance(expert, (list, tuple)) and len(expert) > 0 and all(
             isinstance(t, Trajectory) for t in expert)
         if isinstance(expert, Demonstrations) or is_trajs:
-            return empirical_occupancy(expert, mdp.n_states, mdp.n_actions, gamma,
+            lengths = [len(t) for t in (expert.trajectories if isinstance(expert, Demonstrations)
+                                        else expert)]
+            if max(lengths, default=0) > max_steps:
+                raise ValueError(f"max_steps={max_steps} is shorter than a demonstration "
+                                 f"({max(lengths)} steps)")
+            return empirical_occupancy(expert, mdp.n_states, mdp.n_actions, mdp.gamma,
                                        absorbing_horizon=max_steps if self.absorbing else None)
         rho = as_float_array(expert, "expert", shape=(mdp.n_states, mdp.n_actions))
         normalise_occupancy(rho, "expert")           # validates: non-negative, positive mass
@@ -446,76 +521,69 @@ class GAIL:
                              "absorbing=False (no action is taken there)")
         return rho
 
-    def fit(self, mdp, expert):
-        """Run GAIL on ``mdp`` against ``expert``.
-
-        ``expert`` is a :class:`~companion.demos.Demonstrations` set (or a list of
-        trajectories), counted with :func:`empirical_occupancy`, or an exact expert occupancy
-        of shape (S, A) in the same convention as the learner's (:func:`absorbing_occupancy`
-        with ``horizon=max_steps``, or ``state_action_occupancy`` when ``absorbing=False``).
-        Returns ``self``.
-        """
-        check_mdp(mdp)
-        n_iter = check_int(self.n_iter, "n_iter", low=1)
-        lam = check_real(self.entropy, "entropy", low=0.0, low_open=True)
+    def _check_params(self):
+        check_int(self.n_iter, "n_iter", low=1)
+        check_real(self.entropy, "entropy", low=0.0, low_open=True)
         if isinstance(self.step_size, str):
             if self.step_size != "harmonic":
                 raise ValueError(f"step_size must be 'harmonic' or a number in (0, 1], "
                                  f"got {self.step_size!r}")
-            eta = None
         else:
-            eta = check_real(self.step_size, "step_size", low=0.0, high=1.0, low_open=True)
+            check_real(self.step_size, "step_size", low=0.0, high=1.0, low_open=True)
         if self.reward not in REWARD_KINDS:
             raise ValueError(f"reward must be one of {REWARD_KINDS}, got {self.reward!r}")
-        disc_steps = check_int(self.disc_steps, "disc_steps", low=1)
-        max_steps = check_int(self.max_steps, "max_steps", low=1)
+        check_int(self.disc_steps, "disc_steps", low=1)
+        check_int(self.max_steps, "max_steps", low=1)
         if not isinstance(self.absorbing, (bool, np.bool_)):
             raise TypeError(f"absorbing must be a bool, got {type(self.absorbing).__name__}")
-        gamma = mdp.gamma if self.gamma is None else check_real(self.gamma, "gamma", low=0.0,
-                                                                high=1.0, high_open=True)
-        model = mdp if gamma == mdp.gamma else _with_gamma(mdp, gamma)
-        rho_e = self._expert_occupancy(mdp, expert, max_steps, gamma)
+
+    def fit(self, mdp, expert):
+        """Run GAIL on ``mdp`` against ``expert``.
+
+        ``expert`` is a :class:`~companion.demos.Demonstrations` set (or a list of
+        trajectories) of ``mdp``, counted with :func:`empirical_occupancy`, or an exact expert
+        occupancy of shape (S, A) in the same convention as the learner's
+        (:func:`absorbing_occupancy` with ``horizon=max_steps``, or ``state_action_occupancy``
+        when ``absorbing=False``). Returns ``self``.
+        """
+        check_mdp(mdp)
+        self._check_params()
+        model = mdp if self.gamma is None else mdp.replace(gamma=check_gamma(self.gamma))
+        rho_e = self._expert_occupancy(model, expert, self.max_steps)
         pi = (np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
               if self.init_policy is None
               else as_policy_matrix(self.init_policy, mdp.n_states, mdp.n_actions).copy())
-        disc = OccupancyDiscriminator(self.features, l2=self.l2, max_iter=10 * disc_steps)
-        starts, every = mdp.nonterminal_states, np.arange(mdp.n_states)
-        keys = ("tv", "js", "disc_loss", "success", "start_success", "return")
-        hist = {key: np.zeros(n_iter + 1) for key in keys}
+        horizon, absorbing = self.max_steps, self.absorbing
+        rho = learner_occupancy(model, pi, horizon=horizon, absorbing=absorbing)
+        disc = OccupancyDiscriminator(self.features, l2=self.l2,
+                                      max_iter=10 * self.disc_steps).fit(rho_e, rho)
+        hist = self._record(mdp, rho_e, rho, disc, pi, None)
         values = None
-        for k in range(n_iter + 1):
-            rho = self._occupancy(mdp, pi, max_steps, gamma)
-            disc.fit(rho_e, rho, warm_start=k > 0)
-            disc.max_iter = disc_steps
-            # One exact evaluation from every state serves both task metrics.
-            ev = evaluate_policy(mdp, pi, starts=every, max_steps=max_steps)
-            hist["tv"][k] = occupancy_distance(rho_e, rho, "tv")
-            hist["js"][k] = occupancy_distance(rho_e, rho, "js")
-            hist["disc_loss"][k] = disc.loss_
-            hist["success"][k] = ev.success[starts].mean()
-            hist["return"][k] = ev.returns[starts].mean()
-            hist["start_success"][k] = mdp.start_dist @ ev.success
-            if k == n_iter:
-                break                       # the last fit describes the final learner
-            r = disc.reward(self.reward)
-            # An absorbed state collects its (action-independent) reward at every later step.
-            v_term = r.mean(axis=1) / (1.0 - gamma) if self.absorbing else None
-            best = soft_value_iteration(model, r, temperature=lam, tol=1e-8,
-                                        terminal_values=v_term, initial_values=values)
-            soft, values = best.policy, best.values
-            eta_k = 1.0 / (k + 2) if eta is None else eta
-            pi = (1.0 - eta_k) * pi + eta_k * soft
+        for k in range(self.n_iter):
+            eta = 1.0 / (k + 2) if self.step_size == "harmonic" else float(self.step_size)
+            pi, rho, values = gail_step(model, pi, disc, rho_e, eta=eta, entropy=self.entropy,
+                                        reward=self.reward, horizon=horizon, absorbing=absorbing,
+                                        disc_steps=self.disc_steps, values=values)
+            hist = self._record(mdp, rho_e, rho, disc, pi, hist)
         self.policy_ = pi
         self.discriminator_ = disc
         self.reward_ = disc.reward(self.reward)
         self.expert_occupancy_ = rho_e
         self.occupancy_ = rho
-        self.history_ = hist
+        self.history_ = {key: np.array(v) for key, v in hist.items()}
         return self
 
-
-def _with_gamma(mdp, gamma):
-    """A shallow copy of ``mdp`` with another discount (same dynamics and rewards)."""
-    new = mdp.with_rewards(mdp.reward)
-    new.gamma = gamma
-    return new
+    def _record(self, mdp, rho_e, rho, disc, pi, hist):
+        """Append the game's distances and the learner's exact task metrics to ``hist``."""
+        hist = hist or {key: [] for key in ("tv", "js", "disc_loss", "success",
+                                            "start_success", "return")}
+        # One exact evaluation from every state serves both task metrics.
+        ev = evaluate_policy(mdp, pi, starts=np.arange(mdp.n_states), max_steps=self.max_steps)
+        live = mdp.nonterminal_states
+        hist["tv"].append(occupancy_distance(rho_e, rho, "tv"))
+        hist["js"].append(occupancy_distance(rho_e, rho, "js"))
+        hist["disc_loss"].append(disc.loss_)
+        hist["success"].append(ev.success[live].mean())
+        hist["return"].append(ev.returns[live].mean())
+        hist["start_success"].append(mdp.start_dist @ ev.success)
+        return hist

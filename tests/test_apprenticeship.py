@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 
+from sklearn.base import clone
+from sklearn.exceptions import ConvergenceWarning
+
 from companion.apprenticeship import (
-    MixturePolicy, apprenticeship_max_margin, apprenticeship_projection, best_response,
-    closest_mixture, distance_envelope, hoeffding_radius, max_margin_step,
+    Apprenticeship, MixturePolicy, best_response, closest_mixture, distance_envelope, hoeffding_radius, max_margin_step,
     projection_iteration_bound, projection_step)
 from companion.studies.apprenticeship import feature_expectation_errors
 from companion.demos import collect_demonstrations
@@ -24,6 +26,14 @@ def gts(world):
 def noisy(world, eps):
     expert = value_iteration(world, terminal_value="reward").policy
     return (1 - eps) * np.eye(world.n_actions)[expert] + eps / world.n_actions
+
+
+def max_margin(mdp, phi, mu, **params):
+    return Apprenticeship("max-margin", **params).fit(mdp, phi, mu)
+
+
+def projection(mdp, phi, mu, **params):
+    return Apprenticeship("projection", **params).fit(mdp, phi, mu)
 
 
 def chain():
@@ -144,6 +154,7 @@ SETTINGS = [
 ]
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")   # 40 steps
 @pytest.mark.parametrize("make, eps", SETTINGS)
 def test_distances_and_the_envelope(make, eps):
     world = make()
@@ -151,22 +162,22 @@ def test_distances_and_the_envelope(make, eps):
     mu_e = feature_expectations(world, noisy(world, eps), phi)
     stay = np.zeros(world.n_states, dtype=int)
     d2 = phi.shape[1] / (1 - world.gamma) ** 2
-    for algo in (apprenticeship_projection, apprenticeship_max_margin):
+    for algo in (projection, max_margin):
         res = algo(world, phi, mu_e, epsilon=0.02, max_iter=40, initial_policy=stay)
-        d = res.distances
+        d = res.distances_
         assert np.all(np.diff(d) <= 1e-9)                              # never increases
         env = distance_envelope(len(d) - 1, phi.shape[1], world.gamma, d[0])
         assert np.all(d <= env + 1e-9)
         # the per-step contraction behind the bound
         assert np.all(d[1:] ** 2 <= d[:-1] ** 2 * (1 - d[:-1] ** 2 / d2) + 1e-9)
-        np.testing.assert_allclose(np.linalg.norm(res.mu_bars - mu_e, axis=1), d, atol=1e-9)
-        np.testing.assert_allclose(res.mixture_weights.sum(), 1.0)
-        np.testing.assert_allclose(res.mu_mixture, res.mixture_weights @ res.mus, atol=1e-12)
-        if res.margins is not None:
-            np.testing.assert_allclose(res.margins, d, atol=1e-6)     # duality
+        np.testing.assert_allclose(np.linalg.norm(res.mu_bars_ - mu_e, axis=1), d, atol=1e-9)
+        np.testing.assert_allclose(res.mixture_weights_.sum(), 1.0)
+        np.testing.assert_allclose(res.mu_mixture_, res.mixture_weights_ @ res.mus_, atol=1e-12)
+        if res.margins_ is not None:
+            np.testing.assert_allclose(res.margins_, d, atol=1e-6)     # duality
         # page claim: the mixture is closer than every single policy it mixes
-        assert np.linalg.norm(res.mu_mixture - mu_e) < res.component_distances.min() - 0.1
-        np.testing.assert_allclose(res.mixture.feature_expectations(world, phi), res.mu_mixture,
+        assert np.linalg.norm(res.mu_mixture_ - mu_e) < res.component_distances_.min() - 0.1
+        np.testing.assert_allclose(res.mixture_.feature_expectations(world, phi), res.mu_mixture_,
                                    atol=1e-9)
 
 
@@ -175,14 +186,52 @@ def test_stopping_criterion():
     phi = gts(world)
     mu_e = feature_expectations(world, noisy(world, 0.15), phi)
     stay = np.zeros(25, dtype=int)
-    res = apprenticeship_projection(world, phi, mu_e, epsilon=1e-4, max_iter=5, initial_policy=stay)
-    assert res.n_iter == 5 and not res.converged and res.distances[-1] > 1e-4
-    res = apprenticeship_projection(world, phi, mu_e, epsilon=100.0, initial_policy=stay)
-    assert res.n_iter == 0 and res.converged
-    res = apprenticeship_max_margin(world, phi, mu_e, epsilon=0.05, initial_policy=stay)
-    assert res.converged and res.margins[-1] <= 0.05 and np.all(res.margins[:-1] > 0.05)
-    res = apprenticeship_max_margin(world, phi, mu_e, max_iter=0)
-    assert res.n_iter == 0 and len(res.policies) == 1
+    with pytest.warns(ConvergenceWarning, match="max_iter=5"):
+        res = projection(world, phi, mu_e, epsilon=1e-4, max_iter=5, initial_policy=stay)
+    assert res.n_iter_ == 5 and not res.converged_ and res.distances_[-1] > 1e-4
+    res = projection(world, phi, mu_e, epsilon=100.0, initial_policy=stay)
+    assert res.n_iter_ == 0 and res.converged_
+    res = max_margin(world, phi, mu_e, epsilon=0.05, initial_policy=stay)
+    assert res.converged_ and res.margins_[-1] <= 0.05 and np.all(res.margins_[:-1] > 0.05)
+    with pytest.warns(ConvergenceWarning, match="max_iter=0"):
+        res = max_margin(world, phi, mu_e, max_iter=0)
+    assert res.n_iter_ == 0 and len(res.policies_) == 1
+
+
+def test_unreachable_target_warns_instead_of_returning_quietly():
+    # No policy spends negative time anywhere: mu_E = (-1, -1, -1) lies outside every mixture.
+    world = source_gridworld()
+    for method in ("max-margin", "projection"):
+        with pytest.warns(ConvergenceWarning, match="outside what mixtures"):
+            res = Apprenticeship(method, epsilon=0.01, max_iter=5).fit(world, gts(world),
+                                                                      -np.ones(3))
+        assert not res.converged_ and res.distances_[-1] > 1.0
+
+
+def test_apprenticeship_is_a_scikit_learn_estimator():
+    world = source_gridworld()
+    phi = gts(world)
+    mu_e = feature_expectations(world, noisy(world, 0.15), phi)
+    est = Apprenticeship("max-margin", epsilon=0.05, max_iter=30)
+    twin = clone(est).set_params(method="projection", max_iter=400)
+    assert est.get_params()["method"] == "max-margin" and not hasattr(twin, "policies_")
+    est.fit(world, phi, mu_e)
+    twin.fit(world, phi, mu_e)
+    # fit never changes a hyper-parameter, and a refit reproduces the fit
+    assert est.get_params() == clone(est).get_params() and est.max_iter == 30
+    again = clone(est).fit(world, phi, mu_e)
+    np.testing.assert_array_equal(again.mixture_weights_, est.mixture_weights_)
+    # both variants match mu_E within their epsilon, max-margin in fewer RL steps
+    assert est.converged_ and twin.converged_ and est.n_iter_ < twin.n_iter_
+    assert np.linalg.norm(est.mu_mixture_ - mu_e) <= 0.05 + 1e-9
+
+
+def test_best_response_is_the_plan_on_the_linear_reward():
+    world = source_gridworld()
+    phi = gts(world)
+    w = np.array([1.0, -1.0, -0.01])
+    expected = value_iteration(world.replace(rewards=phi @ w), tol=1e-10).policy
+    np.testing.assert_array_equal(best_response(world, phi, w), expected)
 
 
 def test_iteration_bound_formula():
@@ -253,12 +302,12 @@ def test_misspecified_features_match_mu_but_not_behaviour(make, eps):
     phi = row_col_onehot(world)
     pi_e = noisy(world, eps)
     mu_e = feature_expectations(world, pi_e, phi)
-    res = apprenticeship_max_margin(world, phi, mu_e, epsilon=0.01, max_iter=60,
+    res = max_margin(world, phi, mu_e, epsilon=0.01, max_iter=60,
                                     initial_policy=np.zeros(world.n_states, dtype=int))
-    assert res.converged and np.linalg.norm(res.mu_mixture - mu_e) <= 0.05
+    assert res.converged_ and np.linalg.norm(res.mu_mixture_ - mu_e) <= 0.05
     start = [world.start_state]
     ev_e = evaluate_policy(world, pi_e, starts=start, max_steps=200)
-    ev_m = res.mixture.evaluate(world, starts=start, max_steps=200)
+    ev_m = res.mixture_.evaluate(world, starts=start, max_steps=200)
     assert ev_e.success_rate - ev_m.success_rate >= 0.1
     assert ev_e.mean_return - ev_m.mean_return >= 1.0
 
@@ -268,18 +317,20 @@ def test_input_validation():
     world = source_gridworld()
     phi = gts(world)
     mu = np.ones(3)
+    with pytest.raises(ValueError, match="method"):
+        Apprenticeship("maxmargin").fit(world, phi, mu)
     with pytest.raises(ValueError, match="mu_expert"):
-        apprenticeship_projection(world, phi, np.ones(2))
+        projection(world, phi, np.ones(2))
     with pytest.raises(ValueError, match="epsilon"):
-        apprenticeship_max_margin(world, phi, mu, epsilon=0.0)
+        max_margin(world, phi, mu, epsilon=0.0)
     with pytest.raises(ValueError, match="max_iter"):
-        apprenticeship_projection(world, phi, mu, max_iter=-1)
+        projection(world, phi, mu, max_iter=-1)
     with pytest.raises(ValueError, match="initial_policy"):
-        apprenticeship_projection(world, phi, mu, initial_policy=np.zeros(3, int))
+        projection(world, phi, mu, initial_policy=np.zeros(3, int))
     with pytest.raises(ValueError, match="phi"):
-        apprenticeship_max_margin(world, phi[:5], mu)
+        max_margin(world, phi[:5], mu)
     with pytest.raises(TypeError, match="mdp"):
-        apprenticeship_max_margin("world", phi, mu)
+        max_margin("world", phi, mu)
     with pytest.raises(ValueError, match="mus"):
         max_margin_step(mu, np.ones((2, 4)))
     with pytest.raises(ValueError, match="mus"):
@@ -323,11 +374,12 @@ def test_max_margin_needs_fewer_steps_and_projection_decays_polynomially(make, e
     phi = gts(world)
     mu_e = feature_expectations(world, noisy(world, eps), phi)
     stay = np.zeros(world.n_states, dtype=int)
-    mm = apprenticeship_max_margin(world, phi, mu_e, epsilon=0.05, max_iter=100, initial_policy=stay)
-    pr = apprenticeship_projection(world, phi, mu_e, epsilon=0.05, max_iter=400, initial_policy=stay)
-    assert mm.converged and pr.converged and mm.n_iter < pr.n_iter
-    long = apprenticeship_projection(world, phi, mu_e, epsilon=1e-6, max_iter=120, initial_policy=stay)
-    j = np.arange(1, long.n_iter + 1)
+    mm = max_margin(world, phi, mu_e, epsilon=0.05, max_iter=100, initial_policy=stay)
+    pr = projection(world, phi, mu_e, epsilon=0.05, max_iter=400, initial_policy=stay)
+    assert mm.converged_ and pr.converged_ and mm.n_iter_ < pr.n_iter_
+    with pytest.warns(ConvergenceWarning):                # stopped at the cap on purpose
+        long = projection(world, phi, mu_e, epsilon=1e-6, max_iter=120, initial_policy=stay)
+    j = np.arange(1, long.n_iter_ + 1)
     tail = j >= 10
-    slope = np.polyfit(np.log(j[tail]), np.log(long.distances[1:][tail]), 1)[0]
+    slope = np.polyfit(np.log(j[tail]), np.log(long.distances_[1:][tail]), 1)[0]
     assert slope < -0.45

@@ -95,12 +95,13 @@ def test_explicit_onehot_features_match_the_default():
 
 def test_newton_steps_never_increase_the_loss():
     p, q = random_occupancies(2)
-    d = OccupancyDiscriminator(l2=1e-4, max_iter=1)
-    losses = []
-    for k in range(15):
-        losses.append(d.fit(p, q, warm_start=k > 0).loss_)
+    d = OccupancyDiscriminator(l2=1e-4, max_iter=1).fit(p, q)
+    losses = [d.loss_] + [d.partial_fit(p, q, n_steps=1).loss_ for _ in range(14)]
     assert np.all(np.diff(losses) <= 1e-14)
     assert losses[-1] < losses[0]
+    # fifteen single steps from zero are the fifteen steps of one fit
+    np.testing.assert_allclose(OccupancyDiscriminator(l2=1e-4, max_iter=15).fit(p, q).coef_,
+                               d.coef_, rtol=0, atol=1e-12)
 
 
 def test_rewards_stay_finite_without_regularisation():
@@ -387,6 +388,29 @@ def test_gail_validates_its_arguments(world, expert):
         GAIL().fit(world, Demonstrations.from_pairs([0, 1], [1, 1]))
 
 
+def test_gail_names_the_step_cap_the_user_passed(world, expert):
+    demos = collect_demonstrations(world, expert, 5, rng=0, epsilon=0.5, max_steps=50)
+    longest = max(len(t) for t in demos.trajectories)
+    for absorbing in (True, False):
+        with pytest.raises(ValueError, match=f"max_steps={longest - 1} is shorter"):
+            GAIL(max_steps=longest - 1, absorbing=absorbing, n_iter=1).fit(world, demos)
+
+
+def test_gail_and_its_discriminator_are_scikit_learn_estimators(world, expert):
+    from sklearn.base import clone
+    rho = absorbing_occupancy(world, expert, horizon=MAX_STEPS)
+    gail = GAIL(n_iter=3, disc_steps=2, max_steps=MAX_STEPS)
+    params = gail.get_params()
+    gail.fit(world, rho)
+    # fit changes no hyper-parameter, of GAIL or of the discriminator it built
+    assert gail.get_params() == params
+    assert gail.discriminator_.max_iter == 20 and gail.discriminator_.l2 == gail.l2
+    twin = clone(gail).fit(world, rho)
+    np.testing.assert_array_equal(twin.policy_, gail.policy_)
+    disc = clone(OccupancyDiscriminator(l2=0.5)).set_params(max_iter=3)
+    assert disc.get_params()["max_iter"] == 3 and not hasattr(disc, "coef_")
+
+
 def test_discriminator_validates_its_arguments():
     p, q = random_occupancies(0)
     with pytest.raises(ValueError, match="l2"):
@@ -407,6 +431,8 @@ def test_discriminator_validates_its_arguments():
         OccupancyDiscriminator().fit(p, np.zeros_like(q))
     with pytest.raises(RuntimeError, match="fit"):
         OccupancyDiscriminator().predict_proba()
+    with pytest.raises(ValueError, match="n_steps"):
+        OccupancyDiscriminator().partial_fit(p, q, n_steps=0)
     with pytest.raises(ValueError, match="kind"):
         OccupancyDiscriminator().fit(p, q).reward("hinge")
 

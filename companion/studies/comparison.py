@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import as_index_array, check_int, check_real, check_rng
-from ..apprenticeship import MixturePolicy, apprenticeship_max_margin, best_response
+from ..apprenticeship import Apprenticeship, MixturePolicy, best_response
 from ..cloning import BehaviouralCloning
 from ..compounding import cost_gap, run_protocol
 from ..worlds.corridor import Corridor
@@ -57,7 +57,7 @@ from .._threads import one_blas_thread
 from ..maxent import MaxEntIRL
 from ..mdp import as_policy_matrix, check_mdp
 from ..occupancy import empirical_feature_expectations
-from ..planning import value_iteration
+from ..planning import plan, value_iteration
 from ..soft import softmax_policy
 
 __all__ = [
@@ -176,11 +176,11 @@ def distribution_shift(seeds, *, horizons=None, n_iter=2, corridor=None):
             length = max(len(t) for t in demo.demos.trajectories)
             irl = MaxEntIRL(phi, horizon=length, gamma=1.0, l2=1e-3).fit(corridor, demo.demos)
             mu_hat = empirical_feature_expectations(demo.demos.trajectories, phi, corridor.gamma)
-            app = apprenticeship_max_margin(corridor, phi, mu_hat, epsilon=0.05)
+            app = Apprenticeship("max-margin", epsilon=0.05).fit(corridor, phi, mu_hat)
             gaps = [cost_gap(corridor, best_response(corridor, phi, irl.weights_), demo.expert, horizons)]
             # A mixture's expected cost is the weighted cost of its components.
             gaps.append(sum(w * cost_gap(corridor, p, demo.expert, horizons)
-                            for w, p in zip(app.mixture.weights, app.mixture.policies)))
+                            for w, p in zip(app.mixture_.weights, app.mixture_.policies)))
             irl_gaps.append([float(np.max(g)) + 0.0 for g in gaps])
     irl_gaps = np.array(irl_gaps)
     return ShiftEvidence(
@@ -270,8 +270,8 @@ class FittedMethods:
     demos : Demonstrations
     cloning : BehaviouralCloning
     dagger : companion.dagger.DaggerResult
-    apprenticeship : companion.apprenticeship.ApprenticeshipResult
-        Max-margin, on :func:`task_features`.
+    apprenticeship : companion.apprenticeship.Apprenticeship
+        Max-margin, fitted on :func:`task_features`.
     apprenticeship_direction : ndarray (3,)
         The reward direction of its last RL step.
     maxent_onehot, maxent_task : MaxEntIRL
@@ -314,7 +314,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     - DAgger: :func:`~companion.dagger.dagger` started from the same data
       (``initial_demos``), ``dagger_rounds`` rounds of ``dagger_episodes`` episodes of the
       greedy learner rolled out from every non-terminal cell, labelled by ``expert``;
-    - apprenticeship learning: :func:`~companion.apprenticeship.apprenticeship_max_margin` on
+    - apprenticeship learning: :class:`~companion.apprenticeship.Apprenticeship` (max-margin) on
       :func:`task_features`, fed the demonstrations' empirical feature expectations, started
       from the stay-at-home policy as on its page (``epsilon = 0.05``);
     - MaxEnt IRL: :class:`~companion.maxent.MaxEntIRL` with one indicator per cell and with
@@ -393,10 +393,10 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
         t0 = time.perf_counter()
         mu_hat = empirical_feature_expectations(demos.trajectories, phi, mdp.gamma)
         stay = np.zeros(mdp.n_states, dtype=np.int64)       # "up" everywhere
-        app = apprenticeship_max_margin(mdp, phi, mu_hat, epsilon=0.05, max_iter=50,
-                                        initial_policy=stay)
-        costs["apprenticeship"] = MethodCost(time.perf_counter() - t0, n, 0, 0, app.n_iter,
-                                             app.n_iter)
+        app = Apprenticeship("max-margin", epsilon=0.05, max_iter=50,
+                             initial_policy=stay).fit(mdp, phi, mu_hat)
+        costs["apprenticeship"] = MethodCost(time.perf_counter() - t0, n, 0, 0, app.n_iter_,
+                                             app.n_iter_)
 
         fitted = {}
         for key, features in (("maxent_onehot", onehot), ("maxent_task", phi)):
@@ -410,7 +410,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
         gail = GAIL(n_iter=gail_iter, max_steps=horizon).fit(mdp, demos)
         costs["gail"] = MethodCost(time.perf_counter() - t0, n, 0, 0, gail_iter, gail_iter)
 
-    direction = app.directions[-1] if app.n_iter else np.zeros(phi.shape[1])
+    direction = app.directions_[-1] if app.n_iter_ else np.zeros(phi.shape[1])
     return FittedMethods(mdp, demos, bc, dag, app, direction, fitted["maxent_onehot"],
                          fitted["maxent_task"], gail, costs)
 
@@ -445,7 +445,7 @@ def _gail_plan(gail, world):
     """
     r = gail.reward_
     v_term = np.where(world.terminal, r.mean(axis=1) / (1.0 - world.gamma), 0.0)
-    return value_iteration(world.with_rewards(r), terminal_value=v_term).policy
+    return plan(world, r, terminal_value=v_term).policy
 
 
 def method_policies(fitted, world=None):
@@ -481,7 +481,7 @@ def method_policies(fitted, world=None):
         "Cloning, greedy": fitted.cloning.policy_,
         "DAgger, sampled": fitted.dagger.learner.policy_matrix(A),
         "DAgger, greedy": fitted.dagger.final_policy,
-        "Apprenticeship: mixture": fitted.apprenticeship.mixture,
+        "Apprenticeship: mixture": fitted.apprenticeship.mixture_,
         "Apprenticeship: plan on its reward": best_response(world, phi, fitted.apprenticeship_direction),
         "MaxEnt, one-hot reward: plan": best_response(world, onehot_states(world),
                                                       fitted.maxent_onehot.weights_),
