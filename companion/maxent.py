@@ -36,23 +36,28 @@ the mean log-likelihood of the demonstrated actions, ``(1/m) sum_i sum_t log pi_
 (:func:`demo_log_likelihood`). With stochastic dynamics the two differ by terms of mean zero
 (the demonstrations' luck in the transitions); ``g`` is the one whose gradient is feature
 matching.
+
+The page's comparison of planning on a MaxEnt reward against cloning the same noisy experts,
+over seeds, is :func:`companion.studies.maxent_irl.compare_with_cloning`.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
 from scipy.optimize import minimize
-
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import ConvergenceWarning
 
 from ._threads import one_blas_thread
-from ._checks import as_float_array, as_index_array, check_int, check_real
+from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_real
 from .demos import Demonstrations, Trajectory
-from .mdp import TabularMDP, check_mdp
+from .mdp import TabularMDP, check_mdp, start_distribution
 from .occupancy import state_visitation, trajectory_states
-from .planning import value_iteration
+from .planning import plan
 from .soft import SoftValueResult, soft_log_probs, soft_value_iteration
 
 __all__ = [
@@ -223,15 +228,7 @@ def _evidence(mdp, phi, horizon, gamma, demos, visitation, feature_expectations,
         raise ValueError("give exactly one of demos, visitation or feature_expectations")
     n = mdp.n_states
     if demos is None:
-        if start is None:
-            rho0 = mdp.start_dist.copy()
-        elif np.ndim(start) == 0:
-            rho0 = np.zeros(n)
-            rho0[check_int(start, "start", low=0, high=n - 1)] = 1.0
-        else:
-            rho0 = as_float_array(start, "start", shape=(n,))
-            if np.any(rho0 < 0) or not np.isclose(rho0.sum(), 1.0):
-                raise ValueError("start must be a distribution over states")
+        rho0 = mdp.start_dist.copy() if start is None else start_distribution(start, n)
         if visitation is not None:
             d = as_float_array(visitation, "visitation", shape=(n,))
             if np.any(d < 0):
@@ -322,7 +319,7 @@ class _Evaluation:
     expert_features: np.ndarray
 
 
-class MaxEntIRL:
+class MaxEntIRL(BaseEstimator):
     """Tabular maximum-entropy / maximum-causal-entropy IRL with a linear state reward.
 
     The reward is ``R(s) = w . phi(s)``. Each iteration runs soft value iteration (backward
@@ -427,7 +424,7 @@ class MaxEntIRL:
     # ------------------------------------------------------------------ validation
     def _params(self):
         horizon = None if self.horizon is None else check_int(self.horizon, "horizon", low=1)
-        gamma = check_real(self.gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+        gamma = check_gamma(self.gamma, finite_horizon=horizon is not None)
         if self.optimizer not in ("lbfgs", "adam"):
             raise ValueError(f"optimizer must be 'lbfgs' or 'adam', got {self.optimizer!r}")
         return dict(
@@ -579,6 +576,11 @@ class MaxEntIRL:
         self.converged_ = converged
         self.log_likelihood_ = (demo_log_likelihood(mdp, final.soft, list(ev.trajectories))
                                 if ev.trajectories else None)
+        if not converged:           # the cap is called n_iter here, so not warn_not_converged
+            warnings.warn(f"MaxEntIRL stopped at n_iter={p['n_iter']} without converging: the "
+                          f"gradient's largest entry is still {np.max(np.abs(final.gradient)):.3g}"
+                          f" >= tol={p['tol']:g}; raise n_iter, or l2 (without a penalty the "
+                          "weights may have no finite optimum)", ConvergenceWarning, stacklevel=2)
         return self
 
     def _check_fitted(self):
@@ -588,11 +590,11 @@ class MaxEntIRL:
     def planned_policy(self, mdp, **kwargs):
         """Greedy policy of the learned reward on ``mdp``'s dynamics and discount.
 
-        Runs :func:`companion.planning.value_iteration` on ``mdp.with_rewards(reward_)`` with
-        ``terminal_value=0``, which under the occupancy reward convention is the hard limit of
-        the soft backup (see :mod:`companion.soft`). Keyword arguments go to value iteration.
+        :func:`companion.planning.plan` of ``reward_`` with ``terminal_value=0``, which under
+        the occupancy reward convention is the hard limit of the soft backup (see
+        :mod:`companion.soft`). Keyword arguments go to :func:`~companion.planning.plan`.
         """
         self._check_fitted()
         check_mdp(mdp)
         kwargs.setdefault("terminal_value", 0.0)
-        return value_iteration(mdp.with_rewards(self.reward_), **kwargs).policy
+        return plan(mdp, self.reward_, **kwargs).policy

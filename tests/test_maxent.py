@@ -224,6 +224,7 @@ def test_sparse_features_equal_dense_features():
 
 
 # ------------------------------------------------------------------------------ discount, mass
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # n_iter=2 on purpose
 @pytest.mark.parametrize("gamma", [1.0, 0.8])
 def test_visitation_mass_conserved_without_terminals(gamma):
     mdp = open_grid((3, 4), slip=0.2)
@@ -341,6 +342,7 @@ def test_fit_on_trajectories_several_terminals_and_lengths():
     assert irl.visitation_[world.terminal].sum() <= 1.0 + 1e-12
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_infinite_horizon_fit_matches_discounted_features():
     world = GridWorld((4, 4), goals=[(3, 3)], traps=[(1, 2)], slip=0.1)
     expert = softmax_policy(value_iteration(world).q, 1.0)
@@ -372,6 +374,8 @@ def test_maxent_beats_cloning_with_boltzmann_experts_on_other_seeds(beta):
         assert res.soft_success.mean() < min(res.expert_success + 0.02, res.irl_success.mean())
 
 
+# The unpenalised fit has no finite optimum: it stops at n_iter and warns.
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_slippery_world_claims_on_other_seeds():
     """MCE with the true dynamics beats a deterministic model and out-returns the demonstrator;
     without the penalty, data sets whose episodes all end in a terminal state run away."""
@@ -469,3 +473,40 @@ def test_functions_validate_inputs():
     with pytest.raises(TypeError, match="cloner"):
         compare_with_cloning(world, np.full((9, 4), 0.25), irl, None, 2, [0])
     assert copy.deepcopy(irl).horizon == 5
+
+
+# ------------------------------------------------------------------------------ estimator, bad inputs
+def test_maxent_is_a_scikit_learn_estimator():
+    from sklearn.base import clone
+    world = GridWorld((3, 3), traps=[])
+    d = np.full(9, 0.5)
+    irl = MaxEntIRL(np.eye(9), horizon=6, l2=0.1)
+    twin = clone(irl).set_params(l2=0.2)
+    assert irl.get_params()["l2"] == 0.1 and twin.get_params()["l2"] == 0.2
+    before = {k: v for k, v in irl.get_params().items() if k != "features"}
+    irl.fit(world, visitation=d, start=0)
+    after = {k: v for k, v in irl.get_params().items() if k != "features"}
+    assert after == before and not hasattr(twin, "weights_")
+    np.testing.assert_array_equal(clone(irl).fit(world, visitation=d, start=0).weights_,
+                                  irl.weights_)
+
+
+def test_maxent_warns_when_it_stops_at_n_iter():
+    world = GridWorld((3, 3), traps=[])
+    with pytest.warns(ConvergenceWarning, match="MaxEntIRL stopped at n_iter=2"):
+        irl = MaxEntIRL(np.eye(9), horizon=6, n_iter=2).fit(world, visitation=np.full(9, 0.5),
+                                                            start=0)
+    assert not irl.converged_
+
+
+def test_maxent_start_is_the_mdp_start_rule():
+    world = GridWorld((3, 3), traps=[])
+    irl = MaxEntIRL(np.eye(9), horizon=4, l2=0.1)
+    d = np.full(9, 0.3)
+    a = irl.objective(world, np.zeros(9), visitation=d, start=4)
+    b = irl.objective(world, np.zeros(9), visitation=d, start=np.eye(9)[4])
+    assert a[0] == b[0] and np.array_equal(a[1], b[1])
+    with pytest.raises(ValueError, match="start"):
+        irl.objective(world, np.zeros(9), visitation=d, start=np.full(9, 0.2))
+    with pytest.raises(ValueError, match="start"):
+        irl.objective(world, np.zeros(9), visitation=d, start=9)
