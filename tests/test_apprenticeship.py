@@ -215,10 +215,11 @@ def test_apprenticeship_is_a_scikit_learn_estimator():
     est = Apprenticeship("max-margin", epsilon=0.05, max_iter=30)
     twin = clone(est).set_params(method="projection", max_iter=400)
     assert est.get_params()["method"] == "max-margin" and not hasattr(twin, "policies_")
+    params = est.get_params()
     est.fit(world, phi, mu_e)
     twin.fit(world, phi, mu_e)
     # fit never changes a hyper-parameter, and a refit reproduces the fit
-    assert est.get_params() == clone(est).get_params() and est.max_iter == 30
+    assert est.get_params() == params
     again = clone(est).fit(world, phi, mu_e)
     np.testing.assert_array_equal(again.mixture_weights_, est.mixture_weights_)
     # both variants match mu_E within their epsilon, max-margin in fewer RL steps

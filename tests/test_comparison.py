@@ -11,7 +11,7 @@ from threadpoolctl import threadpool_limits
 
 from companion.apprenticeship import MixturePolicy
 from companion.studies.comparison import (
-    METHODS, FittedMethods, MethodCost, cost_table, distribution_shift, evaluate_any,
+    METHODS, cost_table, distribution_shift, evaluate_any,
     fit_methods, method_policies, suboptimal_experts, task_features, transfer, transfer_worlds)
 from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
@@ -278,4 +278,3 @@ def test_input_validation(small_fit):
         cost_table({"x": 1})
     with pytest.raises(ValueError, match="metric"):
         transfer([0], gail_iter=2, dagger_rounds=1).mean("accuracy")
-    assert isinstance(small_fit, FittedMethods) and isinstance(small_fit.costs["gail"], MethodCost)

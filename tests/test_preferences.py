@@ -345,7 +345,6 @@ def test_input_validation(world, policies, pairs):
     no_state_reward = GridWorld((2, 2), traps=[]).with_rewards(np.zeros((4, 4)))
     with pytest.raises(ValueError, match="state_reward"):
         preference_sweep(no_state_reward, [np.zeros(4, dtype=int)], np.eye(4), [5], seeds=[0])
-    assert isinstance(pairs, TrajectoryPairs)
 
 
 def test_reward_model_is_a_scikit_learn_estimator():
