@@ -5,9 +5,11 @@
 """
 
 from __future__ import annotations
-from .._checks import as_float_array, as_index_array, check_int
-from ..occupancy import empirical_feature_expectations
+
 import numpy as np
+
+from .._checks import as_float_array, as_index_array, check_int
+from ..occupancy import trajectory_feature_counts
 
 
 __all__ = ["feature_expectation_errors"]
@@ -18,7 +20,8 @@ def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_
 
     The trajectories are cut into ``len(trajectories) // m`` consecutive disjoint blocks (at
     most ``max_blocks``); each block's estimate is
-    :func:`companion.occupancy.empirical_feature_expectations`, and its error is
+    :func:`companion.occupancy.empirical_feature_expectations` (the mean of
+    :func:`~companion.occupancy.trajectory_feature_counts`), and its error is
     ``||mu_hat - mu_true||_inf``. With independent episodes the blocks are independent draws
     of the estimator. ``mu_true`` should be the exact value for the same step cap
     (``feature_expectations(..., horizon=max_steps)``), for which the estimate is unbiased.
@@ -40,7 +43,7 @@ def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_
     if max_blocks is not None:
         max_blocks = check_int(max_blocks, "max_blocks", low=1)
     # One estimate per trajectory, then block means (the estimator is an average).
-    per_traj = np.array([empirical_feature_expectations([t], phi, gamma) for t in trajectories])
+    per_traj = trajectory_feature_counts(trajectories, phi, gamma)
     out = []
     for m in sizes:
         n_blocks = len(trajectories) // m

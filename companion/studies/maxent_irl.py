@@ -5,15 +5,19 @@
 """
 
 from __future__ import annotations
-from ..cloning import BehaviouralCloning
-from ..maxent import MaxEntIRL
-from .._checks import as_index_array, check_int
-from ..mdp import check_mdp
-from ..demos import collect_demonstrations
+
 import copy
 from dataclasses import dataclass
-from ..evaluation import evaluate_policy
+
 import numpy as np
+from sklearn.base import clone
+
+from .._checks import as_index_array, check_int
+from ..cloning import BehaviouralCloning
+from ..demos import collect_demonstrations
+from ..evaluation import evaluate_policy
+from ..maxent import MaxEntIRL
+from ..mdp import check_mdp
 
 
 __all__ = ["CloningComparison", "compare_with_cloning"]
@@ -53,8 +57,9 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
     """Fit MaxEnt IRL and behavioural cloning to the same noisy demonstrations, per seed.
 
     For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
-    numpy's Generator seeded by ``(seed, n_episodes)``; a copy of ``irl`` (a
-    :class:`MaxEntIRL`) and of ``cloner`` (a :class:`~companion.cloning.BehaviouralCloning`)
+    numpy's Generator seeded by ``(seed, n_episodes)``; a clone of ``irl`` (a
+    :class:`MaxEntIRL`, :func:`sklearn.base.clone`) and a copy of ``cloner`` (a
+    :class:`~companion.cloning.BehaviouralCloning`)
     are fitted to them, and both are evaluated on ``mdp``'s true task with
     :func:`~companion.evaluation.evaluate_policy`.
 
@@ -89,13 +94,13 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
         rng = np.random.default_rng([int(seed), n_episodes])
         demos = collect_demonstrations(mdp, expert, n_episodes, rng, max_steps=max_steps)
         n_pairs[j] = demos.n_pairs
-        model = copy.deepcopy(irl).fit(mdp, demos)
-        clone = copy.deepcopy(cloner).fit(demos)
+        model = clone(irl).fit(mdp, demos)
+        bc = copy.deepcopy(cloner).fit(demos)
         policies = [model.planned_policy(mdp),
                     model.policy_[0] if model.policy_.ndim == 3 else model.policy_,
-                    clone.policy_]
-        if callable(getattr(clone.classifier_, "predict_proba", None)):
-            policies.append(clone.policy_matrix(mdp.n_actions))
+                    bc.policy_]
+        if callable(getattr(bc.classifier_, "predict_proba", None)):
+            policies.append(bc.policy_matrix(mdp.n_actions))
         for row, pol in enumerate(policies):
             ev = evaluate_policy(mdp, pol, max_steps=max_steps)
             out[2 * row, j], out[2 * row + 1, j] = ev.success_rate, ev.mean_return
