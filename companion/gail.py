@@ -507,9 +507,13 @@ class GAIL(BaseEstimator):
         is_trajs = isinstance(expert, (list, tuple)) and len(expert) > 0 and all(
             isinstance(t, Trajectory) for t in expert)
         if isinstance(expert, Demonstrations) or is_trajs:
-            lengths = [len(t) for t in (expert.trajectories if isinstance(expert, Demonstrations)
-                                        else expert)]
-            if max(lengths, default=0) > max_steps:
+            trajs = expert.trajectories if isinstance(expert, Demonstrations) else expert
+            if not trajs:
+                raise ValueError("expert must keep its trajectories (the time index is needed "
+                                 "for discounting): a Demonstrations set built from bare pairs "
+                                 "has none")
+            lengths = [len(t) for t in trajs]
+            if max(lengths) > max_steps:
                 raise ValueError(f"max_steps={max_steps} is shorter than a demonstration "
                                  f"({max(lengths)} steps)")
             return empirical_occupancy(expert, mdp.n_states, mdp.n_actions, mdp.gamma,

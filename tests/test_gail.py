@@ -384,7 +384,7 @@ def test_gail_validates_its_arguments(world, expert):
         GAIL().fit(world, -rho)
     with pytest.raises(ValueError, match="expert"):
         GAIL(absorbing=False).fit(world, rho)          # mass on terminal rows
-    with pytest.raises(ValueError, match="demos"):
+    with pytest.raises(ValueError, match="expert must keep its trajectories"):
         GAIL().fit(world, Demonstrations.from_pairs([0, 1], [1, 1]))
 
 
