@@ -61,7 +61,7 @@ from sklearn.base import BaseEstimator
 from ._checks import as_float_array, check_gamma, check_int, check_real
 # epsilon_greedy, episode_outcomes and the two occupancy estimators live in the general
 # modules; they are re-exported here because the GAIL page introduced them.
-from .demos import Demonstrations, Trajectory, epsilon_greedy
+from .demos import Demonstrations, Trajectory, check_demonstrations, epsilon_greedy
 from .evaluation import episode_outcomes, evaluate_policy
 from .mdp import as_policy_matrix, check_mdp
 from .occupancy import absorbing_occupancy, empirical_occupancy, state_action_occupancy
@@ -512,6 +512,7 @@ class GAIL(BaseEstimator):
                 raise ValueError("expert must keep its trajectories (the time index is needed "
                                  "for discounting): a Demonstrations set built from bare pairs "
                                  "has none")
+            check_demonstrations(Demonstrations.from_trajectories(trajs), mdp, "expert")
             lengths = [len(t) for t in trajs]
             if max(lengths) > max_steps:
                 raise ValueError(f"max_steps={max_steps} is shorter than a demonstration "

@@ -54,7 +54,7 @@ from sklearn.exceptions import ConvergenceWarning
 
 from ._threads import one_blas_thread
 from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_real
-from .demos import Demonstrations, Trajectory
+from .demos import Demonstrations, Trajectory, check_demonstrations
 from .mdp import TabularMDP, check_mdp, start_distribution
 from .occupancy import state_visitation, trajectory_states
 from .planning import plan
@@ -359,6 +359,11 @@ class MaxEntIRL(BaseEstimator):
         Starting weights (zeros by default).
     soft_tol, soft_max_iter : float, int
         Stopping rule of the infinite-horizon soft value iteration.
+    check_dynamics : bool, default True
+        Refuse demonstrations with a step ``mdp`` cannot make (through a wall, or recorded in
+        another MDP; :func:`companion.demos.check_demonstrations`). ``False`` fits them
+        anyway, for experiments that fit a deliberately wrong model (a deterministic one to
+        slippery data): the objective then sees only the states the demonstrations visit.
 
     Attributes
     ----------
@@ -407,7 +412,7 @@ class MaxEntIRL(BaseEstimator):
 
     def __init__(self, features, *, horizon=50, gamma=1.0, temperature=1.0, optimizer="lbfgs",
                  lr=0.1, n_iter=200, tol=1e-6, l2=0.0, init=None, soft_tol=1e-10,
-                 soft_max_iter=10_000):
+                 soft_max_iter=10_000, check_dynamics=True):
         self.features = features
         self.horizon = horizon
         self.gamma = gamma
@@ -420,6 +425,7 @@ class MaxEntIRL(BaseEstimator):
         self.init = init
         self.soft_tol = soft_tol
         self.soft_max_iter = soft_max_iter
+        self.check_dynamics = check_dynamics
 
     # ------------------------------------------------------------------ validation
     def _params(self):
@@ -469,6 +475,14 @@ class MaxEntIRL(BaseEstimator):
         check_mdp(mdp)
         p = self._params()
         phi = _check_features(self.features, mdp.n_states)
+        if not isinstance(self.check_dynamics, (bool, np.bool_)):
+            raise TypeError(f"check_dynamics must be a bool, got {type(self.check_dynamics).__name__}")
+        if demos is not None:
+            trajs = Demonstrations.from_trajectories(_as_trajectories(demos))
+            if self.check_dynamics:
+                check_demonstrations(trajs, mdp, "demos")
+            else:                                  # the indices must still be states and actions
+                as_index_array(trajs.actions, "demos actions", n=mdp.n_actions)
         ev = _evidence(mdp, phi, p["horizon"], p["gamma"], demos, visitation,
                        feature_expectations, start)
         return p, phi, ev

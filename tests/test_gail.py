@@ -388,6 +388,16 @@ def test_gail_validates_its_arguments(world, expert):
         GAIL().fit(world, Demonstrations.from_pairs([0, 1], [1, 1]))
 
 
+def test_gail_refuses_demonstrations_the_mdp_cannot_make(world, expert):
+    from companion.worlds.gridworld import GridWorld
+    demos = collect_demonstrations(world, expert, 5, rng=0, epsilon=0.2, max_steps=MAX_STEPS)
+    walled = GridWorld(walls=[(4, 2)])
+    with pytest.raises(ValueError, match="expert has a step the MDP cannot make"):
+        GAIL(n_iter=1, max_steps=MAX_STEPS).fit(walled, demos)
+    with pytest.raises(ValueError, match="expert holds state"):
+        GAIL(n_iter=1).fit(GridWorld((3, 3), traps=[]), demos)
+
+
 def test_gail_names_the_step_cap_the_user_passed(world, expert):
     demos = collect_demonstrations(world, expert, 5, rng=0, epsilon=0.5, max_steps=50)
     longest = max(len(t) for t in demos.trajectories)

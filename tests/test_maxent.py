@@ -392,7 +392,9 @@ def test_slippery_world_claims_on_other_seeds():
             runaway.append(float(free.reward_[slippery.goals][0]))
         if len(mce) < 5:
             for out, model in ((mce, slippery), (det, world)):
-                fit = MaxEntIRL(phi, horizon=50, l2=1e-3).fit(model, data)
+                # The deterministic model cannot make the data's slips: a wrong model on purpose.
+                fit = MaxEntIRL(phi, horizon=50, l2=1e-3,
+                                check_dynamics=model is slippery).fit(model, data)
                 assert fit.reward_.max() < 100
                 ev = evaluate_policy(slippery, fit.planned_policy(slippery), max_steps=50)
                 out.append([ev.success_rate, ev.mean_return])
@@ -409,6 +411,7 @@ def test_slippery_world_claims_on_other_seeds():
     (dict(temperature=0.0), "temperature"), (dict(optimizer="sgd"), "optimizer"),
     (dict(lr=-1.0), "lr"), (dict(n_iter=0), "n_iter"), (dict(tol=0.0), "tol"),
     (dict(l2=-0.1), "l2"), (dict(soft_max_iter=0), "soft_max_iter"),
+    (dict(check_dynamics="no"), "check_dynamics"),
 ])
 def test_estimator_validates_hyper_parameters(kwargs, match):
     world = GridWorld((3, 3))
@@ -510,3 +513,26 @@ def test_maxent_start_is_the_mdp_start_rule():
         irl.objective(world, np.zeros(9), visitation=d, start=np.full(9, 0.2))
     with pytest.raises(ValueError, match="start"):
         irl.objective(world, np.zeros(9), visitation=d, start=9)
+
+
+def test_demonstrations_through_a_wall_are_refused():
+    # Demonstrations recorded where there is no wall, fitted on a world with one: the step
+    # (4, 1) -> right -> (4, 2) is impossible there. MaxEnt used to fit them without a word.
+    open_world, walled = GridWorld(), GridWorld(walls=[(4, 2)])
+    path = [20, 21, 22, 23]                                 # along the bottom row, going right
+    traj = Trajectory(np.array(path), np.full(4, 3), np.zeros(4), 24, True)
+    assert open_world.next_states[21, 3, 0] == 22 and walled.next_states[21, 3, 0] == 21
+    for model in (MaxEntIRL(np.eye(25), horizon=10, l2=0.1),):
+        model.fit(open_world, [traj])                        # possible in the open world
+        with pytest.raises(ValueError, match="cannot make: from state 21 action 3 leads to state 22"):
+            model.fit(walled, [traj])
+        # ... unless the caller says the model is wrong on purpose
+        assert np.isfinite(clone_with(model, check_dynamics=False).fit(walled, [traj]).log_likelihood_)
+    with pytest.raises(ValueError, match="demos holds state 30"):
+        MaxEntIRL(np.eye(25), horizon=10).fit(open_world, [Trajectory(np.array([30]), np.array([1]),
+                                                                      np.zeros(1), 24, True)])
+
+
+def clone_with(model, **params):
+    from sklearn.base import clone
+    return clone(model).set_params(**params)

@@ -6,7 +6,6 @@
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,11 +56,10 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
     """Fit MaxEnt IRL and behavioural cloning to the same noisy demonstrations, per seed.
 
     For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
-    numpy's Generator seeded by ``(seed, n_episodes)``; a clone of ``irl`` (a
-    :class:`MaxEntIRL`, :func:`sklearn.base.clone`) and a copy of ``cloner`` (a
-    :class:`~companion.cloning.BehaviouralCloning`)
-    are fitted to them, and both are evaluated on ``mdp``'s true task with
-    :func:`~companion.evaluation.evaluate_policy`.
+    numpy's Generator seeded by ``(seed, n_episodes)``; clones
+    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`MaxEntIRL`) and of ``cloner`` (a
+    :class:`~companion.cloning.BehaviouralCloning`) are fitted to them, and both are
+    evaluated on ``mdp``'s true task with :func:`~companion.evaluation.evaluate_policy`.
 
     Parameters
     ----------
@@ -95,7 +93,7 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
         demos = collect_demonstrations(mdp, expert, n_episodes, rng, max_steps=max_steps)
         n_pairs[j] = demos.n_pairs
         model = clone(irl).fit(mdp, demos)
-        bc = copy.deepcopy(cloner).fit(demos)
+        bc = clone(cloner).fit(demos)
         policies = [model.planned_policy(mdp),
                     model.policy_[0] if model.policy_.ndim == 3 else model.policy_,
                     bc.policy_]
