@@ -45,8 +45,8 @@ from scipy.optimize import minimize
 from sklearn.base import BaseEstimator
 
 from ._checks import (as_float_array, check_distribution, check_features, check_gamma, check_int,
-                      check_real, check_rng, warn_not_converged)
-from .demos import Demonstrations, rollout
+                      check_real, warn_not_converged)
+from .demos import Demonstrations, as_stream, rollout
 from .evaluation import PolicyEvaluation, evaluate_policy
 from .mdp import as_policy_matrix, check_mdp, sample_index
 from .occupancy import feature_expectations
@@ -153,7 +153,7 @@ class MixturePolicy:
         self._check(mdp)
         n_episodes = check_int(n_episodes, "n_episodes", low=1)
         max_steps = check_int(max_steps, "max_steps", low=0)
-        rng = check_rng(rng)
+        rng = as_stream(rng)
         comps = np.empty(n_episodes, dtype=np.int64)
         trajs = []
         for e in range(n_episodes):

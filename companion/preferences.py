@@ -44,10 +44,9 @@ from ._checks import (
     check_int,
     check_probability,
     check_real,
-    check_rng,
     warn_not_converged,
 )
-from .demos import make_actor, rollout
+from .demos import as_stream, draw_start, make_actor, rollout
 from .mdp import check_mdp
 from .occupancy import trajectory_feature_counts
 
@@ -157,7 +156,7 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
             raise ValueError(f"epsilon must be one number or one per policy ({len(policies)}), "
                              f"got {len(eps)}")
     n_pairs = check_int(n_pairs, "n_pairs", low=1)
-    rng = check_rng(rng)
+    rng = as_stream(rng)
     max_steps = check_int(max_steps, "max_steps", low=1)
     if starts is not None:
         starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
@@ -166,7 +165,7 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     src = np.zeros((n_pairs, 2), dtype=np.int64)
     s0 = np.zeros(n_pairs, dtype=np.int64)
     for i in range(n_pairs):
-        s0[i] = mdp.sample_start(rng) if starts is None else starts[rng.integers(starts.size)]
+        s0[i] = draw_start(mdp, rng, starts=starts)
         for j, bucket in enumerate((first, second)):
             k = int(rng.integers(len(policies)))
             src[i, j] = k
@@ -223,7 +222,7 @@ def simulate_preferences(g_first, g_second, beta=1.0, rng=None):
     [1, 0]
     """
     p = bradley_terry_probability(g_first, g_second, beta)
-    rng = check_rng(rng)
+    rng = as_stream(rng)
     u = np.array([rng.random() for _ in range(p.size)])
     return (u < p).astype(np.int64)
 

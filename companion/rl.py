@@ -26,7 +26,8 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import BaseEstimator
 
-from ._checks import as_float_array, as_index_array, check_int, check_probability, check_real, check_rng
+from ._checks import as_float_array, as_index_array, check_int, check_probability, check_real
+from .demos import as_stream, draw_start
 from .mdp import check_mdp
 from .planning import greedy_policy
 
@@ -216,7 +217,7 @@ class QLearning(BaseEstimator):
         """
         check_mdp(mdp)
         n_steps = check_int(n_steps, "n_steps", low=0)
-        rng = check_rng(self.random_state, "random_state")
+        rng = as_stream(self.random_state, "random_state")
         alpha = check_real(self.alpha, "alpha", low=0.0, high=1.0, low_open=True)
         epsilon = check_probability(self.epsilon, "epsilon")
         max_episode_steps = check_int(self.max_episode_steps, "max_episode_steps", low=1)
@@ -229,7 +230,7 @@ class QLearning(BaseEstimator):
                 raise ValueError("starts must not contain terminal states")
 
         def new_start():
-            s0 = mdp.sample_start(rng) if starts is None else int(starts[rng.integers(starts.size)])
+            s0 = draw_start(mdp, rng, starts=starts)
             if mdp.terminal[s0]:
                 raise ValueError("the start distribution puts mass on a terminal state; pass starts")
             return s0

@@ -342,6 +342,10 @@ def test_input_validation(world, policies, pairs):
         preference_sweep(world, pols, phi[:5], [5], seeds=[0])
     with pytest.raises(ValueError, match="n_test"):
         preference_sweep(world, pols, phi, [5], seeds=[0], n_test=0)
+    with pytest.raises(ValueError, match="seeds"):
+        preference_sweep(world, pols, phi, [5], seeds=[-2])
+    with pytest.raises(ValueError, match="rng"):
+        sample_trajectory_pairs(world, pols, 3, rng=-1)
     no_state_reward = GridWorld((2, 2), traps=[]).with_rewards(np.zeros((4, 4)))
     with pytest.raises(ValueError, match="state_reward"):
         preference_sweep(no_state_reward, [np.zeros(4, dtype=int)], np.eye(4), [5], seeds=[0])

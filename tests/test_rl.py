@@ -205,6 +205,10 @@ def test_input_validation():
         run(world, 10, max_episode_steps=0)
     with pytest.raises(TypeError, match="random_state"):
         run(world, 10, rng="seed")
+    with pytest.raises(ValueError, match="random_state"):
+        run(world, 10, rng=-1)                               # refused here, not inside numpy
+    with pytest.raises(ValueError, match="seeds"):
+        learning_curves(world, 10, seeds=[-1])
     with pytest.raises(ValueError, match="bonus"):
         warm_start_q([0], np.zeros((1, 2)), bonus=-1.0)
     with pytest.raises(ValueError, match="curve"):

@@ -42,13 +42,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_index_array, check_int, check_real, check_rng
+from .._checks import as_index_array, check_int, check_real
 from ..apprenticeship import Apprenticeship, MixturePolicy, best_response
 from ..cloning import BehaviouralCloning, default_classifier
 from ..compounding import cost_gap, run_protocol
 from ..worlds.corridor import Corridor
 from ..dagger import DAgger, tightrope_dagger
-from ..demos import Demonstrations, collect_demonstrations, make_actor
+from ..demos import Demonstrations, as_seeds, as_stream, collect_demonstrations, make_actor
 from ..evaluation import evaluate_policy
 from ..features import onehot_states
 from ..gail import GAIL
@@ -156,7 +156,7 @@ def distribution_shift(seeds, *, horizons=None, n_iter=2, corridor=None):
     >>> ev.maxent_gaps.tolist(), ev.apprenticeship_gaps.tolist()
     ([0.0], [0.0])
     """
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     if horizons is None:
         horizons = np.unique(np.round(np.geomspace(5, 320, 13)).astype(int))
     horizons = as_index_array(np.atleast_1d(horizons), "horizons", ndim=1, allow_empty=False)
@@ -351,7 +351,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
         raise TypeError("demos must be a Demonstrations set with its trajectories")
     if np.ndim(expert) == 2:
         as_policy_matrix(expert, mdp.n_states, mdp.n_actions)      # validates the rows
-    rng = check_rng(rng)
+    rng = as_stream(rng)
     dagger_rounds = check_int(dagger_rounds, "dagger_rounds", low=1)
     dagger_episodes = check_int(dagger_episodes, "dagger_episodes", low=1)
     gail_iter = check_int(gail_iter, "gail_iter", low=1)
@@ -597,7 +597,7 @@ def suboptimal_experts(seeds, *, temperature=2.0, n_episodes=20, max_steps=50, w
     world = source_gridworld() if world is None else world
     if not isinstance(world, GridWorld):
         raise TypeError(f"world must be a GridWorld, got {type(world).__name__}")
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     temperature = check_real(temperature, "temperature", low=0.0, low_open=True)
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
     max_steps = check_int(max_steps, "max_steps", low=1)
@@ -720,7 +720,7 @@ def transfer(seeds, *, worlds=None, n_episodes=40, epsilon=0.15, max_steps=50, *
     worlds = transfer_worlds() if worlds is None else dict(worlds)
     if not worlds or not all(isinstance(w, GridWorld) for w in worlds.values()):
         raise TypeError("worlds must be a non-empty dict of name -> GridWorld")
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
     epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
     max_steps = check_int(max_steps, "max_steps", low=1)

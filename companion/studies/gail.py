@@ -7,7 +7,7 @@ from __future__ import annotations
 from ..occupancy import absorbing_occupancy
 from .._checks import as_index_array, check_int, check_real
 from ..mdp import check_mdp
-from ..demos import collect_demonstrations, epsilon_greedy
+from ..demos import as_seeds, collect_demonstrations, epsilon_greedy
 from dataclasses import dataclass
 from ..evaluation import episode_outcomes, evaluate_policy
 import numpy as np
@@ -76,7 +76,7 @@ def imitation_study(mdp, expert, methods, seeds, *, n_episodes=40, epsilon=0.15,
         raise TypeError("methods must be a non-empty dict of name -> callable(demos)")
     if not all(callable(f) for f in methods.values()):
         raise TypeError("methods must map names to callables taking a Demonstrations set")
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
     epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
     max_steps = check_int(max_steps, "max_steps", low=1)

@@ -13,7 +13,7 @@ from sklearn.base import clone
 
 from .._checks import as_index_array, check_int
 from ..cloning import BehaviouralCloning
-from ..demos import collect_demonstrations
+from ..demos import as_seeds, collect_demonstrations
 from ..evaluation import evaluate_policy
 from ..maxent import MaxEntIRL
 from ..mdp import check_mdp
@@ -84,7 +84,7 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
     if not isinstance(cloner, BehaviouralCloning):
         raise TypeError(f"cloner must be a BehaviouralCloning, got {type(cloner).__name__}")
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     max_steps = check_int(max_steps, "max_steps", low=1)
     out = np.full((8, seeds.size), np.nan)
     n_pairs = np.zeros(seeds.size, dtype=np.int64)

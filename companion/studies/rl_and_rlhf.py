@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import as_index_array, check_features, check_int
+from ..demos import as_seeds
 from ..evaluation import evaluate_policy
 from ..mdp import check_mdp
 from ..planning import plan, value_iteration
@@ -80,7 +81,7 @@ def learning_curves(mdp, n_steps, seeds, *, init_policies=None, eval_every=100, 
     ([0, 20, 40], (2, 3))
     """
     check_mdp(mdp)
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     eval_every = check_int(eval_every, "eval_every", low=1)
     eval_max_steps = check_int(eval_max_steps, "eval_max_steps", low=0)
     if eval_starts is not None:
@@ -200,7 +201,7 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     budgets = as_index_array(n_comparisons, "n_comparisons", ndim=1, allow_empty=False)
     if budgets.min() < 1:
         raise ValueError("n_comparisons must hold positive numbers of comparisons")
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     beta = _check_beta(beta)
     max_steps = check_int(max_steps, "max_steps", low=1)
     n_test = check_int(n_test, "n_test", low=1)
