@@ -478,6 +478,21 @@ def test_functions_validate_inputs():
     assert copy.deepcopy(irl).horizon == 5
 
 
+@pytest.mark.parametrize("start, exc", [
+    (25, ValueError), (-1, ValueError), (0.5, TypeError),
+    (np.full(25, 0.5), ValueError), (np.full(24, 1 / 24), ValueError),
+    (np.r_[1.5, -0.5, np.zeros(23)], ValueError),
+])
+def test_start_of_a_visitation_fit_is_parsed_by_the_mdps_start_parser(start, exc):
+    world = GridWorld()
+    irl = MaxEntIRL(np.eye(25), horizon=10, gamma=1.0)
+    with pytest.raises(exc, match="start"):
+        irl.objective(world, np.zeros(25), visitation=np.ones(25), start=start)
+    ok = irl.objective(world, np.zeros(25), visitation=np.ones(25), start=3)
+    ref = irl.objective(world.replace(start=3), np.zeros(25), visitation=np.ones(25))
+    assert ok[0] == ref[0] and np.array_equal(ok[1], ref[1])
+
+
 # ------------------------------------------------------------------------------ estimator, bad inputs
 def test_maxent_is_a_scikit_learn_estimator():
     from sklearn.base import clone
@@ -500,19 +515,6 @@ def test_maxent_warns_when_it_stops_at_n_iter():
         irl = MaxEntIRL(np.eye(9), horizon=6, n_iter=2).fit(world, visitation=np.full(9, 0.5),
                                                             start=0)
     assert not irl.converged_
-
-
-def test_maxent_start_is_the_mdp_start_rule():
-    world = GridWorld((3, 3), traps=[])
-    irl = MaxEntIRL(np.eye(9), horizon=4, l2=0.1)
-    d = np.full(9, 0.3)
-    a = irl.objective(world, np.zeros(9), visitation=d, start=4)
-    b = irl.objective(world, np.zeros(9), visitation=d, start=np.eye(9)[4])
-    assert a[0] == b[0] and np.array_equal(a[1], b[1])
-    with pytest.raises(ValueError, match="start"):
-        irl.objective(world, np.zeros(9), visitation=d, start=np.full(9, 0.2))
-    with pytest.raises(ValueError, match="start"):
-        irl.objective(world, np.zeros(9), visitation=d, start=9)
 
 
 def test_demonstrations_through_a_wall_are_refused():
