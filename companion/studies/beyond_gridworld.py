@@ -19,11 +19,13 @@ discount :data:`GAMMA`.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.envs.toy_text.frozen_lake import generate_random_map
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
 from .._checks import as_index_array, check_int
@@ -164,7 +166,10 @@ def fit_policy(task, demos, method, *, seed=0):
                                "distinct": int(np.unique(asked).size)}
     if method in ("MaxEnt, hand-made", "MaxEnt, one-hot"):
         phi = task.features if method == "MaxEnt, hand-made" else np.eye(mdp.n_states)
-        irl = MaxEntIRL(phi, horizon=task.irl_horizon, gamma=GAMMA, l2=1e-3).fit(mdp, demos)
+        with warnings.catch_warnings():
+            # The page's fixed budget of n_iter = 200; a fit stopped there is scored as it is.
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            irl = MaxEntIRL(phi, horizon=task.irl_horizon, gamma=GAMMA, l2=1e-3).fit(mdp, demos)
         return irl.planned_policy(mdp), {"queries": 0, "weights": irl.weights_}
     if method == "GAIL":
         gail = GAIL(n_iter=GAIL_ITER, max_steps=task.irl_horizon, gamma=GAIL_GAMMA).fit(mdp, demos)
