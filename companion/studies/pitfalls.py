@@ -468,7 +468,7 @@ def noisy_demonstrator_study(mdp, expert, n_episodes, seeds, *, epsilon=0.15, fe
     >>> from companion.worlds.gridworld import source_gridworld
     >>> from companion.planning import value_iteration
     >>> world = source_gridworld()
-    >>> study = noisy_demonstrator_study(world, value_iteration(world).policy, 40, [0])
+    >>> study = noisy_demonstrator_study(world, value_iteration(world).policy, 100, [0])
     >>> bool(study.clone_success[0] > study.demonstrator_success)
     True
     """
