@@ -61,6 +61,7 @@ Studies (:mod:`companion.studies`), one per page
 - :mod:`companion.studies.gridworld_demo` -- the data-size sweep of the demo page.
 - :mod:`companion.studies.behavioural_cloning` -- the remedies for compounding error.
 - :mod:`companion.studies.dagger` -- DAgger against cloning over seeds.
+- :mod:`companion.studies.irl_ambiguity` -- the exact window of harmless constant offsets.
 - :mod:`companion.studies.apprenticeship` -- the Hoeffding rate of feature expectations.
 - :mod:`companion.studies.maxent_irl` -- MaxEnt planning against cloning noisy experts.
 - :mod:`companion.studies.gail` -- GAIL against cloning over seeds.
