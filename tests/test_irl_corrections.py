@@ -18,3 +18,30 @@ def test_item7_exact_window_of_harmless_constants():
     # the upper end solves 10 + c = (c - 0.1) / (1 - gamma)
     c = loiter_constant(10.0, -0.1, 0.95)
     assert 10 + c == pytest.approx((c - 0.1) / (1 - 0.95))
+
+
+def test_item4_stationary_policy_matches_the_mixture():
+    # apprenticeship: the stationary policy from the mixture's occupancy reproduces its feature
+    # expectations; the share of episodes that never arrive is w_0 + w_1 = 0.069.
+    import numpy as np
+
+    from companion.apprenticeship import apprenticeship_max_margin
+    from companion.occupancy import feature_expectations
+    from companion.rewards import features_from_function
+    from companion.studies.apprenticeship import occupancy_policy
+
+    world = source_gridworld()
+    phi = features_from_function(world, lambda s: [world.goals[s], world.traps[s], not world.terminal[s]])
+    optimal = value_iteration(world, terminal_value="reward").policy
+    pi_expert = 0.85 * np.eye(4)[optimal] + 0.15 / 4
+    mu_e = feature_expectations(world, pi_expert, phi)
+    mm = apprenticeship_max_margin(world, phi, mu_e, epsilon=0.05, max_iter=200,
+                                   initial_policy=np.zeros(world.n_states, dtype=int))
+    pi_rho = occupancy_policy(world, mm.mixture)
+    mu_rho = feature_expectations(world, pi_rho, phi)
+    assert np.linalg.norm(mu_rho - mm.mu_mixture) < 1e-10
+    assert np.linalg.norm(mm.mu_mixture - mu_e) < 1e-6
+    assert np.linalg.norm(mu_rho - mu_e) < 1e-6
+    assert mm.mixture_weights[0] + mm.mixture_weights[1] == pytest.approx(0.069, abs=5e-4)
+    assert mm.mus[1, 1] > 0.5                         # pi_1 walks into the trap
+    assert mm.component_distances.min() > 0.8         # no deterministic component is close

@@ -2,15 +2,19 @@
 
 - :func:`feature_expectation_errors` -- how the error of empirical feature expectations falls
   with the number of trajectories (the Hoeffding rate).
+- :func:`occupancy_policy` -- the stationary policy that has a mixture's occupancy, hence its
+  feature expectations.
 """
 
 from __future__ import annotations
-from .._checks import as_float_array, as_index_array, check_int
-from ..occupancy import empirical_feature_expectations
+from .._checks import as_float_array, as_index_array, check_int, check_real
+from ..apprenticeship import MixturePolicy
+from ..mdp import check_mdp
+from ..occupancy import empirical_feature_expectations, state_action_occupancy
 import numpy as np
 
 
-__all__ = ["feature_expectation_errors"]
+__all__ = ["feature_expectation_errors", "occupancy_policy"]
 
 
 def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_blocks=None):
@@ -49,3 +53,49 @@ def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_
         est = per_traj[: n_blocks * m].reshape(n_blocks, m, -1).mean(axis=1)
         out.append(np.max(np.abs(est - mu_true), axis=1))
     return out
+
+
+def occupancy_policy(mdp, mixture, *, gamma=None):
+    """The stationary policy with the same discounted occupancy as a mixture of policies.
+
+    A :class:`~companion.apprenticeship.MixturePolicy` draws one component per episode; its
+    discounted state-action occupancy is ``rho = sum_j lambda_j rho_j``. The stationary policy
+    ``pi(a | s) = rho(s, a) / sum_b rho(s, b)`` (uniform where ``rho(s, .) = 0``) has exactly
+    that occupancy: ``d_mix`` solves the flow equation ``d = rho_0 + gamma P_pi^T d`` of ``pi``,
+    whose solution is unique. So it has the mixture's feature expectations for every ``phi``,
+    while randomising at every step instead of once per episode.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    mixture : MixturePolicy
+    gamma : float in [0, 1), optional
+        Discount of the occupancy; defaults to ``mdp.gamma``.
+
+    Returns
+    -------
+    ndarray (S, A)
+        A stochastic policy (rows sum to one).
+
+    Examples
+    --------
+    >>> from companion.apprenticeship import MixturePolicy
+    >>> from companion.occupancy import feature_expectations
+    >>> from companion.worlds.gridworld import source_gridworld
+    >>> world = source_gridworld()
+    >>> mix = MixturePolicy([np.full(25, 1), np.full(25, 3)], [0.3, 0.7])
+    >>> pi = occupancy_policy(world, mix)
+    >>> phi = np.eye(25)
+    >>> bool(np.allclose(feature_expectations(world, pi, phi), mix.feature_expectations(world, phi)))
+    True
+    """
+    check_mdp(mdp)
+    if not isinstance(mixture, MixturePolicy):
+        raise TypeError(f"mixture must be a MixturePolicy, got {type(mixture).__name__}")
+    if gamma is not None:
+        gamma = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
+    rho = sum(w * state_action_occupancy(mdp, p, gamma=gamma)
+              for w, p in zip(mixture.weights, mixture.policies) if w > 0)
+    mass = rho.sum(axis=1, keepdims=True)
+    uniform = np.full_like(rho, 1.0 / mdp.n_actions)
+    return np.where(mass > 0, rho / np.where(mass > 0, mass, 1.0), uniform)
