@@ -45,3 +45,29 @@ def test_item4_stationary_policy_matches_the_mixture():
     assert mm.mixture_weights[0] + mm.mixture_weights[1] == pytest.approx(0.069, abs=5e-4)
     assert mm.mus[1, 1] > 0.5                         # pi_1 walks into the trap
     assert mm.component_distances.min() > 0.8         # no deterministic component is close
+
+
+def test_item8_boundary_counts_have_no_stationary_point():
+    # maxent_irl: with one-hot features a cell no demonstration enters puts mu_hat on the
+    # boundary of the hull; the gradient in its weight is negative at every w, so the
+    # unpenalised likelihood has no finite maximiser. A ridge penalty gives one.
+    import numpy as np
+
+    from companion.demos import collect_demonstrations
+    from companion.features import onehot_states
+    from companion.maxent import MaxEntIRL
+    from companion.rstats import RRandom
+
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    demos = collect_demonstrations(world, expert, 40, RRandom(42), epsilon=0.15, max_steps=50)
+    phi = onehot_states(world)
+    fit = MaxEntIRL(phi, horizon=50, gamma=1.0, l2=1e-3).fit(world, demos)
+    unvisited = np.flatnonzero(fit.expert_feature_expectations_ == 0)
+    assert unvisited.size == 10
+    free = MaxEntIRL(phi, horizon=50, gamma=1.0)
+    for shift in (0.0, 3.0, 6.0):
+        w = fit.weights_.copy()
+        w[unvisited] -= shift
+        assert np.all(free.objective(world, w, demos)[1][unvisited] < 0)
+    assert fit.converged_ and np.abs(fit.reward_).max() < 10
