@@ -234,10 +234,8 @@ def test_collect_demonstrations_counts():
     assert demos.states.dtype == np.int64
     assert all(t.states[0] == 0 for t in demos.trajectories)
     # every consecutive pair within an episode is a possible transition
-    for t in demos.trajectories:
-        nxt = np.append(t.states[1:], t.final_state)
-        for s, a, s2 in zip(t.states, t.actions, nxt):
-            assert world.successor_distribution(s, a)[s2] > 0
+    from companion.demos import check_demonstrations
+    assert check_demonstrations(demos, world) is demos
 
 
 def test_collect_demonstrations_with_fixed_start(world, expert):
@@ -340,3 +338,117 @@ def test_from_trajectories_with_empty_episode(world, expert):
 def test_bad_input_names_the_argument(world, expert, call, exc, argname):
     with pytest.raises(exc, match=argname):
         call(world, expert)
+
+
+# ---------------------------------------------------------------------- intended labels (DART)
+def test_intended_labels_clean_and_noisy():
+    from companion.worlds.corridor import Corridor
+    c = Corridor()
+    expert = c.expert_policy()
+    clean = collect_demonstrations(c, expert, 10, rng=0, max_steps=20, labels="intended")
+    assert clean.n_pairs == 200 and c.on_rope[clean.states].all()
+    assert np.array_equal(clean.actions, expert[clean.states])
+    noisy = collect_demonstrations(c, expert, 200, rng=0, max_steps=50, labels="intended",
+                                   label_noise=1.0)
+    assert c.on_rope[noisy.states].all()            # label noise does not move the walker
+    freq = np.bincount(noisy.actions, minlength=3) / noisy.n_pairs
+    assert np.allclose(freq, 1 / 3, atol=0.02)
+    dart = collect_demonstrations(c, expert, 20, rng=0, max_steps=50, epsilon=0.3,
+                                  labels="intended")
+    assert (~c.on_rope[dart.states]).any()          # the injected noise reaches the ground ...
+    assert np.array_equal(dart.actions, expert[dart.states])   # ... and is labelled by the expert
+    executed = np.concatenate([t.actions for t in dart.trajectories])
+    assert (executed != dart.actions).any()         # the trajectories keep what was executed
+    rec = collect_demonstrations(c, expert, 15, rng=0, max_steps=3, labels="intended",
+                                 starts=c.ground_states)
+    firsts = np.array([t.states[0] for t in rec.trajectories])
+    assert (~c.on_rope[firsts]).all()
+
+
+def test_collector_validation():
+    from companion.worlds.corridor import Corridor
+    c = Corridor(length=3)
+    expert = c.expert_policy()
+    with pytest.raises(ValueError, match="n_episodes"):
+        collect_demonstrations(c, expert, 0)
+    with pytest.raises(ValueError, match="label_noise"):
+        collect_demonstrations(c, expert, 1, label_noise=1.5)
+    with pytest.raises(ValueError, match="epsilon"):
+        collect_demonstrations(c, expert, 1, epsilon=-0.1)
+    with pytest.raises(ValueError, match="starts"):
+        collect_demonstrations(c, expert, 1, starts=[])
+    with pytest.raises(ValueError, match="start"):
+        collect_demonstrations(c, expert, 1, start=0, starts=[0, 1])
+    with pytest.raises(ValueError, match="policy"):
+        collect_demonstrations(c, np.eye(3)[expert], 1, labels="intended")
+    with pytest.raises(ValueError, match="labels"):
+        collect_demonstrations(c, expert, 1, labels="meant")
+
+
+# ---------------------------------------------------------------------- demonstrations against the MDP
+@pytest.mark.parametrize("states, actions", [([-1, 0], [1, 1]), ([0, 1], [1, -3])])
+def test_negative_indices_are_refused(states, actions):
+    # -1 used to index the last state silently
+    with pytest.raises(ValueError, match="non-negative"):
+        Demonstrations.from_pairs(states, actions)
+
+
+def test_demonstrations_from_another_mdp_are_refused(world, expert):
+    from companion.demos import check_demonstrations
+    big = GridWorld(shape=(6, 6))
+    demos = collect_demonstrations(big, value_iteration(big).policy, 2, rng=0)
+    with pytest.raises(ValueError, match="demos holds state .* the MDP has 25 states"):
+        check_demonstrations(demos, world)
+    with pytest.raises(ValueError, match="action 7"):
+        check_demonstrations(Demonstrations.from_pairs([0, 1], [1, 7]), world)
+    with pytest.raises(TypeError, match="demos"):
+        check_demonstrations([0, 1], world)
+    ok = collect_demonstrations(world, expert, 2, rng=0)
+    assert check_demonstrations(ok, world) is ok
+
+
+def test_demonstrations_through_a_wall_are_refused(world, expert):
+    from companion.demos import check_demonstrations
+    demos = collect_demonstrations(world, expert, 1, rng=0)        # 0 -> 5 -> 10 -> ... (down)
+    walled = GridWorld(walls=[(2, 0)])
+    with pytest.raises(ValueError, match="from state 5 action 1 leads to state 10"):
+        check_demonstrations(demos, walled)
+    # the same states with noise-free labels but executed noisy actions: checked on execution
+    dart = collect_demonstrations(world, expert, 3, rng=0, epsilon=0.5, labels="intended")
+    assert check_demonstrations(dart, world) is dart
+
+
+def test_negative_seed_names_the_argument(world, expert):
+    with pytest.raises(ValueError, match="rng"):
+        rollout(world, expert, rng=-1)
+    with pytest.raises(ValueError, match="rng"):
+        collect_demonstrations(world, expert, 1, rng=-5)
+
+
+def test_one_start_rule_for_every_caller(world, expert):
+    from companion.demos import draw_start
+    starts = world.nonterminal_states
+    # a set of starts draws one rng.integers(len(starts)), in the order given
+    for seed in range(5):
+        want = int(starts[np.random.default_rng(seed).integers(starts.size)])
+        assert draw_start(world, seed, starts=starts) == want
+        assert rollout(world, expert, seed, starts=starts).states[0] == want
+        assert collect_demonstrations(world, expert, 1, seed, starts=starts).states[0] == want
+    # one start, or a point-mass start distribution, draws nothing
+    fake = FakeRRandom([0.5])
+    assert draw_start(world, fake, start=3) == 3 and draw_start(world, fake) == 0
+    assert draw_start(world, fake, starts=[7]) == 7
+    assert fake.n_random == fake.n_integers == 0
+
+
+def test_a_start_distribution_is_drawn_by_inversion(world, expert):
+    from companion.demos import draw_start, uniform_start
+    starts = world.nonterminal_states
+    dist = uniform_start(starts, world.n_states)
+    for seed in range(5):
+        u = np.random.default_rng(seed).random()
+        want = int(starts[int(u * starts.size)])                # inversion of one uniform
+        assert draw_start(world, seed, start=dist) == want
+        assert draw_start(world.replace(start=dist), seed) == want     # = the MDP's own start
+    with pytest.raises(ValueError, match="start"):
+        draw_start(world, 0, start=np.ones(25))
