@@ -2,19 +2,15 @@
 
 - :func:`feature_expectation_errors` -- how the error of empirical feature expectations falls
   with the number of trajectories (the Hoeffding rate).
-- :func:`occupancy_policy` -- the stationary policy that has a mixture's occupancy, hence its
-  feature expectations.
 """
 
 from __future__ import annotations
-from .._checks import as_float_array, as_index_array, check_int, check_real
-from ..apprenticeship import MixturePolicy
-from ..mdp import check_mdp
-from ..occupancy import empirical_feature_expectations, state_action_occupancy
+from .._checks import as_float_array, as_index_array, check_int
+from ..occupancy import empirical_feature_expectations
 import numpy as np
 
 
-__all__ = ["feature_expectation_errors", "occupancy_policy"]
+__all__ = ["feature_expectation_errors"]
 
 
 def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_blocks=None):
@@ -55,6 +51,17 @@ def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_
     return out
 
 
+# ---------------------------------------------------------------------------------------------
+# The stationary policy with a mixture's occupancy (hence its feature expectations)
+# ---------------------------------------------------------------------------------------------
+from .._checks import check_real as _check_real
+from ..apprenticeship import MixturePolicy as _MixturePolicy
+from ..mdp import check_mdp as _check_mdp
+from ..occupancy import state_action_occupancy as _state_action_occupancy
+
+__all__ += ["occupancy_policy"]
+
+
 def occupancy_policy(mdp, mixture, *, gamma=None):
     """The stationary policy with the same discounted occupancy as a mixture of policies.
 
@@ -89,12 +96,12 @@ def occupancy_policy(mdp, mixture, *, gamma=None):
     >>> bool(np.allclose(feature_expectations(world, pi, phi), mix.feature_expectations(world, phi)))
     True
     """
-    check_mdp(mdp)
-    if not isinstance(mixture, MixturePolicy):
+    _check_mdp(mdp)
+    if not isinstance(mixture, _MixturePolicy):
         raise TypeError(f"mixture must be a MixturePolicy, got {type(mixture).__name__}")
     if gamma is not None:
-        gamma = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
-    rho = sum(w * state_action_occupancy(mdp, p, gamma=gamma)
+        gamma = _check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
+    rho = sum(w * _state_action_occupancy(mdp, p, gamma=gamma)
               for w, p in zip(mixture.weights, mixture.policies) if w > 0)
     mass = rho.sum(axis=1, keepdims=True)
     uniform = np.full_like(rho, 1.0 / mdp.n_actions)
