@@ -36,23 +36,28 @@ the mean log-likelihood of the demonstrated actions, ``(1/m) sum_i sum_t log pi_
 (:func:`demo_log_likelihood`). With stochastic dynamics the two differ by terms of mean zero
 (the demonstrations' luck in the transitions); ``g`` is the one whose gradient is feature
 matching.
+
+The page's comparison of planning on a MaxEnt reward against cloning the same noisy experts,
+over seeds, is :func:`companion.studies.maxent_irl.compare_with_cloning`.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
 from scipy.optimize import minimize
-
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import ConvergenceWarning
 
 from ._threads import one_blas_thread
 from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_real
-from .demos import Demonstrations, Trajectory
+from .demos import Demonstrations, Trajectory, check_demonstrations
 from .mdp import TabularMDP, check_mdp, start_distribution
 from .occupancy import _visitation, _visitation_infinite, state_visitation, trajectory_states
-from .planning import value_iteration
+from .planning import plan
 from .soft import SoftValueResult, soft_log_probs, soft_value_iteration
 from .soft import _finite_horizon as _soft_finite_horizon
 from .soft import _stationary as _soft_stationary
@@ -315,7 +320,7 @@ class _Evaluation:
     expert_features: np.ndarray
 
 
-class MaxEntIRL:
+class MaxEntIRL(BaseEstimator):
     """Tabular maximum-entropy / maximum-causal-entropy IRL with a linear state reward.
 
     The reward is ``R(s) = w . phi(s)``. Each iteration runs soft value iteration (backward
@@ -355,6 +360,11 @@ class MaxEntIRL:
         Starting weights (zeros by default).
     soft_tol, soft_max_iter : float, int
         Stopping rule of the infinite-horizon soft value iteration.
+    check_dynamics : bool, default True
+        Refuse demonstrations with a step ``mdp`` cannot make (through a wall, or recorded in
+        another MDP; :func:`companion.demos.check_demonstrations`). ``False`` fits them
+        anyway, for experiments that fit a deliberately wrong model (a deterministic one to
+        slippery data): the objective then sees only the states the demonstrations visit.
 
     Attributes
     ----------
@@ -403,7 +413,7 @@ class MaxEntIRL:
 
     def __init__(self, features, *, horizon=50, gamma=1.0, temperature=1.0, optimizer="lbfgs",
                  lr=0.1, n_iter=200, tol=1e-6, l2=0.0, init=None, soft_tol=1e-10,
-                 soft_max_iter=10_000):
+                 soft_max_iter=10_000, check_dynamics=True):
         self.features = features
         self.horizon = horizon
         self.gamma = gamma
@@ -416,6 +426,7 @@ class MaxEntIRL:
         self.init = init
         self.soft_tol = soft_tol
         self.soft_max_iter = soft_max_iter
+        self.check_dynamics = check_dynamics
 
     # ------------------------------------------------------------------ validation
     def _params(self):
@@ -486,6 +497,14 @@ class MaxEntIRL:
         check_mdp(mdp)
         p = self._params()
         phi = _check_features(self.features, mdp.n_states)
+        if not isinstance(self.check_dynamics, (bool, np.bool_)):
+            raise TypeError(f"check_dynamics must be a bool, got {type(self.check_dynamics).__name__}")
+        if demos is not None:
+            trajs = Demonstrations.from_trajectories(_as_trajectories(demos))
+            if self.check_dynamics:
+                check_demonstrations(trajs, mdp, "demos")
+            else:                                  # the indices must still be states and actions
+                as_index_array(trajs.actions, "demos actions", n=mdp.n_actions)
         ev = _evidence(mdp, phi, p["horizon"], p["gamma"], demos, visitation,
                        feature_expectations, start)
         return p, phi, ev
@@ -597,6 +616,11 @@ class MaxEntIRL:
         self.converged_ = converged
         self.log_likelihood_ = (demo_log_likelihood(mdp, self.soft_, list(ev.trajectories))
                                 if ev.trajectories else None)
+        if not converged:           # the cap is called n_iter here, so not warn_not_converged
+            warnings.warn(f"MaxEntIRL stopped at n_iter={p['n_iter']} without converging: the "
+                          f"gradient's largest entry is still {np.max(np.abs(final.gradient)):.3g}"
+                          f" >= tol={p['tol']:g}; raise n_iter, or l2 (without a penalty the "
+                          "weights may have no finite optimum)", ConvergenceWarning, stacklevel=2)
         return self
 
     def _check_fitted(self):
@@ -606,11 +630,11 @@ class MaxEntIRL:
     def planned_policy(self, mdp, **kwargs):
         """Greedy policy of the learned reward on ``mdp``'s dynamics and discount.
 
-        Runs :func:`companion.planning.value_iteration` on ``mdp.with_rewards(reward_)`` with
-        ``terminal_value=0``, which under the occupancy reward convention is the hard limit of
-        the soft backup (see :mod:`companion.soft`). Keyword arguments go to value iteration.
+        :func:`companion.planning.plan` of ``reward_`` with ``terminal_value=0``, which under
+        the occupancy reward convention is the hard limit of the soft backup (see
+        :mod:`companion.soft`). Keyword arguments go to :func:`~companion.planning.plan`.
         """
         self._check_fitted()
         check_mdp(mdp)
         kwargs.setdefault("terminal_value", 0.0)
-        return value_iteration(mdp.with_rewards(self.reward_), **kwargs).policy
+        return plan(mdp, self.reward_, **kwargs).policy

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from companion.apprenticeship import MixturePolicy, apprenticeship_max_margin, hoeffding_radius
+from companion.apprenticeship import Apprenticeship, MixturePolicy, hoeffding_radius
 from companion.evaluation import evaluate_policy
 from companion.features import row_col_onehot, stack_features
 from companion.occupancy import feature_expectations
@@ -39,10 +39,10 @@ def test_goal_and_trap_indicators_make_matching_succeed(trap):
     phi = stack_features(row_col_onehot(world), world.goals[:, None].astype(float),
                          world.traps[:, None].astype(float))
     assert fit_linear_reward(phi, world.state_reward)[1] < 1e-9
-    res = apprenticeship_max_margin(world, phi, feature_expectations(world, pi_expert, phi),
-                                    epsilon=0.01, max_iter=200, initial_policy=np.zeros(25, int))
+    res = Apprenticeship("max-margin", epsilon=0.01, max_iter=200,
+                         initial_policy=np.zeros(25, int)).fit(world, phi, feature_expectations(world, pi_expert, phi))
     s0 = world.start_state
-    mixture = res.mixture.evaluate(world, starts=[s0], max_steps=200).mean_return
+    mixture = res.mixture_.evaluate(world, starts=[s0], max_steps=200).mean_return
     expert = evaluate_policy(world, pi_expert, starts=[s0], max_steps=200).mean_return
     assert abs(mixture - expert) < 1e-3
 

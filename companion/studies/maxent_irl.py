@@ -5,15 +5,18 @@
 """
 
 from __future__ import annotations
-from ..cloning import BehaviouralCloning
-from ..maxent import MaxEntIRL
-from .._checks import as_index_array, check_int
-from ..mdp import check_mdp
-from ..demos import collect_demonstrations
-import copy
+
 from dataclasses import dataclass
-from ..evaluation import evaluate_policy
+
 import numpy as np
+from sklearn.base import clone
+
+from .._checks import as_index_array, check_int
+from ..cloning import BehaviouralCloning
+from ..demos import as_seeds, collect_demonstrations
+from ..evaluation import evaluate_policy
+from ..maxent import MaxEntIRL
+from ..mdp import check_mdp
 
 
 __all__ = ["CloningComparison", "compare_with_cloning"]
@@ -53,10 +56,10 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
     """Fit MaxEnt IRL and behavioural cloning to the same noisy demonstrations, per seed.
 
     For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
-    numpy's Generator seeded by ``(seed, n_episodes)``; a copy of ``irl`` (a
-    :class:`MaxEntIRL`) and of ``cloner`` (a :class:`~companion.cloning.BehaviouralCloning`)
-    are fitted to them, and both are evaluated on ``mdp``'s true task with
-    :func:`~companion.evaluation.evaluate_policy`.
+    numpy's Generator seeded by ``(seed, n_episodes)``; clones
+    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`MaxEntIRL`) and of ``cloner`` (a
+    :class:`~companion.cloning.BehaviouralCloning`) are fitted to them, and both are
+    evaluated on ``mdp``'s true task with :func:`~companion.evaluation.evaluate_policy`.
 
     Parameters
     ----------
@@ -81,7 +84,7 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
     if not isinstance(cloner, BehaviouralCloning):
         raise TypeError(f"cloner must be a BehaviouralCloning, got {type(cloner).__name__}")
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
-    seeds = as_index_array(seeds, "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     max_steps = check_int(max_steps, "max_steps", low=1)
     out = np.full((8, seeds.size), np.nan)
     n_pairs = np.zeros(seeds.size, dtype=np.int64)
@@ -89,13 +92,13 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
         rng = np.random.default_rng([int(seed), n_episodes])
         demos = collect_demonstrations(mdp, expert, n_episodes, rng, max_steps=max_steps)
         n_pairs[j] = demos.n_pairs
-        model = copy.deepcopy(irl).fit(mdp, demos)
-        clone = copy.deepcopy(cloner).fit(demos)
+        model = clone(irl).fit(mdp, demos)
+        bc = clone(cloner).fit(demos)
         policies = [model.planned_policy(mdp),
                     model.policy_[0] if model.policy_.ndim == 3 else model.policy_,
-                    clone.policy_]
-        if callable(getattr(clone.classifier_, "predict_proba", None)):
-            policies.append(clone.policy_matrix(mdp.n_actions))
+                    bc.policy_]
+        if callable(getattr(bc.classifier_, "predict_proba", None)):
+            policies.append(bc.policy_matrix(mdp.n_actions))
         for row, pol in enumerate(policies):
             ev = evaluate_policy(mdp, pol, max_steps=max_steps)
             out[2 * row, j], out[2 * row + 1, j] = ev.success_rate, ev.mean_return
