@@ -1,0 +1,73 @@
+"""Numbers of the correctness review (issue 13) on the IRL pages, asserted."""
+
+import pytest
+
+from companion.planning import value_iteration
+from companion.studies.irl_ambiguity import constant_window, exit_constant, loiter_constant
+from companion.worlds.gridworld import source_gridworld
+
+
+def test_item7_exact_window_of_harmless_constants():
+    # irl_ambiguity: the window is [-5.043, 12/19], not the 0.05 grid's [-5.00, 0.60].
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    window = constant_window(world, expert)
+    assert window.upper == pytest.approx(12 / 19, abs=1e-6)
+    assert window.lower == pytest.approx(-5.043, abs=5e-4)
+    assert window.lower == pytest.approx(exit_constant(10.0, -10.0, -0.1, 0.95, 5), abs=1e-6)
+    # the upper end solves 10 + c = (c - 0.1) / (1 - gamma)
+    c = loiter_constant(10.0, -0.1, 0.95)
+    assert 10 + c == pytest.approx((c - 0.1) / (1 - 0.95))
+
+
+def test_item4_stationary_policy_matches_the_mixture():
+    # apprenticeship: the stationary policy from the mixture's occupancy reproduces its feature
+    # expectations; the share of episodes that never arrive is w_0 + w_1 = 0.069.
+    import numpy as np
+
+    from companion.apprenticeship import Apprenticeship
+    from companion.occupancy import feature_expectations
+    from companion.rewards import features_from_function
+    from companion.studies.apprenticeship import occupancy_policy
+
+    world = source_gridworld()
+    phi = features_from_function(world, lambda s: [world.goals[s], world.traps[s], not world.terminal[s]])
+    optimal = value_iteration(world, terminal_value="reward").policy
+    pi_expert = 0.85 * np.eye(4)[optimal] + 0.15 / 4
+    mu_e = feature_expectations(world, pi_expert, phi)
+    mm = Apprenticeship("max-margin", epsilon=0.05, max_iter=200,
+                        initial_policy=np.zeros(world.n_states, dtype=int)).fit(world, phi, mu_e)
+    pi_rho = occupancy_policy(world, mm.mixture_)
+    mu_rho = feature_expectations(world, pi_rho, phi)
+    assert np.linalg.norm(mu_rho - mm.mu_mixture_) < 1e-10
+    assert np.linalg.norm(mm.mu_mixture_ - mu_e) < 1e-6
+    assert np.linalg.norm(mu_rho - mu_e) < 1e-6
+    assert mm.mixture_weights_[0] + mm.mixture_weights_[1] == pytest.approx(0.069, abs=5e-4)
+    assert mm.mus_[1, 1] > 0.5                         # pi_1 walks into the trap
+    assert mm.component_distances_.min() > 0.8         # no deterministic component is close
+
+
+def test_item8_boundary_counts_have_no_stationary_point():
+    # maxent_irl: with one-hot features a cell no demonstration enters puts mu_hat on the
+    # boundary of the hull; the gradient in its weight is negative at every w, so the
+    # unpenalised likelihood has no finite maximiser. A ridge penalty gives one.
+    import numpy as np
+
+    from companion.demos import collect_demonstrations
+    from companion.features import onehot_states
+    from companion.maxent import MaxEntIRL
+    from companion.rstats import RRandom
+
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    demos = collect_demonstrations(world, expert, 40, RRandom(42), epsilon=0.15, max_steps=50)
+    phi = onehot_states(world)
+    fit = MaxEntIRL(phi, horizon=50, gamma=1.0, l2=1e-3).fit(world, demos)
+    unvisited = np.flatnonzero(fit.expert_feature_expectations_ == 0)
+    assert unvisited.size == 10
+    free = MaxEntIRL(phi, horizon=50, gamma=1.0)
+    for shift in (0.0, 3.0, 6.0):
+        w = fit.weights_.copy()
+        w[unvisited] -= shift
+        assert np.all(free.objective(world, w, demos)[1][unvisited] < 0)
+    assert fit.converged_ and np.abs(fit.reward_).max() < 10
