@@ -224,6 +224,7 @@ def test_sparse_features_equal_dense_features():
 
 
 # ------------------------------------------------------------------------------ discount, mass
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # n_iter=2 on purpose
 @pytest.mark.parametrize("gamma", [1.0, 0.8])
 def test_visitation_mass_conserved_without_terminals(gamma):
     mdp = open_grid((3, 4), slip=0.2)
@@ -341,6 +342,7 @@ def test_fit_on_trajectories_several_terminals_and_lengths():
     assert irl.visitation_[world.terminal].sum() <= 1.0 + 1e-12
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_infinite_horizon_fit_matches_discounted_features():
     world = GridWorld((4, 4), goals=[(3, 3)], traps=[(1, 2)], slip=0.1)
     expert = softmax_policy(value_iteration(world).q, 1.0)
@@ -372,6 +374,8 @@ def test_maxent_beats_cloning_with_boltzmann_experts_on_other_seeds(beta):
         assert res.soft_success.mean() < min(res.expert_success + 0.02, res.irl_success.mean())
 
 
+# The unpenalised fit has no finite optimum: it stops at n_iter and warns.
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_slippery_world_claims_on_other_seeds():
     """MCE with the true dynamics beats a deterministic model and out-returns the demonstrator;
     without the penalty, data sets whose episodes all end in a terminal state run away."""
@@ -388,7 +392,9 @@ def test_slippery_world_claims_on_other_seeds():
             runaway.append(float(free.reward_[slippery.goals][0]))
         if len(mce) < 5:
             for out, model in ((mce, slippery), (det, world)):
-                fit = MaxEntIRL(phi, horizon=50, l2=1e-3).fit(model, data)
+                # The deterministic model cannot make the data's slips: a wrong model on purpose.
+                fit = MaxEntIRL(phi, horizon=50, l2=1e-3,
+                                check_dynamics=model is slippery).fit(model, data)
                 assert fit.reward_.max() < 100
                 ev = evaluate_policy(slippery, fit.planned_policy(slippery), max_steps=50)
                 out.append([ev.success_rate, ev.mean_return])
@@ -405,6 +411,7 @@ def test_slippery_world_claims_on_other_seeds():
     (dict(temperature=0.0), "temperature"), (dict(optimizer="sgd"), "optimizer"),
     (dict(lr=-1.0), "lr"), (dict(n_iter=0), "n_iter"), (dict(tol=0.0), "tol"),
     (dict(l2=-0.1), "l2"), (dict(soft_max_iter=0), "soft_max_iter"),
+    (dict(check_dynamics="no"), "check_dynamics"),
 ])
 def test_estimator_validates_hyper_parameters(kwargs, match):
     world = GridWorld((3, 3))
@@ -484,3 +491,50 @@ def test_start_of_a_visitation_fit_is_parsed_by_the_mdps_start_parser(start, exc
     ok = irl.objective(world, np.zeros(25), visitation=np.ones(25), start=3)
     ref = irl.objective(world.replace(start=3), np.zeros(25), visitation=np.ones(25))
     assert ok[0] == ref[0] and np.array_equal(ok[1], ref[1])
+
+
+# ------------------------------------------------------------------------------ estimator, bad inputs
+def test_maxent_is_a_scikit_learn_estimator():
+    from sklearn.base import clone
+    world = GridWorld((3, 3), traps=[])
+    d = np.full(9, 0.5)
+    irl = MaxEntIRL(np.eye(9), horizon=6, l2=0.1)
+    twin = clone(irl).set_params(l2=0.2)
+    assert irl.get_params()["l2"] == 0.1 and twin.get_params()["l2"] == 0.2
+    before = {k: v for k, v in irl.get_params().items() if k != "features"}
+    irl.fit(world, visitation=d, start=0)
+    after = {k: v for k, v in irl.get_params().items() if k != "features"}
+    assert after == before and not hasattr(twin, "weights_")
+    np.testing.assert_array_equal(clone(irl).fit(world, visitation=d, start=0).weights_,
+                                  irl.weights_)
+
+
+def test_maxent_warns_when_it_stops_at_n_iter():
+    world = GridWorld((3, 3), traps=[])
+    with pytest.warns(ConvergenceWarning, match="MaxEntIRL stopped at n_iter=2"):
+        irl = MaxEntIRL(np.eye(9), horizon=6, n_iter=2).fit(world, visitation=np.full(9, 0.5),
+                                                            start=0)
+    assert not irl.converged_
+
+
+def test_demonstrations_through_a_wall_are_refused():
+    # Demonstrations recorded where there is no wall, fitted on a world with one: the step
+    # (4, 1) -> right -> (4, 2) is impossible there. MaxEnt used to fit them without a word.
+    open_world, walled = GridWorld(), GridWorld(walls=[(4, 2)])
+    path = [20, 21, 22, 23]                                 # along the bottom row, going right
+    traj = Trajectory(np.array(path), np.full(4, 3), np.zeros(4), 24, True)
+    assert open_world.next_states[21, 3, 0] == 22 and walled.next_states[21, 3, 0] == 21
+    for model in (MaxEntIRL(np.eye(25), horizon=10, l2=0.1),):
+        model.fit(open_world, [traj])                        # possible in the open world
+        with pytest.raises(ValueError, match="cannot make: from state 21 action 3 leads to state 22"):
+            model.fit(walled, [traj])
+        # ... unless the caller says the model is wrong on purpose
+        assert np.isfinite(clone_with(model, check_dynamics=False).fit(walled, [traj]).log_likelihood_)
+    with pytest.raises(ValueError, match="demos holds state 30"):
+        MaxEntIRL(np.eye(25), horizon=10).fit(open_world, [Trajectory(np.array([30]), np.array([1]),
+                                                                      np.zeros(1), 24, True)])
+
+
+def clone_with(model, **params):
+    from sklearn.base import clone
+    return clone(model).set_params(**params)

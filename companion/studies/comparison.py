@@ -42,13 +42,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_index_array, check_int, check_real, check_rng
-from ..apprenticeship import MixturePolicy, apprenticeship_max_margin, best_response
+from .._checks import as_index_array, check_int, check_real
+from ..apprenticeship import Apprenticeship, MixturePolicy, best_response
 from ..cloning import BehaviouralCloning, default_classifier
 from ..compounding import cost_gap, run_protocol
 from ..worlds.corridor import Corridor
 from ..dagger import DAgger, tightrope_dagger
-from ..demos import Demonstrations, collect_demonstrations, make_actor
+from ..demos import Demonstrations, as_seeds, as_stream, collect_demonstrations, make_actor
 from ..evaluation import evaluate_policy
 from ..features import onehot_states
 from ..gail import GAIL
@@ -57,7 +57,7 @@ from .._threads import one_blas_thread
 from ..maxent import MaxEntIRL
 from ..mdp import as_policy_matrix, check_mdp
 from ..occupancy import empirical_feature_expectations
-from ..planning import value_iteration
+from ..planning import plan, value_iteration
 from ..soft import softmax_policy
 
 __all__ = [
@@ -156,7 +156,7 @@ def distribution_shift(seeds, *, horizons=None, n_iter=2, corridor=None):
     >>> ev.maxent_gaps.tolist(), ev.apprenticeship_gaps.tolist()
     ([0.0], [0.0])
     """
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     if horizons is None:
         horizons = np.unique(np.round(np.geomspace(5, 320, 13)).astype(int))
     horizons = as_index_array(np.atleast_1d(horizons), "horizons", ndim=1, allow_empty=False)
@@ -175,11 +175,11 @@ def distribution_shift(seeds, *, horizons=None, n_iter=2, corridor=None):
             length = max(len(t) for t in demo.demos.trajectories)
             irl = MaxEntIRL(phi, horizon=length, gamma=1.0, l2=1e-3).fit(corridor, demo.demos)
             mu_hat = empirical_feature_expectations(demo.demos.trajectories, phi, corridor.gamma)
-            app = apprenticeship_max_margin(corridor, phi, mu_hat, epsilon=0.05)
+            app = Apprenticeship("max-margin", epsilon=0.05).fit(corridor, phi, mu_hat)
             gaps = [cost_gap(corridor, best_response(corridor, phi, irl.weights_), demo.expert, horizons)]
             # A mixture's expected cost is the weighted cost of its components.
             gaps.append(sum(w * cost_gap(corridor, p, demo.expert, horizons)
-                            for w, p in zip(app.mixture.weights, app.mixture.policies)))
+                            for w, p in zip(app.mixture_.weights, app.mixture_.policies)))
             irl_gaps.append([float(np.max(g)) + 0.0 for g in gaps])
     irl_gaps = np.array(irl_gaps)
     return ShiftEvidence(
@@ -256,8 +256,8 @@ class FittedMethods:
     demos : Demonstrations
     cloning : BehaviouralCloning
     dagger : companion.dagger.DAgger
-    apprenticeship : companion.apprenticeship.ApprenticeshipResult
-        Max-margin, on :func:`task_features`.
+    apprenticeship : companion.apprenticeship.Apprenticeship
+        Max-margin, fitted on :func:`task_features`.
     apprenticeship_direction : ndarray (3,)
         The reward direction of its last RL step.
     maxent_onehot, maxent_task : MaxEntIRL
@@ -300,7 +300,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     - DAgger: :class:`~companion.dagger.DAgger` started from the same data
       (``initial_demos``), ``dagger_rounds`` rounds of ``dagger_episodes`` episodes of the
       greedy learner rolled out from every non-terminal cell, labelled by ``expert``;
-    - apprenticeship learning: :func:`~companion.apprenticeship.apprenticeship_max_margin` on
+    - apprenticeship learning: :class:`~companion.apprenticeship.Apprenticeship` (max-margin) on
       :func:`task_features`, fed the demonstrations' empirical feature expectations, started
       from the stay-at-home policy as on its page (``epsilon = 0.05``);
     - MaxEnt IRL: :class:`~companion.maxent.MaxEntIRL` with one indicator per cell and with
@@ -351,7 +351,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
         raise TypeError("demos must be a Demonstrations set with its trajectories")
     if np.ndim(expert) == 2:
         as_policy_matrix(expert, mdp.n_states, mdp.n_actions)      # validates the rows
-    rng = check_rng(rng)
+    rng = as_stream(rng)
     dagger_rounds = check_int(dagger_rounds, "dagger_rounds", low=1)
     dagger_episodes = check_int(dagger_episodes, "dagger_episodes", low=1)
     gail_iter = check_int(gail_iter, "gail_iter", low=1)
@@ -379,10 +379,10 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
         t0 = time.perf_counter()
         mu_hat = empirical_feature_expectations(demos.trajectories, phi, mdp.gamma)
         stay = np.zeros(mdp.n_states, dtype=np.int64)       # "up" everywhere
-        app = apprenticeship_max_margin(mdp, phi, mu_hat, epsilon=0.05, max_iter=50,
-                                        initial_policy=stay)
-        costs["apprenticeship"] = MethodCost(time.perf_counter() - t0, n, 0, 0, app.n_iter,
-                                             app.n_iter)
+        app = Apprenticeship("max-margin", epsilon=0.05, max_iter=50,
+                             initial_policy=stay).fit(mdp, phi, mu_hat)
+        costs["apprenticeship"] = MethodCost(time.perf_counter() - t0, n, 0, 0, app.n_iter_,
+                                             app.n_iter_)
 
         fitted = {}
         for key, features in (("maxent_onehot", onehot), ("maxent_task", phi)):
@@ -396,7 +396,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
         gail = GAIL(n_iter=gail_iter, max_steps=horizon).fit(mdp, demos)
         costs["gail"] = MethodCost(time.perf_counter() - t0, n, 0, 0, gail_iter, gail_iter)
 
-    direction = app.directions[-1] if app.n_iter else np.zeros(phi.shape[1])
+    direction = app.directions_[-1] if app.n_iter_ else np.zeros(phi.shape[1])
     return FittedMethods(mdp, demos, bc, dag, app, direction, fitted["maxent_onehot"],
                          fitted["maxent_task"], gail, costs)
 
@@ -431,7 +431,7 @@ def _gail_plan(gail, world):
     """
     r = gail.reward_
     v_term = np.where(world.terminal, r.mean(axis=1) / (1.0 - world.gamma), 0.0)
-    return value_iteration(world.with_rewards(r), terminal_value=v_term).policy
+    return plan(world, r, terminal_value=v_term).policy
 
 
 def method_policies(fitted, world=None):
@@ -467,7 +467,7 @@ def method_policies(fitted, world=None):
         "Cloning, greedy": fitted.cloning.policy_,
         "DAgger, sampled": fitted.dagger.learner_.policy_matrix(A),
         "DAgger, greedy": fitted.dagger.policy_,
-        "Apprenticeship: mixture": fitted.apprenticeship.mixture,
+        "Apprenticeship: mixture": fitted.apprenticeship.mixture_,
         "Apprenticeship: plan on its reward": best_response(world, phi, fitted.apprenticeship_direction),
         "MaxEnt, one-hot reward: plan": best_response(world, onehot_states(world),
                                                       fitted.maxent_onehot.weights_),
@@ -597,7 +597,7 @@ def suboptimal_experts(seeds, *, temperature=2.0, n_episodes=20, max_steps=50, w
     world = source_gridworld() if world is None else world
     if not isinstance(world, GridWorld):
         raise TypeError(f"world must be a GridWorld, got {type(world).__name__}")
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     temperature = check_real(temperature, "temperature", low=0.0, low_open=True)
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
     max_steps = check_int(max_steps, "max_steps", low=1)
@@ -720,7 +720,7 @@ def transfer(seeds, *, worlds=None, n_episodes=40, epsilon=0.15, max_steps=50, *
     worlds = transfer_worlds() if worlds is None else dict(worlds)
     if not worlds or not all(isinstance(w, GridWorld) for w in worlds.values()):
         raise TypeError("worlds must be a non-empty dict of name -> GridWorld")
-    seeds = as_index_array(np.atleast_1d(seeds), "seeds", ndim=1, allow_empty=False)
+    seeds = as_seeds(seeds)
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
     epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
     max_steps = check_int(max_steps, "max_steps", low=1)
