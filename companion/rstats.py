@@ -498,107 +498,109 @@ def _dot_rows(a, b):
 def _dqrdc2_many(x, tol):
     """:func:`_dqrdc2` on a stack (C, n, p), in place; returns ``(qr, k, qraux, pivot)``.
 
+    Each numpy call of a step covers every class; the scalar bookkeeping (pivot tests, the
+    norm downdate, which R does one column at a time) runs on Python floats, the same IEEE
+    doubles. dqrdc2's ``work(j, 1)`` is written but never read, so it is not kept, and
+    ``work(j, 2) * tol`` is computed once per column.
     """
     n_c, n, p = x.shape
-    pivot = np.tile(np.arange(p), (n_c, 1))
-    qraux = np.empty((n_c, p))
-    for j in range(p):
-        qraux[:, j] = np.sqrt(_dot_rows(x[:, :, j], x[:, :, j]))
-    work1 = qraux.copy()
-    work2 = qraux.copy()
-    work2[work2 == 0.0] = 1.0
-    k = np.full(n_c, p)
+    # every column norm in one call: C * p strided dots, as np.dot on each column
+    xt = x.transpose(0, 2, 1)
+    norms = np.sqrt(np.matmul(xt[:, :, None, :], xt[:, :, :, None])[:, :, 0, 0])
+    qraux = norms.tolist()
+    limit = (np.where(norms == 0.0, 1.0, norms) * tol).tolist()
+    pivot = [list(range(p)) for _ in range(n_c)]
+    k = [p] * n_c
     for l in range(min(n, p)):
-        moving = (l < k) & (qraux[:, l] < work2[:, l] * tol)
-        for c in np.flatnonzero(moving):
-            while l < k[c] and qraux[c, l] < work2[c, l] * tol:
+        for c in range(n_c):
+            qc, lc = qraux[c], limit[c]
+            while l < k[c] and qc[l] < lc[l]:
+                # cycle column l (with its bookkeeping) to the end
                 col = x[c, :, l].copy()
                 x[c, :, l:-1] = x[c, :, l + 1:]
                 x[c, :, -1] = col
-                for arr in (pivot, qraux, work1, work2):
-                    first = arr[c, l]
-                    arr[c, l:-1] = arr[c, l + 1:]
-                    arr[c, -1] = first
+                for arr in (pivot[c], qc, lc):
+                    arr.append(arr.pop(l))
                 k[c] -= 1
         if l == n - 1:
             continue
         v = x[:, l:, l]
-        nrmxl = np.sqrt(_dot_rows(v, v))
-        live = nrmxl != 0.0                     # a zero column is skipped, as in the port
-        if np.all(live):
-            _householder_step(x, qraux, work1, nrmxl, l)
-        elif np.any(live):
-            idx = np.flatnonzero(live)
-            xs, qs, ws = x[idx], qraux[idx], work1[idx]
-            _householder_step(xs, qs, ws, nrmxl[idx], l)
-            x[idx], qraux[idx], work1[idx] = xs, qs, ws
-    return x, np.minimum(k, n), qraux, pivot
+        nrmxl = np.sqrt(np.matmul(v[:, None, :], v[:, :, None])[:, 0, 0])
+        if nrmxl.all():
+            _householder_step(x, qraux, nrmxl, l)
+        elif nrmxl.any():                       # a zero column is skipped, as in the port
+            idx = np.flatnonzero(nrmxl)
+            xs = x[idx]
+            _householder_step(xs, [qraux[c] for c in idx.tolist()], nrmxl[idx], l)
+            x[idx] = xs
+    return x, np.minimum(k, n), np.array(qraux), np.array(pivot)
 
 
-def _householder_step(x, qraux, work1, nrmxl, l):
-    """Step ``l`` of dqrdc2 for every class of the stack (all with a non-zero column)."""
+def _householder_step(x, qraux, nrmxl, l):
+    """Step ``l`` of dqrdc2 for every class of the stack (all with a non-zero column).
+
+    ``qraux`` is a list (one list of floats per class), updated in place.
+    """
     p = x.shape[2]
-    xll = x[:, l, l]
-    nrmxl = np.where(xll != 0.0, np.copysign(nrmxl, xll), nrmxl)
+    # the sign of x[l, l], except that 0 (also -0.0) keeps +nrmxl: -0.0 + 0.0 is +0.0
+    nrmxl = np.copysign(nrmxl, x[:, l, l] + 0.0)
     v = x[:, l:, l]
-    v *= (1.0 / nrmxl)[:, None]
+    v *= (1.0 / nrmxl)[:, None]                 # dscal by the reciprocal, as LINPACK
     x[:, l, l] += 1.0
     if l + 1 < p:
         rest = x[:, l:, l + 1:]
-        t = -np.matmul(v[:, None, :], rest)[:, 0, :] / x[:, l, l][:, None]
-        rest += v[:, :, None] * t[:, None, :]
-        _downdate_norms_many(x, qraux, work1, l)
-    qraux[:, l] = x[:, l, l]
+        t = np.matmul(v[:, None, :], rest)      # one dgemv per class, as v @ rest
+        np.negative(t, out=t)
+        t /= x[:, l, l][:, None, None]
+        rest += v[:, :, None] * t
+        _downdate_norms_many(x, qraux, l)
+    for qc, xll in zip(qraux, x[:, l, l].tolist()):
+        qc[l] = xll
     x[:, l, l] = -nrmxl
 
 
-def _downdate_norms_many(x, qraux, work1, l):
+def _downdate_norms_many(x, qraux, l):
     """dqrdc2's norm downdate after step ``l`` for every class and remaining column.
 
-    ``qraux[j] *= sqrt(max(1 - (|x[l, j]| / qraux[j])^2, 0))`` element-wise, the square taken
-    with C's ``pow`` as the port's numpy scalars do (``r * r`` differs in the last bit at
-    times), and the norm recomputed from the column where cancellation threatens.
+    ``qraux[j] *= sqrt(max(1 - (|x[l, j]| / qraux[j])^2, 0))``, or the norm recomputed from
+    the column where cancellation threatens; on Python floats, one element at a time as R
+    does. The square is C's ``pow``, as the port's numpy scalars take it (``r * r``, which
+    numpy's array power uses, differs in the last bit at times).
     """
-    q = qraux[:, l + 1:]
-    nz = q != 0.0                                       # zero norms stay zero
-    ratio = np.abs(x[:, l, l + 1:]) / np.where(nz, q, 1.0)
-    if ratio.max() > 1e150:                             # Python's pow would overflow: the loop
-        for c in range(q.shape[0]):
-            for j in range(l + 1, qraux.shape[1]):
-                if qraux[c, j] == 0.0:
-                    continue
-                tt = max(1.0 - (abs(x[c, l, j]) / qraux[c, j]) ** 2, 0.0)
-                if abs(tt) < 1e-6:
-                    qraux[c, j] = _nrm2(x[c, l + 1:, j])
-                    work1[c, j] = qraux[c, j]
-                else:
-                    qraux[c, j] *= math.sqrt(tt)
-        return
-    tt = np.array([1.0 - r ** 2 for r in ratio.ravel().tolist()]).reshape(q.shape)
-    np.maximum(tt, 0.0, out=tt)
-    small = (tt < 1e-6) & nz                            # tt >= 0 here, so |tt| < 1e-6
-    np.sqrt(tt, out=tt)
-    np.multiply(q, tt, out=q, where=nz & ~small)
-    if np.any(small):
-        for c, i in zip(*np.nonzero(small)):
-            j = l + 1 + i
-            qraux[c, j] = _nrm2(x[c, l + 1:, j])
-            work1[c, j] = qraux[c, j]
+    for c, (qc, xc) in enumerate(zip(qraux, x[:, l, l + 1:].tolist())):
+        for j in range(l + 1, len(qc)):
+            qj = qc[j]
+            if qj == 0.0:
+                continue
+            try:
+                tt = 1.0 - (abs(xc[j - l - 1]) / qj) ** 2
+            except OverflowError:               # numpy's scalar gives inf, so tt = -inf
+                tt = -math.inf
+            if tt < 1e-6:                       # i.e. max(tt, 0) < 1e-6
+                qc[j] = _nrm2(x[c, l + 1:, j])
+            else:
+                qc[j] = qj * math.sqrt(tt)
 
 
 def _dqrsl_coef_many(qr, qraux, k, y):
-    """:func:`_dqrsl_coef` for every class of a stack; ``b[c, :k[c]]`` are the coefficients."""
+    """:func:`_dqrsl_coef` for every class of a stack; ``b[c][:k[c]]`` are the coefficients.
+
+    Returns a list of lists of Python floats.
+    """
     n_c, n = y.shape
     qty = y.copy()
     ju = np.minimum(k, n - 1)
     everyone = np.arange(n_c)
+    qz = qraux != 0.0
     for j in range(int(ju.max())):
-        part = (j < ju) & (qraux[:, j] != 0.0)
-        if np.all(part):                               # views: nothing to gather back
+        part = (j < ju) & qz[:, j]
+        if part.all():                                 # views: nothing to gather back
             v = qr[:, j:, j].copy()
             v[:, 0] = qraux[:, j]
             seg = qty[:, j:]
-            t = -_dot_rows(v, seg) / v[:, 0]
+            t = np.matmul(v[:, None, :], seg[:, :, None])[:, 0, 0]
+            np.negative(t, out=t)
+            t /= v[:, 0]
             seg += t[:, None] * v
             continue
         idx = everyone[part]
@@ -610,25 +612,21 @@ def _dqrsl_coef_many(qr, qraux, k, y):
         t = -_dot_rows(v, seg) / v[:, 0]
         seg += t[:, None] * v
         qty[idx, j:] = seg
+    # back substitution on Python floats: b[i] += (-b[j]) * r[i, j], as the port's axpy
     k_max = int(k.max())
-    b = qty[:, :k_max].copy()
-    alive = np.ones(n_c, dtype=bool)
-    for j in range(k_max - 1, -1, -1):
-        diag = qr[:, j, j]
-        part = (j < k) & alive
-        alive &= ~(part & (diag == 0.0))               # info = j: stop that class here
-        part &= alive
-        if np.all(part):
-            b[:, j] /= diag
-            if j > 0:
-                b[:, :j] += (-b[:, j])[:, None] * qr[:, :j, j]
-            continue
-        idx = everyone[part]
-        if idx.size == 0:
-            continue
-        b[idx, j] /= diag[idx]
-        if j > 0:
-            b[idx, :j] += (-b[idx, j])[:, None] * qr[idx, :j, j]
+    b = qty[:, :k_max].tolist()
+    r = qr[:, :k_max, :k_max].tolist()
+    for c in range(n_c):
+        bc, rc = b[c], r[c]
+        for j in range(int(k[c]) - 1, -1, -1):
+            d = rc[j][j]
+            if d == 0.0:                               # info = j: stop that class here
+                break
+            bj = bc[j] / d
+            bc[j] = bj
+            nb = -bj
+            for i in range(j):
+                bc[i] += nb * rc[i][j]
     return b
 
 
@@ -668,7 +666,7 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
         b = _dqrsl_coef_many(qr, qraux, k, z * w)
         coef = np.zeros((act.size, p))
         for i in range(act.size):
-            coef[i, :k[i]] = b[i, :k[i]]
+            coef[i, :k[i]] = b[i][:k[i]]
         if not np.all(np.isfinite(coef)):
             alone.extend(act.tolist())
             break
