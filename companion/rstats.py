@@ -525,38 +525,44 @@ def _dqrdc2_many(x, tol):
         if l == n - 1:
             continue
         v = x[:, l:, l]
-        nrmxl = np.sqrt(np.matmul(v[:, None, :], v[:, :, None])[:, 0, 0])
-        if nrmxl.all():
-            _householder_step(x, qraux, nrmxl, l)
-        elif nrmxl.any():                       # a zero column is skipped, as in the port
-            idx = np.flatnonzero(nrmxl)
-            xs = x[idx]
-            _householder_step(xs, [qraux[c] for c in idx.tolist()], nrmxl[idx], l)
-            x[idx] = xs
+        sq = np.matmul(v[:, None, :], v[:, :, None])[:, 0, 0].tolist()   # squared norms
+        live = [c for c in range(n_c) if sq[c] != 0.0]
+        if len(live) == n_c:
+            _householder_step(x, qraux, sq, l)
+        elif live:                              # a zero column is skipped, as in the port
+            xs = x[live]
+            _householder_step(xs, [qraux[c] for c in live], [sq[c] for c in live], l)
+            x[live] = xs
     return x, np.minimum(k, n), np.array(qraux), np.array(pivot)
 
 
-def _householder_step(x, qraux, nrmxl, l):
+def _householder_step(x, qraux, sq, l):
     """Step ``l`` of dqrdc2 for every class of the stack (all with a non-zero column).
 
-    ``qraux`` is a list (one list of floats per class), updated in place.
+    ``sq`` holds each class's ``x[l:, l] @ x[l:, l]``; ``qraux`` is a list (one list of
+    floats per class), updated in place. The few scalars of the step (the signed norm, the
+    new diagonal) are Python floats: the same IEEE operations as numpy's on scalars.
     """
     p = x.shape[2]
-    # the sign of x[l, l], except that 0 (also -0.0) keeps +nrmxl: -0.0 + 0.0 is +0.0
-    nrmxl = np.copysign(nrmxl, x[:, l, l] + 0.0)
+    xll = x[:, l, l].tolist()
+    # nrmxl takes the sign of x[l, l], unless x[l, l] is zero
+    nrmxl = [math.copysign(math.sqrt(s), a) if a != 0.0 else math.sqrt(s)
+             for s, a in zip(sq, xll)]
+    inv = [1.0 / r for r in nrmxl]
     v = x[:, l:, l]
-    v *= (1.0 / nrmxl)[:, None]                 # dscal by the reciprocal, as LINPACK
-    x[:, l, l] += 1.0
+    v *= np.array(inv)[:, None]                 # dscal by the reciprocal, as LINPACK
+    diag = [a * s + 1.0 for a, s in zip(xll, inv)]   # x[l, l] after the dscal, plus one
+    x[:, l, l] = diag
     if l + 1 < p:
         rest = x[:, l:, l + 1:]
         t = np.matmul(v[:, None, :], rest)      # one dgemv per class, as v @ rest
-        np.negative(t, out=t)
-        t /= x[:, l, l][:, None, None]
+        # -(v @ rest) / x[l, l] is (v @ rest) / -x[l, l]: IEEE division is sign-symmetric
+        t /= np.array([-d for d in diag])[:, None, None]
         rest += v[:, :, None] * t
         _downdate_norms_many(x, qraux, l)
-    for qc, xll in zip(qraux, x[:, l, l].tolist()):
-        qc[l] = xll
-    x[:, l, l] = -nrmxl
+    for qc, d in zip(qraux, diag):
+        qc[l] = d
+    x[:, l, l] = [-r for r in nrmxl]
 
 
 def _downdate_norms_many(x, qraux, l):

@@ -12,6 +12,7 @@ from scipy.optimize import minimize
 from scipy.special import expit
 
 from companion.rstats import (GLMWarning, OneVsRestGLM, RRandom, glm_binomial_fit,
+                              _dqrdc2, _dqrdc2_many, _dqrsl_coef, _dqrsl_coef_many,
                               _dqrls, _fixup, _logit_linkinv, _logit_mu_eta,
                               _binomial_dev_resids, _temper_reference, _twist_numpy,
                               _twist_reference)
@@ -578,3 +579,63 @@ def test_one_vs_rest_lockstep_on_the_demos_cloning_fits():
                 assert all(_fits_equal(f, s) for f, s in zip(clf.fits_, slow))
                 checked += len(slow)
     assert checked >= 60 and any(np.isnan(f.coefficients).any() for f in slow)
+
+
+def _onehot_problems(n_problems, seed):
+    """The demo's kind of design: one-hot row and column of a 5 x 5 grid (so two columns are
+    aliased, and rows or columns never visited give zero columns), 4 labels, n up to 2000."""
+    rng = np.random.default_rng(seed)
+    eye = np.eye(5)
+    for _ in range(n_problems):
+        n = int(rng.choice([3, 8, 40, 200, 2000]))
+        n_cells = int(rng.integers(1, 26))
+        cells = rng.choice(25, size=n_cells, replace=False)
+        s = rng.choice(cells, size=n)
+        X = np.hstack([eye[s // 5], eye[s % 5]])
+        if rng.random() < 0.5:                              # labels mostly a function of s
+            y = (s * 7 + 3) % 4
+            flip = rng.random(n) < 0.1
+            y[flip] = rng.integers(0, 4, size=int(flip.sum()))
+        else:
+            y = rng.integers(0, 4, size=n)
+        yield X, y
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_one_vs_rest_lockstep_is_bitwise_the_port_on_onehot_designs(seed):
+    n_aliased = 0
+    for X, y in _onehot_problems(25, seed):
+        clf = OneVsRestGLM().fit(X, y)
+        slow = _one_at_a_time(X, y)
+        assert len(clf.fits_) == len(slow)
+        for fast, ref in zip(clf.fits_, slow):
+            assert _fits_equal(fast, ref)
+            n_aliased += int(np.isnan(fast.coefficients).sum())
+    assert n_aliased > 0                                    # rank-deficient fits were checked
+
+
+def test_stacked_qr_and_solve_are_bitwise_the_one_matrix_port():
+    # different matrices in one stack, with different ranks (aliased and zero columns, a
+    # column zero below the diagonal only), so every class-by-class branch is exercised
+    rng = np.random.default_rng(2024)
+    for _ in range(30):
+        n_c, n, p = int(rng.integers(1, 5)), int(rng.integers(1, 40)), int(rng.integers(1, 9))
+        x = rng.normal(size=(n_c, n, p))
+        for c in range(n_c):
+            kind = rng.integers(0, 4)
+            if kind == 1 and p > 1:
+                x[c, :, -1] = 3.0 * x[c, :, 0]
+            elif kind == 2:
+                x[c, :, int(rng.integers(0, p))] = 0.0
+            elif kind == 3 and p > 1 and n > 1:
+                x[c, 1:, 1] = 0.0
+        y = rng.normal(size=(n_c, n))
+        qr, k, qraux, pivot = _dqrdc2_many(x.copy(), 1e-7)
+        b = _dqrsl_coef_many(qr, qraux, k, y)
+        for c in range(n_c):
+            qr1, k1, qraux1, pivot1 = _dqrdc2(x[c], 1e-7)
+            assert k[c] == k1 and pivot[c].tolist() == pivot1.tolist()
+            np.testing.assert_array_equal(qr[c], qr1)
+            np.testing.assert_array_equal(qraux[c][:k1], qraux1[:k1])
+            if k1 > 0:
+                assert b[c][:k1] == _dqrsl_coef(qr1, qraux1, k1, y[c]).tolist()
