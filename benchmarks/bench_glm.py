@@ -5,10 +5,14 @@ never asserted.
 
 The demo's cloning sweep fits :class:`companion.rstats.OneVsRestGLM` on row + column one-hot
 features of demonstrations of 5 to 160 episodes. The companion runs all classes' IRLS in
-lockstep; the reference is the port fitted one class at a time
+lockstep, with the QR's scalar bookkeeping (pivot tests, norm downdates, back substitution)
+on Python floats; the reference is the port fitted one class at a time
 (:func:`companion.rstats.glm_binomial_fit` per class), which is what ``OneVsRestGLM`` did
-before. Both give the same fits bit for bit (checked here and in the tests).
+before. Both give the same fits bit for bit (checked here and in the tests). Wall time and
+CPU time are both printed: on a shared machine the CPU time is the steadier of the two.
 """
+
+import time
 
 import numpy as np
 
@@ -21,12 +25,22 @@ from companion.rstats import OneVsRestGLM, glm_binomial_fit
 from _timing import median_time
 
 
+def _cpu_time(fn, repeats):
+    """Median CPU time (``time.process_time``) of ``repeats`` calls of ``fn``."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return float(np.median(times))
+
+
 def one_class_at_a_time(X, y):
     design = np.column_stack([np.ones(len(X)), X])
     return [glm_binomial_fit(design, (y == a).astype(float), warn=False) for a in np.unique(y)]
 
 
-def glm_rows(budgets=(5, 20, 80, 160), seeds=range(5), repeats=3):
+def glm_rows(budgets=(5, 10, 20, 40, 80, 160), seeds=range(5), repeats=3):
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy
     phi = np.asarray(row_col_onehot(world))
@@ -42,24 +56,28 @@ def glm_rows(budgets=(5, 20, 80, 160), seeds=range(5), repeats=3):
                                   repeats)
         t_old, ref = median_time(lambda: [one_class_at_a_time(X, y) for X, y in problems],
                                  repeats)
+        c_new = _cpu_time(lambda: [OneVsRestGLM().fit(X, y) for X, y in problems], repeats)
+        c_old = _cpu_time(lambda: [one_class_at_a_time(X, y) for X, y in problems], repeats)
         same = all(np.array_equal(a.coefficients, b.coefficients, equal_nan=True)
                    and a.iterations == b.iterations and a.deviance == b.deviance
                    for fa, fb in zip(fits, ref) for a, b in zip(fa, fb))
         rows.append(dict(episodes=n_eps, rows=int(np.mean([len(X) for X, _ in problems])),
                          lockstep=t_new / len(problems), one_at_a_time=t_old / len(problems),
+                         lockstep_cpu=c_new / len(problems), one_at_a_time_cpu=c_old / len(problems),
                          iterations=int(np.mean([sum(f.iterations for f in fa) for fa in fits])),
                          identical=same))
     return rows
 
 
 def print_glm(rows):
-    print("OneVsRestGLM fit on the demo's demonstrations (ms per fit, medians)")
+    print("OneVsRestGLM fit on the demo's demonstrations (ms per fit, medians; wall, then CPU)")
     print(f"{'episodes':>8} {'rows':>5} {'IRLS its':>8} {'lockstep':>9} {'one class':>9} "
-          f"{'speed-up':>8} {'identical':>9}")
+          f"{'speed-up':>8} {'cpu lock':>9} {'cpu one':>9} {'cpu x':>6} {'identical':>9}")
     for r in rows:
         print(f"{r['episodes']:>8} {r['rows']:>5} {r['iterations']:>8} {1e3 * r['lockstep']:>9.2f} "
               f"{1e3 * r['one_at_a_time']:>9.2f} {r['one_at_a_time'] / r['lockstep']:>8.2f} "
-              f"{str(r['identical']):>9}")
+              f"{1e3 * r['lockstep_cpu']:>9.2f} {1e3 * r['one_at_a_time_cpu']:>9.2f} "
+              f"{r['one_at_a_time_cpu'] / r['lockstep_cpu']:>6.2f} {str(r['identical']):>9}")
 
 
 def main():

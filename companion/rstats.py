@@ -485,10 +485,13 @@ def _dqrls(x, y, tol):
 # stacks. They perform, for every class, exactly the floating-point operations of the
 # one-response port above, in the same order: a stacked ``np.matmul`` calls BLAS once per
 # class on the same strided vectors (checked bit for bit in the tests), element-wise
-# operations are the same whatever the stacking, and the norm downdate squares with ``pow`` as
-# the loop form does. Anything unusual (a pivoted column with zero norm, zero weights,
-# divergence) sends that class back to :func:`glm_binomial_fit`, so the results are the
-# port's, bit for bit.
+# operations are the same whatever the stacking, and the scalar work (pivot tests, the norm
+# downdate, which squares with ``pow`` as the loop form does, and the back substitution) runs
+# on Python floats, which are IEEE doubles with the same + - * / sqrt. Anything unusual
+# (zero weights, non-finite coefficients, divergence) sends that class back to
+# :func:`glm_binomial_fit`, so the results are the port's, bit for bit. What remains is a
+# fixed ~20 numpy calls per Householder step (each covering all classes) and, for large n,
+# the arithmetic itself; both are needed to keep the port's BLAS calls, hence its bits.
 
 def _dot_rows(a, b):
     """``a[c] @ b[c]`` for every row ``c``, one BLAS dot each (as ``np.dot`` on the vectors)."""
