@@ -598,29 +598,27 @@ def _dqrsl_coef_many(qr, qraux, k, y):
     """
     n_c, n = y.shape
     qty = y.copy()
-    ju = np.minimum(k, n - 1)
-    everyone = np.arange(n_c)
-    qz = qraux != 0.0
-    for j in range(int(ju.max())):
-        part = (j < ju) & qz[:, j]
-        if part.all():                                 # views: nothing to gather back
+    ju = np.minimum(k, n - 1).tolist()
+    nonzero = (qraux != 0.0).tolist()
+    neg_qraux = -qraux
+    for j in range(max(ju)):
+        part = [c for c in range(n_c) if j < ju[c] and nonzero[c][j]]
+        if len(part) == n_c:                           # views: nothing to gather back
             v = qr[:, j:, j].copy()
             v[:, 0] = qraux[:, j]
             seg = qty[:, j:]
             t = np.matmul(v[:, None, :], seg[:, :, None])[:, 0, 0]
-            np.negative(t, out=t)
-            t /= v[:, 0]
+            t /= neg_qraux[:, j]                       # -(v @ qty) / v[0], sign-symmetric
             seg += t[:, None] * v
             continue
-        idx = everyone[part]
-        if idx.size == 0:
+        if not part:
             continue
-        v = qr[idx, j:, j]                             # a copy, as the port's .copy()
-        v[:, 0] = qraux[idx, j]
-        seg = qty[idx, j:]
+        v = qr[part, j:, j]                            # a copy, as the port's .copy()
+        v[:, 0] = qraux[part, j]
+        seg = qty[part, j:]
         t = -_dot_rows(v, seg) / v[:, 0]
         seg += t[:, None] * v
-        qty[idx, j:] = seg
+        qty[part, j:] = seg
     # back substitution on Python floats: b[i] += (-b[j]) * r[i, j], as the port's axpy
     k_max = int(k.max())
     b = qty[:, :k_max].tolist()
