@@ -531,19 +531,20 @@ def _dqrdc2_many(x, tol):
         sq = np.matmul(v[:, None, :], v[:, :, None])[:, 0, 0].tolist()   # squared norms
         live = [c for c in range(n_c) if sq[c] != 0.0]
         if len(live) == n_c:
-            _householder_step(x, qraux, sq, l)
+            _householder_step(x, qraux, sq, l, k)
         elif live:                              # a zero column is skipped, as in the port
             xs = x[live]
-            _householder_step(xs, [qraux[c] for c in live], [sq[c] for c in live], l)
+            _householder_step(xs, [qraux[c] for c in live], [sq[c] for c in live], l,
+                              [k[c] for c in live])
             x[live] = xs
     return x, np.minimum(k, n), np.array(qraux), np.array(pivot)
 
 
-def _householder_step(x, qraux, sq, l):
+def _householder_step(x, qraux, sq, l, k):
     """Step ``l`` of dqrdc2 for every class of the stack (all with a non-zero column).
 
     ``sq`` holds each class's ``x[l:, l] @ x[l:, l]``; ``qraux`` is a list (one list of
-    floats per class), updated in place. The few scalars of the step (the signed norm, the
+    floats per class), updated in place; ``k`` the classes' current ranks. The few scalars of the step (the signed norm, the
     new diagonal) are Python floats: the same IEEE operations as numpy's on scalars.
     """
     p = x.shape[2]
@@ -562,22 +563,25 @@ def _householder_step(x, qraux, sq, l):
         # -(v @ rest) / x[l, l] is (v @ rest) / -x[l, l]: IEEE division is sign-symmetric
         t /= np.array([-d for d in diag])[:, None, None]
         rest += v[:, :, None] * t
-        _downdate_norms_many(x, qraux, l)
+        _downdate_norms_many(x, qraux, l, k)
     for qc, d in zip(qraux, diag):
         qc[l] = d
     x[:, l, l] = [-r for r in nrmxl]
 
 
-def _downdate_norms_many(x, qraux, l):
+def _downdate_norms_many(x, qraux, l, k):
     """dqrdc2's norm downdate after step ``l`` for every class and remaining column.
 
     ``qraux[j] *= sqrt(max(1 - (|x[l, j]| / qraux[j])^2, 0))``, or the norm recomputed from
     the column where cancellation threatens; on Python floats, one element at a time as R
     does. The square is C's ``pow``, as the port's numpy scalars take it (``r * r``, which
     numpy's array power uses, differs in the last bit at times).
+
+    Columns already cycled out (positions ``>= k``) are skipped: their norms are never read
+    again (the pivot test needs ``l < k``; dqrsl uses ``qraux[:k]``, which steps overwrite).
     """
     for c, (qc, xc) in enumerate(zip(qraux, x[:, l, l + 1:].tolist())):
-        for j in range(l + 1, len(qc)):
+        for j in range(l + 1, k[c]):
             qj = qc[j]
             if qj == 0.0:
                 continue
