@@ -37,7 +37,30 @@ sphinx:
   extra_extensions:
     - sphinx_proof
     - sphinx_exercise
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon
+    - sphinx.ext.intersphinx
   config:
+    # The API reference (book/reference) is generated from the numpy-style docstrings.
+    autodoc_member_order: bysource
+    autodoc_default_options: {members: true, show-inheritance: true}
+    autodoc_inherit_docstrings: false
+    napoleon_numpy_docstring: true
+    napoleon_google_docstring: false
+    napoleon_use_rtype: false
+    napoleon_use_param: false
+    napoleon_use_keyword: false
+    napoleon_custom_sections: [["Attributes", "params_style"]]
+    autodoc_typehints: none
+    napoleon_preprocess_types: false
+    # Links into the Python, NumPy, SciPy and scikit-learn documentation come from inventories
+    # shipped in book/_inventories (the build machines have no network to fetch them).
+    intersphinx_mapping:
+      python: ["https://docs.python.org/3/", "book/_inventories/python.inv"]
+      numpy: ["https://numpy.org/doc/stable/", "book/_inventories/numpy.inv"]
+      scipy: ["https://docs.scipy.org/doc/scipy/", "book/_inventories/scipy.inv"]
+      sklearn: ["https://scikit-learn.org/stable/", "book/_inventories/sklearn.inv"]
+      matplotlib: ["https://matplotlib.org/stable/", "book/_inventories/matplotlib.inv"]
     numfig: true
     math_numfig: true
     math_eqref_format: "({number})"

@@ -19,6 +19,17 @@ parts:
       - file: book/comparison
       - file: book/rl_and_rlhf
       - file: book/pitfalls
+  - caption: Companion reference
+    chapters:
+      - file: book/reference/index
+        sections:
+          - file: book/reference/setting
+          - file: book/reference/solving
+          - file: book/reference/imitation
+          - file: book/reference/irl
+          - file: book/reference/rl
+          - file: book/reference/support
+          - file: book/reference/studies
   - caption: Back matter
     chapters:
       - file: book/bibliography
