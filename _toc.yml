@@ -32,4 +32,5 @@ parts:
           - file: book/reference/studies
   - caption: Back matter
     chapters:
+      - file: book/glossary
       - file: book/bibliography
