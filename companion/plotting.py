@@ -81,10 +81,15 @@ __all__ = [
     "DISAGREE_COLOUR", "GOAL_COLOUR", "TRAP_COLOUR",
 ]
 
+#: Width of the book's text column at desktop width, in CSS px.
 TEXT_COLUMN_PX = 672
+#: CSS px per inch of figure: figures are drawn at the size they are shown.
 CSS_PX_PER_IN = 100
-TEXT_WIDTH_IN = TEXT_COLUMN_PX / CSS_PX_PER_IN       # 6.72 in: a full-width figure
-SAVE_DPI = 150                                       # 1.5 image px per CSS px: sharp on hi-dpi screens
+#: Width of a full-width figure, in inches (6.72).
+TEXT_WIDTH_IN = TEXT_COLUMN_PX / CSS_PX_PER_IN
+#: Resolution figures are saved at: 1.5 image px per CSS px, sharp on hi-dpi screens.
+SAVE_DPI = 150
+#: The smallest text, in CSS px as displayed at desktop width, that the book allows.
 MIN_DISPLAY_PX = 9.0
 MIN_FONT_PT = MIN_DISPLAY_PX * 72 / CSS_PX_PER_IN    # 6.48 pt
 CELL_FONT_RANGE = (7.0, 10.0)                        # in-cell numbers: 9.7 to 13.9 px
@@ -98,6 +103,7 @@ WALL_COLOUR = "0.55"
 PNG_KEY_FONT = "companion.min_font_pt"
 PNG_KEY_DPI = "companion.dpi"
 
+#: The rcParams of the book's matplotlib style (applied by :func:`use_book_style`).
 BOOK_RC = {
     "figure.figsize": (TEXT_WIDTH_IN, 4.2),
     "figure.dpi": CSS_PX_PER_IN,

@@ -64,7 +64,7 @@ class Corridor(TabularMDP):
         same at every time step); an int is a rope *position*; an array is a distribution
         over all states.
     gamma : float, default 0.99
-        Stored discount (required by :class:`TabularMDP`); the horizon-``T`` analyses use
+        Stored discount (required by :class:`~companion.mdp.TabularMDP`); the horizon-``T`` analyses use
         ``gamma = 1``.
 
     Attributes

@@ -180,7 +180,7 @@ class GridWorld(TabularMDP):
 
     @property
     def nonterminal_states(self):
-        """Cells an episode can start in: neither terminal nor a wall."""
+        """The cells an episode can start in (neither terminal nor a wall), as state indices."""
         return np.flatnonzero(~self.terminal & ~self.walls)
 
     def as_grid(self, values):

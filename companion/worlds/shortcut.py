@@ -17,8 +17,6 @@ SHORTCUT_MAP = ("S.....",
                 "......",
                 "......",
                 "G.....")
-
-
 """The 6 x 6 world of :func:`shortcut_worlds`: a wall across the third row with two gaps."""
 
 
