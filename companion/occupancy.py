@@ -27,7 +27,7 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
+from ._checks import as_float_array, as_index_array, check_distribution, check_gamma, check_int
 from .demos import Demonstrations, Trajectory
 from .mdp import TabularMDP, as_policy_matrix, check_mdp, start_distribution
 
@@ -47,7 +47,7 @@ def _gamma(mdp, gamma, horizon):
     if gamma is None:
         return mdp.gamma
     # gamma = 1 is allowed for finite horizons only (the sums are then finite).
-    return check_real(gamma, "gamma", low=0.0, high=1.0, high_open=horizon is None)
+    return check_gamma(gamma, finite_horizon=horizon is not None)
 
 
 def _start(mdp, start):
@@ -72,10 +72,56 @@ def _policy_sequence(mdp, policy, horizon):
     return lambda t: pi, False
 
 
-def _flow(mdp, d, pi):
-    """One forward step: mass at the next time step, from mass ``d`` acting with ``pi``."""
-    w = (d * ~mdp.terminal)[:, None, None] * pi[:, :, None] * mdp.probs
-    return np.bincount(mdp.next_states.ravel(), weights=w.ravel(), minlength=mdp.n_states)
+class _Flow:
+    """The forward step ``d_{t+1}(s') = sum_{s, a, k} d_t(s) [s live] pi_t(a|s) p_k 1{s'_k = s'}``.
+
+    The weights are formed in one (S, A, K) buffer, allocated once, and scattered with one
+    ``np.bincount`` in the (s, a, k) order of the successor table, so the sums are those of the
+    textbook formula bit for bit; a multiplication by a probability of exactly one is skipped
+    (``x * 1.0 == x``).
+    """
+
+    def __init__(self, mdp):
+        self.n_states = mdp.n_states
+        self.live = ~mdp.terminal
+        self.succ = mdp.next_states.reshape(-1).astype(np.intp, copy=False)
+        self.probs = None if mdp._unit_probs else mdp.probs
+        self.w = np.empty(mdp.next_states.shape)
+        self.d_live = np.empty(mdp.n_states)
+
+    def __call__(self, d, pi):
+        np.multiply(d, self.live, out=self.d_live)
+        np.multiply(self.d_live[:, None, None], pi[:, :, None], out=self.w)
+        if self.probs is not None:
+            self.w *= self.probs
+        return np.bincount(self.succ, weights=self.w.reshape(-1), minlength=self.n_states)
+
+
+def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
+    """The finite-horizon forward pass on checked inputs (``pi_at(t)`` gives an (S, A) policy).
+
+    :func:`state_visitation` checks its arguments and calls this; a caller whose policy is
+    valid by construction (MaxEnt's evaluation, on a soft policy it has just computed) calls
+    it directly, so that an (H, S, A) policy is not re-validated on every evaluation.
+    """
+    flow = _Flow(mdp)
+    d_t = np.array(d0, dtype=float)
+    total = d_t.copy()
+    steps = [d_t] if per_step else None
+    disc = 1.0
+    for t in range(horizon):
+        d_t = flow(d_t, pi_at(t))
+        disc *= g
+        total += disc * d_t
+        if per_step:
+            steps.append(d_t)
+    return (total, np.array(steps)) if per_step else total
+
+
+def _visitation_infinite(mdp, pi, g, d0):
+    """``D = rho0 + gamma P_pi^T D`` by one sparse solve (terminal rows of P_pi are zero)."""
+    a = identity(mdp.n_states, format="csr") - g * mdp.policy_matrix(pi).T
+    return np.asarray(spsolve(a.tocsc(), d0), dtype=float)
 
 
 def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_step=False):
@@ -119,24 +165,10 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
 
     if horizon is None:
-        # D = rho0 + gamma P_pi^T D, with terminal rows of P_pi zero.
-        a = identity(mdp.n_states, format="csr") - g * mdp.policy_matrix(pi_at(0)).T
-        d = np.asarray(spsolve(a.tocsc(), d0), dtype=float)
         if per_step:
             raise ValueError("per_step needs a finite horizon")
-        return d
-
-    d_t = d0.copy()
-    total = d_t.copy()
-    steps = [d_t] if per_step else None
-    disc = 1.0
-    for t in range(horizon):
-        d_t = _flow(mdp, d_t, pi_at(t))
-        disc *= g
-        total += disc * d_t
-        if per_step:
-            steps.append(d_t)
-    return (total, np.array(steps)) if per_step else total
+        return _visitation_infinite(mdp, pi_at(0), g, d0)
+    return _visitation(mdp, pi_at, horizon, g, d0, per_step)
 
 
 def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None):
@@ -156,11 +188,12 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
         return d[:, None] * pi_at(0) * live
     d_t = _start(mdp, start).copy()
     rho = np.zeros((mdp.n_states, mdp.n_actions))
+    flow = _Flow(mdp)
     disc = 1.0
     for t in range(horizon):
         pi = pi_at(t)
         rho += disc * d_t[:, None] * pi * live
-        d_t = _flow(mdp, d_t, pi)
+        d_t = flow(d_t, pi)
         disc *= g
     return rho
 
@@ -193,7 +226,7 @@ def empirical_feature_expectations(trajectories, phi, gamma):
     if not trajectories:
         raise ValueError("trajectories must not be empty")
     phi = as_float_array(phi, "phi", ndim=2)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    g = check_gamma(gamma, finite_horizon=True)              # trajectories are finite
     total = np.zeros(phi.shape[1])
     for traj in trajectories:
         states = as_index_array(trajectory_states(traj), "trajectory states", n=phi.shape[0])
@@ -241,7 +274,7 @@ def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=
         raise TypeError("demos must be a Demonstrations set or a sequence of Trajectory")
     n_states = check_int(n_states, "n_states", low=1)
     n_actions = check_int(n_actions, "n_actions", low=1)
-    g = check_real(gamma, "gamma", low=0.0, high=1.0)
+    g = check_gamma(gamma, finite_horizon=True)              # episodes are finite
     states = np.concatenate([t.states for t in trajs]).astype(np.int64)
     actions = np.concatenate([t.actions for t in trajs]).astype(np.int64)
     times = np.concatenate([np.arange(len(t)) for t in trajs])
@@ -286,7 +319,7 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     """
     check_mdp(mdp)
     horizon = check_int(horizon, "horizon", low=1)
-    g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
+    g = mdp.gamma if gamma is None else check_gamma(gamma, finite_horizon=True)
     rho = state_action_occupancy(mdp, policy, horizon=horizon, gamma=g)
     # Pr(s_t = s) for a terminal s is the probability of entering it at step t.
     _, steps = state_visitation(mdp, policy, horizon=horizon, gamma=g, per_step=True)
