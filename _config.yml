@@ -50,8 +50,6 @@ sphinx:
     autodoc_default_options:
       members: true
       show-inheritance: true
-      # scikit-learn generates these metadata-routing setters on every estimator
-      exclude-members: set_fit_request, set_predict_request, set_score_request, set_partial_fit_request, set_transform_request
     autodoc_inherit_docstrings: false
     napoleon_numpy_docstring: true
     napoleon_google_docstring: false

@@ -64,7 +64,16 @@ def _drop_thebe(app):
                 app.disconnect(listener.id)
 
 
+def _skip_metadata_setters(app, what, name, obj, skip, options):
+    """Leave scikit-learn's generated ``set_*_request`` (metadata routing) methods out of the
+    API reference: every estimator has them, none is the companion's."""
+    if name.startswith("set_") and name.endswith("_request"):
+        return True
+    return None
+
+
 def setup(app):
     pybtex.plugin.register_plugin("pybtex.style.formatting", "book_author_year", AuthorYearStyle)
     app.connect("builder-inited", _drop_thebe)
+    app.connect("autodoc-skip-member", _skip_metadata_setters)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

@@ -125,7 +125,7 @@ class MixturePolicy:
                                                           gamma=gamma, start=start) for j in keep)
 
     def evaluate(self, mdp, **kwargs):
-        """Exact success probabilities and returns (mixture-weighted), as :func:`evaluate_policy`."""
+        """Exact success probabilities and returns (mixture-weighted), as :func:`~companion.evaluation.evaluate_policy`."""
         self._check(mdp)
         evs = [evaluate_policy(mdp, p, **kwargs) for p in self.policies]
         return PolicyEvaluation(starts=evs[0].starts,

@@ -19,7 +19,8 @@ sampling noise that usually obscures the method:
 - the discriminator is L2-regularised logistic regression on state-action features, fitted by
   weighted logistic loss on the two *normalised* occupancies (:class:`OccupancyDiscriminator`);
 - the policy step is soft (maximum-entropy) value iteration on the discriminator's reward,
-  mixed conservatively with the previous policy (:func:`soft_value_iteration`, :class:`GAIL`).
+  mixed conservatively with the previous policy
+  (:func:`~companion.soft.soft_value_iteration`, :class:`GAIL`).
 
 Reward. With ``z(s, a)`` the discriminator's logit, ``D = sigmoid(z)``, the default reward is
 ``r = log D - log(1 - D) = z`` (the form of Fu et al. 2018). For the optimal discriminator
@@ -211,7 +212,7 @@ class OccupancyDiscriminator(BaseEstimator):
     Fitted by minimising the weighted logistic loss of the GAIL game on the normalised
     occupancies ``p = rho_E / |rho_E|`` and ``q = rho_pi / |rho_pi|``,
 
-        L(w, b) = - sum_{s,a} [ p log D + q log(1 - D) ] + (l2 / 2) |w|^2,
+        L(w, b) = - sum_{s,a} [ p log D + q log(1 - D) ] + (l2 / 2) ||w||^2,
 
     exactly (no sampled minibatches), with Newton steps (iteratively reweighted least squares)
     and a backtracking line search, so every step decreases ``L``
@@ -400,7 +401,7 @@ class GAIL(BaseEstimator):
     steps). Each iteration ``k`` is then one :func:`gail_step`:
 
     1. the discriminator's reward ``r_k`` (``reward``, default its logit) gets a soft-optimal
-       policy with entropy weight ``entropy`` (:func:`soft_value_iteration`), and the learner
+       policy with entropy weight ``entropy`` (:func:`~companion.soft.soft_value_iteration`), and the learner
        moves part of the way to it, ``pi_{k+1} = (1 - eta_k) pi_k + eta_k * soft_opt(r_k)``, a
        conservative policy update (Kakade & Langford 2002) that damps the oscillations of the
        two-player game. With the default ``eta_k = 1 / (k + 2)`` the learner is the running

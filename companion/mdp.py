@@ -232,7 +232,7 @@ class TabularMDP:
         """A checked copy of this MDP with some parts replaced; the dynamics are shared.
 
         Every argument left at None keeps this MDP's value. The copy has this MDP's own type
-        (a :class:`~companion.worlds.GridWorld` stays a GridWorld, with its layout attributes),
+        (a :class:`~companion.worlds.gridworld.GridWorld` stays a GridWorld, with its layout attributes),
         made by a shallow copy: the successor table and probabilities are shared, not copied
         (nothing in the package changes them in place), and each replaced part is a new array.
         Attributes of a subclass that describe the rewards (listed in its

@@ -83,11 +83,11 @@ __all__ = [
 
 #: Width of the book's text column at desktop width, in CSS px.
 TEXT_COLUMN_PX = 672
-#: CSS px per inch of figure: figures are drawn at the size they are shown.
+#: CSS px per inch of figure (figures are drawn at the size they are shown).
 CSS_PX_PER_IN = 100
 #: Width of a full-width figure, in inches (6.72).
 TEXT_WIDTH_IN = TEXT_COLUMN_PX / CSS_PX_PER_IN
-#: Resolution figures are saved at: 1.5 image px per CSS px, sharp on hi-dpi screens.
+#: Resolution figures are saved at, in dpi (1.5 image px per CSS px, sharp on hi-dpi screens).
 SAVE_DPI = 150
 #: The smallest text, in CSS px as displayed at desktop width, that the book allows.
 MIN_DISPLAY_PX = 9.0

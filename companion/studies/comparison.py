@@ -71,6 +71,7 @@ __all__ = [
     "FAMILIES",
     "method_policies",
     "evaluate_any",
+    "MethodScores",
     "SuboptimalEvidence",
     "suboptimal_experts",
     "transfer_worlds",
@@ -402,7 +403,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
 
 
 # ---------------------------------------------------------------------------- policies in a world
-#: The rows of the comparison: (name, family), in display order.
+#: The rows of the comparison, as (name, family) pairs in display order.
 METHODS = (
     ("Cloning, sampled", "cloning"),
     ("Cloning, greedy", "cloning"),
@@ -504,12 +505,12 @@ def _scores(world, policies, max_steps):
     return np.array(out)                                     # (n_methods, 3)
 
 
-class _Scores:
+class MethodScores:
     """What the two multi-method studies share: their fits' costs and a checked metric."""
 
     @property
     def costs(self):
-        """:attr:`FittedMethods.costs` of every seed."""
+        """The costs (the ``costs`` of :class:`FittedMethods`) of every seed."""
         return [f.costs for f in self.fits]
 
     def _metric(self, metric):
@@ -520,7 +521,7 @@ class _Scores:
 
 # ---------------------------------------------------------------------------- suboptimal experts
 @dataclass(frozen=True)
-class SuboptimalEvidence(_Scores):
+class SuboptimalEvidence(MethodScores):
     """All methods on the same noisy demonstrations; arrays are indexed ``[method, seed]``.
 
     Attributes
@@ -657,7 +658,7 @@ def transfer_worlds(slip=0.2):
 
 
 @dataclass(frozen=True)
-class TransferEvidence(_Scores):
+class TransferEvidence(MethodScores):
     """Methods learned on the source world, scored in changed worlds.
 
     Arrays are indexed ``[world, method, seed]``.
@@ -756,7 +757,7 @@ def cost_table(costs):
     Parameters
     ----------
     costs : dict of str -> MethodCost
-        :attr:`FittedMethods.costs`.
+        the ``costs`` of :class:`FittedMethods`.
 
     Returns
     -------

@@ -31,10 +31,10 @@ class ImitationStudy:
         protocol).
     start_success, other_terminal, length : ndarray
         From the start distribution: probability of reaching a goal, of ending in another
-        terminal state (the trap), and expected episode length (:func:`episode_outcomes`).
+        terminal state (the trap), and expected episode length (:func:`~companion.evaluation.episode_outcomes`).
     tv : ndarray
         Total variation between the method's occupancy and the demonstrator's *exact*
-        occupancy (:func:`absorbing_occupancy`, normalised), not the sample's.
+        occupancy (:func:`~companion.occupancy.absorbing_occupancy`, normalised), not the sample's.
     demonstrator : dict
         The same figures for the noisy demonstrator itself.
     """

@@ -57,7 +57,7 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
 
     For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
     numpy's Generator seeded by ``(seed, n_episodes)``; clones
-    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`MaxEntIRL`) and of ``cloner`` (a
+    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`~companion.maxent.MaxEntIRL`) and of ``cloner`` (a
     :class:`~companion.cloning.BehaviouralCloning`) are fitted to them, and both are
     evaluated on ``mdp``'s true task with :func:`~companion.evaluation.evaluate_policy`.
 

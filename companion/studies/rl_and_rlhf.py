@@ -155,7 +155,7 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     held-out pairs are drawn; a budget of ``n`` comparisons uses the *first* ``n`` labelled
     pairs (a growing annotation set, as in practice). The pairs and labels depend on the seed
     only, so two feature maps swept with the same seeds see exactly the same comparisons.
-    For each budget a :class:`PreferenceRewardModel` is fitted, the policy is the value-
+    For each budget a :class:`~companion.preferences.PreferenceRewardModel` is fitted, the policy is the value-
     iteration policy of the learned reward (:func:`companion.planning.plan`, terminal value
     0), and it is
     evaluated with :func:`companion.evaluation.evaluate_policy` under the true reward.
@@ -165,12 +165,12 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     mdp : TabularMDP
         Must carry an entering-state reward (``mdp.state_reward``), which the annotator uses.
     policies, epsilon, starts, max_steps
-        As in :func:`sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
+        As in :func:`~companion.preferences.sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
     features : array (S, k)
     n_comparisons : sequence of int
     seeds : sequence of int
     beta : float, default 1
-        Annotator rationality (:func:`simulate_preferences`).
+        Annotator rationality (:func:`~companion.preferences.simulate_preferences`).
     l2 : float, default 0.1
         Penalty of the reward model.
     n_test : int, default 200
