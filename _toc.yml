@@ -33,5 +33,6 @@ parts:
           - file: book/reference/studies
   - caption: Back matter
     chapters:
+      - file: book/exercises
       - file: book/glossary
       - file: book/bibliography

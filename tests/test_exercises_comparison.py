@@ -3,7 +3,6 @@
 fitted for 10 iterations and DAgger for one round, since no claim is about them.
 """
 
-import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 

@@ -12,7 +12,6 @@ from matplotlib.text import Annotation  # noqa: E402
 
 from companion.worlds.gridworld import GridWorld  # noqa: E402
 from companion.planning import value_iteration  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
 
 from companion import plotting  # noqa: E402
 from companion.plotting import (  # noqa: E402

@@ -15,7 +15,7 @@ from companion.features import onehot_states
 from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.planning import value_iteration
 from companion.preferences import (
-    PreferenceRewardModel, TrajectoryPairs, bradley_terry_loss, bradley_terry_probability,
+    PreferenceRewardModel, bradley_terry_loss, bradley_terry_probability,
     fit_bradley_terry, sample_trajectory_pairs, simulate_preferences)
 from companion.occupancy import empirical_feature_expectations, trajectory_feature_counts
 from companion.studies.rl_and_rlhf import preference_sweep
