@@ -67,6 +67,11 @@ sphinx:
       scipy: ["https://docs.scipy.org/doc/scipy/", "book/_inventories/scipy.inv"]
       sklearn: ["https://scikit-learn.org/stable/", "book/_inventories/sklearn.inv"]
       matplotlib: ["https://matplotlib.org/stable/", "book/_inventories/matplotlib.inv"]
+      gymnasium: ["https://gymnasium.farama.org/", "book/_inventories/gymnasium.inv"]
+    # No general index or module index pages: the reference pages are the index, and the
+    # generated index tables do not fit a phone's width.
+    html_use_index: false
+    html_domain_indices: false
     numfig: true
     math_numfig: true
     math_eqref_format: "({number})"

@@ -536,7 +536,7 @@ class MDPEnv(gym.Env):
 # ============================================================================ registration
 def make_gridworld(render_mode=None, desc=None, **kwargs):
     """``companion/GridWorld-v0``: :class:`~companion.worlds.gridworld.GridWorld` (the source's 5 x 5
-    world by default); ``desc`` is an ASCII map for :meth:`GridWorld.from_map`, the other
+    world by default); ``desc`` is an ASCII map for :meth:`~companion.worlds.gridworld.GridWorld.from_map`, the other
     keywords go to the world."""
     from .worlds.gridworld import GridWorld
     world = GridWorld(**kwargs) if desc is None else GridWorld.from_map(desc, **kwargs)

@@ -89,7 +89,9 @@ def render():
         lines.append(f"\n## {page_title(text, stem)}\n")
         lines.append("| Exercise | Kind | Difficulty |\n| --- | --- | --- |")
         for label, title, kind, stars in exs:
-            lines.append(f"| {{ref}}`{title} <{label}>` | {kind} | {stars} |")
+            # a link's text cannot hold math, so a title with math links by the label alone
+            link = f"{{ref}}`{label}`" if "$" in title else f"{{ref}}`{title} <{label}>`"
+            lines.append(f"| {link} | {kind} | {stars} |")
     lines.append(f"\n{total} exercises in all.\n")
     return "\n".join(lines)
 

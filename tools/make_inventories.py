@@ -50,6 +50,12 @@ ENTRIES = {
         ("sklearn.tree.DecisionTreeClassifier", "py:class", "modules/generated/$.html#$"),
         ("sklearn.neighbors.KNeighborsClassifier", "py:class", "modules/generated/$.html#$"),
     ]),
+    "gymnasium": ("Gymnasium", "1.4", [
+        ("gymnasium.Env", "py:class", "api/env/#$"),
+        ("gymnasium.core.Env", "py:class", "api/env/#gymnasium.Env"),
+        ("gymnasium.utils.env_checker.check_env", "py:function", "api/utils/#$"),
+        ("gymnasium.spaces.Discrete", "py:class", "api/spaces/fundamental/#$"),
+    ]),
     "matplotlib": ("Matplotlib", "3.11", [
         ("matplotlib.axes.Axes", "py:class", "api/_as_gen/$.html#$"),
         ("matplotlib.figure.Figure", "py:class", "api/_as_gen/$.html#$"),

@@ -363,7 +363,7 @@ def slip_study(budgets, seeds):
 
 
 # ============================================================================ transfer
-#: Where a reward learned on the 8x8 lake is tried: name -> lake_task arguments.
+#: Where a reward learned on the 8x8 lake is tried (name -> lake_task arguments).
 TRANSFER_TARGETS = {
     "8x8, slippery": dict(map_name="8x8"),
     "8x8, not slippery": dict(map_name="8x8", is_slippery=False),
