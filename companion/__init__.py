@@ -72,7 +72,12 @@ Studies (:mod:`companion.studies`), one per page
 - :mod:`companion.studies.beyond_gridworld` -- the methods on Gymnasium's toy-text environments.
 
 Private helpers: ``companion._checks`` (argument checks shared by every module) and
-``companion._threads`` (the one BLAS-thread limit).
+``companion._threads`` (the one BLAS-thread limit, exported as
+``companion.one_blas_thread``: pages and tests call it once at the top, the package's
+optimiser loops use it as a context manager).
 """
 
+from ._threads import one_blas_thread
+
 __version__ = "0.1.0"
+__all__ = ["one_blas_thread"]

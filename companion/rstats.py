@@ -790,13 +790,13 @@ class GLMFit:
         return X[:, kept] @ self.coefficients[kept]
 
 
-def _check_matrix(X, name, *, min_rows=1):
+def _check_matrix(X, name, *, min_rows=1, ndim=2):
     try:
         X = np.asarray(X, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a numeric array: {exc}") from None
-    if X.ndim != 2:
-        raise ValueError(f"{name} must be 2-dimensional, got shape {X.shape}")
+    if X.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {X.shape}")
     if X.shape[0] < min_rows:
         raise ValueError(f"{name} must have at least {min_rows} row(s), got {X.shape[0]}")
     if not np.all(np.isfinite(X)):
@@ -853,12 +853,7 @@ def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
     (True, 5, [-3.0351, 1.214])
     """
     X = _check_matrix(X, "X")
-    try:
-        y = np.asarray(y, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"y must be numeric: {exc}") from None
-    if y.ndim != 1:
-        raise ValueError(f"y must be 1-dimensional, got shape {y.shape}")
+    y = _check_matrix(y, "y", min_rows=0, ndim=1)
     if y.shape[0] != X.shape[0]:
         raise ValueError(f"y must have one entry per row of X ({X.shape[0]}), got {y.shape[0]}")
     if not np.all((y == 0.0) | (y == 1.0)):

@@ -288,16 +288,14 @@ def _stationary(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values
     v[term] = fixed[term]
     v_new = np.empty(mdp.n_states)
     pi = np.empty((mdp.n_actions, mdp.n_states))
-    converged = False
-    n_iter = 0
-    delta = np.inf
+    n_iter, delta = 0, np.inf
     for n_iter in range(1, max_iter + 1):
         backup(v, pi, v_new)
         delta = float(np.max(np.abs(v_new - v)))
         v, v_new = v_new, v
         if delta < tol:
-            converged = True
             break
+    converged = delta < tol
     if not converged:
         warn_not_converged("soft_value_iteration", max_iter,
                            f"the last sweep changed the values by {delta:.3g} >= tol={tol:g} "

@@ -7,7 +7,7 @@ The page uses seeds 0-4 on the tightrope and 0-9 on the gridworld; these tests u
 
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_limits
+from companion import one_blas_thread
 
 from companion.apprenticeship import MixturePolicy
 from companion.studies.comparison import (
@@ -29,7 +29,7 @@ ONE_HOT = "MaxEnt, one-hot reward: plan"
 
 @pytest.fixture(autouse=True, scope="module")
 def one_thread():
-    with threadpool_limits(1):
+    with one_blas_thread():
         yield
 
 

@@ -6,7 +6,7 @@ the claims of book/behavioural_cloning on seeds other than the page's.
 
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_limits
+from companion import one_blas_thread
 
 from companion.compounding import (
     CloningProtocol, clone_policy, compounding_experiment, cost_gap, expected_cost,
@@ -26,7 +26,7 @@ HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))
 @pytest.fixture(autouse=True, scope="module")
 def one_thread():
     # Tiny problems: BLAS threads only add overhead on a shared machine.
-    with threadpool_limits(1):
+    with one_blas_thread():
         yield
 
 

@@ -7,7 +7,7 @@ The page (book/dagger) uses seeds 0-19 on the gridworld and 0-4 on the tightrope
 import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
-from threadpoolctl import threadpool_limits
+from companion import one_blas_thread
 
 from sklearn.base import clone
 
@@ -34,7 +34,7 @@ GRID_SEEDS = list(range(300, 310))
 @pytest.fixture(autouse=True, scope="module")
 def one_thread():
     # Tiny problems: BLAS threads only add overhead on a shared machine.
-    with threadpool_limits(1):
+    with one_blas_thread():
         yield
 
 

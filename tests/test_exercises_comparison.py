@@ -4,7 +4,7 @@ fitted for 10 iterations and DAgger for one round, since no claim is about them.
 """
 
 import pytest
-from threadpoolctl import threadpool_limits
+from companion import one_blas_thread
 
 from companion.studies.comparison import suboptimal_experts, transfer, transfer_worlds
 
@@ -14,7 +14,7 @@ FAST = dict(gail_iter=10, dagger_rounds=1)
 
 @pytest.fixture(autouse=True, scope="module")
 def one_thread():
-    with threadpool_limits(1):
+    with one_blas_thread():
         yield
 
 

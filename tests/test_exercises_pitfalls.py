@@ -6,7 +6,7 @@ not use (the page uses 0-19; these tests use 200 and up).
 import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
-from threadpoolctl import threadpool_limits
+from companion import one_blas_thread
 
 from companion.cloning import BehaviouralCloning
 from companion.demos import collect_demonstrations, uniform_start
@@ -22,7 +22,7 @@ SEEDS = list(range(200, 210))
 
 @pytest.fixture(autouse=True, scope="module")
 def one_thread():
-    with threadpool_limits(1):
+    with one_blas_thread():
         yield
 
 

@@ -9,7 +9,7 @@ import itertools
 import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
-from threadpoolctl import threadpool_limits
+from companion import one_blas_thread
 
 from companion.demos import collect_demonstrations, rollout
 from companion.evaluation import evaluate_policy
@@ -26,7 +26,7 @@ SEEDS = list(range(100, 110))
 
 @pytest.fixture(autouse=True, scope="module")
 def one_thread():
-    with threadpool_limits(1):
+    with one_blas_thread():
         yield
 
 
