@@ -811,6 +811,25 @@ def _check_control(max_iter, tol):
     return max_iter, float(tol)
 
 
+def _halve_step(start, coefold, eta, mu, dev, X, y, max_iter, still_bad, warning, loop):
+    """R's glm.fit step halving: move ``start`` halfway back to ``coefold`` until the fit is
+    no longer ``still_bad(mu, dev)`` (R's inner loops 1 and 2, with R's messages)."""
+    if coefold is None:
+        raise FloatingPointError("no valid set of coefficients has been found: "
+                                 "please supply starting values")
+    _warn(warning)
+    ii = 1
+    while still_bad(mu, dev):
+        if ii > max_iter:
+            raise FloatingPointError(f"inner loop {loop}; cannot correct step size")
+        ii += 1
+        start = (start + coefold) / 2.0
+        eta = X @ start
+        mu = _logit_linkinv(eta)
+        dev = float(np.sum(_binomial_dev_resids(y, mu)))
+    return start, eta, mu, dev
+
+
 def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
     """R's ``glm.fit(X, y, family = binomial())``: logistic regression by IRLS.
 
@@ -913,35 +932,15 @@ def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
         dev = float(np.sum(_binomial_dev_resids(y, mu)))
         boundary = False
         if not math.isfinite(dev):              # divergence: halve towards coefold
-            if coefold is None:
-                raise FloatingPointError("no valid set of coefficients has been found: "
-                                         "please supply starting values")
-            _warn("step size truncated due to divergence")
-            ii = 1
-            while not math.isfinite(dev):
-                if ii > max_iter:
-                    raise FloatingPointError("inner loop 1; cannot correct step size")
-                ii += 1
-                start = (start + coefold) / 2.0
-                eta = X @ start
-                mu = _logit_linkinv(eta)
-                dev = float(np.sum(_binomial_dev_resids(y, mu)))
+            start, eta, mu, dev = _halve_step(start, coefold, eta, mu, dev, X, y, max_iter,
+                                              lambda mu, dev: not math.isfinite(dev),
+                                              "step size truncated due to divergence", 1)
             boundary = True
         if not _binomial_validmu(mu):           # fitted values outside (0, 1)
-            if coefold is None:
-                raise FloatingPointError("no valid set of coefficients has been found: "
-                                         "please supply starting values")
-            _warn("step size truncated: out of bounds")
-            ii = 1
-            while not _binomial_validmu(mu):
-                if ii > max_iter:
-                    raise FloatingPointError("inner loop 2; cannot correct step size")
-                ii += 1
-                start = (start + coefold) / 2.0
-                eta = X @ start
-                mu = _logit_linkinv(eta)
+            start, eta, mu, dev = _halve_step(start, coefold, eta, mu, dev, X, y, max_iter,
+                                              lambda mu, dev: not _binomial_validmu(mu),
+                                              "step size truncated: out of bounds", 2)
             boundary = True
-            dev = float(np.sum(_binomial_dev_resids(y, mu)))
         history.append(dev)
         if abs(dev - devold) / (abs(dev) + 0.1) < tol:
             conv = True
