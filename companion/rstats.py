@@ -811,13 +811,13 @@ def _check_control(max_iter, tol):
     return max_iter, float(tol)
 
 
-def _halve_step(start, coefold, eta, mu, dev, X, y, max_iter, still_bad, warning, loop):
+def _halve_step(start, coefold, eta, mu, dev, X, y, max_iter, still_bad, warning, loop, warn):
     """R's glm.fit step halving: move ``start`` halfway back to ``coefold`` until the fit is
     no longer ``still_bad(mu, dev)`` (R's inner loops 1 and 2, with R's messages)."""
     if coefold is None:
         raise FloatingPointError("no valid set of coefficients has been found: "
                                  "please supply starting values")
-    _warn(warning)
+    warn(warning)
     ii = 1
     while still_bad(mu, dev):
         if ii > max_iter:
@@ -934,12 +934,12 @@ def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
         if not math.isfinite(dev):              # divergence: halve towards coefold
             start, eta, mu, dev = _halve_step(start, coefold, eta, mu, dev, X, y, max_iter,
                                               lambda mu, dev: not math.isfinite(dev),
-                                              "step size truncated due to divergence", 1)
+                                              "step size truncated due to divergence", 1, _warn)
             boundary = True
         if not _binomial_validmu(mu):           # fitted values outside (0, 1)
             start, eta, mu, dev = _halve_step(start, coefold, eta, mu, dev, X, y, max_iter,
                                               lambda mu, dev: not _binomial_validmu(mu),
-                                              "step size truncated: out of bounds", 2)
+                                              "step size truncated: out of bounds", 2, _warn)
             boundary = True
         history.append(dev)
         if abs(dev - devold) / (abs(dev) + 0.1) < tol:
