@@ -44,12 +44,13 @@ import dataclasses
 import http.server
 import json
 import os
-import struct
 import sys
 import tempfile
 import threading
 from pathlib import Path
 from urllib.parse import unquote, urlparse
+
+from companion.plotting import read_png_text
 
 DESKTOP, PHONE = 1280, 420
 MIN_TEXT_PX = 9.0
@@ -130,19 +131,12 @@ class Report:
 # ------------------------------------------------------------------------------------- images
 
 def png_text(data):
-    """The tEXt chunks of PNG bytes (empty dict for anything else)."""
-    if data[:8] != b"\x89PNG\r\n\x1a\n":
+    """The tEXt chunks of PNG bytes (empty dict for anything else), read by the same function
+    that the figure style's writer is tested against."""
+    try:
+        return read_png_text(data)
+    except ValueError:
         return {}
-    out, pos = {}, 8
-    while pos + 8 <= len(data):
-        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        if kind == b"tEXt":
-            key, _, value = data[pos + 8:pos + 8 + length].partition(b"\0")
-            out[key.decode("latin-1")] = value.decode("latin-1")
-        elif kind == b"IEND":
-            break
-        pos += 12 + length
-    return out
 
 
 def image_text_px(data, natural_width, shown_width):
