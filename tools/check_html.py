@@ -346,32 +346,29 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events):
         return
     desktop = width >= 1000
 
-    result.n_equations = len(m["equations"])
-    for eq in m["equations"]:
-        if result.widest_equation is None or eq["content"] / max(eq["box"], 1) > \
-                result.widest_equation["content"] / max(result.widest_equation["box"], 1):
-            result.widest_equation = eq
-        if eq["content"] > eq["box"] + 1:
-            if desktop:
-                fail("equation", eq["label"],
-                     f"{eq['content']:.0f} px wide in a {eq['box']:.0f} px box"
-                     f"{' (it scrolls, but at desktop width it must fit: break it over lines)' if eq['scrolls'] else ', cut off'}")
-            elif not eq["scrolls"]:
-                fail("equation", eq["label"],
-                     f"{eq['content']:.0f} px wide in a {eq['box']:.0f} px box with no scroll box of its own")
+    def widest_and_overflowing(items, kind, desktop_detail):
+        """The widest of ``items`` (by content / box), and a failure for each that overflows:
+        at desktop width any overflow, at phone width only one without its own scroll box."""
+        widest = None
+        for it in items:
+            if widest is None or it["content"] / max(it["box"], 1) > widest["content"] / max(widest["box"], 1):
+                widest = it
+            if it["content"] > it["box"] + 1:
+                size = f"{it['content']:.0f} px wide in a {it['box']:.0f} px box"
+                if desktop:
+                    fail(kind, it["label"], size + desktop_detail(it))
+                elif not it["scrolls"]:
+                    fail(kind, it["label"], size + " with no scroll box of its own")
+        return widest
 
+    result.n_equations = len(m["equations"])
+    result.widest_equation = widest_and_overflowing(
+        m["equations"], "equation",
+        lambda eq: " (it scrolls, but at desktop width it must fit: break it over lines)"
+        if eq["scrolls"] else ", cut off")
     result.n_outputs = len(m["outputs"])
-    for o in m["outputs"]:
-        if result.widest_output is None or o["content"] / max(o["box"], 1) > \
-                result.widest_output["content"] / max(result.widest_output["box"], 1):
-            result.widest_output = o
-        if o["content"] > o["box"] + 1:
-            if desktop:
-                fail("output", o["label"],
-                     f"{o['content']:.0f} px wide in a {o['box']:.0f} px box ({o['chars']} characters on its longest line)")
-            elif not o["scrolls"]:
-                fail("output", o["label"],
-                     f"{o['content']:.0f} px wide in a {o['box']:.0f} px box with no scroll box of its own")
+    result.widest_output = widest_and_overflowing(
+        m["outputs"], "output", lambda o: f" ({o['chars']} characters on its longest line)")
 
     if m["scrollWidth"] > m["vw"] + 1:
         culprits = "; ".join(f"{c['label']} (to {c['right']:.0f} px)" for c in m["sideways"]) or "unknown element"
