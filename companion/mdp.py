@@ -215,9 +215,34 @@ class TabularMDP:
         genuine randomness (this keeps runs on :class:`companion.rstats.RRandom` in step with
         the source chapter's R code).
         """
-        p = self.probs[state, action]
-        k = sample_index(p, rng)
+        single, cdf, last = self._sampling_tables()
+        k = single[state, action]
+        if k < 0:                     # sample_index's inversion, on the cached cumulative sums
+            row = cdf[state, action]
+            k = min(int(np.searchsorted(row, rng.random() * row[-1], side="right")),
+                    last[state, action])
         return int(self.next_states[state, action, k])
+
+    def _sampling_tables(self):
+        """What :func:`sample_index` computes per call, for every pair at once (cached).
+
+        ``single[s, a]`` is the index of the one non-zero successor probability, or -1 when
+        there are several; ``cdf`` is ``np.cumsum(probs, axis=-1)`` (the same sequential sums
+        as a row's ``np.cumsum``) and ``last`` the index of the last non-zero probability. So
+        :meth:`sample_next` draws exactly what ``sample_index(probs[s, a], rng)`` would, with
+        no per-step search for the non-zero entries.
+        """
+        cache = self.__dict__.get("_sampling_cache")
+        if cache is None or cache[0] is not self.next_states or cache[1] is not self.probs:
+            nonzero = self.probs != 0
+            count = nonzero.sum(axis=-1)
+            first = np.argmax(nonzero, axis=-1)
+            last = self.n_successors - 1 - np.argmax(nonzero[..., ::-1], axis=-1)
+            single = np.where(count == 1, first, -1)
+            cdf = np.cumsum(self.probs, axis=-1)
+            cache = (self.next_states, self.probs, single, cdf, last)
+            self.__dict__["_sampling_cache"] = cache
+        return cache[2:]
 
     def sample_start(self, rng):
         """Draw a start state (no random number is used for a point-mass start)."""

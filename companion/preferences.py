@@ -46,7 +46,7 @@ from ._checks import (
     check_real,
     warn_not_converged,
 )
-from .demos import as_stream, draw_start, make_actor, rollout
+from .demos import _rollout, as_stream, draw_start, make_actor
 from .mdp import check_mdp
 from .occupancy import trajectory_feature_counts
 
@@ -146,8 +146,8 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     policies = list(policies)
     if not policies:
         raise ValueError("policies must contain at least one policy")
-    for p in policies:                       # validate every policy before any rollout
-        make_actor(p, mdp.n_states, mdp.n_actions)
+    # every policy validated (and turned into an actor) once, before any rollout
+    actors = [make_actor(p, mdp.n_states, mdp.n_actions) for p in policies]
     if isinstance(epsilon, numbers.Real) and not isinstance(epsilon, bool):
         eps = [check_probability(epsilon, "epsilon")] * len(policies)
     else:
@@ -166,11 +166,13 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     s0 = np.zeros(n_pairs, dtype=np.int64)
     for i in range(n_pairs):
         s0[i] = draw_start(mdp, rng, starts=starts)
+        point = np.zeros(mdp.n_states)           # start=s0[i], as rollout(start=...) reads it
+        point[s0[i]] = 1.0
         for j, bucket in enumerate((first, second)):
             k = int(rng.integers(len(policies)))
             src[i, j] = k
-            bucket.append(rollout(mdp, policies[k], rng, start=int(s0[i]), epsilon=eps[k],
-                                  max_steps=max_steps))
+            # rollout's own step loop, without re-checking the arguments at every pair
+            bucket.append(_rollout(mdp, actors[k], rng, point, eps[k], max_steps))
     return TrajectoryPairs(first, second, src[:, 0], src[:, 1], s0)
 
 

@@ -362,3 +362,19 @@ def test_replace_checks_what_it_patches(kwargs, exc, argname):
         chain().replace(**kwargs)
     with pytest.raises(TypeError):
         chain().replace([0.0, 1.0, 2.0])                       # keyword-only
+
+
+def test_sample_next_draws_what_sample_index_draws_on_its_row():
+    # the cached tables must reproduce sample_index(probs[s, a], rng) draw for draw, also with
+    # zero entries before, between and after the non-zero ones and a point mass not at index 0
+    from companion.mdp import sample_index
+    probs = np.array([[[0.0, 0.3, 0.0, 0.7], [0.0, 0.0, 1.0, 0.0]],
+                      [[0.2, 0.2, 0.6, 0.0], [0.1, 0.0, 0.0, 0.9]]])
+    next_states = np.array([[[0, 1, 0, 1], [1, 0, 1, 0]], [[1, 0, 1, 1], [0, 1, 1, 0]]])
+    mdp = TabularMDP(next_states, rewards=[0.0, 1.0], gamma=0.5, probs=probs)
+    pairs = np.random.default_rng(3).integers(0, 2, size=(500, 2))
+    a_rng, b_rng = np.random.default_rng(4), np.random.default_rng(4)
+    got = [mdp.sample_next(s, a, a_rng) for s, a in pairs]
+    want = [int(next_states[s, a, sample_index(probs[s, a], b_rng)]) for s, a in pairs]
+    assert got == want
+    assert a_rng.random() == b_rng.random()           # the streams are still in step

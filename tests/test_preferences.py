@@ -253,8 +253,9 @@ def sweeps(world, policies):
     pols, eps = policies
     kw = dict(seeds=range(1000, 1010), epsilon=eps, starts=world.nonterminal_states, beta=1.0,
               l2=0.1, max_steps=50)
-    return (preference_sweep(world, pols, three_features(world), BUDGETS, **kw),
-            preference_sweep(world, pols, onehot_states(world), BUDGETS, **kw))
+    both = preference_sweep(world, pols, {"three": three_features(world),
+                                          "one-hot": onehot_states(world)}, BUDGETS, **kw)
+    return both["three"], both["one-hot"]
 
 
 def test_structured_reward_model_needs_a_handful_of_comparisons(sweeps):
@@ -288,6 +289,20 @@ def test_same_seeds_give_both_models_the_same_comparisons(world, policies):
     b = preference_sweep(world, pols, three_features(world), [30], seeds=[3], epsilon=eps,
                          starts=world.nonterminal_states, n_test=50)
     np.testing.assert_array_equal(a.rewards, b.rewards)
+
+
+def test_several_feature_maps_at_once_give_the_one_map_results_bit_for_bit(world, policies):
+    pols, eps = policies
+    maps = {"three": three_features(world), "one-hot": onehot_states(world)}
+    kw = dict(seeds=[3, 4], epsilon=eps, starts=world.nonterminal_states, n_test=50)
+    both = preference_sweep(world, pols, maps, [10, 40], **kw)
+    assert list(both) == ["three", "one-hot"]
+    for name, phi in maps.items():
+        alone = preference_sweep(world, pols, phi, [10, 40], **kw)
+        for attr in ("n_comparisons", "seeds", "success", "returns", "agreement", "rewards"):
+            np.testing.assert_array_equal(getattr(both[name], attr), getattr(alone, attr))
+        assert both[name].optimal_success == alone.optimal_success
+        assert both[name].optimal_return == alone.optimal_return
 
 
 # ---------------------------------------------------------------------------- validation
@@ -342,6 +357,10 @@ def test_input_validation(world, policies, pairs):
         preference_sweep(world, pols, phi[:5], [5], seeds=[0])
     with pytest.raises(ValueError, match="n_test"):
         preference_sweep(world, pols, phi, [5], seeds=[0], n_test=0)
+    with pytest.raises(ValueError, match="features"):
+        preference_sweep(world, pols, {}, [5], seeds=[0])
+    with pytest.raises(ValueError, match=r"features\['small'\]"):
+        preference_sweep(world, pols, {"full": phi, "small": phi[:5]}, [5], seeds=[0])
     with pytest.raises(ValueError, match="seeds"):
         preference_sweep(world, pols, phi, [5], seeds=[-2])
     with pytest.raises(ValueError, match="rng"):

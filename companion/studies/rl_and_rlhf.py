@@ -6,6 +6,7 @@
 """
 
 from __future__ import annotations
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -154,7 +155,9 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     ``Generator`` seeded by ``seed`` and labelled by the simulated annotator, then ``n_test``
     held-out pairs are drawn; a budget of ``n`` comparisons uses the *first* ``n`` labelled
     pairs (a growing annotation set, as in practice). The pairs and labels depend on the seed
-    only, so two feature maps swept with the same seeds see exactly the same comparisons.
+    only, so two feature maps swept with the same seeds see exactly the same comparisons;
+    passing several maps at once (a mapping) samples them once and fits every map on them,
+    with the same results as one call per map.
     For each budget a :class:`~companion.preferences.PreferenceRewardModel` is fitted, the policy is the value-
     iteration policy of the learned reward (:func:`companion.planning.plan`, terminal value
     0), and it is
@@ -166,7 +169,9 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
         Must carry an entering-state reward (``mdp.state_reward``), which the annotator uses.
     policies, epsilon, starts, max_steps
         As in :func:`~companion.preferences.sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
-    features : array (S, k)
+    features : array (S, k), or mapping of name to array (S, k)
+        The reward model's state features; a mapping sweeps every feature map on the same
+        comparisons.
     n_comparisons : sequence of int
     seeds : sequence of int
     beta : float, default 1
@@ -178,7 +183,8 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
 
     Returns
     -------
-    PreferenceSweep
+    PreferenceSweep, or dict of name to PreferenceSweep
+        A dict (in the mapping's order) when ``features`` is a mapping.
 
     Examples
     --------
@@ -193,11 +199,26 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     ...                          epsilon=[0.3, 0.0], starts=world.nonterminal_states)
     >>> sweep.success.round(3).tolist(), sweep.optimal_success
     ([[0.0, 1.0], [1.0, 1.0]], 1.0)
+
+    Two feature maps on the same comparisons:
+
+    >>> both = preference_sweep(world, [expert, uniform], {"three": phi, "one-hot": np.eye(25)},
+    ...                         [5, 50], seeds=[0, 1], epsilon=[0.3, 0.0],
+    ...                         starts=world.nonterminal_states)
+    >>> list(both), bool(np.array_equal(both["three"].rewards, sweep.rewards))
+    (['three', 'one-hot'], True)
     """
     check_mdp(mdp)
     if mdp.state_reward is None:
         raise ValueError("mdp must be built from entering-state rewards (mdp.state_reward)")
-    phi = check_features(features, mdp.n_states)
+    single = not isinstance(features, Mapping)
+    if single:
+        maps = {None: check_features(features, mdp.n_states)}
+    else:
+        if not features:
+            raise ValueError("features must hold at least one feature map")
+        maps = {name: check_features(phi, mdp.n_states, name=f"features[{name!r}]")
+                for name, phi in features.items()}
     budgets = as_index_array(n_comparisons, "n_comparisons", ndim=1, allow_empty=False)
     if budgets.min() < 1:
         raise ValueError("n_comparisons must hold positive numbers of comparisons")
@@ -207,29 +228,34 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     n_test = check_int(n_test, "n_test", low=1)
 
     shape = (budgets.size, seeds.size)
-    success, returns, agreement = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    rewards = np.zeros(shape + (mdp.n_states,))
+    out = {name: (np.zeros(shape), np.zeros(shape), np.zeros(shape),
+                  np.zeros(shape + (mdp.n_states,))) for name in maps}
     for j, seed in enumerate(seeds):
+        # the comparisons depend on the seed only: drawn once, shared by every feature map
         rng = np.random.default_rng(int(seed))
         pairs = sample_trajectory_pairs(mdp, policies, int(budgets.max()), rng, epsilon=epsilon,
                                         starts=starts, max_steps=max_steps)
         g1, g2 = pairs.returns(mdp.gamma)
         labels = simulate_preferences(g1, g2, beta, rng)
-        diffs = _count_differences(pairs, phi, mdp.gamma)
         test = sample_trajectory_pairs(mdp, policies, n_test, rng, epsilon=epsilon,
                                        starts=starts, max_steps=max_steps)
         t1, t2 = test.returns(mdp.gamma)
         decided = t1 != t2
         test_sign = np.sign(t1 - t2)[decided]
-        test_diffs = _count_differences(test, phi, mdp.gamma)[decided]
-        for i, n in enumerate(budgets):
-            model = PreferenceRewardModel(phi, mdp.gamma, l2=l2).fit(diffs[:n], labels[:n])
-            planned = plan(mdp, model.reward_).policy
-            ev = evaluate_policy(mdp, planned, max_steps=max_steps)
-            success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
-            agreement[i, j] = (np.mean(np.sign(test_diffs @ model.weights_) == test_sign)
-                               if test_sign.size else np.nan)
-            rewards[i, j] = model.reward_
+        for name, phi in maps.items():
+            success, returns, agreement, rewards = out[name]
+            diffs = _count_differences(pairs, phi, mdp.gamma)
+            test_diffs = _count_differences(test, phi, mdp.gamma)[decided]
+            for i, n in enumerate(budgets):
+                model = PreferenceRewardModel(phi, mdp.gamma, l2=l2).fit(diffs[:n], labels[:n])
+                planned = plan(mdp, model.reward_).policy
+                ev = evaluate_policy(mdp, planned, max_steps=max_steps)
+                success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
+                agreement[i, j] = (np.mean(np.sign(test_diffs @ model.weights_) == test_sign)
+                                   if test_sign.size else np.nan)
+                rewards[i, j] = model.reward_
     ev_opt = evaluate_policy(mdp, value_iteration(mdp).policy, max_steps=max_steps)
-    return PreferenceSweep(budgets, seeds, success, returns, agreement, rewards,
-                           ev_opt.success_rate, ev_opt.mean_return)
+    sweeps = {name: PreferenceSweep(budgets, seeds, *arrays, ev_opt.success_rate,
+                                    ev_opt.mean_return)
+              for name, arrays in out.items()}
+    return sweeps[None] if single else sweeps
