@@ -444,6 +444,12 @@ class GAIL(BaseEstimator):
         Discount of the occupancies and of the soft backup; defaults to ``mdp.gamma``.
     init_policy : array (S,) or (S, A), optional
         The first learner; uniform by default.
+    record_every : int >= 1, default 1
+        Record ``history_`` at the iterations ``0, record_every, 2 * record_every, ...`` and
+        always at the last, ``n_iter``. Each record is an exact evaluation of the learner, about
+        a quarter of the cost of an iteration, so a fit whose history is never read can pass
+        ``record_every=n_iter`` (two records). The fit itself does not depend on it: the
+        policy, occupancy and discriminator are the same bit for bit.
 
     Attributes
     ----------
@@ -455,13 +461,17 @@ class GAIL(BaseEstimator):
         That discriminator's reward.
     expert_occupancy_, occupancy_ : ndarray (S, A)
         The expert's occupancy (as given or counted) and the final learner's (exact).
-    history_ : dict of ndarray, each of length ``n_iter + 1``
-        Entry ``k`` describes ``pi_k`` (``k = 0`` the initial policy, ``k = n_iter`` the final):
+    history_ : dict of ndarray, each of length ``len(history_iterations_)``
+        Entry ``i`` describes ``pi_k`` for ``k = history_iterations_[i]`` (``k = 0`` the
+        initial policy, ``k = n_iter`` the final; with the default ``record_every=1`` every
+        iteration, so entry ``k`` is iteration ``k``):
         ``"tv"`` and ``"js"`` (distance of its normalised occupancy to the expert's, see
         :func:`occupancy_distance`), ``"disc_loss"`` (loss of the discriminator fitted against
         it), ``"success"`` and ``"return"`` (exact task metrics over every non-terminal start,
         :func:`~companion.evaluation.evaluate_policy`) and ``"start_success"`` (success from
         the MDP's start distribution, where the demonstrations begin).
+    history_iterations_ : ndarray of int
+        The iterations recorded in ``history_``, increasing, from 0 to ``n_iter``.
 
     References
     ----------
@@ -487,11 +497,17 @@ class GAIL(BaseEstimator):
     >>> h = gail.history_
     >>> bool(h["tv"][-1] < 0.1 < h["tv"][0]), round(float(h["start_success"][-1]), 2)
     (True, 1.0)
+
+    Recording every 15th iteration only (the last, 40, is always recorded):
+
+    >>> sparse = GAIL(n_iter=40, max_steps=20, record_every=15).fit(world, rho_e)
+    >>> sparse.history_iterations_.tolist(), bool(sparse.history_["tv"][-1] == h["tv"][-1])
+    ([0, 15, 30, 40], True)
     """
 
     def __init__(self, features=None, *, n_iter=100, entropy=0.05, step_size="harmonic",
                  reward="logit", l2=1e-3, disc_steps=5, max_steps=50, absorbing=True,
-                 gamma=None, init_policy=None):
+                 gamma=None, init_policy=None, record_every=1):
         self.features = features
         self.n_iter = n_iter
         self.entropy = entropy
@@ -503,6 +519,7 @@ class GAIL(BaseEstimator):
         self.absorbing = absorbing
         self.gamma = gamma
         self.init_policy = init_policy
+        self.record_every = record_every
 
     def _expert_occupancy(self, mdp, expert, max_steps):
         is_trajs = isinstance(expert, (list, tuple)) and len(expert) > 0 and all(
@@ -542,6 +559,7 @@ class GAIL(BaseEstimator):
         check_int(self.max_steps, "max_steps", low=1)
         if not isinstance(self.absorbing, (bool, np.bool_)):
             raise TypeError(f"absorbing must be a bool, got {type(self.absorbing).__name__}")
+        check_int(self.record_every, "record_every", low=1)
 
     def fit(self, mdp, expert):
         """Run GAIL on ``mdp`` against ``expert``.
@@ -564,19 +582,24 @@ class GAIL(BaseEstimator):
         disc = OccupancyDiscriminator(self.features, l2=self.l2,
                                       max_iter=10 * self.disc_steps).fit(rho_e, rho)
         hist = self._record(mdp, rho_e, rho, disc, pi, None)
+        recorded = [0]
         values = None
-        for k in range(self.n_iter):
+        n_iter, every = int(self.n_iter), int(self.record_every)
+        for k in range(n_iter):
             eta = 1.0 / (k + 2) if self.step_size == "harmonic" else float(self.step_size)
             pi, rho, values = gail_step(model, pi, disc, rho_e, eta=eta, entropy=self.entropy,
                                         reward=self.reward, horizon=horizon, absorbing=absorbing,
                                         disc_steps=self.disc_steps, values=values)
-            hist = self._record(mdp, rho_e, rho, disc, pi, hist)
+            if (k + 1) % every == 0 or k + 1 == n_iter:     # recording only reads the state
+                hist = self._record(mdp, rho_e, rho, disc, pi, hist)
+                recorded.append(k + 1)
         self.policy_ = pi
         self.discriminator_ = disc
         self.reward_ = disc.reward(self.reward)
         self.expert_occupancy_ = rho_e
         self.occupancy_ = rho
         self.history_ = {key: np.array(v) for key, v in hist.items()}
+        self.history_iterations_ = np.array(recorded, dtype=np.int64)
         return self
 
     def _record(self, mdp, rho_e, rho, disc, pi, hist):

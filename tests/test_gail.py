@@ -233,6 +233,26 @@ def test_gail_accepts_trajectories_and_features(world, expert):
     np.testing.assert_allclose(a.policy_, c.policy_, atol=1e-6)
 
 
+@pytest.mark.parametrize("every, n_iter, recorded", [(1, 4, [0, 1, 2, 3, 4]),
+                                                     (3, 7, [0, 3, 6, 7]), (5, 10, [0, 5, 10]),
+                                                     (30, 7, [0, 7])])
+def test_recording_less_history_leaves_the_fit_bitwise_unchanged(world, expert, every, n_iter,
+                                                                 recorded):
+    demos = collect_demonstrations(world, expert, 10, np.random.default_rng(3), epsilon=EPSILON,
+                                   max_steps=MAX_STEPS)
+    full = GAIL(n_iter=n_iter, step_size=0.5, max_steps=MAX_STEPS).fit(world, demos)
+    some = GAIL(n_iter=n_iter, step_size=0.5, max_steps=MAX_STEPS,
+                record_every=every).fit(world, demos)
+    assert some.history_iterations_.tolist() == recorded
+    np.testing.assert_array_equal(full.history_iterations_, np.arange(n_iter + 1))
+    for attr in ("policy_", "reward_", "occupancy_", "expert_occupancy_"):
+        np.testing.assert_array_equal(getattr(some, attr), getattr(full, attr))
+    np.testing.assert_array_equal(some.discriminator_.coef_, full.discriminator_.coef_)
+    assert set(some.history_) == set(full.history_)
+    for key, values in some.history_.items():                  # the same entries, fewer
+        np.testing.assert_array_equal(values, full.history_[key][recorded])
+
+
 def test_gail_with_another_discount_and_plain_ends():
     world = GridWorld((3, 3), traps=[])
     expert = value_iteration(world).policy
@@ -249,7 +269,9 @@ def _cached_gail(world, **kwargs):
     def fit(demos):
         if id(demos) not in cache:
             cache.clear()
-            cache[id(demos)] = GAIL(max_steps=MAX_STEPS, **kwargs).fit(world, demos).policy_
+            # only the fitted policy is read: two history records instead of 101
+            cache[id(demos)] = GAIL(max_steps=MAX_STEPS, record_every=100,
+                                    **kwargs).fit(world, demos).policy_
         return cache[id(demos)]
     return fit
 
@@ -331,8 +353,8 @@ def test_only_the_averaging_step_settles(world, expert):
 @pytest.fixture(scope="module")
 def reward_forms(world, expert):
     variants = {(kind, absorbing): (lambda d, kind=kind, absorbing=absorbing:
-                                    GAIL(reward=kind, absorbing=absorbing, max_steps=MAX_STEPS)
-                                    .fit(world, d).policy_)
+                                    GAIL(reward=kind, absorbing=absorbing, max_steps=MAX_STEPS,
+                                         record_every=100).fit(world, d).policy_)
                 for absorbing in (True, False) for kind in REWARD_KINDS}
     return imitation_study(world, expert, variants, seeds=range(110, 113), n_episodes=40,
                            epsilon=EPSILON, max_steps=MAX_STEPS)
@@ -372,7 +394,9 @@ def test_gail_validates_its_arguments(world, expert):
            ({"reward": "wasserstein"}, ValueError, "reward"),
            ({"disc_steps": 0}, ValueError, "disc_steps"), ({"max_steps": 0}, ValueError, "max_steps"),
            ({"absorbing": "yes"}, TypeError, "absorbing"), ({"gamma": 1.0}, ValueError, "gamma"),
-           ({"l2": -1.0}, ValueError, "l2"), ({"init_policy": [9] * 25}, ValueError, "policy")]
+           ({"l2": -1.0}, ValueError, "l2"), ({"init_policy": [9] * 25}, ValueError, "policy"),
+           ({"record_every": 0}, ValueError, "record_every"),
+           ({"record_every": 2.5}, TypeError, "record_every")]
     for kwargs, exc, name in bad:
         with pytest.raises(exc, match=name):
             GAIL(**{"n_iter": 1, **kwargs}).fit(world, rho)

@@ -172,7 +172,8 @@ def fit_policy(task, demos, method, *, seed=0):
             irl = MaxEntIRL(phi, horizon=task.irl_horizon, gamma=GAMMA, l2=1e-3).fit(mdp, demos)
         return irl.planned_policy(mdp), {"queries": 0, "weights": irl.weights_}
     if method == "GAIL":
-        gail = GAIL(n_iter=GAIL_ITER, max_steps=task.irl_horizon, gamma=GAIL_GAMMA).fit(mdp, demos)
+        gail = GAIL(n_iter=GAIL_ITER, max_steps=task.irl_horizon, gamma=GAIL_GAMMA,
+                    record_every=GAIL_ITER).fit(mdp, demos)          # its history is not read
         return gail.policy_, {"queries": 0}
     raise ValueError(f"method must be one of {METHODS}, got {method!r}")
 

@@ -306,7 +306,10 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
       from the stay-at-home policy as on its page (``epsilon = 0.05``);
     - MaxEnt IRL: :class:`~companion.maxent.MaxEntIRL` with one indicator per cell and with
       the task features (``horizon``, ``gamma = 1``, ridge ``l2``);
-    - GAIL: :class:`~companion.gail.GAIL` with its defaults and ``gail_iter`` iterations.
+    - GAIL: :class:`~companion.gail.GAIL` with its defaults and ``gail_iter`` iterations
+      (its ``history_`` records only the first and the last iteration, ``record_every =
+      gail_iter``: the comparison reads only the fitted learner and reward, and the per-
+      iteration evaluations are no part of the method's cost).
 
     Parameters
     ----------
@@ -394,7 +397,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
             fitted[key] = model
 
         t0 = time.perf_counter()
-        gail = GAIL(n_iter=gail_iter, max_steps=horizon).fit(mdp, demos)
+        gail = GAIL(n_iter=gail_iter, max_steps=horizon, record_every=gail_iter).fit(mdp, demos)
         costs["gail"] = MethodCost(time.perf_counter() - t0, n, 0, 0, gail_iter, gail_iter)
 
     direction = app.directions_[-1] if app.n_iter_ else np.zeros(phi.shape[1])
