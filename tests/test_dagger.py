@@ -393,6 +393,8 @@ def test_helpers_validate_arguments(grid):
         dagger_vs_cloning(world, expert, row_col_onehot(world), tree(), [0], demo_epsilon=2.0)
     with pytest.raises(ValueError, match="seeds"):
         dagger_vs_cloning(world, expert, row_col_onehot(world), tree(), [])
+    with pytest.raises(TypeError, match="control"):
+        dagger_vs_cloning(world, expert, row_col_onehot(world), tree(), [0], control="no")
 
 
 # --------------------------------------------------------------------------- the page's claims
@@ -443,6 +445,21 @@ def test_dagger_beats_cloning_with_the_same_labels_on_the_gridworld(grid_compari
     assert cmp.control_success.mean(axis=0)[-1] >= d[-1]
     # DAgger spends its labels on questions: all but round 0's are queries
     assert np.all(cmp.n_labels[:, -1] - cmp.n_queries[:, -1] == cmp.n_labels[:, 0])
+
+
+def test_without_the_controls_dagger_is_the_same_and_the_baselines_are_none(grid):
+    world, expert = grid
+    kw = dict(n_initial=2, n_iter=3, episodes_per_iter=2, beta=0.5)
+    both = dagger_vs_cloning(world, expert, onehot_states(world), tree(), [300, 301], **kw)
+    alone = dagger_vs_cloning(world, expert, onehot_states(world), tree(), [300, 301],
+                              control=False, **kw)
+    for attr in ("seeds", "n_labels", "n_queries", "dagger_success", "dagger_returns"):
+        np.testing.assert_array_equal(getattr(alone, attr), getattr(both, attr))
+    assert (alone.expert_success, alone.expert_return) == (both.expert_success,
+                                                          both.expert_return)
+    assert both.bc_success.shape == both.control_success.shape == both.n_labels.shape
+    assert all(getattr(alone, a) is None for a in ("bc_success", "bc_returns",
+                                                   "control_success", "control_returns"))
 
 
 def test_schedule_table_orderings(grid):

@@ -116,12 +116,13 @@ class GridComparison:
         DAgger's aggregated data size (every expert label) and the questions it asked itself.
     dagger_success, dagger_returns : ndarray
         Exact task performance of DAgger's policy after each round.
-    bc_success, bc_returns : ndarray
+    bc_success, bc_returns : ndarray or None
         Behavioural cloning on the first ``n_labels`` pairs of the expert's demonstrations
-        (the recording that round 0 began).
+        (the recording that round 0 began); None when run with ``control=False``.
     control_success, control_returns : ndarray or None
         Behavioural cloning on as many pairs of demonstrations started in ``starts``: what an
-        expert who could be sent to the learner's start states would give.
+        expert who could be sent to the learner's start states would give; None when run with
+        ``control=False``.
     expert_success, expert_return : float
     """
 
@@ -131,8 +132,8 @@ class GridComparison:
     n_queries: np.ndarray
     dagger_success: np.ndarray
     dagger_returns: np.ndarray
-    bc_success: np.ndarray
-    bc_returns: np.ndarray
+    bc_success: object
+    bc_returns: object
     control_success: object
     control_returns: object
     expert_success: float
@@ -174,9 +175,9 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     clones its first ``n_initial`` episodes (round 0) and then rolls its learner out from
     ``starts`` (on ``Generator([seed, 1])``). After every round, behavioural cloning is fitted
     on as many pairs of the expert's recording (continued as needed) as DAgger has labels
-    (:func:`cloning_baseline`), and, with ``control``, on as many pairs of a second recording
-    whose episodes start in ``starts`` (``Generator([seed, 3])``). Every policy is evaluated
-    exactly from every non-terminal state.
+    (:func:`cloning_baseline`), and on as many pairs of a second recording whose episodes
+    start in ``starts`` (``Generator([seed, 3])``); ``control=False`` runs DAgger alone. Every
+    policy is evaluated exactly from every non-terminal state.
 
     Parameters
     ----------
@@ -193,6 +194,9 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     starts : array of int, optional
         Where the learner is rolled out from (default: every non-terminal state).
     control : bool, default True
+        Fit the two cloning baselines (``bc_*`` and ``control_*``). False skips them (they are
+        None), for a study of DAgger's own figures; DAgger's results are the same either way,
+        since the baselines draw from their own streams after DAgger has run.
 
     Returns
     -------
@@ -217,6 +221,8 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     n_initial = check_int(n_initial, "n_initial", low=1)
     max_steps = check_int(max_steps, "max_steps", low=1)
     demo_epsilon = check_probability(demo_epsilon, "demo_epsilon")
+    if not isinstance(control, (bool, np.bool_)):
+        raise TypeError(f"control must be a bool, got {type(control).__name__}")
     starts = mdp.nonterminal_states if starts is None else as_index_array(
         starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
     out = {k: [] for k in ("n", "q", "ds", "dr", "bs", "br", "cs", "cr")}
@@ -228,17 +234,18 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
         model.fit(mdp, exp, features, initial_demos=_first_episodes(recording, n_initial))
         evs = evaluate_rounds(model, mdp)
         n = np.array([r.n_pairs for r in model.rounds_])
-        # The expert goes on recording until it has given as many labels as DAgger used.
-        recording = _record(mdp, exp, rec_rng, demo_epsilon, max_steps, None, need=n[-1],
-                            demos=recording)
-        bc = cloning_baseline(mdp, recording, features, n, classifier, eval_max_steps=max_steps)
         out["n"].append(n)
         out["q"].append([r.n_queries for r in model.rounds_])
         out["ds"].append([ev.success_rate for ev in evs])
         out["dr"].append([ev.mean_return for ev in evs])
-        out["bs"].append(bc.success)
-        out["br"].append(bc.returns)
         if control:
+            # The expert goes on recording until it has given as many labels as DAgger used.
+            recording = _record(mdp, exp, rec_rng, demo_epsilon, max_steps, None, need=n[-1],
+                                demos=recording)
+            bc = cloning_baseline(mdp, recording, features, n, classifier,
+                                  eval_max_steps=max_steps)
+            out["bs"].append(bc.success)
+            out["br"].append(bc.returns)
             # Uniform over ``starts``, drawn by inversion (demos.uniform_start).
             other = _record(mdp, exp, np.random.default_rng([seed, 3]), demo_epsilon, max_steps,
                             uniform_start(starts, mdp.n_states), need=n[-1])
@@ -247,6 +254,6 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
             out["cr"].append(ctrl.returns)
     ev = evaluate_policy(mdp, exp, max_steps=max_steps)
     arr = {k: np.array(v) for k, v in out.items()}
-    return GridComparison(seeds, beta, arr["n"], arr["q"], arr["ds"], arr["dr"], arr["bs"],
-                          arr["br"], arr["cs"] if control else None, arr["cr"] if control else None,
-                          ev.success_rate, ev.mean_return)
+    base = {k: arr[k] if control else None for k in ("bs", "br", "cs", "cr")}
+    return GridComparison(seeds, beta, arr["n"], arr["q"], arr["ds"], arr["dr"], base["bs"],
+                          base["br"], base["cs"], base["cr"], ev.success_rate, ev.mean_return)
