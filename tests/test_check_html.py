@@ -176,22 +176,34 @@ DEFECTS = {
 
 
 @pytest.fixture(scope="module")
-def clean_report(tmp_path_factory):
+def site(tmp_path_factory):
+    """One site holding the clean page and every defect page, checked in one browser session
+    (the MathJax copy and the browser start-up are the fixtures' main cost)."""
     need_browser()
-    root = tmp_path_factory.mktemp("clean")
-    make_site(root, {"clean.html": CLEAN}, {"good.png": good_figure})
-    report = check_html.check_site(root, pages=["clean.html"])
+    root = tmp_path_factory.mktemp("site")
+    make_site(root, {"clean.html": CLEAN, **DEFECTS},
+              {"good.png": good_figure, "tiny.png": tiny_figure, "unknown.png": unknown_figure})
+    return root, check_html.check_site(root, pages=["clean.html"] + sorted(DEFECTS))
+
+
+def only(report, names):
+    """The part of ``report`` about the pages ``names`` (without ".html")."""
+    return check_html.Report([r for r in report.results if r.page in names],
+                             [f for f in report.failures if f.page in names])
+
+
+@pytest.fixture(scope="module")
+def clean_report(site):
+    root, report = site
+    report = only(report, {"clean"})
     report.natural_width = int.from_bytes((root / "good.png").read_bytes()[16:20], "big")
     return report
 
 
 @pytest.fixture(scope="module")
-def defect_report(tmp_path_factory):
-    need_browser()
-    root = tmp_path_factory.mktemp("defects")
-    make_site(root, DEFECTS, {"good.png": good_figure, "tiny.png": tiny_figure,
-                              "unknown.png": unknown_figure})
-    report = check_html.check_site(root, pages=sorted(DEFECTS))
+def defect_report(site):
+    root, report = site
+    report = only(report, {name[:-5] for name in DEFECTS})
     report.tiny_natural_width = int.from_bytes((root / "tiny.png").read_bytes()[16:20], "big")
     return report
 
@@ -317,11 +329,10 @@ def test_every_defect_page_fails_and_the_report_names_it(defect_report):
         assert f"FAIL {name[:-5]} @" in text
 
 
-def test_main_exit_status_and_report_file(tmp_path):
-    need_browser()
-    make_site(tmp_path, {"raw_tex.html": DEFECTS["raw_tex.html"]}, {})
+def test_main_exit_status_and_report_file(site, tmp_path):
+    root, _ = site
     out = tmp_path / "report.txt"
-    code = check_html.main([str(tmp_path), "--pages", "raw_tex.html", "--widths", "1280",
+    code = check_html.main([str(root), "--pages", "raw_tex.html", "--widths", "1280",
                             "--report", str(out)])
     assert code == 1 and "[raw-tex]" in out.read_text()
     assert check_html.main([str(tmp_path / "nowhere")]) == 2
