@@ -279,7 +279,7 @@ def make_actor(policy, n_states, n_actions):
 
     def act(s, rng):
         row = cdf[s]
-        return int(min(np.searchsorted(row, rng.random() * row[-1], side="right"), n_actions - 1))
+        return int(min(row.searchsorted(rng.random() * row[-1], side="right"), n_actions - 1))
     return act
 
 
@@ -400,17 +400,19 @@ def _rollout(mdp, act, rng, starts, epsilon, max_steps):
     """The package's one environment step loop (``act(s, rng) -> a``; starts checked)."""
     s = _draw(mdp, rng, starts)
     states, actions, rewards = [], [], []
+    terminal, sr, reward, n_actions = mdp.terminal, mdp.state_reward, mdp.reward, mdp.n_actions
+    sample_next = mdp.sample_next                 # attributes looked up once, not per step
     for _ in range(max_steps):
-        if mdp.terminal[s]:
+        if terminal[s]:
             break
         if epsilon > 0 and rng.random() < epsilon:
-            a = int(rng.integers(mdp.n_actions))
+            a = int(rng.integers(n_actions))
         else:
             a = act(s, rng)
-        s2 = mdp.sample_next(s, a, rng)
+        s2 = sample_next(s, a, rng)
         states.append(s)
         actions.append(a)
-        rewards.append(mdp.state_reward[s2] if mdp.state_reward is not None else mdp.reward[s, a])
+        rewards.append(sr[s2] if sr is not None else reward[s, a])
         s = s2
     return Trajectory(np.array(states, dtype=np.int64), np.array(actions, dtype=np.int64),
                       np.array(rewards, dtype=float), int(s), bool(mdp.terminal[s]))

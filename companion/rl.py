@@ -27,7 +27,7 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from ._checks import as_float_array, as_index_array, check_int, check_probability, check_real
-from .demos import as_stream, draw_start
+from .demos import _check_starts, _draw, as_stream
 from .mdp import check_mdp
 from .planning import greedy_policy
 
@@ -82,7 +82,7 @@ def _behaviour_action(row, epsilon, rng):
     """Epsilon-greedy on one row of Q, greedy ties broken uniformly at random."""
     if epsilon > 0 and rng.random() < epsilon:
         return int(rng.integers(row.size))
-    best = np.flatnonzero(row == row.max())
+    best = (row == row.max()).nonzero()[0]          # np.flatnonzero, without its wrappers
     return int(best[0]) if best.size == 1 else int(best[rng.integers(best.size)])
 
 
@@ -97,16 +97,19 @@ def run_q_learning(mdp, q, n_steps, rng, *, alpha, epsilon, new_start, max_episo
     start. Returns the steps at which the greedy policy was recorded (0, every
     ``record_every`` steps and ``n_steps``), those greedy policies, and the episode lengths.
     """
-    sr = mdp.state_reward
+    sr, reward, gamma = mdp.state_reward, mdp.reward, mdp.gamma
+    terminal = mdp.terminal.tolist()             # Python bools: cheap to index in the loop
+    sample_next = mdp.sample_next
     steps, policies, lengths = [0], [greedy_policy(q)], []
     s, t_ep = (new_start() if n_steps > 0 else None), 0
     for t in range(1, n_steps + 1):
         a = _behaviour_action(q[s], epsilon, rng)
-        s2 = mdp.sample_next(s, a, rng)          # no random number for a deterministic move
-        r = sr[s2] if sr is not None else mdp.reward[s, a]
-        q_learning_update(q, s, a, r, s2, mdp.terminal[s2], alpha, mdp.gamma)
+        s2 = sample_next(s, a, rng)              # no random number for a deterministic move
+        r = sr[s2] if sr is not None else reward[s, a]
+        end = terminal[s2]
+        q_learning_update(q, s, a, r, s2, end, alpha, gamma)
         t_ep += 1
-        if mdp.terminal[s2] or t_ep >= max_episode_steps:
+        if end or t_ep >= max_episode_steps:
             lengths.append(t_ep)
             if t < n_steps:
                 s, t_ep = new_start(), 0
@@ -229,8 +232,10 @@ class QLearning(BaseEstimator):
             if np.any(mdp.terminal[starts]):
                 raise ValueError("starts must not contain terminal states")
 
+        checked = _check_starts(mdp, None, starts)
+
         def new_start():
-            s0 = draw_start(mdp, rng, starts=starts)
+            s0 = _draw(mdp, rng, checked)              # draw_start's rule, checked once
             if mdp.terminal[s0]:
                 raise ValueError("the start distribution puts mass on a terminal state; pass starts")
             return s0
