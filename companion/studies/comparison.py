@@ -501,10 +501,13 @@ def _scores(world, policies, max_steps):
     """Success from every cell, success from the start cell, return from every cell."""
     out = []
     start = np.flatnonzero(world.start_dist)
+    every, live = np.arange(world.n_states), world.nonterminal_states
     for pol in policies.values():
-        ev = evaluate_any(world, pol, max_steps=max_steps)
-        ev0 = evaluate_any(world, pol, starts=start, max_steps=max_steps)
-        out.append((ev.success_rate, float(world.start_dist[start] @ ev0.success), ev.mean_return))
+        # one exact evaluation from every state serves both sets of starts
+        ev = evaluate_any(world, pol, starts=every, max_steps=max_steps)
+        out.append((float(np.mean(ev.success[live])),
+                    float(world.start_dist[start] @ ev.success[start]),
+                    float(np.mean(ev.returns[live]))))
     return np.array(out)                                     # (n_methods, 3)
 
 
