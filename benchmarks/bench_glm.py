@@ -4,12 +4,16 @@ Run with ``make bench`` or ``.venv/bin/python benchmarks/bench_glm.py``. Timings
 never asserted.
 
 The demo's cloning sweep fits :class:`companion.rstats.OneVsRestGLM` on row + column one-hot
-features of demonstrations of 5 to 160 episodes. The companion runs all classes' IRLS in
-lockstep, with the QR's scalar bookkeeping (pivot tests, norm downdates, back substitution)
-on Python floats; the reference is the port fitted one class at a time
-(:func:`companion.rstats.glm_binomial_fit` per class), which is what ``OneVsRestGLM`` did
-before. Both give the same fits bit for bit (checked here and in the tests). Wall time and
-CPU time are both printed: on a shared machine the CPU time is the steadier of the two.
+features of demonstrations of 5 to 160 episodes. Three ways to fit it are timed:
+
+- the port fitted one class at a time (:func:`companion.rstats.glm_binomial_fit` per class);
+- ``solver="linpack"`` (the default): all classes' IRLS in lockstep, bit for bit the port;
+- ``solver="grouped"``: the same IRLS on the distinct rows with LAPACK's QR, equal to the port
+  up to rounding except where the port keeps a column that is an exact combination of others.
+
+The last columns say whether the lockstep fits are bit for bit the port's, and the share of
+grouped fits with the port's rank, pivot and iteration count. Times are CPU time
+(``time.process_time``), the steadier measure on a shared machine.
 """
 
 import time
@@ -21,8 +25,6 @@ from companion.features import row_col_onehot
 from companion.worlds import source_gridworld
 from companion.planning import value_iteration
 from companion.rstats import OneVsRestGLM, glm_binomial_fit
-
-from _timing import median_time
 
 
 def _cpu_time(fn, repeats):
@@ -52,32 +54,37 @@ def glm_rows(budgets=(5, 10, 20, 40, 80, 160), seeds=range(5), repeats=3):
                                            np.random.default_rng([seed, n_eps]),
                                            epsilon=0.15, max_steps=50)
             problems.append((phi[demos.states], demos.actions))
-        t_new, fits = median_time(lambda: [OneVsRestGLM().fit(X, y).fits_ for X, y in problems],
-                                  repeats)
-        t_old, ref = median_time(lambda: [one_class_at_a_time(X, y) for X, y in problems],
-                                 repeats)
-        c_new = _cpu_time(lambda: [OneVsRestGLM().fit(X, y) for X, y in problems], repeats)
-        c_old = _cpu_time(lambda: [one_class_at_a_time(X, y) for X, y in problems], repeats)
-        same = all(np.array_equal(a.coefficients, b.coefficients, equal_nan=True)
-                   and a.iterations == b.iterations and a.deviance == b.deviance
-                   for fa, fb in zip(fits, ref) for a, b in zip(fa, fb))
+        ref = [one_class_at_a_time(X, y) for X, y in problems]
+        lock = [OneVsRestGLM().fit(X, y).fits_ for X, y in problems]
+        grouped = [OneVsRestGLM(solver="grouped").fit(X, y).fits_ for X, y in problems]
+        n = len(problems)
+        times = {name: _cpu_time(fn, repeats) / n for name, fn in [
+            ("one_class", lambda: [one_class_at_a_time(X, y) for X, y in problems]),
+            ("linpack", lambda: [OneVsRestGLM().fit(X, y) for X, y in problems]),
+            ("grouped", lambda: [OneVsRestGLM(solver="grouped").fit(X, y) for X, y in problems])]}
+        identical = all(np.array_equal(a.coefficients, b.coefficients, equal_nan=True)
+                        and a.iterations == b.iterations and a.deviance == b.deviance
+                        for fa, fb in zip(lock, ref) for a, b in zip(fa, fb))
+        agree = [a.rank == b.rank and a.pivot.tolist() == b.pivot.tolist()
+                 and a.iterations == b.iterations
+                 for fa, fb in zip(grouped, ref) for a, b in zip(fa, fb)]
         rows.append(dict(episodes=n_eps, rows=int(np.mean([len(X) for X, _ in problems])),
-                         lockstep=t_new / len(problems), one_at_a_time=t_old / len(problems),
-                         lockstep_cpu=c_new / len(problems), one_at_a_time_cpu=c_old / len(problems),
-                         iterations=int(np.mean([sum(f.iterations for f in fa) for fa in fits])),
-                         identical=same))
+                         iterations=int(np.mean([sum(f.iterations for f in fa) for fa in ref])),
+                         identical=identical, grouped_agree=float(np.mean(agree)), **times))
     return rows
 
 
 def print_glm(rows):
-    print("OneVsRestGLM fit on the demo's demonstrations (ms per fit, medians; wall, then CPU)")
-    print(f"{'episodes':>8} {'rows':>5} {'IRLS its':>8} {'lockstep':>9} {'one class':>9} "
-          f"{'speed-up':>8} {'cpu lock':>9} {'cpu one':>9} {'cpu x':>6} {'identical':>9}")
+    print("OneVsRestGLM fit on the demo's demonstrations (CPU ms per fit, medians)")
+    print(f"{'episodes':>8} {'rows':>5} {'IRLS its':>8} {'one class':>9} {'linpack':>8} "
+          f"{'grouped':>8} {'linpack x':>9} {'grouped x':>9} {'identical':>9} {'same rank':>9}")
     for r in rows:
-        print(f"{r['episodes']:>8} {r['rows']:>5} {r['iterations']:>8} {1e3 * r['lockstep']:>9.2f} "
-              f"{1e3 * r['one_at_a_time']:>9.2f} {r['one_at_a_time'] / r['lockstep']:>8.2f} "
-              f"{1e3 * r['lockstep_cpu']:>9.2f} {1e3 * r['one_at_a_time_cpu']:>9.2f} "
-              f"{r['one_at_a_time_cpu'] / r['lockstep_cpu']:>6.2f} {str(r['identical']):>9}")
+        print(f"{r['episodes']:>8} {r['rows']:>5} {r['iterations']:>8} "
+              f"{1e3 * r['one_class']:>9.2f} {1e3 * r['linpack']:>8.2f} {1e3 * r['grouped']:>8.2f} "
+              f"{r['one_class'] / r['linpack']:>9.2f} {r['one_class'] / r['grouped']:>9.2f} "
+              f"{str(r['identical']):>9} {r['grouped_agree']:>9.2f}")
+    print("x: times faster than one class at a time; identical: linpack bit for bit the port;")
+    print("same rank: share of grouped fits with the port's rank, pivot and iteration count")
 
 
 def main():

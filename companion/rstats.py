@@ -21,7 +21,11 @@ Fortran sources:
   column pivoting (``dqrdc2.f``, ``dqrsl.f``, ``dqrls.f``) that decides which columns are
   aliased (``NA``).
 - :class:`OneVsRestGLM` -- the chapter's one-vs-rest classifier with ``predict(type =
-  "link")`` scores and ``which.max`` tie-breaking, with a scikit-learn-style interface.
+  "link")`` scores and ``which.max`` tie-breaking, with a scikit-learn-style interface. Its
+  default solver is the port, bit for bit; ``solver="grouped"`` fits the same model on the
+  design's distinct rows with LAPACK, many times faster when rows repeat (as they do in
+  demonstrations), equal to the port up to rounding except where the port keeps an exactly
+  collinear column (see the class).
 
 ``RRandom`` and a numpy ``Generator`` are interchangeable wherever the package only calls
 ``rng.random()`` and ``rng.integers(n)``.
@@ -729,6 +733,193 @@ def _glm_result(X, y, coef, rank, pivot, it, conv, eta, mu, history):
 # glm.fit
 # --------------------------------------------------------------------------------------
 
+
+# --------------------------------------------------------------------------------------
+# solver="grouped": the same IRLS on the distinct rows, with LAPACK's QR
+# --------------------------------------------------------------------------------------
+#
+# A cloning design repeats rows: every visit to a state gives that state's feature row, so
+# a 1,500-pair demonstration set on a 25-cell grid has at most 25 distinct rows. IRLS gives
+# every copy of a row the same eta, mu and weight, so each iteration's weighted
+# least-squares problem is the same on the distinct rows weighted by their counts (R users
+# know this as glm on grouped binomial data), and the deviance is a count-weighted sum. On
+# that small problem one LAPACK QR call for all classes replaces the column-by-column
+# LINPACK loop. Rank is decided by dqrdc2's rule (a column is aliased when its residual,
+# after the kept columns to its left, is below ``tol`` times its norm), with each residual
+# read off the R factor of [kept | aliased | response] rather than downdated step by step.
+#
+# The arithmetic differs from the port's, so results agree with it up to rounding, not bit
+# for bit. On separable data that can matter: late in such a fit the weights span many
+# orders of magnitude, an aliased column's residual is rounding noise, and the port's
+# downdated norm can land on either side of R's threshold. There the two solvers can keep
+# different columns and stop an iteration apart; the tests measure how often.
+
+_ROW_KEY = np.random.default_rng(20261215).standard_normal(64)
+
+
+def _distinct_rows(X):
+    """``(rows, inverse, counts)`` with ``rows[inverse] == X``; ``counts`` as floats."""
+    p = X.shape[1]
+    key = _ROW_KEY[:p] if p <= _ROW_KEY.size else np.random.default_rng(p).standard_normal(p)
+    # sorting one projection is far cheaper than np.unique(axis=0); equal rows project
+    # equally, and the check below catches two distinct rows that happen to meet
+    _, first, inverse, counts = np.unique(X @ key, return_index=True, return_inverse=True,
+                                          return_counts=True)
+    rows = X[first]
+    if not np.array_equal(rows[inverse], X):
+        rows, inverse, counts = np.unique(X, axis=0, return_inverse=True, return_counts=True)
+    return rows, inverse.ravel(), counts.astype(float)
+
+
+def _logit_linkinv_mu_eta(eta):
+    """``(_logit_linkinv(eta), _logit_mu_eta(eta))`` sharing one ``exp``."""
+    if np.abs(eta).max(initial=0.0) <= _THRESH:    # no clamping needed: skip the masks
+        e = np.exp(eta)
+        opexp = 1.0 + e
+        return e / opexp, e / (opexp * opexp)
+    e = np.exp(np.clip(eta, _MTHRESH, _THRESH))
+    low, high = eta < _MTHRESH, eta > _THRESH
+    tmp = np.where(low, _DBL_EPSILON, np.where(high, _INVEPS, e))
+    opexp = 1.0 + e
+    return tmp / (1.0 + tmp), np.where(low | high, _DBL_EPSILON, e / (opexp * opexp))
+
+
+def _rank_residuals(R, r, tail):
+    """Each column's residual norm after the kept columns to its left, from the R factor of
+    stacks [kept (r) | aliased | ...]: the diagonal for kept columns, and for an aliased one
+    the norm of its R entries below the kept columns to its left (``tail`` marks those rows;
+    the coordinates are in an orthonormal basis, so no subtraction cancels)."""
+    n_r = R.shape[-2]
+    kept = np.zeros(R.shape[:-2] + (r,))
+    d = min(r, n_r)                             # kept columns past the last row: residual 0
+    kept[..., :d] = np.abs(np.diagonal(R, axis1=-2, axis2=-1)[..., :d])
+    n_d = tail.shape[1]
+    aliased = np.sqrt(np.einsum("...ij,ij->...j", R[..., r:r + n_d] ** 2, tail[:n_r]))
+    return kept, aliased
+
+
+def _order(kept):
+    """dqrdc2's final column order for a kept mask, and its tail mask for the aliased."""
+    K, D = np.flatnonzero(kept), np.flatnonzero(~kept)
+    # rows i >= (kept columns left of an aliased column) hold its residual coordinates
+    tail = np.arange(kept.size + 1)[:, None] >= np.searchsorted(K, D)[None, :]
+    return K, D, tail
+
+
+def _kept_columns(rows, qr_tol):
+    """The columns dqrdc2's rule keeps in ``rows``: each column whose residual, after the
+    kept columns to its left, is at least ``qr_tol`` times its norm."""
+    m, p = rows.shape
+    norms = np.sqrt(np.einsum("ij,ij->j", rows, rows))
+    limit = qr_tol * np.where(norms == 0.0, 1.0, norms)
+    padded = rows if m >= p else np.vstack([rows, np.zeros((p - m, p))])
+    kept = np.abs(np.diagonal(np.linalg.qr(padded, mode="r"))) >= np.sqrt(qr_tol) * norms
+    # A plain QR's guess can be wrong (an aliased column's rounding-noise direction uses up
+    # a dimension); put right the leftmost column that breaks the rule until none does.
+    # Decisions depend only on columns to the left, so this ends within p rounds.
+    for _ in range(p + 1):
+        K, D, tail = _order(kept)
+        res_k, res_d = _rank_residuals(np.linalg.qr(rows[:, np.concatenate([K, D])],
+                                                    mode="r"), K.size, tail)
+        wrong = np.concatenate([K[res_k < limit[K]], D[res_d >= limit[D]]])
+        if wrong.size == 0:
+            return kept
+        kept[wrong.min()] = ~kept[wrong.min()]
+    raise AssertionError("unreachable: the rank rule settles within p rounds")
+
+
+def _glm_binomial_fit_grouped(X, Y, max_iter, tol):
+    """:func:`glm_binomial_fit` (without warnings) for every row of ``Y`` on one design
+    ``X``, by IRLS on the distinct rows of ``X`` with LAPACK's QR (see the comment above).
+    A class whose fit leaves the cases covered here is refitted by the port. Returns a list
+    of GLMFit."""
+    n, p = X.shape
+    n_c = Y.shape[0]
+    port = [False] * n_c
+    if p == 0 or n <= p:                        # dqrdc2's short-matrix branches: the port
+        return _refit(X, Y, [True] * n_c, None, max_iter, tol)
+    qr_tol = min(1e-7, tol / 1000.0)
+    rows, inverse, counts = _distinct_rows(X)
+    m = rows.shape[0]
+    cells = (np.arange(n_c)[:, None] * m + inverse[None, :]).ravel()
+    n1 = np.bincount(cells, weights=Y.ravel(), minlength=n_c * m).reshape(n_c, m)
+    n0 = counts - n1
+    K, D, tail = _order(_kept_columns(rows, qr_tol))
+    r = K.size
+    if r == 0:
+        return _refit(X, Y, [True] * n_c, None, max_iter, tol)
+    pivot = np.concatenate([K, D]).astype(np.int64)
+    design = rows[:, pivot]
+    design2 = design ** 2
+
+    # binomial()$initialize: rows with y = 1 start at mu = 0.75, rows with y = 0 at 0.25
+    eta1, eta0 = _logit_link(np.array([0.75, 0.25]))
+    (mu1, mu0), (me1, me0) = _logit_linkinv_mu_eta(np.array([eta1, eta0]))
+    devold = (n1 * (2.0 * math.log(1.0 / mu1))
+              + n0 * (2.0 * math.log(1.0 / (1.0 - mu0)))).sum(axis=1)
+    history = np.full((max_iter + 1, n_c), np.nan)
+    history[0] = devold
+    w1, w0 = me1 ** 2 / (mu1 * (1.0 - mu1)), me0 ** 2 / (mu0 * (1.0 - mu0))
+    W = n1 * w1 + n0 * w0                       # each row group's summed squared weights
+    S = n1 * (w1 * (eta1 + (1.0 - mu1) / me1)) + n0 * (w0 * (eta0 - mu0 / me0))  # sum w^2 z
+
+    coef, eta, mu = np.zeros((n_c, p)), np.zeros((n_c, m)), np.zeros((n_c, m))
+    iters = np.full(n_c, max_iter)
+    converged = np.zeros(n_c, dtype=bool)
+    act = np.arange(n_c)
+    M = np.empty((n_c, m, p + 1))
+    for it in range(1, max_iter + 1):
+        sw = np.sqrt(W)
+        Ma = M[:act.size]
+        np.multiply(sw[:, :, None], design, out=Ma[:, :, :p])
+        Ma[:, :, p] = S / sw
+        R = np.linalg.qr(Ma, mode="r")
+        norms = np.sqrt(W @ design2)
+        limit = qr_tol * np.where(norms == 0.0, 1.0, norms)
+        res_k, res_d = _rank_residuals(R, r, tail)
+        # new weights could move a column across R's threshold: then the port decides
+        ok = np.all(res_k >= limit[:, :r], axis=1) & np.all(res_d < limit[:, r:], axis=1)
+        b = np.linalg.solve(R[:, :r, :r], R[:, :r, p:])[:, :, 0]
+        ok &= np.all(np.isfinite(b), axis=1)
+        new = np.zeros((act.size, p))
+        new[:, K] = b
+        e = new @ rows.T
+        mm, me = _logit_linkinv_mu_eta(e)
+        # the logit's clamped inverse keeps mu inside (0, 1) and mu.eta positive, so R's
+        # step-halving and zero-weight branches cannot trigger while eta is finite
+        dev = (n1[act] * (2.0 * np.log(1.0 / mm))
+               + n0[act] * (2.0 * np.log(1.0 / (1.0 - mm)))).sum(axis=1)
+        ok &= np.isfinite(dev)
+        history[it, act] = dev
+        conv = np.abs(dev - devold[act]) / (np.abs(dev) + 0.1) < tol
+        coef[act], eta[act], mu[act], devold[act] = new, e, mm, dev
+        iters[act[conv]] = it
+        converged[act[conv]] = True
+        for c in act[~ok]:
+            port[c] = True
+        go = ok & ~conv
+        act, e, mm, me = act[go], e[go], mm[go], me[go]
+        if act.size == 0:
+            break
+        w2 = me ** 2 / (mm * (1.0 - mm))
+        W = counts * w2
+        S = w2 * (counts * (e - mm / me) + n1[act] / me)
+
+    eta_rows, mu_rows = eta[:, inverse], mu[:, inverse]
+    deviance = np.sum(_binomial_dev_resids(Y, mu_rows), axis=1)
+    coef[:, D] = np.nan
+    grouped = [GLMFit(coef[c], r, pivot.copy(), int(iters[c]), bool(converged[c]), False,
+                      float(deviance[c]), eta_rows[c], mu_rows[c],
+                      tuple(history[:iters[c] + 1, c].tolist())) for c in range(n_c)]
+    return _refit(X, Y, port, grouped, max_iter, tol)
+
+
+def _refit(X, Y, port, fits, max_iter, tol):
+    """``fits``, with the classes flagged in ``port`` fitted by :func:`glm_binomial_fit`."""
+    return [glm_binomial_fit(X, Y[c], max_iter=max_iter, tol=tol, warn=False) if port[c]
+            else fits[c] for c in range(Y.shape[0])]
+
+
 class GLMWarning(RuntimeWarning):
     """The warnings R's ``glm.fit`` gives (non-convergence, fitted 0/1, step halving)."""
 
@@ -987,6 +1178,16 @@ class OneVsRestGLM:
         ``glm.control(maxit)``.
     tol : float, default 1e-8
         ``glm.control(epsilon)``.
+    solver : {"linpack", "grouped"}, default "linpack"
+        ``"linpack"`` runs R's own algorithm, :func:`glm_binomial_fit`, bit for bit (all
+        classes in lockstep). ``"grouped"`` runs the same IRLS and stopping rule on the
+        distinct rows of ``X`` weighted by their counts, with LAPACK's QR and R's rank rule
+        applied to exactly computed residuals. On the gridworld demo's demonstrations it is
+        4 to 13 times faster (the more the rows repeat, the more) and agrees with ``"linpack"`` up to rounding, except
+        on separable data, where R's LINPACK QR sometimes keeps a column that is an exact
+        combination of others (its running norm estimate is off by more than R's tolerance):
+        ``"grouped"`` then aliases that column, keeps the design's true rank, and may stop at
+        a different iteration.
 
     Attributes
     ----------
@@ -1015,12 +1216,23 @@ class OneVsRestGLM:
     ([2, 4, 9], [2, 2, 2, 2, 9, 9])
     >>> clf.n_iter_.tolist()              # "9 versus the rest" is separable
     [5, 4, 25]
+
+    Each row fifty times over: the grouped solver fits the 6 distinct rows once,
+    and makes the same decisions:
+
+    >>> X50, y50 = np.repeat(X, 50, axis=0), np.repeat([2, 2, 4, 2, 9, 9], 50)
+    >>> fast = OneVsRestGLM(solver="grouped").fit(X50, y50)
+    >>> fast.n_iter_.tolist(), bool(np.all(fast.predict(X) == clf.predict(X)))
+    ([5, 4, 25], True)
     """
 
-    def __init__(self, fit_intercept=True, max_iter=25, tol=1e-8):
+    _solvers = {"linpack": _glm_binomial_fit_many, "grouped": _glm_binomial_fit_grouped}
+
+    def __init__(self, fit_intercept=True, max_iter=25, tol=1e-8, solver="linpack"):
         self.fit_intercept = fit_intercept
         self.max_iter = max_iter
         self.tol = tol
+        self.solver = solver
 
     def _design(self, X):
         if self.fit_intercept:
@@ -1032,6 +1244,8 @@ class OneVsRestGLM:
         if not isinstance(self.fit_intercept, (bool, np.bool_)):
             raise TypeError(f"fit_intercept must be a bool, got {type(self.fit_intercept).__name__}")
         _check_control(self.max_iter, self.tol)
+        if not isinstance(self.solver, str) or self.solver not in self._solvers:
+            raise ValueError(f"solver must be one of {sorted(self._solvers)}, got {self.solver!r}")
         X = _check_matrix(X, "X")
         y = np.asarray(y)
         if y.ndim != 1:
@@ -1042,9 +1256,10 @@ class OneVsRestGLM:
             raise ValueError("y must not contain NaN or infinite labels")
         design = self._design(X)
         classes = np.unique(y)
-        # All classes' IRLS in lockstep: the same arithmetic as one glm_binomial_fit each.
-        fits = _glm_binomial_fit_many(design, (y[None, :] == classes[:, None]).astype(float),
-                                      self.max_iter, self.tol)
+        # All classes' IRLS in lockstep ("linpack": the same arithmetic as one
+        # glm_binomial_fit each)
+        fits = self._solvers[self.solver](design, (y[None, :] == classes[:, None]).astype(float),
+                        self.max_iter, self.tol)
         beta = np.array([f.coefficients for f in fits]).reshape(len(classes), design.shape[1])
         self.classes_ = classes
         self.fits_ = fits

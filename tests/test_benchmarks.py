@@ -72,6 +72,7 @@ def test_glm_benchmark_fits_are_identical(bench):
     bg = bench("bench_glm")
     rows = bg.glm_rows(budgets=(3,), seeds=range(2), repeats=1)
     assert rows[0]["identical"] and rows[0]["iterations"] > 0
+    assert 0.0 <= rows[0]["grouped_agree"] <= 1.0 and rows[0]["grouped"] > 0
 
 
 def test_every_script_has_a_main(bench):

@@ -639,3 +639,140 @@ def test_stacked_qr_and_solve_are_bitwise_the_one_matrix_port():
             np.testing.assert_array_equal(qraux[c][:k1], qraux1[:k1])
             if k1 > 0:
                 assert b[c][:k1] == _dqrsl_coef(qr1, qraux1, k1, y[c]).tolist()
+
+
+# ------------------------------------------------------------------------- solver="grouped"
+
+def _agree_to_rounding(a, b, rtol):
+    """Two GLMFit objects with the same decisions and coefficients equal to ``rtol``."""
+    assert a.rank == b.rank and a.pivot.tolist() == b.pivot.tolist()
+    assert a.iterations == b.iterations and a.converged == b.converged
+    assert np.array_equal(np.isnan(a.coefficients), np.isnan(b.coefficients))
+    kept = ~np.isnan(a.coefficients)
+    scale = np.maximum(1.0, np.abs(a.coefficients[kept]))
+    assert np.all(np.abs(a.coefficients[kept] - b.coefficients[kept]) <= rtol * scale)
+    assert b.deviance == pytest.approx(a.deviance, rel=1e-9, abs=1e-12)
+    assert len(a.deviance_history) == len(b.deviance_history)
+    np.testing.assert_allclose(b.deviance_history, a.deviance_history, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(b.fitted_values, a.fitted_values, rtol=1e-8, atol=1e-14)
+
+
+def _grouped_problems(n_problems, seed):
+    """Non-separable logistic data on few distinct rows (repeats), some aliased or zero
+    columns: fits where R's rank decisions are clear-cut."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n_problems):
+        m, p = int(rng.integers(4, 30)), int(rng.integers(1, 6))
+        base = rng.normal(size=(m, p))
+        if p > 1 and rng.random() < 0.4:
+            base[:, -1] = base[:, 0] - 0.5 * base[:, 1 % p]       # aliased
+        if rng.random() < 0.2:
+            base[:, 0] = 0.0                                      # zero column
+        n = int(rng.integers(3 * m, 40 * m))
+        rows = rng.integers(0, m, size=n)
+        X = base[rows]
+        y = rng.integers(0, int(rng.integers(2, 5)), size=n)      # labels unrelated to X
+        yield X, y
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_grouped_solver_is_the_port_up_to_rounding(seed):
+    n_aliased = 0
+    for X, y in _grouped_problems(25, seed):
+        fast = OneVsRestGLM(solver="grouped").fit(X, y)
+        for got, ref in zip(fast.fits_, _one_at_a_time(X, y)):
+            _agree_to_rounding(ref, got, rtol=1e-9)
+            n_aliased += int(ref.aliased.sum())
+        exact = OneVsRestGLM().fit(X, y)
+        # the same predictions, except where two classes tie to rounding (a saturated
+        # design fits equal shares: then rounding picks which tied class comes first)
+        top2 = np.sort(exact.decision_function(X), axis=1)[:, -2:]
+        clear = top2[:, 1] - top2[:, 0] > 1e-9
+        np.testing.assert_array_equal(fast.predict(X)[clear], exact.predict(X)[clear])
+    assert n_aliased > 0
+
+
+def test_grouped_solver_on_the_demos_cloning_fits():
+    """On separable cloning data the port sometimes keeps a column that is an exact
+    combination of others; the grouped solver always keeps the design's rank. Where the
+    port keeps the true rank too, both make the same decisions."""
+    from companion.demos import collect_demonstrations
+    from companion.features import row_col_onehot
+    from companion.planning import value_iteration
+    from companion.worlds import source_gridworld
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    phi = row_col_onehot(world)
+    same = extra = same_pred = n_sets = 0
+    for n_eps in (5, 40, 160):
+        for seed in range(8):
+            demos = collect_demonstrations(world, expert, n_eps,
+                                           np.random.default_rng([seed, n_eps]),
+                                           epsilon=0.15, max_steps=50)
+            X = phi[demos.states]
+            design = np.column_stack([np.ones(len(X)), X])
+            true_rank = np.linalg.matrix_rank(design)
+            fast = OneVsRestGLM(solver="grouped").fit(X, demos.actions)
+            exact = OneVsRestGLM().fit(X, demos.actions)
+            for got, ref in zip(fast.fits_, exact.fits_):
+                assert got.rank == true_rank
+                if ref.rank == true_rank:
+                    assert got.pivot.tolist() == ref.pivot.tolist()
+                    assert got.iterations == ref.iterations
+                    same += 1
+                else:                                   # the port's extra, aliased column
+                    assert ref.rank == true_rank + 1
+                    extra += 1
+            same_pred += np.array_equal(fast.predict(phi), exact.predict(phi))
+            n_sets += 1
+    assert same > 3 * extra and extra > 0
+    assert same_pred >= n_sets - 1
+
+
+def test_grouped_solver_short_designs_use_the_port():
+    X = np.array([[0.0], [1.0]])                           # n <= p with the intercept
+    fast = OneVsRestGLM(solver="grouped").fit(X, [0, 1])
+    exact = OneVsRestGLM().fit(X, [0, 1])
+    assert all(_fits_equal(a, b) for a, b in zip(fast.fits_, exact.fits_))
+    zero = OneVsRestGLM(fit_intercept=False, solver="grouped").fit(np.zeros((6, 2)),
+                                                                   [0, 1, 0, 1, 1, 0])
+    assert zero.rank_.tolist() == [0, 0]                   # every column aliased
+
+
+def test_distinct_rows_survive_a_projection_collision(monkeypatch):
+    import companion.rstats as rstats
+    rng = np.random.default_rng(5)
+    X = rng.integers(0, 3, size=(50, 4)).astype(float)
+    rows, inverse, counts = rstats._distinct_rows(X)
+    np.testing.assert_array_equal(rows[inverse], X)
+    assert counts.sum() == 50 and len(rows) == len(np.unique(X, axis=0))
+    monkeypatch.setattr(rstats, "_ROW_KEY", np.zeros(64))   # every row projects to 0
+    rows, inverse, counts = rstats._distinct_rows(X)
+    np.testing.assert_array_equal(rows[inverse], X)
+    assert len(rows) == len(np.unique(X, axis=0))
+
+
+def test_kept_columns_follow_dqrdc2s_rule():
+    from companion.rstats import _kept_columns
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        m, p = int(rng.integers(2, 12)), int(rng.integers(1, 14))
+        X = rng.normal(size=(m, p))
+        for j in range(p):
+            if rng.random() < 0.3 and j >= 2:
+                X[:, j] = X[:, 0] - 2.0 * X[:, 1]                   # aliased
+            elif rng.random() < 0.1:
+                X[:, j] = 0.0
+        # the port's QR on the rows padded to p (dqrdc2 tests only min(n, p) columns)
+        padded = np.vstack([X, np.zeros((max(p - m, 0), p))])
+        _, k, _, pivot = _dqrdc2(padded, 1e-11)
+        kept = _kept_columns(X, 1e-11)
+        assert kept.sum() == k == np.linalg.matrix_rank(X)
+        assert np.flatnonzero(kept).tolist() == sorted(pivot[:k].tolist())
+
+
+def test_grouped_solver_bad_input():
+    X, y = np.eye(3)[[0, 1, 2, 0, 1, 2]], [0, 1, 0, 1, 0, 1]
+    for bad in ("lapack", None, 1):
+        with pytest.raises(ValueError, match="solver"):
+            OneVsRestGLM(solver=bad).fit(X, y)
