@@ -313,3 +313,11 @@ def test_gridworld_accuracy_does_not_predict_success():
     # Nearest neighbours on row and column indicators do best; linear scores rarely match the expert.
     assert max(succ_means, key=succ_means.get) == ("knn", "rc")
     assert np.mean(succ["lr", "rc"] == 1.0) < 0.1
+    # On these 20 seeds the runner-up (logistic regression on one-hot cells, the runner-up on
+    # the page too) is within 0.002; on 100 fresh seeds the two part clearly (0.947, 0.923).
+    more = range(300, 400)
+    best = cloning_sweep(world, expert, features["rc"], [40], more, epsilon=0.15, max_steps=50,
+                         classifier=classifiers["knn"]).success[0].mean()
+    runner_up = cloning_sweep(world, expert, features["hot"], [40], more, epsilon=0.15,
+                              max_steps=50, classifier=classifiers["lr"]).success[0].mean()
+    assert best > runner_up + 0.01
