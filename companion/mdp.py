@@ -240,9 +240,9 @@ class TabularMDP:
             last = self.n_successors - 1 - np.argmax(nonzero[..., ::-1], axis=-1)
             single = np.where(count == 1, first, -1)
             cdf = np.cumsum(self.probs, axis=-1)
-            cache = (self.next_states, self.probs, single, cdf, last)
+            cache = (self.next_states, self.probs, (single, cdf, last))
             self.__dict__["_sampling_cache"] = cache
-        return cache[2:]
+        return cache[2]
 
     def sample_start(self, rng):
         """Draw a start state (no random number is used for a point-mass start)."""

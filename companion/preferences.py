@@ -166,8 +166,8 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     s0 = np.zeros(n_pairs, dtype=np.int64)
     for i in range(n_pairs):
         s0[i] = draw_start(mdp, rng, starts=starts)
-        point = np.zeros(mdp.n_states)           # start=s0[i], as rollout(start=...) reads it
-        point[s0[i]] = 1.0
+        # the start s0[i] as a one-state set: like rollout(start=s0[i]), it draws nothing
+        point = s0[i:i + 1]
         for j, bucket in enumerate((first, second)):
             k = int(rng.integers(len(policies)))
             src[i, j] = k
