@@ -97,7 +97,7 @@ def test_residual_mismatch_grows_with_the_entropy_weight(world_and_expert):
     demos = _demos(world, expert, 5)
     tv, gap = [], []
     for lam in (0.01, 0.2):
-        model = GAIL(entropy=lam, max_steps=50).fit(world, demos)
+        model = GAIL(entropy=lam, max_steps=50, record_every=100).fit(world, demos)   # last TV only
         p = model.expert_occupancy_ / model.expert_occupancy_.sum()
         tv.append(model.history_["tv"][-1])
         gap.append(np.sum(p * np.abs(model.discriminator_.predict_proba() - 0.5)))
