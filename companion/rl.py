@@ -68,13 +68,16 @@ def warm_start_q(policy, base, *, bonus=1.0):
     return q0
 
 
+_max = np.maximum.reduce          # ndarray.max without its Python wrapper (a per-step cost)
+
+
 def q_learning_update(q, s, a, r, s_next, terminal, alpha, gamma):
     """One Watkins update, in place: ``Q(s, a) += alpha * (target - Q(s, a))``.
 
     The target is ``r + gamma * max_a' Q(s', a')``, or just ``r`` when ``s'`` is terminal
     (nothing follows the end of an episode).
     """
-    target = r if terminal else r + gamma * q[s_next].max()
+    target = r if terminal else r + gamma * _max(q[s_next])
     q[s, a] += alpha * (target - q[s, a])
 
 
@@ -82,7 +85,7 @@ def _behaviour_action(row, epsilon, rng):
     """Epsilon-greedy on one row of Q, greedy ties broken uniformly at random."""
     if epsilon > 0 and rng.random() < epsilon:
         return int(rng.integers(row.size))
-    best = (row == row.max()).nonzero()[0]          # np.flatnonzero, without its wrappers
+    best = (row == _max(row)).nonzero()[0]          # np.flatnonzero, without its wrappers
     return int(best[0]) if best.size == 1 else int(best[rng.integers(best.size)])
 
 
