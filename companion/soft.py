@@ -208,16 +208,26 @@ class _SoftBackup:
         self.term = np.flatnonzero(mdp.terminal)
         self.fixed = np.asarray(fixed, dtype=float)[self.term]
         self.uniform = 1.0 / mdp.n_actions
+        # The terminal entries of an (A, S) policy as flat indices: one cheap ``put`` per
+        # backup instead of a two-dimensional fancy assignment.
+        self.term_flat = (np.arange(mdp.n_actions)[:, None] * mdp.n_states
+                          + self.term[None, :]).ravel()
         # A gather buffer for unit moves; otherwise the sparse product allocates its result.
         self.gathered = np.empty(self.succ.shape) if self.matrix is None else None
         self.q = self.gathered[0] if self.matrix is None else None
         self.top = np.empty(mdp.n_states)
         self.total = np.empty(mdp.n_states)
 
-    def __call__(self, v_next, pi_out, v_out):
-        """Write ``pi_t`` (A, S) into ``pi_out`` and ``V_t`` (S,) into ``v_out``; return Q_t."""
+    def __call__(self, v_next, pi_out, v_out, policy=True):
+        """Write ``pi_t`` (A, S) into ``pi_out`` and ``V_t`` (S,) into ``v_out``; return Q_t.
+
+        With ``policy=False`` only ``V_t`` is final: ``pi_out`` is used as scratch and holds
+        the unnormalised weights (the values do not depend on the normalisation, so they are
+        the same bits either way). The arrays are small, so the cost is per numpy call; the
+        calls are the ndarray methods and ufuncs themselves, not their Python wrappers.
+        """
         if self.matrix is None:
-            np.take(v_next, self.succ, out=self.gathered, mode="clip")
+            v_next.take(self.succ, out=self.gathered, mode="clip")
             q = self.q
         else:                                  # sum_k p_k V(s'_k), k in order (see _Sweeper)
             q = (self.matrix @ v_next).reshape(self.succ.shape[1:])
@@ -229,12 +239,15 @@ class _SoftBackup:
             z /= self.temperature
         np.exp(z, out=z)
         np.add.reduce(z, axis=0, out=self.total)
-        z /= self.total
+        if policy:
+            z /= self.total
         np.log(self.total, out=self.total)
-        self.total *= self.temperature
+        if self.temperature != 1.0:                        # x * 1.0 == x: skip the call
+            self.total *= self.temperature
         np.add(self.top, self.total, out=v_out)
         v_out[self.term] = self.fixed                      # counted once, then the end
-        pi_out[:, self.term] = self.uniform
+        if policy:
+            pi_out.put(self.term_flat, self.uniform)
         return q
 
 
@@ -289,9 +302,11 @@ def _stationary(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values
     v_new = np.empty(mdp.n_states)
     pi = np.empty((mdp.n_actions, mdp.n_states))
     n_iter, delta = 0, np.inf
+    diff = np.empty(mdp.n_states)
     for n_iter in range(1, max_iter + 1):
-        backup(v, pi, v_new)
-        delta = float(np.max(np.abs(v_new - v)))
+        backup(v, pi, v_new, policy=False)           # only the values drive the sweeps
+        np.subtract(v_new, v, out=diff)
+        delta = float(np.maximum.reduce(np.abs(diff, out=diff)))
         v, v_new = v_new, v
         if delta < tol:
             break
