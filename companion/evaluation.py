@@ -100,12 +100,63 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     live = ~mdp.terminal
     r_pi = np.where(live, np.sum(pi * mdp.reward, axis=1), 0.0)
     goal = mdp.goals.astype(float)
-    ret = np.zeros(mdp.n_states)
-    succ = goal.copy()
-    for _ in range(max_steps):
-        ret = r_pi + g * (p_pi @ ret)
-        succ = goal + (1.0 - goal) * (p_pi @ succ)
+    ret, succ = _backward_sweeps(p_pi, r_pi, goal, g, max_steps)
     return PolicyEvaluation(starts=starts, success=succ[starts], returns=ret[starts])
+
+
+def _csr_columns(mat):
+    """The rows of a CSR matrix as (K, S) tables of columns and weights, K its widest row.
+
+    Entry ``k`` of row ``i`` is the row's ``k``-th stored entry, in storage order; shorter
+    rows are padded with weight zero (column 0), which adds a signed zero after the row's
+    own terms and so changes no sum of finite values.
+    """
+    n_rows = mat.shape[0]
+    counts = np.diff(mat.indptr)
+    width = int(counts.max()) if n_rows else 0
+    rows = np.repeat(np.arange(n_rows), counts)
+    slot = np.arange(mat.nnz) - np.repeat(mat.indptr[:-1], counts)
+    cols = np.zeros((width, n_rows), dtype=np.intp)
+    weights = np.zeros((width, n_rows))
+    cols[slot, rows] = mat.indices
+    weights[slot, rows] = mat.data
+    return cols, weights
+
+
+def _backward_sweeps(p_pi, r_pi, goal, g, max_steps):
+    """``R_h = r_pi + g P_pi R_{h-1}`` and ``G_h = goal + (1 - goal) P_pi G_{h-1}``, h = 1..max_steps.
+
+    Both recursions advance together, and ``P_pi x`` is formed as the CSR product does it:
+    for each row, ``0.0`` plus the products ``p_j x(s'_j)`` added one by one in storage
+    order (numpy adds fewer than eight terms sequentially), so the results are those of
+    ``p_pi @ x`` bit for bit at a fraction of its per-call cost on small matrices. Rows with
+    eight or more entries use the sparse product itself.
+    """
+    n = p_pi.shape[0]
+    ret, succ = np.zeros(n), goal.copy()
+    if max_steps == 0:
+        return ret, succ
+    cols, weights = _csr_columns(p_pi)
+    if cols.shape[0] >= 8:
+        for _ in range(max_steps):
+            ret = r_pi + g * (p_pi @ ret)
+            succ = goal + (1.0 - goal) * (p_pi @ succ)
+        return ret, succ
+    x = np.stack([ret, succ])                         # (2, S): returns, successes
+    flat = x.reshape(-1)                              # a view: one flat gather per step
+    cols = np.stack([cols, cols + n])
+    weights = np.stack([weights, weights])
+    scale = np.stack([np.full(n, g), 1.0 - goal])     # g * y == y * g, element by element
+    shift = np.stack([r_pi, goal])
+    prod = np.empty(cols.shape)
+    y = np.empty((2, n))
+    for _ in range(max_steps):
+        flat.take(cols, out=prod)
+        prod *= weights
+        np.add.reduce(prod, axis=1, out=y, initial=0.0)
+        np.multiply(y, scale, out=x)
+        x += shift
+    return x[0].copy(), x[1].copy()
 
 
 def action_accuracy(policy, states, actions, *, n_actions=None):

@@ -215,3 +215,23 @@ def test_action_accuracy_of_a_stochastic_policy_is_its_mean_probability_of_the_l
     assert action_accuracy(np.eye(2)[[1, 0]], [0, 1], [1, 1]) == action_accuracy([1, 0], [0, 1], [1, 1])
     with pytest.raises(ValueError, match="policy"):
         action_accuracy([[0.5, 0.6]], [0], [0])
+
+
+def test_backward_sweeps_match_the_sparse_product_bit_for_bit():
+    # evaluate_policy's fused recursion must give exactly what p_pi @ x gives, slip included.
+    from companion.evaluation import _backward_sweeps
+    rng = np.random.default_rng(7)
+    for slip in (0.0, 0.2):
+        world = GridWorld(slip=slip)
+        for pi in (rng.dirichlet(np.ones(4), size=world.n_states),
+                   np.eye(4)[rng.integers(0, 4, world.n_states)]):
+            p_pi = world.policy_matrix(pi)
+            r_pi = rng.normal(size=world.n_states)
+            goal = world.goals.astype(float)
+            ret, succ = np.zeros(world.n_states), goal.copy()
+            for _ in range(30):
+                ret = r_pi + 0.9 * (p_pi @ ret)
+                succ = goal + (1.0 - goal) * (p_pi @ succ)
+            fast_ret, fast_succ = _backward_sweeps(p_pi, r_pi, goal, 0.9, 30)
+            assert fast_ret.tobytes() == ret.tobytes()
+            assert fast_succ.tobytes() == succ.tobytes()
