@@ -335,6 +335,38 @@ class TabularMDP:
                 f"{kind}, gamma={self.gamma}, n_terminal={int(self.terminal.sum())})")
 
 
+class _SuccessorValues:
+    """``E[v(s') | s, a]`` as an action-major (A, S) array, for the planners' hot loops.
+
+    Unit moves are one gather. Otherwise the K terms ``p_k v(s'_k)`` are gathered at once on
+    the (K, A, S) tables of :meth:`TabularMDP._tables` and added over the leading axis from
+    ``0.0``, k = 0, 1, ... in turn: the sums that the CSR product of
+    :meth:`TabularMDP._expectation_matrix` forms (``0.0 + p_0 v_0 + p_1 v_1 + ...``), bit for
+    bit, without its per-call overhead on small tables. With eight or more successors the
+    sparse product itself is used. The result lives in a buffer that the next call overwrites;
+    the caller may change it in place.
+    """
+
+    def __init__(self, mdp):
+        self.succ, self.prob = mdp._tables()
+        self.matrix = None
+        self.gathered = None
+        if self.prob is not None and self.succ.shape[0] >= 8:
+            self.matrix = mdp._expectation_matrix()
+            return
+        self.gathered = np.empty(self.succ.shape)
+        self.out = self.gathered[0] if self.prob is None else np.empty(self.succ.shape[1:])
+
+    def __call__(self, v):
+        if self.matrix is not None:
+            return (self.matrix @ v).reshape(self.succ.shape[1:])
+        v.take(self.succ, out=self.gathered, mode="clip")   # indices checked at build
+        if self.prob is None:                               # p = 1 exactly: 1.0 * x == x
+            return self.out
+        self.gathered *= self.prob
+        return np.add.reduce(self.gathered, axis=0, out=self.out, initial=0.0)
+
+
 def sample_index(p, rng):
     """An index drawn from probabilities ``p`` by inversion; no random number for a point mass.
 

@@ -21,7 +21,7 @@ from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
 from ._checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
-from .mdp import as_policy_matrix, check_mdp
+from .mdp import _SuccessorValues, as_policy_matrix, check_mdp
 
 __all__ = [
     "ValueIterationResult",
@@ -119,24 +119,16 @@ class _Sweeper:
     """
 
     def __init__(self, mdp, fixed):
-        self.succ, self.prob = mdp._tables()
-        self.matrix = mdp._expectation_matrix()
+        self.expect = _SuccessorValues(mdp)
         self.gamma = mdp.gamma
         self.reward = np.ascontiguousarray(mdp.reward.T)           # (A, S)
         self.term = np.flatnonzero(mdp.terminal)
         self.fixed = fixed[self.term]
-        # A gather buffer for unit moves; otherwise the sparse product allocates its result.
-        self.gathered = np.empty(self.succ.shape) if self.matrix is None else None
-        self.q = self.gathered[0] if self.matrix is None else None
         self.diff = np.empty(mdp.n_states)
 
     def __call__(self, v, out):
         """Write the swept values into ``out``; return the sup-norm change ``max |out - v|``."""
-        if self.matrix is None:                                    # unit moves: a gather
-            np.take(v, self.succ, out=self.gathered, mode="clip")  # indices checked at build
-            q = self.q
-        else:                                                      # k = 0, 1, ... in order
-            q = (self.matrix @ v).reshape(self.reward.shape)
+        q = self.expect(v)                                         # k = 0, 1, ... in order
         q *= self.gamma
         q += self.reward
         np.maximum.reduce(q, axis=0, out=out)

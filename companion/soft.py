@@ -37,7 +37,7 @@ import numpy as np
 
 from ._checks import (as_float_array, as_index_array, check_gamma, check_int, check_real,
                       check_reward, warn_not_converged)
-from .mdp import TabularMDP, check_mdp
+from .mdp import TabularMDP, _SuccessorValues, check_mdp
 
 __all__ = ["SoftValueResult", "soft_value_iteration", "softmax_policy", "soft_log_probs"]
 
@@ -201,8 +201,7 @@ class _SoftBackup:
     """
 
     def __init__(self, mdp, r, fixed, gamma, temperature):
-        self.succ, self.prob = mdp._tables()
-        self.matrix = mdp._expectation_matrix()
+        self.expect = _SuccessorValues(mdp)
         self.gamma, self.temperature = gamma, temperature
         self.reward = r[None, :] if r.ndim == 1 else np.ascontiguousarray(r.T)   # (1|A, S)
         self.term = np.flatnonzero(mdp.terminal)
@@ -212,9 +211,6 @@ class _SoftBackup:
         # backup instead of a two-dimensional fancy assignment.
         self.term_flat = (np.arange(mdp.n_actions)[:, None] * mdp.n_states
                           + self.term[None, :]).ravel()
-        # A gather buffer for unit moves; otherwise the sparse product allocates its result.
-        self.gathered = np.empty(self.succ.shape) if self.matrix is None else None
-        self.q = self.gathered[0] if self.matrix is None else None
         self.top = np.empty(mdp.n_states)
         self.total = np.empty(mdp.n_states)
 
@@ -226,11 +222,7 @@ class _SoftBackup:
         the same bits either way). The arrays are small, so the cost is per numpy call; the
         calls are the ndarray methods and ufuncs themselves, not their Python wrappers.
         """
-        if self.matrix is None:
-            v_next.take(self.succ, out=self.gathered, mode="clip")
-            q = self.q
-        else:                                  # sum_k p_k V(s'_k), k in order (see _Sweeper)
-            q = (self.matrix @ v_next).reshape(self.succ.shape[1:])
+        q = self.expect(v_next)                # sum_k p_k V(s'_k), k in order
         q *= self.gamma
         q += self.reward
         np.maximum.reduce(q, axis=0, out=self.top)

@@ -378,3 +378,21 @@ def test_sample_next_draws_what_sample_index_draws_on_its_row():
     want = [int(next_states[s, a, sample_index(probs[s, a], b_rng)]) for s, a in pairs]
     assert got == want
     assert a_rng.random() == b_rng.random()           # the streams are still in step
+
+
+def test_successor_values_match_the_expectation_matrix_bit_for_bit():
+    # The planners' fused gather-and-sum must add p_k v(s'_k) exactly as the CSR product does.
+    from companion.mdp import _SuccessorValues
+    from companion.worlds.gridworld import GridWorld
+    rng = np.random.default_rng(3)
+    for slip in (0.0, 0.1, 0.3):
+        world = GridWorld(slip=slip)
+        expect = _SuccessorValues(world)
+        for _ in range(5):
+            v = rng.normal(size=world.n_states) * 10.0
+            ref = world.expect(v).T                        # (A, S)
+            got = expect(v)
+            assert got.shape == ref.shape and got.tobytes() == np.ascontiguousarray(ref).tobytes()
+            if slip:
+                sparse_ref = (world._expectation_matrix() @ v).reshape(got.shape)
+                assert got.tobytes() == sparse_ref.tobytes()
