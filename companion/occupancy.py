@@ -89,13 +89,19 @@ class _Flow:
         self.probs = None if mdp._unit_probs else mdp.probs
         self.w = np.empty(mdp.next_states.shape)
         self.d_live = np.empty(mdp.n_states)
+        # Views made once: the arrays are small, so each call costs about its numpy calls.
+        self.d_column = self.d_live[:, None, None]
+        self.w_flat = self.w.reshape(-1)
+        self.w_pi = self.w[:, :, 0] if self.probs is None else None
 
     def __call__(self, d, pi):
         np.multiply(d, self.live, out=self.d_live)
-        np.multiply(self.d_live[:, None, None], pi[:, :, None], out=self.w)
-        if self.probs is not None:
+        if self.probs is None:                 # K = 1: the (S, A) product is the weights
+            np.multiply(self.d_column[:, :, 0], pi, out=self.w_pi)
+        else:
+            np.multiply(self.d_column, pi[:, :, None], out=self.w)
             self.w *= self.probs
-        return np.bincount(self.succ, weights=self.w.reshape(-1), minlength=self.n_states)
+        return np.bincount(self.succ, weights=self.w_flat, minlength=self.n_states)
 
 
 def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
