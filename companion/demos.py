@@ -274,7 +274,8 @@ def make_actor(policy, n_states, n_actions):
         table = as_index_array(policy, "policy", n=n_actions, ndim=1)
         if table.size != n_states:
             raise ValueError(f"policy must have one action per state ({n_states}), got {table.size}")
-        return lambda s, rng: int(table[s])
+        table = table.tolist()                     # Python ints, read without a numpy call
+        return lambda s, rng: table[s]
     cdf = np.cumsum(as_policy_matrix(policy, n_states, n_actions), axis=1)
 
     def act(s, rng):
@@ -400,8 +401,11 @@ def _rollout(mdp, act, rng, starts, epsilon, max_steps):
     """The package's one environment step loop (``act(s, rng) -> a``; starts checked)."""
     s = _draw(mdp, rng, starts)
     states, actions, rewards = [], [], []
-    terminal, sr, reward, n_actions = mdp.terminal, mdp.state_reward, mdp.reward, mdp.n_actions
-    sample_next = mdp.sample_next                 # attributes looked up once, not per step
+    # Looked up once, as Python lists: indexing a list is cheaper than a numpy scalar read.
+    terminal, n_actions = mdp.terminal.tolist(), mdp.n_actions
+    sr = None if mdp.state_reward is None else mdp.state_reward.tolist()
+    reward = mdp.reward
+    sample_next = mdp._sampler()                  # sample_next's draw, built once
     for _ in range(max_steps):
         if terminal[s]:
             break

@@ -215,13 +215,20 @@ class TabularMDP:
         genuine randomness (this keeps runs on :class:`companion.rstats.RRandom` in step with
         the source chapter's R code).
         """
-        single, cdf, last = self._sampling_tables()
-        k = single[state, action]
-        if k < 0:                     # sample_index's inversion, on the cached cumulative sums
-            row = cdf[state, action]
-            k = min(int(np.searchsorted(row, rng.random() * row[-1], side="right")),
-                    last[state, action])
-        return int(self.next_states[state, action, k])
+        return self._sampler()(state, action, rng)
+
+    def _sampler(self):
+        """:meth:`sample_next` as a function of ``(state, action, rng)``, built once and cached.
+
+        Step loops call it directly: it reads Python lists made once from the sampling
+        tables, so a deterministic move costs two list look-ups and no numpy call.
+        """
+        cache = self.__dict__.get("_sampler_cache")
+        if cache is None or cache[0] is not self.next_states or cache[1] is not self.probs:
+            cache = (self.next_states, self.probs, _Sampler(self.next_states,
+                                                            *self._sampling_tables()))
+            self.__dict__["_sampler_cache"] = cache
+        return cache[2]
 
     def _sampling_tables(self):
         """What :func:`sample_index` computes per call, for every pair at once (cached).
@@ -333,6 +340,22 @@ class TabularMDP:
         kind = "deterministic" if self.is_deterministic else f"stochastic, K={self.n_successors}"
         return (f"{type(self).__name__}(n_states={self.n_states}, n_actions={self.n_actions}, "
                 f"{kind}, gamma={self.gamma}, n_terminal={int(self.terminal.sum())})")
+
+
+class _Sampler:
+    """The draw of :meth:`TabularMDP.sample_next` on Python lists of its cached tables."""
+
+    def __init__(self, next_states, single, cdf, last):
+        self.single, self.last = single.tolist(), last.tolist()
+        self.succ, self.cdf = next_states.tolist(), cdf
+
+    def __call__(self, state, action, rng):
+        k = self.single[state][action]
+        if k < 0:                     # sample_index's inversion, on the cached cumulative sums
+            row = self.cdf[state, action]
+            k = min(int(row.searchsorted(rng.random() * row[-1], side="right")),
+                    self.last[state][action])
+        return self.succ[state][action][k]
 
 
 class _SuccessorValues:

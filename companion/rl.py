@@ -68,25 +68,26 @@ def warm_start_q(policy, base, *, bonus=1.0):
     return q0
 
 
-_max = np.maximum.reduce          # ndarray.max without its Python wrapper (a per-step cost)
-
-
 def q_learning_update(q, s, a, r, s_next, terminal, alpha, gamma):
     """One Watkins update, in place: ``Q(s, a) += alpha * (target - Q(s, a))``.
 
     The target is ``r + gamma * max_a' Q(s', a')``, or just ``r`` when ``s'`` is terminal
-    (nothing follows the end of an episode).
+    (nothing follows the end of an episode). ``q`` is an (S, A) array or a list of rows
+    (the learning loop keeps the table as Python floats: the same double arithmetic, without
+    a numpy call per step).
     """
-    target = r if terminal else r + gamma * _max(q[s_next])
-    q[s, a] += alpha * (target - q[s, a])
+    target = r if terminal else r + gamma * max(q[s_next])
+    row = q[s]
+    row[a] += alpha * (target - row[a])
 
 
 def _behaviour_action(row, epsilon, rng):
     """Epsilon-greedy on one row of Q, greedy ties broken uniformly at random."""
     if epsilon > 0 and rng.random() < epsilon:
-        return int(rng.integers(row.size))
-    best = (row == _max(row)).nonzero()[0]          # np.flatnonzero, without its wrappers
-    return int(best[0]) if best.size == 1 else int(best[rng.integers(best.size)])
+        return int(rng.integers(len(row)))
+    top = max(row)
+    best = [a for a, value in enumerate(row) if value == top]
+    return best[0] if len(best) == 1 else best[int(rng.integers(len(best)))]
 
 
 def run_q_learning(mdp, q, n_steps, rng, *, alpha, epsilon, new_start, max_episode_steps,
@@ -100,17 +101,21 @@ def run_q_learning(mdp, q, n_steps, rng, *, alpha, epsilon, new_start, max_episo
     start. Returns the steps at which the greedy policy was recorded (0, every
     ``record_every`` steps and ``n_steps``), those greedy policies, and the episode lengths.
     """
-    sr, reward, gamma = mdp.state_reward, mdp.reward, mdp.gamma
-    terminal = mdp.terminal.tolist()             # Python bools: cheap to index in the loop
-    sample_next = mdp.sample_next
+    # The loop runs on Python lists (floats are doubles: the same arithmetic, bit for bit)
+    # and writes the table back into ``q`` at the end.
+    sr = None if mdp.state_reward is None else mdp.state_reward.tolist()
+    reward, gamma = mdp.reward.tolist(), mdp.gamma
+    terminal = mdp.terminal.tolist()
+    sample_next = mdp._sampler()                 # sample_next's draw, built once
+    table = q.tolist()
     steps, policies, lengths = [0], [greedy_policy(q)], []
     s, t_ep = (new_start() if n_steps > 0 else None), 0
     for t in range(1, n_steps + 1):
-        a = _behaviour_action(q[s], epsilon, rng)
+        a = _behaviour_action(table[s], epsilon, rng)
         s2 = sample_next(s, a, rng)              # no random number for a deterministic move
-        r = sr[s2] if sr is not None else reward[s, a]
+        r = sr[s2] if sr is not None else reward[s][a]
         end = terminal[s2]
-        q_learning_update(q, s, a, r, s2, end, alpha, gamma)
+        q_learning_update(table, s, a, r, s2, end, alpha, gamma)
         t_ep += 1
         if end or t_ep >= max_episode_steps:
             lengths.append(t_ep)
@@ -120,7 +125,8 @@ def run_q_learning(mdp, q, n_steps, rng, *, alpha, epsilon, new_start, max_episo
             s = s2
         if t % record_every == 0 or t == n_steps:
             steps.append(t)
-            policies.append(greedy_policy(q))
+            policies.append(greedy_policy(table))
+    q[...] = table
     if n_steps > 0 and sum(lengths) < n_steps:
         lengths.append(t_ep)                     # the unfinished last episode
     return np.array(steps, dtype=np.int64), np.array(policies), np.array(lengths, dtype=np.int64)
