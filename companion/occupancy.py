@@ -104,25 +104,56 @@ class _Flow:
         return np.bincount(self.succ, weights=self.w_flat, minlength=self.n_states)
 
 
+def _discounts(g, n):
+    """``1, g, g*g, ...`` (n terms) as the passes' running ``disc *= g`` forms them."""
+    disc = np.empty(n)
+    if n:
+        disc[0] = 1.0
+        np.multiply.accumulate(np.full(n - 1, g), out=disc[1:])    # sequential products
+    return disc
+
+
+def _state_steps(mdp, pi_at, n_steps, d0):
+    """``Pr(s_t = s)`` for ``t = 0..n_steps`` as an (n_steps + 1, S) array, by the forward flow."""
+    flow = _Flow(mdp)
+    steps = np.empty((n_steps + 1, mdp.n_states))
+    steps[0] = d0
+    for t in range(n_steps):
+        steps[t + 1] = flow(steps[t], pi_at(t))
+    return steps
+
+
 def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
     """The finite-horizon forward pass on checked inputs (``pi_at(t)`` gives an (S, A) policy).
 
     :func:`state_visitation` checks its arguments and calls this; a caller whose policy is
     valid by construction (MaxEnt's evaluation, on a soft policy it has just computed) calls
     it directly, so that an (H, S, A) policy is not re-validated on every evaluation.
+    The discounted rows are formed in one product, then added one step at a time in time
+    order (as a running ``total += disc * d_t`` adds them: the same bits).
     """
-    flow = _Flow(mdp)
-    d_t = np.array(d0, dtype=float)
-    total = d_t.copy()
-    steps = [d_t] if per_step else None
-    disc = 1.0
+    steps = _state_steps(mdp, pi_at, horizon, d0)
+    weighted = steps * _discounts(g, horizon + 1)[:, None]
+    total = weighted[0].copy()                  # 1.0 * d_0 == d_0
+    for t in range(1, horizon + 1):
+        total += weighted[t]
+    return (total, steps) if per_step else total
+
+
+def _action_occupancy(mdp, pi_at, varying, steps, horizon, g):
+    """``rho(s, a) = sum_{t<H} g^t d_t(s) pi_t(a|s) [s live]`` from the per-step ``d_t``.
+
+    Each term is ``((disc_t * d_t(s)) * pi_t(a|s)) * live(s)``, formed for all steps in one
+    product, and the terms are added in time order from zero: the running sum of a step loop,
+    bit for bit.
+    """
+    pi = np.array([pi_at(t) for t in range(horizon)]) if varying else pi_at(0)
+    terms = (steps[:horizon] * _discounts(g, horizon)[:, None])[:, :, None] * pi
+    terms *= (~mdp.terminal)[:, None]
+    rho = np.zeros((mdp.n_states, mdp.n_actions))
     for t in range(horizon):
-        d_t = flow(d_t, pi_at(t))
-        disc *= g
-        total += disc * d_t
-        if per_step:
-            steps.append(d_t)
-    return (total, np.array(steps)) if per_step else total
+        rho += terms[t]
+    return rho
 
 
 def _visitation_infinite(mdp, pi, g, d0):
@@ -189,20 +220,12 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
         horizon = check_int(horizon, "horizon", low=0)
     g = _gamma(mdp, gamma, horizon)
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
-    live = (~mdp.terminal)[:, None]
     if horizon is None:
+        live = (~mdp.terminal)[:, None]
         d = state_visitation(mdp, pi_at(0), gamma=g, start=start)
         return d[:, None] * pi_at(0) * live
-    d_t = _start(mdp, start).copy()
-    rho = np.zeros((mdp.n_states, mdp.n_actions))
-    flow = _Flow(mdp)
-    disc = 1.0
-    for t in range(horizon):
-        pi = pi_at(t)
-        rho += disc * d_t[:, None] * pi * live
-        d_t = flow(d_t, pi)
-        disc *= g
-    return rho
+    steps = _state_steps(mdp, pi_at, max(horizon - 1, 0), _start(mdp, start))
+    return _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
 
 
 def feature_expectations(mdp, policy, phi, *, horizon=None, gamma=None, start=None):
@@ -357,8 +380,10 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     check_mdp(mdp)
     horizon = check_int(horizon, "horizon", low=1)
     g = mdp.gamma if gamma is None else check_gamma(gamma, finite_horizon=True)
-    rho = state_action_occupancy(mdp, policy, horizon=horizon, gamma=g)
-    # Pr(s_t = s) for a terminal s is the probability of entering it at step t.
-    _, steps = state_visitation(mdp, policy, horizon=horizon, gamma=g, per_step=True)
+    pi_at, varying = _policy_sequence(mdp, policy, horizon)
+    # One forward pass gives both parts: Pr(s_t = s) for t < H, and for a terminal s that is
+    # the probability of entering it at step t.
+    steps = _state_steps(mdp, pi_at, horizon - 1, mdp.start_dist)
+    rho = _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
     absorbed = (g ** np.arange(horizon)) @ np.cumsum(steps[:horizon], axis=0)
     return np.where(mdp.terminal[:, None], (absorbed * mdp.terminal)[:, None] / mdp.n_actions, rho)
