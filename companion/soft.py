@@ -223,7 +223,8 @@ class _SoftBackup:
         calls are the ndarray methods and ufuncs themselves, not their Python wrappers.
         """
         q = self.expect(v_next)                # sum_k p_k V(s'_k), k in order
-        q *= self.gamma
+        if self.gamma != 1.0:                  # x * 1.0 == x: skip the call
+            q *= self.gamma
         q += self.reward
         np.maximum.reduce(q, axis=0, out=self.top)
         z = np.subtract(q, self.top, out=pi_out)           # <= 0: exp cannot overflow
