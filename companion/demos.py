@@ -400,26 +400,32 @@ def _rollout_args(mdp, policy, rng, epsilon, max_steps):
 def _rollout(mdp, act, rng, starts, epsilon, max_steps):
     """The package's one environment step loop (``act(s, rng) -> a``; starts checked)."""
     s = _draw(mdp, rng, starts)
-    states, actions, rewards = [], [], []
+    states, actions = [], []
     # Looked up once, as Python lists: indexing a list is cheaper than a numpy scalar read.
     terminal, n_actions = mdp.terminal.tolist(), mdp.n_actions
-    sr = None if mdp.state_reward is None else mdp.state_reward.tolist()
-    reward = mdp.reward
     sample_next = mdp._sampler()                  # sample_next's draw, built once
+    explore = epsilon > 0
+    add_state, add_action = states.append, actions.append
     for _ in range(max_steps):
         if terminal[s]:
             break
-        if epsilon > 0 and rng.random() < epsilon:
+        if explore and rng.random() < epsilon:
             a = int(rng.integers(n_actions))
         else:
             a = act(s, rng)
-        s2 = sample_next(s, a, rng)
-        states.append(s)
-        actions.append(a)
-        rewards.append(sr[s2] if sr is not None else reward[s, a])
-        s = s2
-    return Trajectory(np.array(states, dtype=np.int64), np.array(actions, dtype=np.int64),
-                      np.array(rewards, dtype=float), int(s), bool(mdp.terminal[s]))
+        add_state(s)
+        add_action(a)
+        s = sample_next(s, a, rng)
+    states = np.array(states, dtype=np.int64)
+    actions = np.array(actions, dtype=np.int64)
+    # The reward of each step, read for all steps at once: that of the state entered, or
+    # of the pair when the MDP has no state reward.
+    if mdp.state_reward is not None:
+        entered = np.append(states[1:], s) if states.size else states
+        rewards = mdp.state_reward[entered].astype(float)
+    else:
+        rewards = mdp.reward[states, actions].astype(float)
+    return Trajectory(states, actions, rewards, int(s), bool(terminal[s]))
 
 
 _LABELS = ("executed", "intended")
