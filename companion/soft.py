@@ -203,6 +203,10 @@ class _SoftBackup:
     def __init__(self, mdp, r, fixed, gamma, temperature):
         self.expect = _SuccessorValues(mdp)
         self.gamma, self.temperature = gamma, temperature
+        # The scalings as 0-d arrays (the same doubles; a ufunc converts a Python float on
+        # every call), or None where the factor is exactly one and x * 1.0 == x.
+        self.discount = None if gamma == 1.0 else np.array(gamma, dtype=float)
+        self.tau = None if temperature == 1.0 else np.array(temperature, dtype=float)
         self.reward = r[None, :] if r.ndim == 1 else np.ascontiguousarray(r.T)   # (1|A, S)
         self.term = np.flatnonzero(mdp.terminal)
         self.fixed = np.asarray(fixed, dtype=float)[self.term]
@@ -223,21 +227,22 @@ class _SoftBackup:
         calls are the ndarray methods and ufuncs themselves, not their Python wrappers.
         """
         q = self.expect(v_next)                # sum_k p_k V(s'_k), k in order
-        if self.gamma != 1.0:                  # x * 1.0 == x: skip the call
-            q *= self.gamma
-        q += self.reward
-        np.maximum.reduce(q, axis=0, out=self.top)
-        z = np.subtract(q, self.top, out=pi_out)           # <= 0: exp cannot overflow
-        if self.temperature != 1.0:
-            z /= self.temperature
+        top, total, tau = self.top, self.total, self.tau
+        if self.discount is not None:
+            np.multiply(q, self.discount, out=q)
+        np.add(q, self.reward, out=q)
+        np.maximum.reduce(q, axis=0, out=top)
+        z = np.subtract(q, top, out=pi_out)                # <= 0: exp cannot overflow
+        if tau is not None:
+            np.divide(z, tau, out=z)
         np.exp(z, out=z)
-        np.add.reduce(z, axis=0, out=self.total)
+        np.add.reduce(z, axis=0, out=total)
         if policy:
-            z /= self.total
-        np.log(self.total, out=self.total)
-        if self.temperature != 1.0:                        # x * 1.0 == x: skip the call
-            self.total *= self.temperature
-        np.add(self.top, self.total, out=v_out)
+            np.divide(z, total, out=z)
+        np.log(total, out=total)
+        if tau is not None:
+            np.multiply(total, tau, out=total)
+        np.add(top, total, out=v_out)
         v_out[self.term] = self.fixed                      # counted once, then the end
         if policy:
             pi_out.put(self.term_flat, self.uniform)
