@@ -66,9 +66,11 @@ div.math {{ display: flex; flex-direction: row-reverse; gap: .5em; align-items: 
 div.math mjx-container {{ flex-grow: 1; }}
 img {{ max-width: 100%; height: auto; }} figure {{ margin: 0; }}</style>
 {css}
-<script>window.MathJax = {{options: {{processHtmlClass: "math"}}}};</script>
+{mathjax}</head><body><article>
+"""
+# only the pages with TeX on them load MathJax (its start-up is most of a page load's cost)
+MATHJAX = """<script>window.MathJax = {options: {processHtmlClass: "math"}};</script>
 <script defer src="_static/mathjax/tex-mml-chtml.js"></script>
-</head><body><article>
 """
 TAIL = "</article></body></html>\n"
 BOOK_CSS = '<link rel="stylesheet" href="_static/book.css">'
@@ -91,8 +93,8 @@ def figure(src, number, alt, width=None):
             f'<span class="caption-number">Fig. {number} </span>A figure.</p></figcaption></figure>')
 
 
-def page(title, body, css=BOOK_CSS):
-    return HEAD.format(title=title, css=css) + body + TAIL
+def page(title, body, css=BOOK_CSS, math=False):
+    return HEAD.format(title=title, css=css, mathjax=MATHJAX if math else "") + body + TAIL
 
 
 def save_png(path, fig, *, metadata=True, dpi=plotting.SAVE_DPI):
@@ -153,11 +155,11 @@ CLEAN = page("clean", "\n".join([
     '<div class="cell_output docutils container"><pre>success rate 0.91 over 25 starts\n'
     + "x" * 88 + "</pre></div>",
     figure("good.png", 1, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683),
-]))
+]), math=True)
 
 DEFECTS = {
-    "wide_equation.html": page("wide", eq(LONG_TEX, 7)),
-    "no_scroll_box.html": page("noscroll", eq(MEDIUM_TEX, 8), css=NO_SCROLL_CSS),
+    "wide_equation.html": page("wide", eq(LONG_TEX, 7), math=True),
+    "no_scroll_box.html": page("noscroll", eq(MEDIUM_TEX, 8), css=NO_SCROLL_CSS, math=True),
     "long_output.html": page("output", '<div class="cell"><div class="cell_output docutils container">'
                              "<pre>IRLS iterations per model: " + "[6, 6, 6, 17]  " * 12 + "ranks</pre></div></div>"),
     "inline_code.html": page("code", "<p>See <code class=\"docutils literal notranslate\"><span class=\"pre\">"
@@ -166,8 +168,10 @@ DEFECTS = {
     "tiny_text.html": page("tiny", figure("tiny.png", 3, "A line against the horizon.")),
     "no_metadata.html": page("unknown", figure("unknown.png", 4, "A line.")),
     "alt_is_path.html": page("alt", figure("good.png", 5, "good.png")),
-    "raw_tex.html": page("rawtex", r"<p>The rate $\eta$ was left as typed in a caption.</p>"),
-    "mathjax_error.html": page("merror", r'<p><span class="math notranslate nohighlight">\(\frac{1}\)</span></p>'),
+    # MathJax runs here but leaves $...$ alone (not one of its delimiters, as in the book)
+    "raw_tex.html": page("rawtex", r"<p>The rate $\eta$ was left as typed in a caption.</p>", math=True),
+    "mathjax_error.html": page("merror", r'<p><span class="math notranslate nohighlight">\(\frac{1}\)</span></p>',
+                               math=True),
     "console_error.html": page("console", "<script>const THEBE_JS_URL = 1;</script>"
                                "<script>const THEBE_JS_URL = 2;</script><p>Twice.</p>"),
     "network.html": page("network", '<p>A font from a CDN.</p><img src="https://cdn.example.invalid/x.png" alt="remote">'),

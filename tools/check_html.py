@@ -274,6 +274,41 @@ MEASURE_JS = r"""
 """
 
 
+# MathJax started (if the page loads it, within the page timeout), typesetting done (its startup
+# promise), the fonts it and the page asked for loaded, then
+# animation frames until the layout stops changing (two frames alike), at most ``limit`` ms: a
+# condition to wait on rather than a fixed pause, so a quick page is measured as soon as it is
+# still, and a slow one is not measured while it is still moving.
+SETTLE_MS = 2000
+SETTLE_JS = r"""
+async ([startLimit, limit]) => {
+  const frame = () => new Promise((resolve) => requestAnimationFrame(() => resolve()));
+  const started = () => window.MathJax && MathJax.startup && MathJax.startup.promise;
+  for (const t = performance.now(); document.querySelector('script[src*="mathjax"]') && !started(); await frame())
+    if (performance.now() - t > startLimit) throw new Error('MathJax did not start in ' + startLimit + ' ms');
+  const t0 = performance.now();
+  if (started()) await MathJax.startup.promise;
+  const signature = () => {
+    const d = document.documentElement;
+    document.body && document.body.getBoundingClientRect();      // lay out: fonts in use are requested
+    return [d.scrollWidth, d.scrollHeight, document.querySelectorAll('mjx-container').length,
+            [...document.images].filter((i) => i.complete).length, document.fonts.status].join();
+  };
+  let last = signature();
+  await document.fonts.ready;
+  await frame();
+  for (;;) {
+    await frame();
+    const now = signature();
+    if (now === last && document.fonts.status === 'loaded') return performance.now() - t0;
+    if (performance.now() - t0 > limit) return -1;
+    last = now;
+    await document.fonts.ready;
+  }
+}
+"""
+
+
 def _quiet_handler(root):
     class Handler(http.server.SimpleHTTPRequestHandler):
         def __init__(self, *a, **kw):
@@ -281,6 +316,13 @@ def _quiet_handler(root):
 
         def log_message(self, *args):
             pass
+
+        def send_response(self, code, message=None):
+            super().send_response(code, message)
+            if code == 200:
+                # the build does not change during a check: the browser may keep what it fetched
+                # (MathJax, the theme) instead of asking again on every page
+                self.send_header("Cache-Control", "max-age=3600")
 
     return Handler
 
@@ -329,13 +371,7 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events):
     events.clear()
     try:
         page_obj.goto(url, wait_until="load", timeout=args.timeout * 1000)
-        page_obj.wait_for_function(
-            "() => !document.querySelector('script[src*=\"mathjax\"]') || "
-            "(window.MathJax && MathJax.startup && MathJax.startup.promise)",
-            timeout=args.timeout * 1000)
-        page_obj.evaluate("async () => { if (window.MathJax && MathJax.startup && MathJax.startup.promise)"
-                          " await MathJax.startup.promise; await document.fonts.ready; }")
-        page_obj.wait_for_timeout(150)                  # let layout settle after typesetting
+        page_obj.evaluate(SETTLE_JS, [args.timeout * 1000, SETTLE_MS])
         m = page_obj.evaluate(MEASURE_JS)
     except Exception as exc:                            # a page that cannot be loaded or measured
         fail("load", url, f"{type(exc).__name__}: {str(exc).splitlines()[0]}")
