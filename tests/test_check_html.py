@@ -11,6 +11,7 @@ they are skipped, unless REQUIRE_BROWSER=1 (set by .ci/run), when they fail inst
 """
 
 import importlib.util
+import json
 import os
 import shutil
 import sys
@@ -179,15 +180,30 @@ DEFECTS = {
 }
 
 
+def report_from_json(path):
+    """The :class:`Report` that ``main`` wrote as JSON (``--json``): its results, and their
+    failures in the order they were found."""
+    results = []
+    for r in json.loads(Path(path).read_text()):
+        r["failures"] = [check_html.Failure(**f) for f in r["failures"]]
+        results.append(check_html.PageResult(**r))
+    return check_html.Report(results, [f for r in results for f in r.failures])
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     """One site holding the clean page and every defect page, checked in one browser session
+    through the command line (``main``), whose exit status, report file and JSON the tests read
     (the MathJax copy and the browser start-up are the fixtures' main cost)."""
     need_browser()
     root = tmp_path_factory.mktemp("site")
     make_site(root, {"clean.html": CLEAN, **DEFECTS},
               {"good.png": good_figure, "tiny.png": tiny_figure, "unknown.png": unknown_figure})
-    return root, check_html.check_site(root, pages=["clean.html"] + sorted(DEFECTS))
+    out = tmp_path_factory.mktemp("out")
+    code = check_html.main([str(root), "--pages", ",".join(["clean.html"] + sorted(DEFECTS)),
+                            "--widths", "1280,420", "--report", str(out / "report.txt"),
+                            "--json", str(out / "report.json")])
+    return root, report_from_json(out / "report.json"), code, out / "report.txt"
 
 
 def only(report, names):
@@ -198,7 +214,7 @@ def only(report, names):
 
 @pytest.fixture(scope="module")
 def clean_report(site):
-    root, report = site
+    root, report, _, _ = site
     report = only(report, {"clean"})
     report.natural_width = int.from_bytes((root / "good.png").read_bytes()[16:20], "big")
     return report
@@ -206,7 +222,7 @@ def clean_report(site):
 
 @pytest.fixture(scope="module")
 def defect_report(site):
-    root, report = site
+    root, report, _, _ = site
     report = only(report, {name[:-5] for name in DEFECTS})
     report.tiny_natural_width = int.from_bytes((root / "tiny.png").read_bytes()[16:20], "big")
     return report
@@ -334,11 +350,14 @@ def test_every_defect_page_fails_and_the_report_names_it(defect_report):
 
 
 def test_main_exit_status_and_report_file(site, tmp_path):
-    root, _ = site
-    out = tmp_path / "report.txt"
-    code = check_html.main([str(root), "--pages", "raw_tex.html", "--widths", "1280",
-                            "--report", str(out)])
-    assert code == 1 and "[raw-tex]" in out.read_text()
+    _, report, code, report_file = site
+    # the site's check ran through main: exit status 1 for the failures, the report file is the
+    # report the JSON measurements give (every page at both widths, in the order asked for)
+    assert code == 1
+    text = report_file.read_text()
+    assert text == report.text() and "[raw-tex]" in text
+    pages = ["clean"] + sorted(name[:-5] for name in DEFECTS)
+    assert [(r.page, r.width) for r in report.results] == [(p, w) for w in (1280, 420) for p in pages]
     assert check_html.main([str(tmp_path / "nowhere")]) == 2
 
 
