@@ -1,10 +1,11 @@
 """Tests of the browser check (tools/check_html.py) on small pages built here.
 
-One clean page must pass at both widths; pages with one of the first draft's defects put back
-(an equation wider than the column, an equation with no scroll box of its own, an output line
-too long, inline code that pushes the page sideways, a figure with tiny text, a figure with no
+One clean page must pass at both widths; pages with the first draft's defects put back (an
+equation wider than the column, an equation with no scroll box of its own, an output line too
+long, inline code that pushes the page sideways, a figure with tiny text, a figure with no
 text-size metadata, alt text that is the file name, raw TeX, a MathJax error, a console error,
-a network request, a missing image) must each fail, naming the page and the element.
+a network request, a missing image) must fail, naming the page and the element, each defect on
+its own (several share a page where the check is per element).
 
 The browser tests need Debian's Chromium and Playwright (requirements-check.txt); without them
 they are skipped, unless REQUIRE_BROWSER=1 (set by .ci/run), when they fail instead.
@@ -158,25 +159,30 @@ CLEAN = page("clean", "\n".join([
     figure("good.png", 1, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683),
 ]), math=True)
 
+# Where a check is per element (equations, outputs, figures, TeX), several defects share a page;
+# what is per page (sideways scrolling, console, network, the no-scroll-box style) has its own.
 DEFECTS = {
-    "wide_equation.html": page("wide", eq(LONG_TEX, 7), math=True),
+    "math.html": page("math", "\n".join([
+        eq(LONG_TEX, 7),
+        # MathJax runs here but leaves $...$ alone (not one of its delimiters, as in the book)
+        r"<p>The rate $\eta$ was left as typed in a caption.</p>",
+        r'<p><span class="math notranslate nohighlight">\(\frac{1}\)</span></p>',
+    ]), math=True),
     "no_scroll_box.html": page("noscroll", eq(MEDIUM_TEX, 8), css=NO_SCROLL_CSS, math=True),
-    "long_output.html": page("output", '<div class="cell"><div class="cell_output docutils container">'
-                             "<pre>IRLS iterations per model: " + "[6, 6, 6, 17]  " * 12 + "ranks</pre></div></div>"),
+    "figures.html": page("figures", "\n".join([
+        '<div class="cell"><div class="cell_output docutils container">'
+        "<pre>IRLS iterations per model: " + "[6, 6, 6, 17]  " * 12 + "ranks</pre></div></div>",
+        figure("tiny.png", 3, "A line against the horizon."),
+        figure("unknown.png", 4, "A line."),
+        figure("good.png", 5, "good.png"),
+        figure("not_there.png", 6, "A figure that is not there."),
+    ])),
     "inline_code.html": page("code", "<p>See <code class=\"docutils literal notranslate\"><span class=\"pre\">"
                              "companion.apprenticeship.projection_iteration_bound_and_more_words</span></code>.</p>",
                              css="<style>span.pre { white-space: nowrap; }</style>"),
-    "tiny_text.html": page("tiny", figure("tiny.png", 3, "A line against the horizon.")),
-    "no_metadata.html": page("unknown", figure("unknown.png", 4, "A line.")),
-    "alt_is_path.html": page("alt", figure("good.png", 5, "good.png")),
-    # MathJax runs here but leaves $...$ alone (not one of its delimiters, as in the book)
-    "raw_tex.html": page("rawtex", r"<p>The rate $\eta$ was left as typed in a caption.</p>", math=True),
-    "mathjax_error.html": page("merror", r'<p><span class="math notranslate nohighlight">\(\frac{1}\)</span></p>',
-                               math=True),
     "console_error.html": page("console", "<script>const THEBE_JS_URL = 1;</script>"
                                "<script>const THEBE_JS_URL = 2;</script><p>Twice.</p>"),
     "network.html": page("network", '<p>A font from a CDN.</p><img src="https://cdn.example.invalid/x.png" alt="remote">'),
-    "missing_image.html": page("missing", figure("not_there.png", 6, "A figure that is not there.")),
 }
 
 
@@ -258,13 +264,17 @@ def test_clean_page_passes_at_both_widths(clean_report):
 
 # ------------------------------------------------------------------ each defect
 
+def element(fs, prefix):
+    return [f for f in fs if f.element.startswith(prefix)]
+
+
 def test_equation_wider_than_the_desktop_column_fails(defect_report):
-    f = failures(defect_report, "wide_equation", "equation", 1280)
+    f = failures(defect_report, "math", "equation", 1280)
     assert len(f) == 1 and f[0].element.startswith("equation (7)")
     assert "break it over lines" in f[0].detail
     # on the phone it scrolls inside its own box (book.css): no failure there
-    assert failures(defect_report, "wide_equation", "equation", 420) == []
-    assert failures(defect_report, "wide_equation", "sideways") == []
+    assert failures(defect_report, "math", "equation", 420) == []
+    assert failures(defect_report, "math", "sideways") == []
 
 
 def test_equation_without_a_scroll_box_fails_on_the_phone(defect_report):
@@ -277,7 +287,7 @@ def test_equation_without_a_scroll_box_fails_on_the_phone(defect_report):
 
 
 def test_long_output_line_fails(defect_report):
-    f = failures(defect_report, "long_output", "output", 1280)
+    f = failures(defect_report, "figures", "output", 1280)
     assert len(f) == 1
     assert f[0].element.startswith('output of cell 1 "IRLS iterations per model')
     assert "characters on its longest line" in f[0].detail
@@ -290,8 +300,11 @@ def test_unbreakable_inline_code_scrolls_the_phone_page_sideways(defect_report):
 
 
 def test_tiny_figure_text_fails_with_its_displayed_size(defect_report):
-    f = failures(defect_report, "tiny_text", "image-text", 1280)
-    assert len(f) == 1 and f[0].element.startswith("Fig. 3")
+    # the tiny and the metadata-less figure fail on text size; the styled one (Fig. 5) does not
+    assert sorted(f.element[:6] for f in failures(defect_report, "figures", "image-text", 1280)) \
+        == ["Fig. 3", "Fig. 4"]
+    f = element(failures(defect_report, "figures", "image-text", 1280), "Fig. 3")
+    assert len(f) == 1
     shown = float(f[0].detail.split("shown ")[1].split(" px")[0])
     # 8 pt at 100 dpi in an image about 9 in wide once cropped, shown in the 672 px column
     natural = defect_report.tiny_natural_width
@@ -299,29 +312,32 @@ def test_tiny_figure_text_fails_with_its_displayed_size(defect_report):
     assert shown == pytest.approx(8 * 100 / 72 * 672 / natural, abs=0.05)
     assert shown < 9
     # phone width: reported, not failed
-    assert failures(defect_report, "tiny_text", "image-text", 420) == []
-    phone = [r for r in defect_report.results if r.page == "tiny_text" and r.width == 420][0]
+    assert failures(defect_report, "figures", "image-text", 420) == []
+    phone = [r for r in defect_report.results if r.page == "figures" and r.width == 420][0]
+    assert phone.smallest_text["label"].startswith("Fig. 3")
     assert phone.smallest_text["px"] < shown
 
 
 def test_figure_without_metadata_is_reported_unknown(defect_report):
-    f = failures(defect_report, "no_metadata", "image-text", 1280)
-    assert len(f) == 1 and f[0].element.startswith("Fig. 4")
+    f = element(failures(defect_report, "figures", "image-text", 1280), "Fig. 4")
+    assert len(f) == 1
     assert "no text-size metadata" in f[0].detail
 
 
 def test_alt_text_equal_to_the_file_name_fails_once(defect_report):
-    f = failures(defect_report, "alt_is_path", "alt-text")
+    # only Fig. 5's alt text is its file name; the others say what they show
+    f = failures(defect_report, "figures", "alt-text")
     assert len(f) == 1 and f[0].width == 1280 and f[0].element.startswith("Fig. 5")
 
 
 def test_raw_tex_fails(defect_report):
-    f = failures(defect_report, "raw_tex", "raw-tex")
+    # the typeset display equation and the inline math (even the one in error) are not raw TeX
+    f = failures(defect_report, "math", "raw-tex")
     assert f and all("$\\eta$" in x.detail for x in f)
 
 
 def test_mathjax_error_fails(defect_report):
-    f = failures(defect_report, "mathjax_error", "mathjax-error", 1280)
+    f = failures(defect_report, "math", "mathjax-error", 1280)
     assert len(f) == 1 and "frac" in f[0].element + f[0].detail
 
 
@@ -337,8 +353,10 @@ def test_request_leaving_the_machine_is_blocked_and_fails(defect_report):
 
 
 def test_missing_image_fails(defect_report):
-    f = failures(defect_report, "missing_image", "image", 1280)
+    f = failures(defect_report, "figures", "image", 1280)
     assert any(x.element.startswith("Fig. 6") and x.detail == "failed to load" for x in f)
+    # only the missing one: the figures that are there loaded
+    assert all("not_there.png" in x.element for x in f)
 
 
 def test_every_defect_page_fails_and_the_report_names_it(defect_report):
