@@ -274,11 +274,11 @@ MEASURE_JS = r"""
 """
 
 
-# MathJax started (if the page loads it, within the page timeout), typesetting done (its startup
-# promise), the fonts it and the page asked for loaded, then
-# animation frames until the layout stops changing (two frames alike), at most ``limit`` ms: a
-# condition to wait on rather than a fixed pause, so a quick page is measured as soon as it is
-# still, and a slow one is not measured while it is still moving.
+# Before measuring: MathJax started (if the page loads it; within the page timeout) and done
+# typesetting (its startup promise), the fonts in use loaded, then animation frames until the
+# layout stops changing (two frames alike). A condition, not a fixed pause: a still page is
+# measured at once, a moving one is waited for, at most SETTLE_MS after typesetting (then it is
+# measured as it is).
 SETTLE_MS = 2000
 SETTLE_JS = r"""
 async ([startLimit, limit]) => {
@@ -286,8 +286,8 @@ async ([startLimit, limit]) => {
   const started = () => window.MathJax && MathJax.startup && MathJax.startup.promise;
   for (const t = performance.now(); document.querySelector('script[src*="mathjax"]') && !started(); await frame())
     if (performance.now() - t > startLimit) throw new Error('MathJax did not start in ' + startLimit + ' ms');
-  const t0 = performance.now();
   if (started()) await MathJax.startup.promise;
+  const t0 = performance.now();                                   // the settling limit starts here
   const signature = () => {
     const d = document.documentElement;
     document.body && document.body.getBoundingClientRect();      // lay out: fonts in use are requested
