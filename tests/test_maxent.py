@@ -186,9 +186,12 @@ def test_infinite_horizon_loop_is_capped():
     assert res.n_iter == 25 and not res.converged
     fin = soft_value_iteration(mdp, np.ones(mdp.n_states), horizon=300, gamma=1.0)
     assert fin.converged and fin.values[0, 0] == pytest.approx(301 + 300 * np.log(4))
-    with pytest.warns(ConvergenceWarning, match="max_iter=30"):
+    with pytest.warns(ConvergenceWarning) as caught:
         irl = MaxEntIRL(np.eye(mdp.n_states), horizon=None, gamma=0.9999, soft_max_iter=30,
                         n_iter=3).fit(mdp, visitation=np.full(mdp.n_states, 10.0))
+    messages = [str(w.message) for w in caught]
+    assert any("max_iter=30" in m for m in messages)          # the capped inner loop
+    assert any("n_iter=3" in m for m in messages)             # and the capped outer one
     assert irl.n_iter_ <= 3 and not irl.soft_.converged
 
 
