@@ -70,3 +70,23 @@ def test_ex3_no_classifier_turns_right_where_the_data_never_go(setting):
             assert policy[ABOVE_TRAP] != RIGHT
             assert evaluate_policy(world, policy, max_steps=50).success_rate < 1.0
     assert checked >= 5
+
+
+def test_ex6_the_port_sometimes_keeps_an_aliased_column_and_then_never_converges(setting):
+    world, expert, phi = setting
+    extra = stalled = 0
+    for seed in range(300, 316):
+        d = collect_demonstrations(world, expert, 160, np.random.default_rng([seed, 160]),
+                                   epsilon=0.15, max_steps=50)
+        X = phi[d.states]
+        rank = np.linalg.matrix_rank(np.column_stack([np.ones(len(X)), X]))
+        port = OneVsRestGLM().fit(X, d.actions)
+        grouped = OneVsRestGLM(solver="grouped").fit(X, d.actions)
+        assert np.all(grouped.rank_ == rank) and np.all(grouped.converged_)
+        assert np.all(port.rank_ <= rank + 1)
+        over = port.rank_ > rank
+        extra += int(over.sum())
+        stalled += int((~port.converged_[over]).sum())
+        np.testing.assert_array_equal(port.predict(phi)[~world.terminal],
+                                      grouped.predict(phi)[~world.terminal])
+    assert extra > 0 and stalled == extra
