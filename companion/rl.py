@@ -82,12 +82,14 @@ def q_learning_update(q, s, a, r, s_next, terminal, alpha, gamma):
 
 
 def _behaviour_action(row, epsilon, rng):
-    """Epsilon-greedy on one row of Q, greedy ties broken uniformly at random."""
+    """Epsilon-greedy on one row of Q (a list of floats), greedy ties broken uniformly at random."""
     if epsilon > 0 and rng.random() < epsilon:
         return int(rng.integers(len(row)))
     top = max(row)
+    if row.count(top) == 1:                      # the usual case: one greedy action
+        return row.index(top)
     best = [a for a, value in enumerate(row) if value == top]
-    return best[0] if len(best) == 1 else best[int(rng.integers(len(best)))]
+    return best[int(rng.integers(len(best)))]
 
 
 def run_q_learning(mdp, q, n_steps, rng, *, alpha, epsilon, new_start, max_episode_steps,
