@@ -119,8 +119,9 @@ from ..planning import value_iteration as _value_iteration
 
 
 def _logsumexp(x, axis):
-    top = x.max(axis=axis, keepdims=True)
-    return np.squeeze(top, axis=axis) + np.log(np.exp(x - top).sum(axis=axis))
+    # The reductions that ndarray.max and ndarray.sum call, without their Python wrappers.
+    top = np.maximum.reduce(x, axis=axis, keepdims=True)
+    return top.squeeze(axis) + np.log(np.add.reduce(np.exp(x - top), axis=axis))
 
 
 def trajectory_soft_backward(mdp, reward, horizon):
@@ -174,7 +175,7 @@ def trajectory_soft_backward(mdp, reward, horizon):
     with np.errstate(divide="ignore"):
         log_p = np.log(mdp.probs)                              # -inf on padded successors
     for t in range(horizon - 1, -1, -1):
-        z = log_p + values[t + 1][mdp.next_states]             # (S, A, K)
+        z = log_p + values[t + 1].take(mdp.next_states)        # (S, A, K)
         log_e = _logsumexp(z, axis=2)                          # log E[exp V(s')]
         q = r[:, None] + log_e
         v = _logsumexp(q, axis=1)
@@ -271,9 +272,10 @@ class TrajectoryMaxEntIRL(_BaseEstimator):
         live = (~mdp.terminal).astype(float)
         d = start.copy()
         total = d.copy()
+        succ = mdp.next_states.ravel()
         for t in range(horizon):                               # forward pass, tilted successors
             flow = (d * live)[:, None, None] * policy[t][:, :, None] * tilt[t]
-            d = np.bincount(mdp.next_states.ravel(), weights=flow.ravel(), minlength=mdp.n_states)
+            d = np.bincount(succ, weights=flow.ravel(), minlength=mdp.n_states)
             total += d
         mu_model = phi.T @ total
         objective = float(w @ mu_hat - start @ values[0] - 0.5 * l2 * w @ w)
