@@ -365,8 +365,8 @@ class _SuccessorValues:
     the (K, A, S) tables of :meth:`TabularMDP._tables` and added over the leading axis from
     ``0.0``, k = 0, 1, ... in turn: the sums that the CSR product of
     :meth:`TabularMDP._expectation_matrix` forms (``0.0 + p_0 v_0 + p_1 v_1 + ...``), bit for
-    bit, without its per-call overhead on small tables. With eight or more successors the
-    sparse product itself is used. The result lives in a buffer that the next call overwrites;
+    bit, without its per-call overhead on small tables. With eight or more successors, or more
+    than 4,096 table entries, the sparse product itself is used. The result lives in a buffer that the next call overwrites;
     the caller may change it in place.
     """
 
@@ -374,7 +374,9 @@ class _SuccessorValues:
         self.succ, self.prob = mdp._tables()
         self.matrix = None
         self.gathered = None
-        if self.prob is not None and self.succ.shape[0] >= 8:
+        # the gather wins only on small tables (measured: below a few thousand entries);
+        # on larger ones, or with many successors, the sparse product is faster
+        if self.prob is not None and (self.succ.shape[0] >= 8 or self.succ.size > 4096):
             self.matrix = mdp._expectation_matrix()
             return
         self.gathered = np.empty(self.succ.shape)

@@ -124,35 +124,57 @@ def _state_steps(mdp, pi_at, n_steps, d0):
 
 
 def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
-    """The finite-horizon forward pass on checked inputs (``pi_at(t)`` gives an (S, A) policy).
+    """``sum_{t=0}^{H} g^t d_t`` by the forward flow (and the per-step ``d_t`` if asked).
 
     :func:`state_visitation` checks its arguments and calls this; a caller whose policy is
     valid by construction (MaxEnt's evaluation, on a soft policy it has just computed) calls
     it directly, so that an (H, S, A) policy is not re-validated on every evaluation.
-    The discounted rows are formed in one product, then added one step at a time in time
-    order (as a running ``total += disc * d_t`` adds them: the same bits).
+    Without ``per_step`` only the current ``d_t`` and the running total are kept, so memory
+    does not grow with the horizon. Either way the terms are added in time order, each
+    ``g^t`` being the running product ``disc *= g``: the same bits.
     """
-    steps = _state_steps(mdp, pi_at, horizon, d0)
-    weighted = steps * _discounts(g, horizon + 1)[:, None]
-    total = weighted[0].copy()                  # 1.0 * d_0 == d_0
-    for t in range(1, horizon + 1):
-        total += weighted[t]
-    return (total, steps) if per_step else total
+    if per_step:
+        steps = _state_steps(mdp, pi_at, horizon, d0)
+        weighted = steps * _discounts(g, horizon + 1)[:, None]
+        total = weighted[0].copy()              # 1.0 * d_0 == d_0
+        for t in range(1, horizon + 1):
+            total += weighted[t]
+        return total, steps
+    flow = _Flow(mdp)
+    d_t = np.array(d0, dtype=float)
+    total = d_t.copy()
+    disc = 1.0
+    for t in range(horizon):
+        d_t = flow(d_t, pi_at(t))
+        disc *= g
+        total += disc * d_t
+    return total
+
+
+_BLOCK_ENTRIES = 1 << 16                        # temporaries of at most 512 KiB
 
 
 def _action_occupancy(mdp, pi_at, varying, steps, horizon, g):
     """``rho(s, a) = sum_{t<H} g^t d_t(s) pi_t(a|s) [s live]`` from the per-step ``d_t``.
 
-    Each term is ``((disc_t * d_t(s)) * pi_t(a|s)) * live(s)``, formed for all steps in one
-    product, and the terms are added in time order from zero: the running sum of a step loop,
-    bit for bit.
+    Each term is ``((disc_t * d_t(s)) * pi_t(a|s)) * live(s)``, formed for a block of steps
+    in one product (blocks of at most ``_BLOCK_ENTRIES`` entries, so memory does not grow
+    with the horizon), and the terms are added in time order from zero: the running sum of a
+    step loop, bit for bit.
     """
-    pi = np.array([pi_at(t) for t in range(horizon)]) if varying else pi_at(0)
-    terms = (steps[:horizon] * _discounts(g, horizon)[:, None])[:, :, None] * pi
-    terms *= (~mdp.terminal)[:, None]
-    rho = np.zeros((mdp.n_states, mdp.n_actions))
-    for t in range(horizon):
-        rho += terms[t]
+    n_s, n_a = mdp.n_states, mdp.n_actions
+    disc = _discounts(g, horizon)
+    live = (~mdp.terminal)[:, None]
+    pi = None if varying else pi_at(0)
+    rho = np.zeros((n_s, n_a))
+    block = max(1, _BLOCK_ENTRIES // (n_s * n_a))
+    for t0 in range(0, horizon, block):
+        t1 = min(t0 + block, horizon)
+        pis = np.array([pi_at(t) for t in range(t0, t1)]) if varying else pi
+        terms = (steps[t0:t1] * disc[t0:t1, None])[:, :, None] * pis
+        terms *= live
+        for term in terms:
+            rho += term
     return rho
 
 
