@@ -750,9 +750,11 @@ def _glm_result(X, y, coef, rank, pivot, it, conv, eta, mu, history):
 #
 # The arithmetic differs from the port's, so results agree with it up to rounding, not bit
 # for bit. On separable data that can matter: late in such a fit the weights span many
-# orders of magnitude, an aliased column's residual is rounding noise, and the port's
-# downdated norm can land on either side of R's threshold. There the two solvers can keep
-# different columns and stop an iteration apart; the tests measure how often.
+# orders of magnitude, and the computed residual of an exactly aliased column is rounding
+# error magnified by them, which can exceed R's threshold. Both solvers are exposed; the
+# port (every row, norms downdated step by step) more than this one (distinct rows only,
+# residuals computed directly). There the two can keep different columns and stop at
+# different iterations; the tests and the gridworld demo's exercise 6 measure how often.
 
 _ROW_KEY = np.random.default_rng(20261215).standard_normal(64)
 
@@ -1182,12 +1184,13 @@ class OneVsRestGLM:
         ``"linpack"`` runs R's own algorithm, :func:`glm_binomial_fit`, bit for bit (all
         classes in lockstep). ``"grouped"`` runs the same IRLS and stopping rule on the
         distinct rows of ``X`` weighted by their counts, with LAPACK's QR and R's rank rule
-        applied to exactly computed residuals. On the gridworld demo's demonstrations it is
-        4 to 13 times faster (the more the rows repeat, the more) and agrees with ``"linpack"`` up to rounding, except
-        on separable data, where R's LINPACK QR sometimes keeps a column that is an exact
-        combination of others (its running norm estimate is off by more than R's tolerance):
-        ``"grouped"`` then aliases that column, keeps the design's true rank, and may stop at
-        a different iteration.
+        applied to residuals computed directly. On the gridworld demo's demonstrations it
+        is 4 to 12 times faster (the more the rows repeat, the more) and agrees with
+        ``"linpack"`` up to rounding, except late in separable fits: there the IRLS weights
+        span many orders of magnitude, rounding errors magnified by them can exceed R's
+        tolerance, and R's LINPACK QR then sometimes keeps a column that is an exact
+        combination of others. ``"grouped"``, less exposed, kept the design's rank in every
+        such fit tested; the two solvers may then stop at different iterations.
 
     Attributes
     ----------
