@@ -6,8 +6,9 @@ import pytest
 from companion.demos import collect_demonstrations
 from companion.worlds.gridworld import GridWorld
 from companion.mdp import TabularMDP
-from companion.occupancy import (empirical_feature_expectations, feature_expectations,
-                                 state_action_occupancy, state_visitation, trajectory_states)
+from companion.occupancy import (absorbing_occupancy, empirical_feature_expectations,
+                                 feature_expectations, state_action_occupancy, state_visitation,
+                                 trajectory_states)
 from companion.planning import value_iteration
 
 
@@ -175,3 +176,23 @@ def test_forward_pass_is_bitwise_the_textbook_formula(seed, k, n_terminal):
     pi = random_policy(seed, 40, 4)
     np.testing.assert_array_equal(state_visitation(mdp, pi, horizon=20, gamma=0.9),
                                   textbook_visitation(mdp, [pi] * 20, 20, 0.9))
+
+
+def test_blocks_and_streaming_give_the_same_bits(monkeypatch):
+    """Occupancy terms are formed in time blocks, and visitation without per-step rows is
+    streamed; neither may change a bit, whatever the block size."""
+    import companion.occupancy as occ
+    rng = np.random.default_rng(8)
+    world = GridWorld(slip=0.2)
+    pis = rng.dirichlet(np.ones(world.n_actions), size=(12, world.n_states))
+    one = rng.dirichlet(np.ones(world.n_actions), size=world.n_states)
+    ref = [state_action_occupancy(world, p, horizon=12, gamma=0.9) for p in (pis, one)]
+    ref_abs = absorbing_occupancy(world, one, horizon=12, gamma=0.9)
+    for entries in (1, 250, 1000):                    # blocks of 1, 2 and 10 steps
+        monkeypatch.setattr(occ, "_BLOCK_ENTRIES", entries)
+        for p, r in zip((pis, one), ref):
+            assert np.array_equal(state_action_occupancy(world, p, horizon=12, gamma=0.9), r)
+        assert np.array_equal(absorbing_occupancy(world, one, horizon=12, gamma=0.9), ref_abs)
+    total, steps = state_visitation(world, pis, horizon=11, gamma=0.9, per_step=True)
+    assert np.array_equal(state_visitation(world, pis, horizon=11, gamma=0.9), total)
+    assert steps.shape == (12, world.n_states)
