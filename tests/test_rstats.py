@@ -776,3 +776,18 @@ def test_grouped_solver_bad_input():
     for bad in ("lapack", None, 1):
         with pytest.raises(ValueError, match="solver"):
             OneVsRestGLM(solver=bad).fit(X, y)
+
+
+def test_grouped_solver_hands_a_class_to_the_port_when_the_rank_rule_breaks(monkeypatch):
+    import companion.rstats as rstats
+    rng = np.random.default_rng(4)
+    base = rng.normal(size=(12, 3))
+    base[:, 2] = base[:, 0] + base[:, 1]                  # aliased: the rule must drop it
+    X = base[rng.integers(0, 12, size=300)]
+    y = rng.integers(0, 3, size=300)
+    # a wrong first guess (keep every column) breaks the rule in the first iteration
+    monkeypatch.setattr(rstats, "_kept_columns", lambda rows, tol: np.ones(rows.shape[1], bool))
+    fast = OneVsRestGLM(solver="grouped").fit(X, y)
+    for got, ref in zip(fast.fits_, _one_at_a_time(X, y)):
+        assert _fits_equal(got, ref)                      # the port's own fit, bit for bit
+    assert np.all(fast.rank_ == 3)                        # intercept + 2 of the 3 columns
