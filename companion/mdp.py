@@ -221,25 +221,14 @@ class TabularMDP:
         """:meth:`sample_next` as a function of ``(state, action, rng)``, built once and cached.
 
         Step loops call it directly: it reads Python lists made once from the sampling
-        tables, so a deterministic move costs two list look-ups and no numpy call.
-        """
-        cache = self.__dict__.get("_sampler_cache")
-        if cache is None or cache[0] is not self.next_states or cache[1] is not self.probs:
-            cache = (self.next_states, self.probs, _Sampler(self.next_states,
-                                                            *self._sampling_tables()))
-            self.__dict__["_sampler_cache"] = cache
-        return cache[2]
-
-    def _sampling_tables(self):
-        """What :func:`sample_index` computes per call, for every pair at once (cached).
-
+        tables, so a deterministic move costs two list look-ups and no numpy call. The tables
+        hold what :func:`sample_index` computes per call, for every pair at once:
         ``single[s, a]`` is the index of the one non-zero successor probability, or -1 when
         there are several; ``cdf`` is ``np.cumsum(probs, axis=-1)`` (the same sequential sums
         as a row's ``np.cumsum``) and ``last`` the index of the last non-zero probability. So
-        :meth:`sample_next` draws exactly what ``sample_index(probs[s, a], rng)`` would, with
-        no per-step search for the non-zero entries.
+        the draw is exactly that of ``sample_index(probs[s, a], rng)``.
         """
-        cache = self.__dict__.get("_sampling_cache")
+        cache = self.__dict__.get("_sampler_cache")
         if cache is None or cache[0] is not self.next_states or cache[1] is not self.probs:
             nonzero = self.probs != 0
             count = nonzero.sum(axis=-1)
@@ -247,8 +236,8 @@ class TabularMDP:
             last = self.n_successors - 1 - np.argmax(nonzero[..., ::-1], axis=-1)
             single = np.where(count == 1, first, -1)
             cdf = np.cumsum(self.probs, axis=-1)
-            cache = (self.next_states, self.probs, (single, cdf, last))
-            self.__dict__["_sampling_cache"] = cache
+            cache = (self.next_states, self.probs, _Sampler(self.next_states, single, cdf, last))
+            self.__dict__["_sampler_cache"] = cache
         return cache[2]
 
     def sample_start(self, rng):
@@ -366,8 +355,8 @@ class _SuccessorValues:
     ``0.0``, k = 0, 1, ... in turn: the sums that the CSR product of
     :meth:`TabularMDP._expectation_matrix` forms (``0.0 + p_0 v_0 + p_1 v_1 + ...``), bit for
     bit, without its per-call overhead on small tables. With eight or more successors, or more
-    than 4,096 table entries, the sparse product itself is used. The result lives in a buffer that the next call overwrites;
-    the caller may change it in place.
+    than 4,096 table entries, the sparse product itself is used. The result lives in a buffer
+    that the next call overwrites; the caller may change it in place.
     """
 
     def __init__(self, mdp):

@@ -113,42 +113,27 @@ def _discounts(g, n):
     return disc
 
 
-def _state_steps(mdp, pi_at, n_steps, d0):
-    """``Pr(s_t = s)`` for ``t = 0..n_steps`` as an (n_steps + 1, S) array, by the forward flow."""
-    flow = _Flow(mdp)
-    steps = np.empty((n_steps + 1, mdp.n_states))
-    steps[0] = d0
-    for t in range(n_steps):
-        steps[t + 1] = flow(steps[t], pi_at(t))
-    return steps
-
-
 def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
     """``sum_{t=0}^{H} g^t d_t`` by the forward flow (and the per-step ``d_t`` if asked).
 
     :func:`state_visitation` checks its arguments and calls this; a caller whose policy is
     valid by construction (MaxEnt's evaluation, on a soft policy it has just computed) calls
     it directly, so that an (H, S, A) policy is not re-validated on every evaluation.
-    Without ``per_step`` only the current ``d_t`` and the running total are kept, so memory
-    does not grow with the horizon. Either way the terms are added in time order, each
-    ``g^t`` being the running product ``disc *= g``: the same bits.
+    Only the current ``d_t`` and the running total are kept (plus the rows, if asked), so
+    memory does not grow with the horizon unless ``per_step`` asks for it.
     """
-    if per_step:
-        steps = _state_steps(mdp, pi_at, horizon, d0)
-        weighted = steps * _discounts(g, horizon + 1)[:, None]
-        total = weighted[0].copy()              # 1.0 * d_0 == d_0
-        for t in range(1, horizon + 1):
-            total += weighted[t]
-        return total, steps
     flow = _Flow(mdp)
     d_t = np.array(d0, dtype=float)
     total = d_t.copy()
+    steps = [d_t] if per_step else None
     disc = 1.0
     for t in range(horizon):
         d_t = flow(d_t, pi_at(t))
         disc *= g
         total += disc * d_t
-    return total
+        if per_step:
+            steps.append(d_t)
+    return (total, np.array(steps)) if per_step else total
 
 
 _BLOCK_ENTRIES = 1 << 16                        # temporaries of at most 512 KiB
@@ -246,7 +231,7 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
         live = (~mdp.terminal)[:, None]
         d = state_visitation(mdp, pi_at(0), gamma=g, start=start)
         return d[:, None] * pi_at(0) * live
-    steps = _state_steps(mdp, pi_at, max(horizon - 1, 0), _start(mdp, start))
+    _, steps = _visitation(mdp, pi_at, max(horizon - 1, 0), g, _start(mdp, start), True)
     return _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
 
 
@@ -405,7 +390,7 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
     # One forward pass gives both parts: Pr(s_t = s) for t < H, and for a terminal s that is
     # the probability of entering it at step t.
-    steps = _state_steps(mdp, pi_at, horizon - 1, mdp.start_dist)
+    _, steps = _visitation(mdp, pi_at, horizon - 1, g, mdp.start_dist, True)
     rho = _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
     absorbed = (g ** np.arange(horizon)) @ np.cumsum(steps[:horizon], axis=0)
     return np.where(mdp.terminal[:, None], (absorbed * mdp.terminal)[:, None] / mdp.n_actions, rho)

@@ -774,16 +774,13 @@ def _distinct_rows(X):
 
 
 def _logit_linkinv_mu_eta(eta):
-    """``(_logit_linkinv(eta), _logit_mu_eta(eta))`` sharing one ``exp``."""
-    if np.abs(eta).max(initial=0.0) <= _THRESH:    # no clamping needed: skip the masks
+    """``(_logit_linkinv(eta), _logit_mu_eta(eta))``, sharing one ``exp`` when no entry
+    needs R's clamping (the same operations, so the same bits)."""
+    if np.abs(eta).max(initial=0.0) <= _THRESH:
         e = np.exp(eta)
         opexp = 1.0 + e
         return e / opexp, e / (opexp * opexp)
-    e = np.exp(np.clip(eta, _MTHRESH, _THRESH))
-    low, high = eta < _MTHRESH, eta > _THRESH
-    tmp = np.where(low, _DBL_EPSILON, np.where(high, _INVEPS, e))
-    opexp = 1.0 + e
-    return tmp / (1.0 + tmp), np.where(low | high, _DBL_EPSILON, e / (opexp * opexp))
+    return _logit_linkinv(eta), _logit_mu_eta(eta)
 
 
 def _rank_residuals(R, r, tail):
