@@ -71,10 +71,11 @@ Studies (:mod:`companion.studies`), one per page
 - :mod:`companion.studies.pitfalls` -- hidden state, causal confusion, the clone's ceiling.
 - :mod:`companion.studies.beyond_gridworld` -- the methods on Gymnasium's toy-text environments.
 
-Private helpers: ``companion._checks`` (argument checks shared by every module) and
+Private helpers: ``companion._checks`` (argument checks shared by every module),
 ``companion._threads`` (the one BLAS-thread limit, exported as
 ``companion.one_blas_thread``: pages and tests call it once at the top, the package's
-optimiser loops use it as a context manager).
+optimiser loops use it as a context manager) and ``companion._linpack`` (the compiled QR of
+:mod:`companion.rstats`'s glm port, imported only when a fit needs it).
 """
 
 from ._threads import one_blas_thread

@@ -22,10 +22,10 @@ Fortran sources:
   aliased (``NA``).
 - :class:`OneVsRestGLM` -- the chapter's one-vs-rest classifier with ``predict(type =
   "link")`` scores and ``which.max`` tie-breaking, with a scikit-learn-style interface. Its
-  default solver is the port, bit for bit; ``solver="grouped"`` fits the same model on the
-  design's distinct rows with LAPACK, many times faster when rows repeat (as they do in
-  demonstrations), equal to the port up to rounding except where the port keeps an exactly
-  collinear column (see the class).
+  default solver is the port, bit for bit, with the QR compiled (:mod:`companion._linpack`);
+  ``solver="grouped"`` fits the same model on the design's distinct rows with LAPACK, faster
+  still when rows repeat many times (as in large demonstration sets), equal to the port up
+  to rounding except where the port keeps an exactly collinear column (see the class).
 
 ``RRandom`` and a numpy ``Generator`` are interchangeable wherever the package only calls
 ``rng.random()`` and ``rng.integers(n)``.
@@ -484,165 +484,21 @@ def _dqrls(x, y, tol):
 # --------------------------------------------------------------------------------------
 #
 # OneVsRestGLM fits one binomial GLM per class on the same design. Run one at a time, each
-# IRLS iteration is a few hundred numpy calls on small arrays, so Python's overhead, not the
-# arithmetic, sets the pace. The functions below run the classes in lockstep on (C, n, p)
-# stacks. They perform, for every class, exactly the floating-point operations of the
-# one-response port above, in the same order: a stacked ``np.matmul`` calls BLAS once per
-# class on the same strided vectors (checked bit for bit in the tests), element-wise
-# operations are the same whatever the stacking, and the scalar work (pivot tests, the norm
-# downdate, which squares with ``pow`` as the loop form does, and the back substitution) runs
-# on Python floats, which are IEEE doubles with the same + - * / sqrt. Anything unusual
-# (zero weights, non-finite coefficients, divergence) sends that class back to
-# :func:`glm_binomial_fit`, so the results are the port's, bit for bit. What remains is a
-# fixed ~20 numpy calls per Householder step (each covering all classes) and, for large n,
-# the arithmetic itself; both are needed to keep the port's BLAS calls, hence its bits.
+# IRLS iteration of the port is a few hundred numpy calls on small arrays, so Python's
+# overhead, not the arithmetic, sets the pace. _glm_binomial_fit_many runs the classes'
+# IRLS in lockstep with numpy, and their QR and back-solve in one compiled call
+# (companion._linpack): the same floating-point operations as the port, in the same order,
+# down to the same BLAS calls, so the results are the port's bit for bit. Anything unusual
+# (zero weights, non-finite coefficients, divergence), or a machine where the compiled
+# kernel is not available, sends a class back to glm_binomial_fit.
 
-def _dot_rows(a, b):
-    """``a[c] @ b[c]`` for every row ``c``, one BLAS dot each (as ``np.dot`` on the vectors)."""
-    return np.matmul(a[:, None, :], b[:, :, None])[:, 0, 0]
-
-
-def _dqrdc2_many(x, tol):
-    """:func:`_dqrdc2` on a stack (C, n, p), in place; returns ``(qr, k, qraux, pivot)``.
-
-    Each numpy call of a step covers every class; the scalar bookkeeping (pivot tests, the
-    norm downdate, which R does one column at a time) runs on Python floats, the same IEEE
-    doubles. dqrdc2's ``work(j, 1)`` is written but never read, so it is not kept, and
-    ``work(j, 2) * tol`` is computed once per column.
-    """
-    n_c, n, p = x.shape
-    # every column norm in one call: C * p strided dots, as np.dot on each column
-    xt = x.transpose(0, 2, 1)
-    norms = np.sqrt(np.matmul(xt[:, :, None, :], xt[:, :, :, None])[:, :, 0, 0])
-    qraux = norms.tolist()
-    limit = (np.where(norms == 0.0, 1.0, norms) * tol).tolist()
-    pivot = [list(range(p)) for _ in range(n_c)]
-    k = [p] * n_c
-    for l in range(min(n, p)):
-        for c in range(n_c):
-            qc, lc = qraux[c], limit[c]
-            while l < k[c] and qc[l] < lc[l]:
-                # cycle column l (with its bookkeeping) to the end
-                col = x[c, :, l].copy()
-                x[c, :, l:-1] = x[c, :, l + 1:]
-                x[c, :, -1] = col
-                for arr in (pivot[c], qc, lc):
-                    arr.append(arr.pop(l))
-                k[c] -= 1
-        if l == n - 1:
-            continue
-        v = x[:, l:, l]
-        sq = np.matmul(v[:, None, :], v[:, :, None])[:, 0, 0].tolist()   # squared norms
-        live = [c for c in range(n_c) if sq[c] != 0.0]
-        if len(live) == n_c:
-            _householder_step(x, qraux, sq, l, k)
-        elif live:                              # a zero column is skipped, as in the port
-            xs = x[live]
-            _householder_step(xs, [qraux[c] for c in live], [sq[c] for c in live], l,
-                              [k[c] for c in live])
-            x[live] = xs
-    return x, np.minimum(k, n), np.array(qraux), np.array(pivot)
-
-
-def _householder_step(x, qraux, sq, l, k):
-    """Step ``l`` of dqrdc2 for every class of the stack (all with a non-zero column).
-
-    ``sq`` holds each class's ``x[l:, l] @ x[l:, l]``; ``qraux`` is a list (one list of
-    floats per class), updated in place; ``k`` the classes' current ranks. The few scalars of the step (the signed norm, the
-    new diagonal) are Python floats: the same IEEE operations as numpy's on scalars.
-    """
-    p = x.shape[2]
-    xll = x[:, l, l].tolist()
-    # nrmxl takes the sign of x[l, l], unless x[l, l] is zero
-    nrmxl = [math.copysign(math.sqrt(s), a) if a != 0.0 else math.sqrt(s)
-             for s, a in zip(sq, xll)]
-    inv = [1.0 / r for r in nrmxl]
-    v = x[:, l:, l]
-    v *= np.array(inv)[:, None]                 # dscal by the reciprocal, as LINPACK
-    diag = [a * s + 1.0 for a, s in zip(xll, inv)]   # x[l, l] after the dscal, plus one
-    x[:, l, l] = diag
-    if l + 1 < p:
-        rest = x[:, l:, l + 1:]
-        t = np.matmul(v[:, None, :], rest)      # one dgemv per class, as v @ rest
-        # -(v @ rest) / x[l, l] is (v @ rest) / -x[l, l]: IEEE division is sign-symmetric
-        t /= np.array([-d for d in diag])[:, None, None]
-        rest += v[:, :, None] * t
-        _downdate_norms_many(x, qraux, l, k)
-    for qc, d in zip(qraux, diag):
-        qc[l] = d
-    x[:, l, l] = [-r for r in nrmxl]
-
-
-def _downdate_norms_many(x, qraux, l, k):
-    """dqrdc2's norm downdate after step ``l`` for every class and remaining column.
-
-    ``qraux[j] *= sqrt(max(1 - (|x[l, j]| / qraux[j])^2, 0))``, or the norm recomputed from
-    the column where cancellation threatens; on Python floats, one element at a time as R
-    does. The square is C's ``pow``, as the port's numpy scalars take it (``r * r``, which
-    numpy's array power uses, differs in the last bit at times).
-
-    Columns already cycled out (positions ``>= k``) are skipped: their norms are never read
-    again (the pivot test needs ``l < k``; dqrsl uses ``qraux[:k]``, which steps overwrite).
-    """
-    for c, (qc, xc) in enumerate(zip(qraux, x[:, l, l + 1:].tolist())):
-        for j in range(l + 1, k[c]):
-            qj = qc[j]
-            if qj == 0.0:
-                continue
-            try:
-                tt = 1.0 - (abs(xc[j - l - 1]) / qj) ** 2
-            except OverflowError:               # numpy's scalar gives inf, so tt = -inf
-                tt = -math.inf
-            if tt < 1e-6:                       # i.e. max(tt, 0) < 1e-6
-                qc[j] = _nrm2(x[c, l + 1:, j])
-            else:
-                qc[j] = qj * math.sqrt(tt)
-
-
-def _dqrsl_coef_many(qr, qraux, k, y):
-    """:func:`_dqrsl_coef` for every class of a stack; ``b[c][:k[c]]`` are the coefficients.
-
-    Returns a list of lists of Python floats.
-    """
-    n_c, n = y.shape
-    qty = y.copy()
-    ju = np.minimum(k, n - 1).tolist()
-    nonzero = (qraux != 0.0).tolist()
-    neg_qraux = -qraux
-    for j in range(max(ju)):
-        part = [c for c in range(n_c) if j < ju[c] and nonzero[c][j]]
-        if len(part) == n_c:                           # views: nothing to gather back
-            v = qr[:, j:, j].copy()
-            v[:, 0] = qraux[:, j]
-            seg = qty[:, j:]
-            t = np.matmul(v[:, None, :], seg[:, :, None])[:, 0, 0]
-            t /= neg_qraux[:, j]                       # -(v @ qty) / v[0], sign-symmetric
-            seg += t[:, None] * v
-            continue
-        if not part:
-            continue
-        v = qr[part, j:, j]                            # a copy, as the port's .copy()
-        v[:, 0] = qraux[part, j]
-        seg = qty[part, j:]
-        t = -_dot_rows(v, seg) / v[:, 0]
-        seg += t[:, None] * v
-        qty[part, j:] = seg
-    # back substitution on Python floats: b[i] += (-b[j]) * r[i, j], as the port's axpy
-    k_max = int(k.max())
-    b = qty[:, :k_max].tolist()
-    r = qr[:, :k_max, :k_max].tolist()
-    for c in range(n_c):
-        bc, rc = b[c], r[c]
-        for j in range(int(k[c]) - 1, -1, -1):
-            d = rc[j][j]
-            if d == 0.0:                               # info = j: stop that class here
-                break
-            bj = bc[j] / d
-            bc[j] = bj
-            nb = -bj
-            for i in range(j):
-                bc[i] += nb * rc[i][j]
-    return b
+def _linpack_kernel():
+    """The compiled stacked QR and back-solve, or ``None`` (numba missing, or not the port)."""
+    try:
+        from ._linpack import kernel
+    except ImportError:  # pragma: no cover -- numba is a requirement
+        return None
+    return kernel()
 
 
 def _glm_binomial_fit_many(X, Y, max_iter, tol):
@@ -653,11 +509,13 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
     """
     n, p = X.shape
     n_c = Y.shape[0]
-    if p == 0 or n < 2:
+    kernel = _linpack_kernel()
+    if p == 0 or n < 2 or kernel is None:
         return [glm_binomial_fit(X, y, max_iter=max_iter, tol=tol, warn=False) for y in Y]
     qr_tol = min(1e-7, tol / 1000.0)
     eta = _logit_link((Y + 0.5) / 2.0)
     mu = _logit_linkinv(eta)
+    mu_eta = _logit_mu_eta(eta)
     devold = np.sum(_binomial_dev_resids(Y, mu), axis=1)
     history = [[float(d)] for d in devold]
     start = np.zeros((n_c, p))
@@ -667,34 +525,20 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
     rank = np.full(n_c, p)
     pivot = np.tile(np.arange(p), (n_c, 1))
     for it in range(1, max_iter + 1):
-        e, m, y = eta[act], mu[act], Y[act]
-        varmu = _binomial_variance(m)
-        mu_eta_val = _logit_mu_eta(e)
-        odd = (np.any(np.isnan(varmu) | (varmu == 0), axis=1)
-               | np.any(np.isnan(mu_eta_val) | (mu_eta_val == 0), axis=1))
-        z = e + (y - m) / mu_eta_val
-        w = np.sqrt(mu_eta_val ** 2 / varmu)
-        if np.any(odd):                                 # rare: leave it to the port
+        y = Y[act]
+        # working response, weights, weighted QR and back-solve: compiled, the port's bits
+        flag, new, k, piv = kernel.irls_step(X, eta[act], mu[act], mu_eta[act], y, qr_tol)
+        if np.any(flag):                                # rare: leave it to the port
             alone.extend(act.tolist())
             break
-        qr, k, qraux, piv = _dqrdc2_many(X[None, :, :] * w[:, :, None], qr_tol)
-        b = _dqrsl_coef_many(qr, qraux, k, z * w)
-        coef = np.zeros((act.size, p))
-        for i in range(act.size):
-            coef[i, :k[i]] = b[i][:k[i]]
-        if not np.all(np.isfinite(coef)):
-            alone.extend(act.tolist())
-            break
-        new = start[act].copy()
-        new[np.arange(act.size)[:, None], piv] = coef
         e = np.matmul(X, new[:, :, None])[:, :, 0]
-        m = _logit_linkinv(e)
+        m, me = _logit_linkinv_mu_eta(e)
         dev = np.sum(_binomial_dev_resids(y, m), axis=1)
         bad = ~np.isfinite(dev) | ~(np.all(np.isfinite(m), axis=1)
                                     & np.all((m > 0) & (m < 1), axis=1))
         if np.any(bad):                                 # step halving: leave it to the port
             alone.extend(act[bad].tolist())
-        start[act], eta[act], mu[act] = new, e, m
+        start[act], eta[act], mu[act], mu_eta[act] = new, e, m, me
         rank[act], pivot[act] = k, piv
         done = np.zeros(act.size, dtype=bool)
         for i, c in enumerate(act):
@@ -1178,16 +1022,19 @@ class OneVsRestGLM:
     tol : float, default 1e-8
         ``glm.control(epsilon)``.
     solver : {"linpack", "grouped"}, default "linpack"
-        ``"linpack"`` runs R's own algorithm, :func:`glm_binomial_fit`, bit for bit (all
-        classes in lockstep). ``"grouped"`` runs the same IRLS and stopping rule on the
-        distinct rows of ``X`` weighted by their counts, with LAPACK's QR and R's rank rule
-        applied to residuals computed directly. On the gridworld demo's demonstrations it
-        is 4 to 12 times faster (the more the rows repeat, the more) and agrees with
+        ``"linpack"`` runs R's own algorithm, :func:`glm_binomial_fit`, bit for bit: all
+        classes' IRLS in lockstep, their QR compiled with numba on numpy's own BLAS calls
+        (without numba, one class at a time, with the same bits). ``"grouped"`` runs the
+        same IRLS and stopping rule on the distinct rows of ``X`` weighted by their counts,
+        with LAPACK's QR and R's rank rule applied to residuals computed directly. On the
+        gridworld demo's demonstrations it is slower than ``"linpack"`` on small sets and up
+        to four times faster on large ones (1,500 rows on 25 cells), and agrees with
         ``"linpack"`` up to rounding, except late in separable fits: there the IRLS weights
         span many orders of magnitude, rounding errors magnified by them can exceed R's
         tolerance, and R's LINPACK QR then sometimes keeps a column that is an exact
-        combination of others. ``"grouped"``, less exposed, kept the design's rank in every
-        such fit tested; the two solvers may then stop at different iterations.
+        combination of others (which fits do depends on the order of the rows).
+        ``"grouped"``, less exposed, kept the design's rank in every such fit tested; the
+        two solvers may then stop at different iterations.
 
     Attributes
     ----------

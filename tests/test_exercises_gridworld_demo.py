@@ -73,8 +73,9 @@ def test_ex3_no_classifier_turns_right_where_the_data_never_go(setting):
 
 
 def test_ex6_the_port_sometimes_keeps_an_aliased_column_and_then_never_converges(setting):
+    """... and which fits do depends on the order of the pairs, not only on the data."""
     world, expert, phi = setting
-    extra = stalled = 0
+    extra = stalled = flipped = 0
     for seed in range(300, 316):
         d = collect_demonstrations(world, expert, 160, np.random.default_rng([seed, 160]),
                                    epsilon=0.15, max_steps=50)
@@ -89,4 +90,10 @@ def test_ex6_the_port_sometimes_keeps_an_aliased_column_and_then_never_converges
         stalled += int((~port.converged_[over]).sum())
         np.testing.assert_array_equal(port.predict(phi)[~world.terminal],
                                       grouped.predict(phi)[~world.terminal])
+        # the same pairs in reverse order: rounding, not the data, decides the extra column
+        backwards = OneVsRestGLM().fit(X[::-1], d.actions[::-1])
+        flipped += int(np.sum((backwards.rank_ > rank) != over))
+        np.testing.assert_array_equal(backwards.predict(phi)[~world.terminal],
+                                      port.predict(phi)[~world.terminal])
     assert extra > 0 and stalled == extra
+    assert flipped > 0

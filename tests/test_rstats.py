@@ -12,7 +12,7 @@ from scipy.optimize import minimize
 from scipy.special import expit
 
 from companion.rstats import (GLMWarning, OneVsRestGLM, RRandom, glm_binomial_fit,
-                              _dqrdc2, _dqrdc2_many, _dqrsl_coef, _dqrsl_coef_many,
+                              _dqrdc2, _dqrsl_coef,
                               _dqrls, _fixup, _logit_linkinv, _logit_mu_eta,
                               _binomial_dev_resids, _temper_reference, _twist_numpy,
                               _twist_reference)
@@ -559,6 +559,45 @@ def test_one_vs_rest_lockstep_is_bitwise_the_one_response_port(seed):
             assert _fits_equal(fast, slow)
 
 
+def test_one_vs_rest_lockstep_keeps_the_ports_bits_for_any_memory_layout():
+    # the compiled QR reads values only; the linear predictor is numpy's product on X as
+    # given, as in the port, so a column-major design gives the port's bits too
+    for X, y in _random_problems(30, 11):
+        F = np.asfortranarray(X)
+        clf = OneVsRestGLM(fit_intercept=False).fit(F, y)
+        slow = [glm_binomial_fit(F, (y == a).astype(float), warn=False) for a in np.unique(y)]
+        assert all(_fits_equal(f, s) for f, s in zip(clf.fits_, slow))
+
+
+def test_one_vs_rest_without_the_compiled_kernel_fits_one_class_at_a_time(monkeypatch):
+    import companion.rstats as rstats
+
+    problems = list(_random_problems(10, 12))
+    fast = [OneVsRestGLM().fit(X, y).fits_ for X, y in problems]
+    monkeypatch.setattr(rstats, "_linpack_kernel", lambda: None)
+    for (X, y), fits in zip(problems, fast):
+        slow = OneVsRestGLM().fit(X, y).fits_
+        assert all(_fits_equal(f, s) for f, s in zip(fits, slow))
+
+
+def test_compiled_irls_step_flags_what_the_port_refits_alone():
+    from companion._linpack import kernel
+
+    X = np.column_stack([np.ones(4), [0.0, 1.0, 2.0, 3.0]])
+    Y = np.array([[0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0]])
+    eta = np.zeros((3, 4))
+    mu, mu_eta = np.full((3, 4), 0.5), np.full((3, 4), 0.25)
+    mu_eta[1, 2] = 0.0                                      # a zero weight: the port's branch
+    eta[2, 0] = np.inf                                      # an infinite working response
+    flag, start, rank, pivot = kernel().irls_step(X, eta, mu, mu_eta, Y, 1e-11)
+    assert flag.tolist() == [0, 1, 2]
+    # class 0 is one weighted least-squares step of the port: w = sqrt(mu.eta^2 / V(mu))
+    w, z = np.sqrt(0.25 ** 2 / 0.25), (Y[0] - 0.5) / 0.25
+    coef, k, piv = _dqrls(X * w, z * w, 1e-11)
+    assert rank[0] == k and pivot[0].tolist() == piv.tolist()
+    assert start[0][piv].tolist() == coef.tolist()
+
+
 def test_one_vs_rest_lockstep_on_the_demos_cloning_fits():
     from companion.demos import collect_demonstrations
     from companion.features import onehot_states, row_col_onehot
@@ -614,13 +653,18 @@ def test_one_vs_rest_lockstep_is_bitwise_the_port_on_onehot_designs(seed):
     assert n_aliased > 0                                    # rank-deficient fits were checked
 
 
-def test_stacked_qr_and_solve_are_bitwise_the_one_matrix_port():
+def test_compiled_qr_and_solve_are_bitwise_the_one_matrix_port():
     # different matrices in one stack, with different ranks (aliased and zero columns, a
-    # column zero below the diagonal only), so every class-by-class branch is exercised
+    # column zero below the diagonal only, rows weighted over many orders of magnitude), so
+    # every class-by-class branch is exercised
+    from companion._linpack import kernel
+
+    run = kernel()
+    assert run is not None                      # pip's numpy on this machine: compiled
     rng = np.random.default_rng(2024)
-    for _ in range(30):
-        n_c, n, p = int(rng.integers(1, 5)), int(rng.integers(1, 40)), int(rng.integers(1, 9))
-        x = rng.normal(size=(n_c, n, p))
+    for _ in range(60):
+        n_c, n, p = int(rng.integers(1, 5)), int(rng.integers(2, 60)), int(rng.integers(1, 12))
+        x = rng.normal(size=(n_c, n, p)) * np.exp(rng.normal(0.0, 3.0, size=(n_c, n, 1)))
         for c in range(n_c):
             kind = rng.integers(0, 4)
             if kind == 1 and p > 1:
@@ -630,15 +674,14 @@ def test_stacked_qr_and_solve_are_bitwise_the_one_matrix_port():
             elif kind == 3 and p > 1 and n > 1:
                 x[c, 1:, 1] = 0.0
         y = rng.normal(size=(n_c, n))
-        qr, k, qraux, pivot = _dqrdc2_many(x.copy(), 1e-7)
-        b = _dqrsl_coef_many(qr, qraux, k, y)
+        coef, k, pivot = run.qr_coef(x.copy(), y.copy(), 1e-7)
         for c in range(n_c):
             qr1, k1, qraux1, pivot1 = _dqrdc2(x[c], 1e-7)
             assert k[c] == k1 and pivot[c].tolist() == pivot1.tolist()
-            np.testing.assert_array_equal(qr[c], qr1)
-            np.testing.assert_array_equal(qraux[c][:k1], qraux1[:k1])
+            ref = np.zeros(p)
             if k1 > 0:
-                assert b[c][:k1] == _dqrsl_coef(qr1, qraux1, k1, y[c]).tolist()
+                ref[:k1] = _dqrsl_coef(qr1, qraux1, k1, y[c])
+            assert coef[c].tolist() == ref.tolist()
 
 
 # ------------------------------------------------------------------------- solver="grouped"
