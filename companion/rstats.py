@@ -22,7 +22,7 @@ Fortran sources:
   aliased (``NA``).
 - :class:`OneVsRestGLM` -- the chapter's one-vs-rest classifier with ``predict(type =
   "link")`` scores and ``which.max`` tie-breaking, with a scikit-learn-style interface. Its
-  default solver is the port, bit for bit, with the QR compiled (:mod:`companion._linpack`);
+  default solver is the port, bit for bit, with the QR compiled (``companion._linpack``);
   ``solver="grouped"`` fits the same model on the design's distinct rows with LAPACK, faster
   still when rows repeat many times (as in large demonstration sets), equal to the port up
   to rounding except where the port keeps an exactly collinear column (see the class).
