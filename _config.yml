@@ -86,6 +86,8 @@ sphinx:
     # every .js file of the static paths, MathJax's components included, to every page).
     html_static_path: ["_build/mathjax_static", "_ext/static"]
     html_css_files: ["book.css"]
+    # book.js: marks figures wider than the column (on a phone) so the CSS can say they scroll.
+    html_js_files: ["book.js"]
     # Light mode unless the reader picks another (an empty default logs a console error).
     html_context:
       default_mode: light

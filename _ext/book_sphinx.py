@@ -10,9 +10,18 @@
    script into every page twice, and the second declaration is a console error
    ("Identifier 'THEBE_JS_URL' has already been declared"). The book has no live-code cells,
    so the extension's listeners are disconnected before they add anything.
+3. Figures readable on a phone. At desktop width a figure is shown at its own width, where its
+   smallest text is at least 9 CSS px (the browser check asserts it); a phone's column is
+   about 390 px, which would shrink that text to 6-7 px. Each figure made under
+   ``companion.plotting``'s style records its smallest font and dpi in the PNG, so the width
+   at which its text stays at 9 px is known: the image gets the class ``phone-w-N``, N that
+   width rounded up to 20 px, and ``book.css`` keeps it at least that wide on a narrow screen,
+   inside a box that scrolls sideways (as wide equations and outputs do).
 """
 
+import math
 from collections import Counter
+from pathlib import Path
 
 import pybtex.plugin
 from pybtex.style.formatting.unsrt import Style as UnsrtStyle
@@ -72,8 +81,38 @@ def _skip_metadata_setters(app, what, name, obj, skip, options):
     return None
 
 
+PHONE_WIDTH_STEP = 20                    # px: book.css has a class per step, 300 to 700 px
+PHONE_WIDTH_RANGE = (300, 700)
+
+
+def phone_width_class(png):
+    """``phone-w-N`` for a figure's PNG bytes (None without a text-size record)."""
+    from companion.plotting import readable_width
+
+    width = readable_width(png)
+    if width is None:
+        return None
+    lo, hi = PHONE_WIDTH_RANGE
+    n = min(max(math.ceil(width / PHONE_WIDTH_STEP) * PHONE_WIDTH_STEP, lo), hi)
+    return f"phone-w-{n}"
+
+
+def _phone_widths(app, doctree, docname):
+    from docutils import nodes
+
+    for node in doctree.findall(nodes.image):
+        uri = node.get("candidates", {}).get("*") or node.get("uri", "")
+        path = Path(app.srcdir) / uri
+        if path.suffix.lower() != ".png" or not path.is_file():
+            continue
+        name = phone_width_class(path.read_bytes())
+        if name:
+            node["classes"].append(name)
+
+
 def setup(app):
     pybtex.plugin.register_plugin("pybtex.style.formatting", "book_author_year", AuthorYearStyle)
     app.connect("builder-inited", _drop_thebe)
     app.connect("autodoc-skip-member", _skip_metadata_setters)
+    app.connect("doctree-resolved", _phone_widths)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

@@ -28,8 +28,11 @@ wider than 6.72 in, or everything shrinks). With the style, titles are 10.5 pt, 
 axis labels 10 pt (13.9 px), tick labels and legends 9 pt (12.5 px), numbers written in grid
 cells 7-10 pt (9.7-13.9 px; pass ``fontsize=`` to fix one). Labels are written in mathtext,
 ``ax.set_xlabel(r"$\\beta$")``, ``label=r"$\\pi_2$"``, never "beta" or "pi_2". At a phone's 420 px
-the column is about 390 px, so a full-width figure is shown at 58 % (9 pt -> 7 px): a reader
-zooms; the browser check reports those sizes but checks text at desktop width only.
+the column is about 390 px, which would show a full-width figure at 58 % (9 pt -> 7 px). So
+the book keeps each figure at least as wide as :func:`readable_width` says its text needs
+(the Sphinx extension ``_ext/book_sphinx.py`` turns it into a CSS class), and a figure wider
+than the phone's column scrolls sideways in its own box; the browser check asserts 9 px at
+both widths.
 
 :func:`use_book_style` sets the rcParams in :data:`BOOK_RC` (``book_style()`` is the same as a
 context manager) and, inside IPython, replaces the inline backend's PNG formatter with
@@ -76,7 +79,7 @@ from .worlds.gridworld import ACTION_DELTAS, GridWorld
 __all__ = [
     "BOOK_RC", "TEXT_WIDTH_IN", "CSS_PX_PER_IN", "SAVE_DPI", "MIN_DISPLAY_PX",
     "use_book_style", "book_style", "figsize", "subplots", "displayed_px",
-    "smallest_font_pt", "figure_png", "read_png_text",
+    "smallest_font_pt", "figure_png", "read_png_text", "readable_width",
     "plot_policy", "plot_grid_values", "plot_visit_counts",
     "DISAGREE_COLOUR", "GOAL_COLOUR", "TRAP_COLOUR",
 ]
@@ -379,6 +382,36 @@ def read_png_text(png):
             break
         pos += 12 + length
     return out
+
+
+def readable_width(png, min_px=MIN_DISPLAY_PX):
+    """The narrowest display width, in CSS px, at which a figure's smallest text is shown at
+    ``min_px`` CSS px, from the record :func:`figure_png` writes; ``None`` without one.
+
+    Text of ``min_font_pt`` points saved at ``dpi`` is ``min_font_pt * dpi / 72`` image pixels
+    tall, and the image is scaled by its display width over its width in pixels.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> fig, ax = plt.subplots(figsize=(6.72, 3))
+    >>> _ = ax.set_xlabel("x", fontsize=9)
+    >>> ax.tick_params(labelsize=9)
+    >>> png, info = figure_png(fig, dpi=150)
+    >>> round(readable_width(png) / info["width_px"], 3)   # 9 px of 9 pt at 150 dpi
+    0.48
+    >>> plt.close(fig)
+    """
+    if not isinstance(png, (bytes, bytearray)):
+        raise TypeError(f"png must be the bytes of a PNG image, got {type(png).__name__}")
+    if not min_px > 0:
+        raise ValueError(f"min_px must be a positive size in CSS px, got {min_px!r}")
+    text = read_png_text(png)
+    if PNG_KEY_FONT not in text:
+        return None
+    pt, dpi = float(text[PNG_KEY_FONT]), float(text.get(PNG_KEY_DPI, SAVE_DPI))
+    width_px = struct.unpack(">I", png[16:20])[0]
+    return min_px * width_px / (pt * dpi / 72)
 
 
 # --------------------------------------------------------------------------- grid pictures

@@ -1,4 +1,5 @@
-"""The book's Sphinx extension (_ext/book_sphinx.py): author-year bibliography labels."""
+"""The book's Sphinx extension (_ext/book_sphinx.py): author-year bibliography labels, and
+the phone widths of figures."""
 
 import importlib.util
 from pathlib import Path
@@ -60,3 +61,28 @@ def test_the_config_selects_the_style_and_the_extension():
     cfg = (ROOT / "_config.yml").read_text()
     assert "bibtex_default_style: book_author_year" in cfg
     assert "book_sphinx: _ext" in cfg
+
+
+def test_phone_width_class_keeps_the_smallest_text_at_9_px():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from companion import plotting
+
+    fig, ax = plt.subplots(figsize=(6.72, 3))
+    ax.plot([0, 1])
+    ax.tick_params(labelsize=9)
+    png, info = plotting.figure_png(fig)                    # 150 dpi: 9 pt is 18.75 image px
+    plt.close(fig)
+    need = info["width_px"] * 9 / 18.75
+    name = book_sphinx.phone_width_class(png)
+    n = int(name.rsplit("-", 1)[1])
+    assert n % book_sphinx.PHONE_WIDTH_STEP == 0 and need <= n < need + book_sphinx.PHONE_WIDTH_STEP
+    # every class the extension can give has its rule in book.css
+    css = (ROOT / "_ext" / "static" / "book.css").read_text()
+    lo, hi = book_sphinx.PHONE_WIDTH_RANGE
+    for k in range(lo, hi + 1, book_sphinx.PHONE_WIDTH_STEP):
+        assert f"img.phone-w-{k} {{ min-width: {k}px; }}" in css
+    assert book_sphinx.phone_width_class(b"\x89PNG\r\n\x1a\n" + b"\0" * 30) is None

@@ -3,8 +3,9 @@
 One clean page must pass at both widths; pages with the first draft's defects put back (an
 equation wider than the column, an equation with no scroll box of its own, an output line too
 long, inline code that pushes the page sideways, a figure with tiny text, a figure with no
-text-size metadata, alt text that is the file name, raw TeX, a MathJax error, a console error,
-a network request, a missing image) must fail, naming the page and the element, each defect on
+text-size metadata, a figure kept wide on the phone without a scroll box, alt text that is the
+file name, raw TeX, a MathJax error, a console error, a network request, a missing image) must
+fail, naming the page and the element, each defect on
 its own (several share a page where the check is per element).
 
 The browser tests need Debian's Chromium and Playwright (requirements-check.txt); without them
@@ -40,6 +41,7 @@ def _load(name, path):
 
 
 check_html = _load("check_html", ROOT / "tools" / "check_html.py")
+book_sphinx = _load("book_sphinx", ROOT / "_ext" / "book_sphinx.py")
 
 
 def _browser_ready():
@@ -68,7 +70,7 @@ div.math {{ display: flex; flex-direction: row-reverse; gap: .5em; align-items: 
 div.math mjx-container {{ flex-grow: 1; }}
 img {{ max-width: 100%; height: auto; }} figure {{ margin: 0; }}</style>
 {css}
-{mathjax}</head><body><article>
+{mathjax}</head><body><article class="bd-article">
 """
 # only the pages with TeX on them load MathJax (its start-up is most of a page load's cost)
 MATHJAX = """<script>window.MathJax = {options: {processHtmlClass: "math"}};</script>
@@ -88,10 +90,13 @@ LONG_TEX = " + ".join(f"\\alpha_{{{i}}} \\beta_{{{i}}}" for i in range(40))
 MEDIUM_TEX = " + ".join(f"x_{{{i}}}" for i in range(13))          # ~570 px: fits 1280, not 420
 
 
-def figure(src, number, alt, width=None):
-    # MyST-NB writes the output's width metadata (100 CSS px per inch) as the image's width
+def figure(src, number, alt, width=None, cls=None):
+    # MyST-NB writes the output's width metadata (100 CSS px per inch) as the image's width and
+    # links the image to its file; the book's extension adds the phone-width class
     style = f' style="width: {width}px;"' if width else ""
-    return (f'<figure><img src="{src}" alt="{alt}"{style}><figcaption><p>'
+    klass = f' class="{cls}"' if cls else ""
+    return (f'<figure><a class="reference internal image-reference" href="{src}">'
+            f'<img src="{src}" alt="{alt}"{klass}{style}></a><figcaption><p>'
             f'<span class="caption-number">Fig. {number} </span>A figure.</p></figcaption></figure>')
 
 
@@ -121,13 +126,23 @@ def make_site(root, pages, figures):
     (root / "index.html").write_text(page("index", "<p>Index.</p>"), encoding="utf-8")
 
 
-def good_figure(path):
+def good_png():
     with plotting.book_style():
         fig, axes = plotting.subplots(2)
         axes[0].plot([0, 1], [0, 1], label=r"$\mu_E$")
         axes[0].legend()
         axes[1].set_xlabel(r"$\beta$")
-        save_png(path, fig)
+        data, _ = plotting.figure_png(fig)
+        plt.close(fig)
+    return data
+
+
+GOOD_PNG = good_png()
+GOOD_PHONE = book_sphinx.phone_width_class(GOOD_PNG)    # as _ext/book_sphinx.py classes it
+
+
+def good_figure(path):
+    path.write_bytes(GOOD_PNG)
 
 
 def tiny_figure(path):
@@ -156,7 +171,8 @@ CLEAN = page("clean", "\n".join([
     # a printed line of 88 characters fits the desktop column at book.css's output size
     '<div class="cell_output docutils container"><pre>success rate 0.91 over 25 starts\n'
     + "x" * 88 + "</pre></div>",
-    figure("good.png", 1, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683),
+    figure("good.png", 1, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683,
+           cls=GOOD_PHONE),
 ]), math=True)
 
 # Where a check is per element (equations, outputs, figures, TeX), several defects share a page;
@@ -169,6 +185,11 @@ DEFECTS = {
         r'<p><span class="math notranslate nohighlight">\(\frac{1}\)</span></p>',
     ]), math=True),
     "no_scroll_box.html": page("noscroll", eq(MEDIUM_TEX, 8), css=NO_SCROLL_CSS, math=True),
+    # kept readable on the phone, but the link around it no longer scrolls: cut off
+    "no_scroll_figure.html": page("noscrollfig", figure(
+        "good.png", 2, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683,
+        cls=GOOD_PHONE), css=BOOK_CSS + "<style>figure > a.image-reference "
+                                        "{ overflow: hidden !important; }</style>"),
     "figures.html": page("figures", "\n".join([
         '<div class="cell"><div class="cell_output docutils container">'
         "<pre>IRLS iterations per model: " + "[6, 6, 6, 17]  " * 12 + "ranks</pre></div></div>",
@@ -259,6 +280,9 @@ def test_clean_page_passes_at_both_widths(clean_report):
     assert desktop.smallest_text["px"] == pytest.approx(expected, rel=0.01)
     assert desktop.smallest_text["px"] > 12
     assert not desktop.smallest_text["estimated"]
+    # on the phone the figure keeps the width its class gives (a multiple of 20 px at which
+    # its text shows at least 9 px), wider than the column, and scrolls in its own box
+    assert 9.0 <= phone.smallest_text["px"] < 9.0 * (1 + 20 / 400)
     assert "0 failure(s)" in clean_report.text()
 
 
@@ -311,11 +335,20 @@ def test_tiny_figure_text_fails_with_its_displayed_size(defect_report):
     assert natural > 672
     assert shown == pytest.approx(8 * 100 / 72 * 672 / natural, abs=0.05)
     assert shown < 9
-    # phone width: reported, not failed
-    assert failures(defect_report, "figures", "image-text", 420) == []
+    # on the phone (no phone-width class) it shrinks further and fails there too
     phone = [r for r in defect_report.results if r.page == "figures" and r.width == 420][0]
     assert phone.smallest_text["label"].startswith("Fig. 3")
     assert phone.smallest_text["px"] < shown
+    assert element(failures(defect_report, "figures", "image-text", 420), "Fig. 3")
+
+
+def test_figure_kept_wide_on_the_phone_needs_its_scroll_box(defect_report):
+    assert failures(defect_report, "no_scroll_figure", "image-width", 1280) == []
+    f = failures(defect_report, "no_scroll_figure", "image-width", 420)
+    assert len(f) == 1 and f[0].element.startswith("Fig. 2")
+    assert "no scroll box" in f[0].detail
+    # its text is readable: the failure is the cut-off figure, not the text size
+    assert failures(defect_report, "no_scroll_figure", "image-text") == []
 
 
 def test_figure_without_metadata_is_reported_unknown(defect_report):

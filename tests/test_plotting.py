@@ -364,6 +364,29 @@ def test_figure_png_records_font_and_dpi_in_text_chunks():
         plotting.figure_png(fig, dpi=0)
 
 
+def test_readable_width_is_where_the_smallest_text_shows_at_9_px():
+    fig, ax = plt.subplots(figsize=(4, 3))
+    ax.plot([0, 1])
+    ax.tick_params(labelsize=7.5)
+    png, info = plotting.figure_png(fig, dpi=120)
+    plt.close(fig)
+    width = plotting.readable_width(png)
+    # 7.5 pt at 120 dpi is 12.5 image px: 9 px of it at 9 / 12.5 of the image's width
+    assert width == pytest.approx(info["width_px"] * 9 / 12.5)
+    assert plotting.readable_width(png, min_px=12.5) == pytest.approx(info["width_px"])
+    bare = __import__("io").BytesIO()
+    fig, ax = plt.subplots(figsize=(2, 2))
+    fig.savefig(bare, format="png")
+    plt.close(fig)
+    assert plotting.readable_width(bare.getvalue()) is None         # no record: unknown
+    with pytest.raises(TypeError, match="png"):
+        plotting.readable_width("figure.png")
+    with pytest.raises(ValueError, match="min_px"):
+        plotting.readable_width(png, min_px=0)
+    with pytest.raises(ValueError, match="png"):
+        plotting.readable_width(b"GIF89a")
+
+
 def test_ipython_formatter_sets_width_at_100_px_per_inch():
     fig, ax = plt.subplots(figsize=(3, 2))
     ax.plot([0, 1])

@@ -14,13 +14,15 @@ naming the page and the element, when
 * a printed output block is wider than its box, with the same two rules;
 * the page scrolls sideways;
 * an image fails to load, or its smallest text is shown smaller than ``--min-text-px`` (9 CSS
-  px) at desktop width. The smallest text comes from the PNG's ``tEXt`` chunks written by
+  px), at either width. The smallest text comes from the PNG's ``tEXt`` chunks written by
   ``companion.plotting`` (``companion.min_font_pt``, ``companion.dpi``): ``pt * dpi / 72``
   image pixels, times displayed width over natural width. An image without them fails too
   ("unknown"; ``--allow-unknown-images`` only reports it), with an estimate under matplotlib's
-  defaults (10 pt text at 100 dpi) for orientation. At phone width text size is reported, not
-  checked (``--phone-text`` checks it too): a figure made for the 672 px column is shown at
-  about 58 % there, so 9 pt text shows about 7 px;
+  defaults (10 pt text at 100 dpi) for orientation. On a phone the book keeps each figure at
+  least as wide as that size needs (``phone-w-N`` classes, ``_ext/book_sphinx.py``), so it is
+  wider than the column there;
+* an image is wider than its box: at desktop width always, at phone width only when the box
+  does not scroll sideways;
 * MathJax left TeX untypeset (a ``.math`` element with no typeset output, or TeX delimiters
   such as ``\\(``, ``$$`` or ``$...\\cmd...$`` in the page's text outside code) or reported
   an error (``mjx-merror``);
@@ -219,9 +221,14 @@ MEASURE_JS = r"""
     const fig = img.closest('figure');
     const num = fig && fig.querySelector('.caption-number');
     const r = img.getBoundingClientRect();
+    // its room: the figure (or output) that holds it, whose box may scroll sideways
+    const host = fig || img.closest('div.cell_output') || img.parentElement;
+    const box = host.clientWidth;
+    const sb = scrollBox(img);
     out.images.push({label: (num ? num.textContent.trim() : 'image #' + (i + 1)) + ' ' + img.getAttribute('src'),
                      srcAttr: img.getAttribute('src') || '', src: img.currentSrc || img.src, complete: img.complete,
-                     naturalWidth: img.naturalWidth, shownWidth: r.width,
+                     naturalWidth: img.naturalWidth, shownWidth: r.width, content: r.width, box,
+                     scrolls: !!(sb && boxFits(sb) && sb.clientWidth <= box + 1),
                      alt: img.getAttribute('alt') || '', visible: r.width > 0 && r.height > 0});
   });
 
@@ -411,6 +418,8 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events):
         fail("sideways", "page", f"scrolls sideways: {m['scrollWidth']} px of content in a {m['vw']} px viewport; {culprits}")
 
     result.n_images = sum(1 for i in m["images"] if i["visible"])
+    widest_and_overflowing([i for i in m["images"] if i["visible"] and i["complete"]], "image-width",
+                           lambda i: ": a figure must fit the desktop column")
     for img in m["images"]:
         if not img["complete"] or img["naturalWidth"] == 0:
             fail("image", img["label"], "failed to load")
@@ -433,8 +442,6 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events):
         entry = {"px": px, "label": img["label"], "estimated": estimated}
         if result.smallest_text is None or px < result.smallest_text["px"]:
             result.smallest_text = entry
-        if not desktop and not args.phone_text:
-            continue
         if estimated and not args.allow_unknown_images:
             fail("image-text", img["label"],
                  f"no text-size metadata (make it under companion.plotting.use_book_style()); "
@@ -460,7 +467,7 @@ def _local_path(url, base, root):
 
 
 def check_site(root, *, widths=(DESKTOP, PHONE), pages=None, screenshots=None,
-               min_text_px=MIN_TEXT_PX, allow_unknown_images=False, phone_text=False,
+               min_text_px=MIN_TEXT_PX, allow_unknown_images=False,
                chromium=None, timeout=60, progress=None):
     """Check every page of the build in ``root``; returns a :class:`Report`."""
     from playwright.sync_api import sync_playwright
@@ -470,7 +477,7 @@ def check_site(root, *, widths=(DESKTOP, PHONE), pages=None, screenshots=None,
         raise FileNotFoundError(f"{root} has no index.html: build the book first (make book)")
     pages = list(pages) if pages else find_pages(root)
     args = argparse.Namespace(min_text_px=min_text_px, allow_unknown_images=allow_unknown_images,
-                              phone_text=phone_text, timeout=timeout, widths=tuple(widths))
+                              timeout=timeout, widths=tuple(widths))
     chromium = chromium or os.environ.get("CHROMIUM", "/usr/bin/chromium")
     if not Path(chromium).is_file():
         raise FileNotFoundError(f"no Chromium at {chromium}: install Debian's (apt-get install chromium)")
@@ -534,8 +541,6 @@ def main(argv=None):
     ap.add_argument("--min-text-px", type=float, default=MIN_TEXT_PX)
     ap.add_argument("--allow-unknown-images", action="store_true",
                     help="report, but do not fail on, images without text-size metadata")
-    ap.add_argument("--phone-text", action="store_true",
-                    help="check figure text size at widths under 1000 px too (default: report only)")
     ap.add_argument("--chromium", default=None)
     ap.add_argument("--timeout", type=float, default=60, help="seconds per page load")
     a = ap.parse_args(argv)
@@ -548,7 +553,7 @@ def main(argv=None):
     try:
         report = check_site(a.build, widths=widths, pages=a.pages.split(",") if a.pages else None,
                             screenshots=a.screenshots, min_text_px=a.min_text_px,
-                            allow_unknown_images=a.allow_unknown_images, phone_text=a.phone_text,
+                            allow_unknown_images=a.allow_unknown_images,
                             chromium=a.chromium,
                             timeout=a.timeout, progress=lambda s: print(s, file=sys.stderr, flush=True))
     except (FileNotFoundError, ImportError) as exc:
