@@ -358,22 +358,16 @@ def test_figure_png_records_font_and_dpi_in_text_chunks():
     img = plt.imread(__import__("io").BytesIO(png))
     assert img.shape[:2] == (info["height_px"], info["width_px"])
     assert 4 * 120 * 0.8 < info["width_px"] < 4 * 120 * 1.05      # tight bounding box
+    # 7.5 pt at 120 dpi is 12.5 image px: 9 px of it at 9 / 12.5 of the image's width
+    assert plotting.readable_width(png) == pytest.approx(info["width_px"] * 9 / 12.5)
+    assert plotting.readable_width(png, min_px=12.5) == pytest.approx(info["width_px"])
     with pytest.raises(ValueError, match="png"):
         plotting.read_png_text(b"GIF89a")
     with pytest.raises(ValueError, match="dpi"):
         plotting.figure_png(fig, dpi=0)
 
 
-def test_readable_width_is_where_the_smallest_text_shows_at_9_px():
-    fig, ax = plt.subplots(figsize=(4, 3))
-    ax.plot([0, 1])
-    ax.tick_params(labelsize=7.5)
-    png, info = plotting.figure_png(fig, dpi=120)
-    plt.close(fig)
-    width = plotting.readable_width(png)
-    # 7.5 pt at 120 dpi is 12.5 image px: 9 px of it at 9 / 12.5 of the image's width
-    assert width == pytest.approx(info["width_px"] * 9 / 12.5)
-    assert plotting.readable_width(png, min_px=12.5) == pytest.approx(info["width_px"])
+def test_readable_width_without_a_record_and_bad_input():
     bare = __import__("io").BytesIO()
     fig, ax = plt.subplots(figsize=(2, 2))
     fig.savefig(bare, format="png")
@@ -382,7 +376,7 @@ def test_readable_width_is_where_the_smallest_text_shows_at_9_px():
     with pytest.raises(TypeError, match="png"):
         plotting.readable_width("figure.png")
     with pytest.raises(ValueError, match="min_px"):
-        plotting.readable_width(png, min_px=0)
+        plotting.readable_width(bare.getvalue(), min_px=0)
     with pytest.raises(ValueError, match="png"):
         plotting.readable_width(b"GIF89a")
 
