@@ -580,6 +580,21 @@ def test_one_vs_rest_without_the_compiled_kernel_fits_one_class_at_a_time(monkey
         assert all(_fits_equal(f, s) for f, s in zip(fits, slow))
 
 
+def test_compiled_kernel_is_used_only_if_it_reproduces_the_port():
+    from companion import _linpack
+
+    good = _linpack.kernel()
+    assert _linpack._self_check(good)
+
+    class OffByARounding:                       # e.g. a BLAS that sums in another order
+        def qr_coef(self, x, y, tol):
+            coef, rank, pivot = good.qr_coef(x, y, tol)
+            coef[:, 0] = np.nextafter(coef[:, 0], np.inf)
+            return coef, rank, pivot
+
+    assert not _linpack._self_check(OffByARounding())
+
+
 def test_compiled_irls_step_flags_what_the_port_refits_alone():
     from companion._linpack import kernel
 
