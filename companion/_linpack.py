@@ -13,6 +13,10 @@ compiled numba function, with the same floating-point operations in the same ord
   asked to), and the norm downdate squares with the C library's ``pow``, as the port's Python
   floats do.
 
+:func:`_irls_step` also forms each IRLS iteration's working response and weights in front of
+the QR. The steps that need ``exp`` or ``log`` (the inverse link, the deviance) stay in numpy:
+numpy's SIMD ``exp`` and ``log`` round differently from the C library's in the last bit.
+
 Importing this module imports numba, so :mod:`companion.rstats` imports it only when a fit
 needs it. :func:`kernel` returns ``None`` when numpy's BLAS cannot be located (the kernel uses
 its 64-bit-integer CBLAS, as in pip's numpy) or the compiled code does not reproduce the port on
