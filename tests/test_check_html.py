@@ -203,6 +203,7 @@ DEFECTS = {
                              css="<style>span.pre { white-space: nowrap; }</style>"),
     "console_error.html": page("console", "<script>const THEBE_JS_URL = 1;</script>"
                                "<script>const THEBE_JS_URL = 2;</script><p>Twice.</p>"),
+
     "network.html": page("network", '<p>A font from a CDN.</p><img src="https://cdn.example.invalid/x.png" alt="remote">'),
 }
 
@@ -377,6 +378,37 @@ def test_mathjax_error_fails(defect_report):
 def test_console_error_fails(defect_report):
     f = failures(defect_report, "console_error", "console", 1280)
     assert len(f) == 1 and "THEBE_JS_URL" in f[0].detail and "already been declared" in f[0].detail
+
+
+def test_a_late_console_message_is_the_page_that_logged_it():
+    # The browser's events reach Python during the next call into it. A message a page logs
+    # after it was measured arrives during the next navigation: the check first leaves the
+    # page (about:blank), so the message lands before the page's events are read.
+    class Page:
+        def __init__(self, events):
+            self.events, self.urls = events, []
+
+        def goto(self, url, **kwargs):
+            self.urls.append(url)
+            if url == "about:blank":
+                self.events.append(("console", "console.error", "logged after measuring"))
+
+        def evaluate(self, js, *args):
+            return {"vw": 1280, "scrollWidth": 1280, "equations": [], "outputs": [],
+                    "images": [], "rawtex": [], "merrors": [], "sideways": []}
+
+    events = []
+    browser_page = Page(events)
+    args = check_html.argparse.Namespace(timeout=5, min_text_px=9.0, allow_unknown_images=False,
+                                         widths=(1280,))
+    first, second = check_html.PageResult("first", 1280), check_html.PageResult("second", 1280)
+    for name, result in (("first", first), ("second", second)):
+        check_html._check_page(browser_page, f"http://x/{name}.html", name, 1280, ".", "http://x/",
+                               args, result, events)
+    assert browser_page.urls == ["http://x/first.html", "about:blank",
+                                 "http://x/second.html", "about:blank"]
+    assert [f.detail for f in first.failures] == ["logged after measuring"]
+    assert [f.page for f in second.failures] == ["second"]      # its own, and only that
 
 
 def test_request_leaving_the_machine_is_blocked_and_fails(defect_report):

@@ -27,7 +27,8 @@ naming the page and the element, when
   such as ``\\(``, ``$$`` or ``$...\\cmd...$`` in the page's text outside code) or reported
   an error (``mjx-merror``);
 * an image's alt text is empty or is its file name;
-* the browser console logs an error, or a script throws;
+* the browser console logs an error, or a script throws (until the page is left: each page
+  is followed by about:blank, so a late message is charged to the page that logged it);
 * any request goes anywhere but the loopback server (it is blocked and reported).
 
 The report gives, per page and width, the widest display equation and output block against
@@ -369,7 +370,7 @@ def find_pages(root):
     return pages
 
 
-def _check_page(page_obj, url, page, width, root, base, args, result, events):
+def _check_page(page_obj, url, page, width, root, base, args, result, events, screenshot=None):
     fails = result.failures
 
     def fail(kind, element, detail):
@@ -383,6 +384,18 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events):
     except Exception as exc:                            # a page that cannot be loaded or measured
         fail("load", url, f"{type(exc).__name__}: {str(exc).splitlines()[0]}")
         m = None
+    if screenshot is not None:
+        screenshot.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            page_obj.screenshot(path=str(screenshot), full_page=True)
+        except Exception:
+            pass
+    # Leave the page before reading its events: whatever it logs until it is unloaded is its
+    # own, not the next page's.
+    try:
+        page_obj.goto("about:blank", wait_until="load", timeout=args.timeout * 1000)
+    except Exception:                                   # pragma: no cover
+        pass
     for kind, element, detail in events:
         fail(kind, element, detail)
     if m is None:
@@ -511,15 +524,10 @@ def check_site(root, *, widths=(DESKTOP, PHONE), pages=None, screenshots=None,
                 for page in pages:
                     name = page[:-5] if page.endswith(".html") else page
                     result = PageResult(name, width)
+                    shot = (Path(screenshots) / f"{name.replace('/', '__')}@{width}.png"
+                            if screenshots else None)
                     _check_page(page_obj, server.base + page, name, width, root, server.base,
-                                args, result, events)
-                    if screenshots:
-                        out = Path(screenshots) / f"{name.replace('/', '__')}@{width}.png"
-                        out.parent.mkdir(parents=True, exist_ok=True)
-                        try:
-                            page_obj.screenshot(path=str(out), full_page=True)
-                        except Exception:
-                            pass
+                                args, result, events, screenshot=shot)
                     results.append(result)
                     failures.extend(result.failures)
                     if progress:
