@@ -365,6 +365,16 @@ def _logit_mu_eta(eta):
     return np.where((eta > _THRESH) | (eta < _MTHRESH), _DBL_EPSILON, e / (opexp * opexp))
 
 
+def _logit_linkinv_mu_eta(eta):
+    """``(_logit_linkinv(eta), _logit_mu_eta(eta))``, sharing one ``exp`` when no entry
+    needs R's clamping (the same operations, so the same bits)."""
+    if np.abs(eta).max(initial=0.0) <= _THRESH:
+        e = np.exp(eta)
+        opexp = 1.0 + e
+        return e / opexp, e / (opexp * opexp)
+    return _logit_linkinv(eta), _logit_mu_eta(eta)
+
+
 def _binomial_variance(mu):
     return mu * (1.0 - mu)
 
@@ -514,8 +524,7 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
         return [glm_binomial_fit(X, y, max_iter=max_iter, tol=tol, warn=False) for y in Y]
     qr_tol = min(1e-7, tol / 1000.0)
     eta = _logit_link((Y + 0.5) / 2.0)
-    mu = _logit_linkinv(eta)
-    mu_eta = _logit_mu_eta(eta)
+    mu, mu_eta = _logit_linkinv_mu_eta(eta)
     devold = np.sum(_binomial_dev_resids(Y, mu), axis=1)
     history = [[float(d)] for d in devold]
     start = np.zeros((n_c, p))
@@ -615,16 +624,6 @@ def _distinct_rows(X):
     if not np.array_equal(rows[inverse], X):
         rows, inverse, counts = np.unique(X, axis=0, return_inverse=True, return_counts=True)
     return rows, inverse.ravel(), counts.astype(float)
-
-
-def _logit_linkinv_mu_eta(eta):
-    """``(_logit_linkinv(eta), _logit_mu_eta(eta))``, sharing one ``exp`` when no entry
-    needs R's clamping (the same operations, so the same bits)."""
-    if np.abs(eta).max(initial=0.0) <= _THRESH:
-        e = np.exp(eta)
-        opexp = 1.0 + e
-        return e / opexp, e / (opexp * opexp)
-    return _logit_linkinv(eta), _logit_mu_eta(eta)
 
 
 def _rank_residuals(R, r, tail):
