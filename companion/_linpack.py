@@ -14,8 +14,11 @@ compiled numba function, with the same floating-point operations in the same ord
   floats do.
 
 :func:`_irls_step` also forms each IRLS iteration's working response and weights in front of
-the QR. The steps that need ``exp`` or ``log`` (the inverse link, the deviance) stay in numpy:
-numpy's SIMD ``exp`` and ``log`` round differently from the C library's in the last bit.
+the QR. After it, :meth:`Kernel.link_deviance` computes the inverse link and the deviance:
+compiled element-wise steps around numpy's own ``exp``, ``log`` and row sums, because numpy's
+SIMD ``exp`` and ``log`` round differently from the C library's in the last bit, and numpy
+sums pairwise. Few numpy calls per iteration, on whole (classes, rows) arrays, keep Python's
+overhead small.
 
 Importing this module imports numba, so :mod:`companion.rstats` imports it only when a fit
 needs it. :func:`kernel` returns ``None`` when numpy's BLAS cannot be located (the kernel uses
@@ -271,6 +274,58 @@ def _irls_step(X, eta, mu, mu_eta, Y, tol, dot_fn, gemv_fn, pow_fn):
     return flag, start, rank, pivot
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _inverse_link(eta, e, Y, thresh, eps):
+    """R's logit ``linkinv`` and ``mu.eta`` for every class from ``eta`` and
+    ``e = exp(clip(eta, -thresh, thresh))`` (numpy's ``exp``), entry by entry as the port's
+    ``_logit_linkinv`` and ``_logit_mu_eta``; then the arguments of the binomial deviance's two
+    logs, ``y / mu`` and ``(1 - y) / (1 - mu)``, for numpy's ``log``.
+
+    Returns ``(mu, mu_eta, valid, args)``: ``valid[c]`` says every ``mu[c]`` is finite and in
+    (0, 1) (R's ``validmu``); ``args`` is (2, C, n).
+    """
+    n_c, n = eta.shape
+    mu = np.empty((n_c, n))
+    mu_eta = np.empty((n_c, n))
+    args = np.empty((2, n_c, n))
+    valid = np.ones(n_c, dtype=np.bool_)
+    for c in range(n_c):
+        for i in range(n):
+            x = eta[c, i]
+            if x < -thresh:                                 # R clamps exp() at both ends
+                tmp, me = eps, eps
+            elif x > thresh:
+                tmp, me = 1.0 / eps, eps
+            else:
+                tmp = e[c, i]
+                opexp = 1.0 + tmp
+                me = tmp / (opexp * opexp)
+            m = tmp / (1.0 + tmp)
+            mu[c, i], mu_eta[c, i] = m, me
+            if not (np.isfinite(m) and 0.0 < m < 1.0):
+                valid[c] = False
+            y = Y[c, i]
+            args[0, c, i] = y / m
+            args[1, c, i] = (1.0 - y) / (1.0 - m)
+    return mu, mu_eta, valid, args
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _dev_resids(Y, logs):
+    """R's binomial ``dev.resids`` from ``logs = log(args)`` of :func:`_inverse_link`:
+    ``2 (y log(y / mu) + (1 - y) log((1 - y) / (1 - mu)))``, a term 0 where its ``y`` is."""
+    n_c, n = Y.shape
+    out = np.empty((n_c, n))
+    for c in range(n_c):
+        for i in range(n):
+            y = Y[c, i]
+            y0 = 1.0 - y
+            a = y * logs[0, c, i] if y != 0.0 else 0.0
+            b = y0 * logs[1, c, i] if y0 != 0.0 else 0.0
+            out[c, i] = 2.0 * (a + b)
+    return out
+
+
 class Kernel:
     """The compiled functions, bound to this process's BLAS and ``pow`` addresses."""
 
@@ -288,15 +343,40 @@ class Kernel:
         return _irls_step(*arrays, float(tol), *self._addresses)
 
 
+    def link_deviance(self, eta, Y, thresh, eps):
+        """``(mu, mu_eta, valid, dev)`` for (C, n) arrays ``eta`` and ``Y``: the port's logit
+        inverse link and derivative, R's ``validmu`` per class, and each class's deviance.
+        ``exp`` and ``log`` are numpy's, on whole arrays, so their bits are the port's."""
+        eta = np.ascontiguousarray(eta, dtype=float)
+        Y = np.ascontiguousarray(Y, dtype=float)
+        mu, mu_eta, valid, args = _inverse_link(eta, np.exp(np.clip(eta, -thresh, thresh)), Y,
+                                                float(thresh), float(eps))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logs = np.log(args)
+        return mu, mu_eta, valid, np.sum(_dev_resids(Y, logs), axis=1)
+
+
 def _address(fn):
     return np.int64(ctypes.cast(fn, ctypes.c_void_p).value)
 
 
 def _self_check(k):
     """The kernel against the numpy port on a few stacks: same bits, or not used."""
-    from .rstats import _dqrls
+    from .rstats import (_DBL_EPSILON, _THRESH, _binomial_dev_resids, _dqrls,
+                         _logit_linkinv_mu_eta)
 
     rng = np.random.default_rng(0)
+    # the inverse link and deviance, with R's clamping at both ends and a fractional y
+    eta = rng.normal(0.0, 12.0, (3, 50))
+    eta[0, :4] = -_THRESH, _THRESH, np.nextafter(_THRESH, np.inf), 0.0
+    Y = (rng.random((3, 50)) < 0.5).astype(float)
+    Y[2, :5] = 0.25
+    mu, mu_eta, _, dev = k.link_deviance(eta, Y, _THRESH, _DBL_EPSILON)
+    ref_mu, ref_mu_eta = _logit_linkinv_mu_eta(eta)
+    ref_dev = [float(np.sum(_binomial_dev_resids(y, m))) for y, m in zip(Y, ref_mu)]
+    if not (np.array_equal(mu, ref_mu) and np.array_equal(mu_eta, ref_mu_eta)
+            and dev.tolist() == ref_dev):
+        return False
     for n, p in ((7, 3), (40, 11), (97, 6)):
         x = rng.standard_normal((3, n, p))
         x[1, :, 2] = x[1, :, 0] + x[1, :, 1]                    # an aliased column

@@ -496,9 +496,10 @@ def _dqrls(x, y, tol):
 # OneVsRestGLM fits one binomial GLM per class on the same design. Run one at a time, each
 # IRLS iteration of the port is a few hundred numpy calls on small arrays, so Python's
 # overhead, not the arithmetic, sets the pace. _glm_binomial_fit_many runs the classes'
-# IRLS in lockstep with numpy, and their QR and back-solve in one compiled call
-# (companion._linpack): the same floating-point operations as the port, in the same order,
-# down to the same BLAS calls, so the results are the port's bit for bit. Anything unusual
+# IRLS in lockstep: their QR and back-solve in one compiled call, their inverse link and
+# deviance in compiled code around numpy's exp, log and sums (companion._linpack). These are
+# the same floating-point operations as the port, in the same order, down to the same BLAS
+# calls, so the results are the port's bit for bit. Anything unusual
 # (zero weights, non-finite coefficients, divergence), or a machine where the compiled
 # kernel is not available, sends a class back to glm_binomial_fit.
 
@@ -524,9 +525,9 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
         return [glm_binomial_fit(X, y, max_iter=max_iter, tol=tol, warn=False) for y in Y]
     qr_tol = min(1e-7, tol / 1000.0)
     eta = _logit_link((Y + 0.5) / 2.0)
-    mu, mu_eta = _logit_linkinv_mu_eta(eta)
-    devold = np.sum(_binomial_dev_resids(Y, mu), axis=1)
-    history = [[float(d)] for d in devold]
+    mu, mu_eta, _, devold = kernel.link_deviance(eta, Y, _THRESH, _DBL_EPSILON)
+    devold = devold.tolist()
+    history = [[d] for d in devold]
     start = np.zeros((n_c, p))
     fits = [None] * n_c
     alone = []                                          # classes refitted one at a time
@@ -541,45 +542,42 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
             alone.extend(act.tolist())
             break
         e = np.matmul(X, new[:, :, None])[:, :, 0]
-        m, me = _logit_linkinv_mu_eta(e)
-        dev = np.sum(_binomial_dev_resids(y, m), axis=1)
-        bad = ~np.isfinite(dev) | ~(np.all(np.isfinite(m), axis=1)
-                                    & np.all((m > 0) & (m < 1), axis=1))
+        m, me, valid, dev = kernel.link_deviance(e, y, _THRESH, _DBL_EPSILON)
+        bad = ~np.isfinite(dev) | ~valid
         if np.any(bad):                                 # step halving: leave it to the port
             alone.extend(act[bad].tolist())
         start[act], eta[act], mu[act], mu_eta[act] = new, e, m, me
         rank[act], pivot[act] = k, piv
-        done = np.zeros(act.size, dtype=bool)
-        for i, c in enumerate(act):
+        done = bad.copy()
+        for i, (c, d) in enumerate(zip(act.tolist(), dev.tolist())):
             if bad[i]:
-                done[i] = True
                 continue
-            history[c].append(float(dev[i]))
-            if abs(dev[i] - devold[c]) / (abs(dev[i]) + 0.1) < tol:
-                fits[c] = _glm_result(X, Y[c], start[c], rank[c], pivot[c], it, True,
+            history[c].append(d)
+            if abs(d - devold[c]) / (abs(d) + 0.1) < tol:
+                fits[c] = _glm_result(X, start[c], rank[c], pivot[c], it, True,
                                       eta[c], mu[c], history[c])
                 done[i] = True
             else:
-                devold[c] = dev[i]
+                devold[c] = d
         act = act[~done]
         if act.size == 0:
             break
     else:
         for c in act:                                   # max_iter reached: not converged
-            fits[c] = _glm_result(X, Y[c], start[c], rank[c], pivot[c], max_iter, False,
+            fits[c] = _glm_result(X, start[c], rank[c], pivot[c], max_iter, False,
                                   eta[c], mu[c], history[c])
     for c in alone:
         fits[c] = glm_binomial_fit(X, Y[c], max_iter=max_iter, tol=tol, warn=False)
     return fits
 
 
-def _glm_result(X, y, coef, rank, pivot, it, conv, eta, mu, history):
+def _glm_result(X, coef, rank, pivot, it, conv, eta, mu, history):
+    # the port's final deviance is the sum over the final mu, that is the last one recorded
     coefficients = np.array(coef, dtype=float)
     if rank < X.shape[1]:
         coefficients[pivot[rank:]] = np.nan
     return GLMFit(coefficients, int(rank), np.asarray(pivot, dtype=np.int64), int(it),
-                  bool(conv), False, float(np.sum(_binomial_dev_resids(y, mu))),
-                  eta.copy(), mu.copy(), tuple(history))
+                  bool(conv), False, history[-1], eta.copy(), mu.copy(), tuple(history))
 
 
 # --------------------------------------------------------------------------------------

@@ -592,7 +592,40 @@ def test_compiled_kernel_is_used_only_if_it_reproduces_the_port():
             coef[:, 0] = np.nextafter(coef[:, 0], np.inf)
             return coef, rank, pivot
 
+        def link_deviance(self, *args):
+            return good.link_deviance(*args)
+
+    class DevianceOffByARounding(OffByARounding):   # e.g. a log that rounds otherwise
+        def qr_coef(self, x, y, tol):
+            return good.qr_coef(x, y, tol)
+
+        def link_deviance(self, *args):
+            mu, mu_eta, valid, dev = good.link_deviance(*args)
+            return mu, mu_eta, valid, np.nextafter(dev, np.inf)
+
     assert not _linpack._self_check(OffByARounding())
+    assert not _linpack._self_check(DevianceOffByARounding())
+
+
+def test_compiled_inverse_link_and_deviance_are_the_ports():
+    from companion._linpack import kernel
+    from companion.rstats import _DBL_EPSILON, _THRESH
+
+    rng = np.random.default_rng(5)
+    eta = rng.normal(0.0, 15.0, (4, 200))                   # many entries past R's clamp
+    eta[0, :3] = np.nan, -np.inf, np.inf
+    Y = (rng.random((4, 200)) < 0.4).astype(float)
+    Y[3] = rng.random(200)                                  # proportions, not only 0 and 1
+    with np.errstate(invalid="ignore"):
+        mu, mu_eta, valid, dev = kernel().link_deviance(eta, Y, _THRESH, _DBL_EPSILON)
+        ref_mu, ref_mu_eta = _logit_linkinv(eta), _logit_mu_eta(eta)
+    np.testing.assert_array_equal(mu, ref_mu)
+    np.testing.assert_array_equal(mu_eta, ref_mu_eta)
+    assert valid.tolist() == [False, True, True, True]      # a NaN mu is not a valid mu
+    with np.errstate(invalid="ignore"):
+        ref_dev = [float(np.sum(_binomial_dev_resids(y, m))) for y, m in zip(Y, ref_mu)]
+    np.testing.assert_array_equal(dev[1:], ref_dev[1:])
+    assert np.isnan(dev[0]) and np.isnan(ref_dev[0])
 
 
 def test_compiled_irls_step_flags_what_the_port_refits_alone():
