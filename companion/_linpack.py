@@ -112,6 +112,39 @@ def _pow(typingctx, fn, x, y):
     return types.float64(types.int64, types.float64, types.float64), codegen
 
 
+def _vector_axpy_pair(width):
+    """An intrinsic ``f(x, t, v, off)``: for the ``width`` doubles at addresses ``x`` and
+    ``x + off`` (bytes), ``x[j] + v * t[j]`` with ``t`` read at ``t`` and ``t + off``.
+
+    Both vectors are loaded before either is stored, so when they overlap (``off`` less than
+    ``width`` doubles) every entry is still computed once from its old value. Each lane is one
+    IEEE multiply then one IEEE add (no fast-math flags, so LLVM fuses nothing): the scalar
+    loop's bits. numba vectorises no loop as short as a row of a design, so this does it.
+    """
+    vec = ir.VectorType(_F64, width)
+    lanes = ir.Constant(ir.VectorType(_I32, width), [0] * width)
+
+    @intrinsic
+    def axpy_pair(typingctx, x, t, v, off):
+        def codegen(context, builder, signature, args):
+            xa, ta, v, off = args
+            ptrs = [builder.inttoptr(a, vec.as_pointer())
+                    for a in (xa, builder.add(xa, off), ta, builder.add(ta, off))]
+            x1, x2, t1, t2 = (builder.load(q, align=8) for q in ptrs)
+            splat = builder.insert_element(ir.Constant(vec, ir.Undefined), v,
+                                           ir.Constant(_I32, 0))
+            splat = builder.shuffle_vector(splat, ir.Constant(vec, ir.Undefined), lanes)
+            builder.store(builder.fadd(x1, builder.fmul(splat, t1)), ptrs[0], align=8)
+            builder.store(builder.fadd(x2, builder.fmul(splat, t2)), ptrs[1], align=8)
+            return context.get_dummy_value()
+        return types.none(types.int64, types.int64, types.float64, types.int64), codegen
+    return axpy_pair
+
+
+_axpy_pair4 = _vector_axpy_pair(4)
+_axpy_pair8 = _vector_axpy_pair(8)
+
+
 @numba.njit(cache=True, error_model="numpy")   # IEEE division, as numpy
 def _qr_coef_many(x, y, tol, dot_fn, gemv_fn, pow_fn):
     """dqrdc2 then dqrsl for every class ``c``: ``x[c]`` (n, p) and ``y[c]`` (n,) in place.
@@ -132,6 +165,7 @@ def _qr_coef_many(x, y, tol, dot_fn, gemv_fn, pow_fn):
     v = np.empty(n)
     item = 8
     x0 = np.int64(x.ctypes.data)
+    ta = np.int64(t.ctypes.data)
     for c in range(n_c):
         base = c * n * p
         xa = x0 + base * item                               # address of x[c, 0, 0]
@@ -185,13 +219,26 @@ def _qr_coef_many(x, y, tol, dot_fn, gemv_fn, pow_fn):
                 neg = -diag
                 for jj in range(q):
                     t[jj] = t[jj] / neg
-                # rest += v t': one multiply and one add per entry, as numpy's
-                tq = t[:q]
-                for r in range(ll, base + n * p, p):
-                    vi = xf[r]
-                    seg = xf[r + 1:r + 1 + q]
-                    for jj in range(q):
-                        seg[jj] = seg[jj] + vi * tq[jj]
+                # rest += v t': one multiply and one add per entry, as numpy's; a row's q
+                # entries as 8-wide vectors, the last two overlapping, or two 4-wide ones
+                end = base + n * p
+                if q >= 8:
+                    for r in range(ll, end, p):
+                        vi = xf[r]
+                        o = 0
+                        while q - o > 16:
+                            _axpy_pair8(x0 + (r + 1 + o) * item, ta + o * item, vi, 0)
+                            o += 8
+                        _axpy_pair8(x0 + (r + 1 + o) * item, ta + o * item, vi,
+                                    (q - 8 - o) * item)
+                elif q >= 4:
+                    for r in range(ll, end, p):
+                        _axpy_pair4(x0 + (r + 1) * item, ta, xf[r], (q - 4) * item)
+                else:
+                    for r in range(ll, end, p):
+                        vi = xf[r]
+                        for jj in range(q):
+                            xf[r + 1 + jj] = xf[r + 1 + jj] + vi * t[jj]
                 # downdate the norms of the columns still in play
                 for j in range(l + 1, k):
                     qj = qraux[j]
@@ -377,7 +424,7 @@ def _self_check(k):
     if not (np.array_equal(mu, ref_mu) and np.array_equal(mu_eta, ref_mu_eta)
             and dev.tolist() == ref_dev):
         return False
-    for n, p in ((7, 3), (40, 11), (97, 6)):
+    for n, p in ((7, 3), (40, 11), (97, 6), (60, 30)):
         x = rng.standard_normal((3, n, p))
         x[1, :, 2] = x[1, :, 0] + x[1, :, 1]                    # an aliased column
         y = rng.standard_normal((3, n))
