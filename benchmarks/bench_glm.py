@@ -16,6 +16,9 @@ The last columns say whether the lockstep fits are bit for bit the port's, and t
 grouped fits with the port's rank, pivot and iteration count. Times are CPU time
 (``time.process_time``), the steadier measure on a shared machine.
 
+"compiled" is the part of a ``solver="linpack"`` fit spent in its compiled IRLS step (working
+weights, QR decomposition and back-solve); the rest is numpy's ``exp`` and ``log`` and Python.
+
 The "BLAS floor" is a lower bound on any implementation that is bit for bit the port: the time
 of the BLAS calls whose results the port's bits depend on (column norms, and per Householder
 step one dot product and one matrix-vector product, plus the back-solve's dot products, all on
@@ -90,6 +93,30 @@ def blas_seconds_per_iteration(n, p, repeats=200):
                               for _ in range(repeats)], 3) / (4 * repeats)
 
 
+def compiled_step_seconds(problems, repeats):
+    """CPU seconds per ``solver="linpack"`` fit spent in its compiled IRLS step (working
+    weights, QR and back-solve: :meth:`companion._linpack.Kernel.irls_step`), the part whose
+    arithmetic the port's bits fix; the rest is numpy's ``exp``, ``log`` and Python."""
+    k = kernel()
+    step = k.irls_step
+    spent = [0.0]
+
+    def timed(*args):
+        t0 = time.process_time()
+        out = step(*args)
+        spent[0] += time.process_time() - t0
+        return out
+
+    k.irls_step = timed                                     # shadows the method, for now
+    try:
+        for _ in range(repeats):
+            for X, y in problems:
+                OneVsRestGLM().fit(X, y)
+    finally:
+        del k.irls_step
+    return spent[0] / (repeats * len(problems))
+
+
 def one_class_at_a_time(X, y):
     design = np.column_stack([np.ones(len(X)), X])
     return [glm_binomial_fit(design, (y == a).astype(float), warn=False) for a in np.unique(y)]
@@ -115,6 +142,7 @@ def glm_rows(budgets=(5, 10, 20, 40, 80, 160), seeds=range(5), repeats=3):
             ("one_class", lambda: [one_class_at_a_time(X, y) for X, y in problems]),
             ("linpack", lambda: [OneVsRestGLM().fit(X, y) for X, y in problems]),
             ("grouped", lambda: [OneVsRestGLM(solver="grouped").fit(X, y) for X, y in problems])]}
+        times["compiled"] = compiled_step_seconds(problems, repeats)
         # BLAS floor: every class-iteration of the port costs at least its BLAS calls
         per_iteration = {m: blas_seconds_per_iteration(m, problems[0][0].shape[1] + 1)
                          for m in {len(X) for X, _ in problems}}
@@ -137,15 +165,17 @@ def print_glm(rows):
     print("OneVsRestGLM fit on the demo's demonstrations (CPU ms per fit, medians)")
     print(f"{'episodes':>8} {'rows':>5} {'IRLS its':>8} {'one class':>9} {'linpack':>8} "
           f"{'grouped':>8} {'linpack x':>9} {'grouped x':>9} {'identical':>9} {'same rank':>9} "
-          f"{'BLAS floor':>10} {'floor x':>7}")
+          f"{'compiled':>8} {'BLAS floor':>10} {'floor x':>7}")
     for r in rows:
         print(f"{r['episodes']:>8} {r['rows']:>5} {r['iterations']:>8} "
               f"{1e3 * r['one_class']:>9.2f} {1e3 * r['linpack']:>8.2f} {1e3 * r['grouped']:>8.2f} "
               f"{r['one_class'] / r['linpack']:>9.2f} {r['one_class'] / r['grouped']:>9.2f} "
               f"{str(r['identical']):>9} {r['grouped_agree']:>9.2f} "
-              f"{1e3 * r['floor']:>10.2f} {r['one_class'] / r['floor']:>7.1f}")
+              f"{1e3 * r['compiled']:>8.2f} {1e3 * r['floor']:>10.2f} "
+              f"{r['one_class'] / r['floor']:>7.1f}")
     print("x: times faster than one class at a time; identical: linpack bit for bit the port;")
     print("same rank: share of grouped fits with the port's rank, pivot and iteration count;")
+    print("compiled: of linpack's time, the compiled IRLS step (weights, QR, back-solve);")
     print("BLAS floor: the port's BLAS calls alone, a lower bound for any bit-identical port;")
     print("floor x: one class at a time over the floor, the most such a port could gain")
 

@@ -73,6 +73,9 @@ def test_glm_benchmark_fits_are_identical(bench):
     rows = bg.glm_rows(budgets=(3,), seeds=range(2), repeats=1)
     assert rows[0]["identical"] and rows[0]["iterations"] > 0
     assert 0.0 <= rows[0]["grouped_agree"] <= 1.0 and rows[0]["grouped"] > 0
+    assert 0.0 < rows[0]["compiled"] < rows[0]["linpack"]     # a part of the fit's time
+    from companion._linpack import Kernel, kernel
+    assert "irls_step" not in vars(kernel()) and kernel().irls_step.__func__ is Kernel.irls_step
 
 
 def test_every_script_has_a_main(bench):
