@@ -215,7 +215,7 @@ def _qr_coef_many(x, y, tol, dot_fn, gemv_fn, pow_fn):
                 if q == 1:                                  # numpy's (1, m) @ (m, 1) is a dot
                     t[0] = 0.0 + _ddot(dot_fn, n - l, at, p, at + item, p)
                 else:
-                    _gemv_t(gemv_fn, n - l, q, at + item, p, at, p, np.int64(t.ctypes.data))
+                    _gemv_t(gemv_fn, n - l, q, at + item, p, at, p, ta)
                 neg = -diag
                 for jj in range(q):
                     t[jj] = t[jj] / neg

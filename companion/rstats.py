@@ -504,7 +504,8 @@ def _dqrls(x, y, tol):
 # kernel is not available, sends a class back to glm_binomial_fit.
 
 def _linpack_kernel():
-    """The compiled stacked QR and back-solve, or ``None`` (numba missing, or not the port)."""
+    """The compiled IRLS pieces (:class:`companion._linpack.Kernel`: the stacked QR and
+    back-solve, the inverse link and deviance), or ``None`` (numba missing, or not the port)."""
     try:
         from ._linpack import kernel
     except ImportError:  # pragma: no cover -- numba is a requirement
@@ -525,9 +526,8 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
         return [glm_binomial_fit(X, y, max_iter=max_iter, tol=tol, warn=False) for y in Y]
     qr_tol = min(1e-7, tol / 1000.0)
     eta = _logit_link((Y + 0.5) / 2.0)
-    mu, mu_eta, _, devold = kernel.link_deviance(eta, Y, _THRESH, _DBL_EPSILON)
-    devold = devold.tolist()
-    history = [[d] for d in devold]
+    mu, mu_eta, _, dev = kernel.link_deviance(eta, Y, _THRESH, _DBL_EPSILON)
+    history = [[d] for d in dev.tolist()]              # history[c][-1] is R's devold
     start = np.zeros((n_c, p))
     fits = [None] * n_c
     alone = []                                          # classes refitted one at a time
@@ -552,13 +552,12 @@ def _glm_binomial_fit_many(X, Y, max_iter, tol):
         for i, (c, d) in enumerate(zip(act.tolist(), dev.tolist())):
             if bad[i]:
                 continue
+            converged = abs(d - history[c][-1]) / (abs(d) + 0.1) < tol
             history[c].append(d)
-            if abs(d - devold[c]) / (abs(d) + 0.1) < tol:
+            if converged:
                 fits[c] = _glm_result(X, start[c], rank[c], pivot[c], it, True,
                                       eta[c], mu[c], history[c])
                 done[i] = True
-            else:
-                devold[c] = d
         act = act[~done]
         if act.size == 0:
             break
