@@ -8,10 +8,51 @@ passes something odd gets a sentence instead of a broadcasting error three calls
 from __future__ import annotations
 
 import numbers
+import os
 import warnings
 
 import numpy as np
 from sklearn.exceptions import ConvergenceWarning
+
+#: The environment variable of the robustness check (``make robustness``). When it holds a
+#: number ``eps`` (the check uses ``1e-12``), every float array that enters a public function
+#: through :func:`as_float_array` is multiplied entry by entry by ``1 + eps * u``, ``u``
+#: uniform on [-1, 1] from a generator seeded once per process. A printed result that such a
+#: last-bits change can move is decided by rounding, not by the method and the data, and is
+#: what another CPU's BLAS kernels would move too.
+PERTURB_ENV = "COMPANION_PERTURB"
+_PERTURB_SEED = 20261223
+_perturb_rng = None
+
+
+def perturbation_scale():
+    """The relative size of the robustness check's perturbation: 0.0 when it is off."""
+    value = os.environ.get(PERTURB_ENV, "")
+    if not value:
+        return 0.0
+    try:
+        eps = float(value)
+    except ValueError:
+        raise ValueError(f"{PERTURB_ENV} must be a number such as 1e-12, got {value!r}") from None
+    if not 0.0 <= eps < 1e-3:
+        raise ValueError(f"{PERTURB_ENV} must be in [0, 1e-3), got {value!r}")
+    return eps
+
+
+def perturb(arr):
+    """``arr`` itself, or, under the robustness check, a copy moved in its last bits.
+
+    Multiplicative, so zeros, signs and exact one-hot patterns' supports are kept; only the
+    values move, by at most ``eps`` relative (see :data:`PERTURB_ENV`).
+    """
+    global _perturb_rng
+    eps = perturbation_scale()
+    if eps == 0.0 or arr.size == 0:
+        return arr
+    if _perturb_rng is None:
+        _perturb_rng = np.random.default_rng(_PERTURB_SEED)
+    u = _perturb_rng.uniform(-1.0, 1.0, size=arr.shape)
+    return arr * (1.0 + eps * u)
 
 
 def check_int(value, name, *, low=None, high=None):
@@ -122,8 +163,15 @@ def check_probability(p, name):
     return check_real(p, name, low=0.0, high=1.0)
 
 
-def as_float_array(x, name, *, ndim=None, shape=None, finite=True):
-    """Convert to a float array, checking dimension, shape and finiteness."""
+def as_float_array(x, name, *, ndim=None, shape=None, finite=True, exact=False):
+    """Convert to a float array, checking dimension, shape and finiteness.
+
+    Under the robustness check (:data:`PERTURB_ENV`) the array returned is moved in its last
+    bits (:func:`perturb`); otherwise it is ``np.asarray(x, dtype=float)``. ``exact=True``
+    exempts a problem's own definition that no computation produced and every machine holds
+    bit for bit (an MDP's transition probabilities and start distribution, whose zeros and
+    ones are structure: support, determinism).
+    """
     try:
         arr = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -134,7 +182,7 @@ def as_float_array(x, name, *, ndim=None, shape=None, finite=True):
         raise ValueError(f"{name} must have shape {tuple(shape)}, got {arr.shape}")
     if finite and not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must contain only finite values")
-    return arr
+    return arr if exact else perturb(arr)
 
 
 def as_index_array(x, name, *, n=None, ndim=None, allow_empty=True):
@@ -157,7 +205,7 @@ def as_index_array(x, name, *, n=None, ndim=None, allow_empty=True):
 
 def check_distribution(p, name, *, axis=-1, atol=1e-8):
     """Check non-negative entries that sum to one along ``axis``."""
-    arr = as_float_array(p, name)
+    arr = as_float_array(p, name, exact=True)   # a check: the caller converts
     if np.any(arr < 0):
         raise ValueError(f"{name} must be non-negative")
     sums = arr.sum(axis=axis)

@@ -389,7 +389,7 @@ def gap_curve(mdp, policy, expert, horizons, *, start=None, saturation=0.1):
     """
     check_mdp(mdp)
     cost = 0.0 - mdp.reward
-    if np.any(cost < -1e-12) or np.any(cost > 1 + 1e-12):
+    if np.any(cost < -1e-9) or np.any(cost > 1 + 1e-9):
         raise ValueError("mdp must have costs -reward in [0, 1] for the compounding bound")
     hs = _horizons(horizons, low=1)
     exp = check_action_table(expert, mdp)

@@ -97,7 +97,7 @@ class TabularMDP:
             if n_succ != 1:
                 raise ValueError("probs is required when next_states lists more than one successor")
             probs = np.ones(nxt.shape)
-        probs = as_float_array(probs, "probs", shape=nxt.shape)
+        probs = as_float_array(probs, "probs", shape=nxt.shape, exact=True)
         self.probs = check_distribution(probs, "probs", axis=-1)
 
         self.gamma = check_gamma(gamma)
@@ -463,4 +463,5 @@ def start_distribution(start, n_states):
         out = np.zeros(n_states)
         out[s0] = 1.0
         return out
-    return check_distribution(as_float_array(start, "start", shape=(n_states,)), "start")
+    return check_distribution(as_float_array(start, "start", shape=(n_states,), exact=True),
+                              "start")

@@ -161,12 +161,12 @@ def _flatten(table, n_s, n_a):
     cols = list(zip(*rows))
     state = np.asarray(cols[0], dtype=np.int64)
     action = np.asarray(cols[1], dtype=np.int64)
-    prob = as_float_array(cols[2], "env.P probabilities")
+    prob = as_float_array(cols[2], "env.P probabilities", exact=True)
     nxt = np.asarray(cols[3])
     if not np.issubdtype(nxt.dtype, np.integer):
         raise ValueError(f"env.P next states must be integers, got dtype {nxt.dtype}")
     nxt = as_index_array(nxt, "env.P next states", n=n_s)
-    reward = as_float_array(cols[4], "env.P rewards")
+    reward = as_float_array(cols[4], "env.P rewards", exact=True)
     term = np.asarray(cols[5])
     if term.dtype != bool:
         raise ValueError(f"env.P terminated flags must be booleans, got dtype {term.dtype}")

@@ -136,3 +136,44 @@ def test_warn_not_converged_is_sklearns_convergence_warning():
         warnings.simplefilter("always")
         warn_not_converged("solver", 5)
     assert len(caught) == 1 and issubclass(caught[0].category, UserWarning)
+
+
+# ----------------------------------------------------------------- the robustness check's perturbation
+from companion import _checks  # noqa: E402
+
+
+def test_no_perturbation_unless_the_variable_is_set(monkeypatch):
+    monkeypatch.delenv(_checks.PERTURB_ENV, raising=False)
+    x = np.array([0.1, 0.2, 0.3])
+    assert _checks.perturbation_scale() == 0.0
+    np.testing.assert_array_equal(_checks.as_float_array(x, "x"), x)
+
+
+def test_perturbation_moves_values_in_their_last_bits_only(monkeypatch):
+    monkeypatch.setenv(_checks.PERTURB_ENV, "1e-12")
+    monkeypatch.setattr(_checks, "_perturb_rng", None)
+    x = np.array([[0.0, 1.0, -3.5], [2.0, 0.0, 1e-300]])
+    y = _checks.as_float_array(x, "x")
+    assert y.shape == x.shape and not np.array_equal(x, y)
+    np.testing.assert_array_equal(y == 0.0, x == 0.0)          # zeros and signs are kept
+    np.testing.assert_array_equal(np.sign(y), np.sign(x))
+    assert np.all(np.abs(y - x) <= 1e-12 * np.abs(x))
+    monkeypatch.setattr(_checks, "_perturb_rng", None)           # a fixed seed: the same draws
+    np.testing.assert_array_equal(_checks.as_float_array(x, "x"), y)
+
+
+def test_an_mdps_own_definition_is_not_perturbed(monkeypatch):
+    monkeypatch.setenv(_checks.PERTURB_ENV, "1e-12")
+    probs = np.array([0.25, 0.75])
+    np.testing.assert_array_equal(_checks.as_float_array(probs, "probs", exact=True), probs)
+    np.testing.assert_array_equal(_checks.check_distribution(probs, "probs"), probs)
+    from companion.worlds import GridWorld
+    assert GridWorld().is_deterministic                      # its ones stay exactly one
+    np.testing.assert_array_equal(GridWorld(slip=0.2).probs.sum(axis=-1), 1.0)
+
+
+@pytest.mark.parametrize("value", ["abc", "-1e-12", "0.5"])
+def test_a_bad_perturbation_setting_is_named(monkeypatch, value):
+    monkeypatch.setenv(_checks.PERTURB_ENV, value)
+    with pytest.raises(ValueError, match=_checks.PERTURB_ENV):
+        _checks.as_float_array([1.0], "x")
