@@ -31,6 +31,7 @@ __all__ = [
     "plan",
     "q_values",
     "greedy_policy",
+    "TIE_TOL",
     "policy_evaluation",
     "terminal_values",
 ]
@@ -73,14 +74,32 @@ def _q(mdp, v):
     return mdp.reward + mdp.gamma * mdp.expect(v)
 
 
-def greedy_policy(q):
-    """The greedy policy of a Q table (S, A); ties go to the lowest action index.
+#: Actions whose values are within this much (relative to the table's largest magnitude, or
+#: absolute below 1) of a state's best value count as tied (:func:`greedy_policy`).
+TIE_TOL = 1e-9
 
-    Ties matter on symmetric grids: like R's ``which.max`` (and numpy's ``argmax``) the first
-    maximum wins, which is what makes the book's expert prefer "down" over "right".
+
+def greedy_policy(q, *, tie_tol=TIE_TOL):
+    """The greedy policy of a Q table (S, A): in each state, the lowest-index action whose
+    value is within ``tie_tol`` of the best.
+
+    Actions tied in exact arithmetic (two routes of equal length on a symmetric grid) come
+    out of a computation a rounding error apart, and which one is larger is then decided by
+    the CPU's summation order, not by the MDP. So values within
+    ``tie_tol * max(1, max |q|)`` of a state's maximum count as tied, and ties go to the
+    first action, like R's ``which.max``: that is what makes the book's expert prefer "down"
+    over "right" on every machine. ``tie_tol=0`` is a plain ``argmax``.
+
+    Examples
+    --------
+    >>> greedy_policy([[1.0, 1.0 + 1e-14, 0.0], [0.0, 2.0, 3.0]]).tolist()
+    [0, 2]
     """
     q = as_float_array(q, "q", ndim=2)
-    return np.argmax(q, axis=1)
+    tie_tol = check_real(tie_tol, "tie_tol", low=0.0)
+    best = q.max(axis=1, keepdims=True)
+    slack = tie_tol * max(1.0, float(np.max(np.abs(best)))) if q.size else 0.0
+    return np.argmax(q >= best - slack, axis=1)
 
 
 @dataclass(frozen=True)
@@ -94,7 +113,8 @@ class ValueIterationResult:
     q : ndarray (S, A)
         Action values from one backup of ``values``.
     policy : ndarray of int (S,)
-        Greedy policy (first maximum), defined for every state, terminal ones included.
+        Greedy policy (:func:`greedy_policy`: values within :data:`TIE_TOL` of the best count as
+        tied, and ties go to the first action), defined for every state, terminal ones included.
     n_iter : int
         Sweeps performed.
     converged : bool
@@ -291,7 +311,7 @@ class PolicyIterationResult:
     q : ndarray (S, A)
         One backup of ``values``.
     policy : ndarray of int (S,)
-        Greedy policy of ``q``: the first action within rounding (``1e-12`` relative) of the
+        Greedy policy of ``q``: the first action within rounding (:data:`TIE_TOL` relative) of the
         maximum, so that actions tied in exact arithmetic go to the lowest index, as in
         :func:`value_iteration`.
     n_iter : int
@@ -312,7 +332,7 @@ def policy_iteration(mdp, *, terminal_value=0.0, max_iter=1_000, initial_policy=
 
     Alternates an exact evaluation of the current policy (:func:`policy_evaluation`, one sparse
     solve) with a greedy improvement, ``pi_{k+1}(s) = argmax_a Q_{V_{pi_k}}(s, a)``. An action
-    is changed only when another is better by more than rounding (``1e-12`` relative to the
+    is changed only when another is better by more than rounding (:data:`TIE_TOL` relative to the
     largest value), so ties cannot make it cycle; it stops when no action changes. Each
     improvement is monotone, and there are finitely many policies, so it ends at an optimal
     policy after finitely many (in practice a handful of) evaluations, with values exact to
@@ -362,7 +382,7 @@ def policy_iteration(mdp, *, terminal_value=0.0, max_iter=1_000, initial_policy=
         v = policy_evaluation(mdp, policy, terminal_value=terminal_value)
         q = _q(mdp, v)
         best = greedy_policy(q)
-        slack = 1e-12 * max(1.0, float(np.max(np.abs(v))))
+        slack = TIE_TOL * max(1.0, float(np.max(np.abs(v))))
         better = q[rows, best] > q[rows, policy] + slack
         if not np.any(better):
             converged = True
@@ -371,6 +391,5 @@ def policy_iteration(mdp, *, terminal_value=0.0, max_iter=1_000, initial_policy=
     if not converged:
         warn_not_converged("policy_iteration", max_iter, "the policy still changed")
     # Exact ties come out of the solve a rounding error apart: give them to the first action.
-    near_best = q >= q.max(axis=1, keepdims=True) - slack
-    return PolicyIterationResult(values=v, q=q, policy=np.argmax(near_best, axis=1),
+    return PolicyIterationResult(values=v, q=q, policy=greedy_policy(q),
                                  n_iter=n_iter, converged=converged)

@@ -484,3 +484,27 @@ def test_sweep_on_the_books_gridworld_is_bitwise_the_textbook_formula():
         res = value_iteration(world, terminal_value=tv)
         assert res.n_iter == n_ref
         np.testing.assert_array_equal(res.values, v_ref)
+
+
+def test_greedy_policy_counts_values_a_rounding_apart_as_tied():
+    # exact ties come out of a computation a few ulps apart, either way round
+    q = np.array([[5.0, 5.0 + 4e-15, 1.0], [2.0 - 1e-15, 2.0, 0.0], [1.0, 1.0 + 1e-6, 0.0]])
+    assert greedy_policy(q).tolist() == [0, 0, 1]
+    assert greedy_policy(q, tie_tol=0.0).tolist() == [1, 1, 1]     # a plain argmax
+    with pytest.raises(ValueError, match="tie_tol"):
+        greedy_policy(q, tie_tol=-1.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_experts_policy_does_not_move_when_the_rewards_move_in_their_last_bits(seed):
+    # The gridworld's expert has tied actions on its diagonal; a 1e-12 relative change of
+    # the rewards (what another CPU's summation order does) must not change the plan.
+    rng = np.random.default_rng(seed)
+    world = GridWorld()
+    base = value_iteration(world, terminal_value="reward").policy
+    r = world.state_reward * (1.0 + 1e-12 * rng.uniform(-1, 1, world.n_states))
+    moved = value_iteration(world.with_rewards(r), terminal_value="reward").policy
+    np.testing.assert_array_equal(moved, base)
+    q = value_iteration(world, terminal_value="reward").q
+    np.testing.assert_array_equal(greedy_policy(q * (1.0 + 1e-12 * rng.uniform(-1, 1, q.shape))),
+                                  greedy_policy(q))
