@@ -19,13 +19,14 @@ ifneq ($(shell $(BIN)/python -c '$(PY_IS_WANTED)' >/dev/null 2>&1 && echo ok),ok
   $(shell rm -f $(STAMP) $(CHECK_STAMP))
 endif
 
-# One BLAS thread: small problems run faster without thread contention, and the floating-point
-# summation order (hence every printed digit) is the same on every machine and in every run.
+# One BLAS thread: small problems run faster without thread contention, and runs on one machine
+# repeat each other. It does not make digits the same across machines: another CPU's BLAS kernels
+# sum in another order, which is why every printed number must survive `make robustness`.
 export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup check-python check-setup check-html book test notebooks lab bench clean
+.PHONY: setup check-python check-setup check-html book test robustness notebooks lab bench r-golden clean
 
 setup: $(STAMP)
 
@@ -59,6 +60,13 @@ book: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadfile $(NBVAL) --doctest-modules companion tests book
 
+# The robustness check: every page re-executed with every float array that enters the companion
+# moved in its last bits (x * (1 + 1e-12 u), companion._checks.PERTURB_ENV) and compared with
+# its stored outputs. A cell that fails prints a number that rounding decides: what a reader whose
+# CPU picks other BLAS kernels would see differ. The kernel selection itself is left alone.
+robustness: $(STAMP)
+	COMPANION_PERTURB=1e-12 $(BIN)/python -m pytest -n 2 --dist loadfile $(NBVAL) book
+
 # Re-execute every notebook in place (run this after any change a page depends on).
 notebooks: $(STAMP)
 	$(BIN)/python tools/run_notebooks.py book/*.ipynb
@@ -88,6 +96,15 @@ bench: $(STAMP)
 	cd benchmarks && ../$(BIN)/python bench_planning.py
 	cd benchmarks && ../$(BIN)/python bench_maxent.py
 	cd benchmarks && ../$(BIN)/python bench_glm.py
+
+# R's own glm on the port's cases: rewrites tests/data/glm_golden.json, which
+# tests/test_rstats_golden.py compares the port with (no R needed there). Needs Rscript (Debian:
+# apt-get install r-base-core); the file records R's version and BLAS.
+r-golden: $(STAMP)
+	@command -v Rscript >/dev/null || { echo "error: no Rscript: install R (Debian: apt-get install r-base-core)" >&2; exit 1; }
+	mkdir -p _build
+	$(BIN)/python tools/glm_cases.py _build/glm_cases.txt
+	Rscript tools/glm_golden.R _build/glm_cases.txt tests/data/glm_golden.json
 
 clean:
 	rm -rf _build .pytest_cache

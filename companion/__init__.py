@@ -74,8 +74,7 @@ Studies (:mod:`companion.studies`), one per page
 Private helpers: ``companion._checks`` (argument checks shared by every module),
 ``companion._threads`` (the one BLAS-thread limit, exported as
 ``companion.one_blas_thread``: pages and tests call it once at the top, the package's
-optimiser loops use it as a context manager) and ``companion._linpack`` (the compiled QR of
-:mod:`companion.rstats`'s glm port, imported only when a fit needs it).
+optimiser loops use it as a context manager).
 """
 
 from ._threads import one_blas_thread

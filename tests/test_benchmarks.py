@@ -2,14 +2,17 @@
 
 Speed is measured by `make bench` and never asserted here. These tests run each benchmark's
 measuring code on tiny problems and check what must hold whatever the timings: the solvers
-compared perform the same sweeps and agree on the values, every timing is a positive number,
-and without QuantEcon (a benchmark-only dependency) its columns are left empty, not faked.
+compared perform the same sweeps and agree on the values (the glm's reference is one
+scikit-learn logistic regression per action, R's fit where the data are far from separable),
+every timing is a positive number, and without QuantEcon (a benchmark-only dependency) its
+columns are left empty, not faked.
 """
 
 import importlib
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
@@ -68,14 +71,30 @@ def test_maxent_benchmark_matches_its_reference(bench, capsys):
     assert "bitwise equal to the reference's: True" in capsys.readouterr().out
 
 
-def test_glm_benchmark_fits_are_identical(bench):
+def test_glm_benchmark_times_the_port_against_scikit_learn(bench, capsys):
     bg = bench("bench_glm")
     rows = bg.glm_rows(budgets=(3,), seeds=range(2), repeats=1)
-    assert rows[0]["identical"] and rows[0]["iterations"] > 0
-    assert 0.0 <= rows[0]["grouped_agree"] <= 1.0 and rows[0]["grouped"] > 0
-    assert 0.0 < rows[0]["compiled"] < rows[0]["linpack"]     # a part of the fit's time
-    from companion._linpack import Kernel, kernel
-    assert "irls_step" not in vars(kernel()) and kernel().irls_step.__func__ is Kernel.irls_step
+    assert rows[0]["iterations"] > 0 and rows[0]["rows"] > 0
+    assert rows[0]["port"] > 0 and rows[0]["sklearn"] > 0
+    assert 0.0 <= rows[0]["same_clone"] <= 1.0
+    bg.print_glm(rows)
+    assert "port / sklearn" in capsys.readouterr().out
+
+
+def test_glm_benchmarks_reference_is_one_logistic_regression_per_action(bench):
+    bg = bench("bench_glm")
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(80, 3))
+    y = np.where(X[:, 0] > 0.5, 2, np.where(X[:, 1] > 0, 1, 0)) + (rng.random(80) < 0.1)
+    ref = bg.SklearnOneVsRest().fit(X, y % 3)
+    assert ref.classes_.tolist() == [0, 1, 2] and len(ref.models_) == 3
+    scores = np.column_stack([m.decision_function(X) for m in ref.models_])
+    np.testing.assert_array_equal(ref.predict(X), ref.classes_[scores.argmax(axis=1)])
+    # far from separable, the nearly unpenalised fits are R's glm's (the port's) to 1e-6
+    from companion.rstats import OneVsRestGLM
+    port = OneVsRestGLM().fit(X, y % 3)
+    for k, m in enumerate(ref.models_):
+        np.testing.assert_allclose(m.coef_[0], port.coef_[k], rtol=0, atol=1e-6)
 
 
 def test_every_script_has_a_main(bench):

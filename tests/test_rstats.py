@@ -1,7 +1,9 @@
 """Tests for companion.rstats: R's random stream, R's glm.fit (binomial) and OneVsRestGLM.
 
 Known answers come from R (printed values quoted in the tests), from hand derivations of
-R's algorithms from those printed uniforms, and from an independent maximum-likelihood fit.
+R's algorithms from those printed uniforms, from an independent maximum-likelihood fit, and,
+for dqrdc2's pivoting, from its rule recomputed with numpy's least squares. The comparison with
+R's own glm.fit and qr() on hundreds of cases is tests/test_rstats_golden.py.
 """
 
 import math
@@ -11,8 +13,7 @@ import pytest
 from scipy.optimize import minimize
 from scipy.special import expit
 
-from companion.rstats import (GLMWarning, OneVsRestGLM, RRandom, glm_binomial_fit,
-                              _dqrdc2, _dqrsl_coef,
+from companion.rstats import (GLMWarning, OneVsRestGLM, RRandom, glm_binomial_fit, _dqrdc2,
                               _dqrls, _fixup, _logit_linkinv, _logit_mu_eta,
                               _binomial_dev_resids, _temper_reference, _twist_numpy,
                               _twist_reference)
@@ -518,367 +519,120 @@ def test_ovr_bad_inputs():
     assert clf.predict_proba(np.zeros((0, 2))).shape == (0, 2)
 
 
-# ---------------------------------------------------------------------- lockstep one-vs-rest
 
+# ------------------------------------------------------------------------------------------
+# dqrdc2: R's limited column pivoting
+# ------------------------------------------------------------------------------------------
 
-def _fits_equal(a, b):
-    """Two GLMFit objects bit for bit (NaN where R reports NA)."""
-    return (np.array_equal(a.coefficients, b.coefficients, equal_nan=True)
-            and a.rank == b.rank and np.array_equal(a.pivot, b.pivot)
-            and a.iterations == b.iterations and a.converged == b.converged
-            and a.boundary == b.boundary and a.deviance == b.deviance
-            and np.array_equal(a.linear_predictors, b.linear_predictors)
-            and np.array_equal(a.fitted_values, b.fitted_values)
-            and a.deviance_history == b.deviance_history)
-
-
-def _one_at_a_time(X, y):
-    design = np.column_stack([np.ones(len(X)), X])
-    return [glm_binomial_fit(design, (y == a).astype(float), warn=False) for a in np.unique(y)]
-
-
-def _random_problems(n_problems, seed):
-    rng = np.random.default_rng(seed)
-    for _ in range(n_problems):
-        n, p = int(rng.integers(2, 60)), int(rng.integers(1, 8))
-        X = rng.normal(size=(n, p))
-        if rng.random() < 0.3:
-            X[:, -1] = 2.0 * X[:, 0]                       # aliased column: NA coefficient
-        if rng.random() < 0.3:
-            X = np.round(X)                                # ties and exact zeros
-        if rng.random() < 0.2:
-            X[:, 0] = 0.0                                  # a zero column
-        yield X, rng.integers(0, int(rng.integers(2, 5)), size=n)
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_one_vs_rest_lockstep_is_bitwise_the_one_response_port(seed):
-    for X, y in _random_problems(40, seed):
-        clf = OneVsRestGLM().fit(X, y)
-        for fast, slow in zip(clf.fits_, _one_at_a_time(X, y)):
-            assert _fits_equal(fast, slow)
-
-
-def test_one_vs_rest_lockstep_keeps_the_ports_bits_for_any_memory_layout():
-    # the compiled QR reads values only; the linear predictor is numpy's product on X as
-    # given, as in the port, so a column-major design gives the port's bits too
-    for X, y in _random_problems(30, 11):
-        F = np.asfortranarray(X)
-        clf = OneVsRestGLM(fit_intercept=False).fit(F, y)
-        slow = [glm_binomial_fit(F, (y == a).astype(float), warn=False) for a in np.unique(y)]
-        assert all(_fits_equal(f, s) for f, s in zip(clf.fits_, slow))
-
-
-def test_one_vs_rest_without_the_compiled_kernel_fits_one_class_at_a_time(monkeypatch):
-    import companion.rstats as rstats
-
-    problems = list(_random_problems(10, 12))
-    fast = [OneVsRestGLM().fit(X, y).fits_ for X, y in problems]
-    monkeypatch.setattr(rstats, "_linpack_kernel", lambda: None)
-    for (X, y), fits in zip(problems, fast):
-        slow = OneVsRestGLM().fit(X, y).fits_
-        assert all(_fits_equal(f, s) for f, s in zip(fits, slow))
-
-
-def test_compiled_kernel_is_used_only_if_it_reproduces_the_port():
-    from companion import _linpack
-
-    good = _linpack.kernel()
-    assert _linpack._self_check(good)
-
-    class OffByARounding:                       # e.g. a BLAS that sums in another order
-        def qr_coef(self, x, y, tol):
-            coef, rank, pivot = good.qr_coef(x, y, tol)
-            coef[:, 0] = np.nextafter(coef[:, 0], np.inf)
-            return coef, rank, pivot
-
-        def link_deviance(self, *args):
-            return good.link_deviance(*args)
-
-    class DevianceOffByARounding(OffByARounding):   # e.g. a log that rounds otherwise
-        def qr_coef(self, x, y, tol):
-            return good.qr_coef(x, y, tol)
-
-        def link_deviance(self, *args):
-            mu, mu_eta, valid, dev = good.link_deviance(*args)
-            return mu, mu_eta, valid, np.nextafter(dev, np.inf)
-
-    assert not _linpack._self_check(OffByARounding())
-    assert not _linpack._self_check(DevianceOffByARounding())
-
-
-def test_compiled_inverse_link_and_deviance_are_the_ports():
-    from companion._linpack import kernel
-    from companion.rstats import _DBL_EPSILON, _THRESH
-
-    rng = np.random.default_rng(5)
-    eta = rng.normal(0.0, 15.0, (4, 200))                   # many entries past R's clamp
-    eta[0, :3] = np.nan, -np.inf, np.inf
-    Y = (rng.random((4, 200)) < 0.4).astype(float)
-    Y[3] = rng.random(200)                                  # proportions, not only 0 and 1
-    with np.errstate(invalid="ignore"):
-        mu, mu_eta, valid, dev = kernel().link_deviance(eta, Y, _THRESH, _DBL_EPSILON)
-        ref_mu, ref_mu_eta = _logit_linkinv(eta), _logit_mu_eta(eta)
-    np.testing.assert_array_equal(mu, ref_mu)
-    np.testing.assert_array_equal(mu_eta, ref_mu_eta)
-    assert valid.tolist() == [False, True, True, True]      # a NaN mu is not a valid mu
-    with np.errstate(invalid="ignore"):
-        ref_dev = [float(np.sum(_binomial_dev_resids(y, m))) for y, m in zip(Y, ref_mu)]
-    np.testing.assert_array_equal(dev[1:], ref_dev[1:])
-    assert np.isnan(dev[0]) and np.isnan(ref_dev[0])
-
-
-def test_compiled_irls_step_flags_what_the_port_refits_alone():
-    from companion._linpack import kernel
-
-    X = np.column_stack([np.ones(4), [0.0, 1.0, 2.0, 3.0]])
-    Y = np.array([[0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0]])
-    eta = np.zeros((3, 4))
-    mu, mu_eta = np.full((3, 4), 0.5), np.full((3, 4), 0.25)
-    mu_eta[1, 2] = 0.0                                      # a zero weight: the port's branch
-    eta[2, 0] = np.inf                                      # an infinite working response
-    flag, start, rank, pivot = kernel().irls_step(X, eta, mu, mu_eta, Y, 1e-11)
-    assert flag.tolist() == [0, 1, 2]
-    # class 0 is one weighted least-squares step of the port: w = sqrt(mu.eta^2 / V(mu))
-    w, z = np.sqrt(0.25 ** 2 / 0.25), (Y[0] - 0.5) / 0.25
-    coef, k, piv = _dqrls(X * w, z * w, 1e-11)
-    assert rank[0] == k and pivot[0].tolist() == piv.tolist()
-    assert start[0][piv].tolist() == coef.tolist()
-
-
-def test_one_vs_rest_lockstep_on_the_demos_cloning_fits():
-    from companion.demos import collect_demonstrations
-    from companion.features import onehot_states, row_col_onehot
-    from companion.worlds import source_gridworld
-    from companion.planning import value_iteration
-    world = source_gridworld()
-    expert = value_iteration(world, terminal_value="reward").policy
-    checked = 0
-    for phi in (row_col_onehot(world), onehot_states(world)):
-        for n_eps in (5, 20, 80):
-            for seed in range(3):
-                demos = collect_demonstrations(world, expert, n_eps,
-                                               np.random.default_rng([seed, n_eps]),
-                                               epsilon=0.15, max_steps=50)
-                X = np.asarray(phi)[demos.states]
-                clf = OneVsRestGLM().fit(X, demos.actions)
-                slow = _one_at_a_time(X, demos.actions)
-                assert all(_fits_equal(f, s) for f, s in zip(clf.fits_, slow))
-                checked += len(slow)
-    assert checked >= 60 and any(np.isnan(f.coefficients).any() for f in slow)
-
-
-def _onehot_problems(n_problems, seed):
-    """The demo's kind of design: one-hot row and column of a 5 x 5 grid (so two columns are
-    aliased, and rows or columns never visited give zero columns), 4 labels, n up to 2000."""
-    rng = np.random.default_rng(seed)
-    eye = np.eye(5)
-    for _ in range(n_problems):
-        n = int(rng.choice([3, 8, 40, 200, 2000]))
-        n_cells = int(rng.integers(1, 26))
-        cells = rng.choice(25, size=n_cells, replace=False)
-        s = rng.choice(cells, size=n)
-        X = np.hstack([eye[s // 5], eye[s % 5]])
-        if rng.random() < 0.5:                              # labels mostly a function of s
-            y = (s * 7 + 3) % 4
-            flip = rng.random(n) < 0.1
-            y[flip] = rng.integers(0, 4, size=int(flip.sum()))
+def _dqrdc2_rule(X, tol):
+    """dqrdc2's decisions recomputed independently of it: columns are tested left to right; one
+    whose part orthogonal to the columns kept before it has a norm below ``tol`` times its own
+    norm (1 for a zero column) is moved to the end and never tested again; only the first
+    ``min(n, p)`` positions are tested; the rank is ``min(columns not moved, n)``."""
+    n, p = X.shape
+    order, k, l = list(range(p)), p, 0
+    norms = np.linalg.norm(X, axis=0)
+    while l < min(n, p) and l < k:
+        j = order[l]
+        resid = X[:, j]
+        if l:
+            kept = X[:, order[:l]]
+            resid = resid - kept @ np.linalg.lstsq(kept, resid, rcond=None)[0]
+        if np.linalg.norm(resid) < tol * (norms[j] if norms[j] > 0 else 1.0):
+            order.append(order.pop(l))
+            k -= 1
         else:
-            y = rng.integers(0, 4, size=n)
-        yield X, y
+            l += 1
+    return min(k, n), order
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_one_vs_rest_lockstep_is_bitwise_the_port_on_onehot_designs(seed):
-    n_aliased = 0
-    for X, y in _onehot_problems(25, seed):
-        clf = OneVsRestGLM().fit(X, y)
-        slow = _one_at_a_time(X, y)
-        assert len(clf.fits_) == len(slow)
-        for fast, ref in zip(clf.fits_, slow):
-            assert _fits_equal(fast, ref)
-            n_aliased += int(np.isnan(fast.coefficients).sum())
-    assert n_aliased > 0                                    # rank-deficient fits were checked
-
-
-def test_compiled_qr_and_solve_are_bitwise_the_one_matrix_port():
-    # different matrices in one stack, with different ranks (aliased and zero columns, a
-    # column zero below the diagonal only, rows weighted over many orders of magnitude), so
-    # every class-by-class branch is exercised
-    from companion._linpack import kernel
-
-    run = kernel()
-    assert run is not None                      # pip's numpy on this machine: compiled
-    rng = np.random.default_rng(2024)
-    for _ in range(60):
-        n_c, n, p = int(rng.integers(1, 5)), int(rng.integers(2, 60)), int(rng.integers(1, 12))
-        x = rng.normal(size=(n_c, n, p)) * np.exp(rng.normal(0.0, 3.0, size=(n_c, n, 1)))
-        for c in range(n_c):
-            kind = rng.integers(0, 4)
-            if kind == 1 and p > 1:
-                x[c, :, -1] = 3.0 * x[c, :, 0]
-            elif kind == 2:
-                x[c, :, int(rng.integers(0, p))] = 0.0
-            elif kind == 3 and p > 1 and n > 1:
-                x[c, 1:, 1] = 0.0
-        y = rng.normal(size=(n_c, n))
-        coef, k, pivot = run.qr_coef(x.copy(), y.copy(), 1e-7)
-        for c in range(n_c):
-            qr1, k1, qraux1, pivot1 = _dqrdc2(x[c], 1e-7)
-            assert k[c] == k1 and pivot[c].tolist() == pivot1.tolist()
-            ref = np.zeros(p)
-            if k1 > 0:
-                ref[:k1] = _dqrsl_coef(qr1, qraux1, k1, y[c])
-            assert coef[c].tolist() == ref.tolist()
-
-
-# ------------------------------------------------------------------------- solver="grouped"
-
-def _agree_to_rounding(a, b, rtol):
-    """Two GLMFit objects with the same decisions and coefficients equal to ``rtol``."""
-    assert a.rank == b.rank and a.pivot.tolist() == b.pivot.tolist()
-    assert a.iterations == b.iterations and a.converged == b.converged
-    assert np.array_equal(np.isnan(a.coefficients), np.isnan(b.coefficients))
-    kept = ~np.isnan(a.coefficients)
-    scale = np.maximum(1.0, np.abs(a.coefficients[kept]))
-    assert np.all(np.abs(a.coefficients[kept] - b.coefficients[kept]) <= rtol * scale)
-    assert b.deviance == pytest.approx(a.deviance, rel=1e-9, abs=1e-12)
-    assert len(a.deviance_history) == len(b.deviance_history)
-    np.testing.assert_allclose(b.deviance_history, a.deviance_history, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(b.fitted_values, a.fitted_values, rtol=1e-8, atol=1e-14)
-
-
-def _grouped_problems(n_problems, seed):
-    """Non-separable logistic data on few distinct rows (repeats), some aliased or zero
-    columns: fits where R's rank decisions are clear-cut."""
+def _qr_problems(count, seed):
+    """Matrices whose dqrdc2 decisions are far from the tolerance either way: aliased and zero
+    columns, a column zero below the diagonal, columns 2^-20 from aliased (kept), rows weighted
+    over many orders of magnitude, fewer rows than columns."""
     rng = np.random.default_rng(seed)
-    for _ in range(n_problems):
-        m, p = int(rng.integers(4, 30)), int(rng.integers(1, 6))
-        base = rng.normal(size=(m, p))
-        if p > 1 and rng.random() < 0.4:
-            base[:, -1] = base[:, 0] - 0.5 * base[:, 1 % p]       # aliased
-        if rng.random() < 0.2:
-            base[:, 0] = 0.0                                      # zero column
-        n = int(rng.integers(3 * m, 40 * m))
-        rows = rng.integers(0, m, size=n)
-        X = base[rows]
-        y = rng.integers(0, int(rng.integers(2, 5)), size=n)      # labels unrelated to X
-        yield X, y
+    for _ in range(count):
+        n, p = int(rng.integers(1, 40)), int(rng.integers(1, 10))
+        X = rng.normal(size=(n, p)) * np.exp(rng.normal(0.0, 3.0, size=(n, 1)))
+        for j in range(2, p):
+            u = rng.random()
+            if u < 0.25:
+                X[:, j] = X[:, 0] - 2.0 * X[:, 1]                       # aliased
+            elif u < 0.35:
+                X[:, j] = X[:, 0] + 2.0**-20 * X[:, 1]                  # nearly, but kept
+        if p > 1 and rng.random() < 0.15:
+            X[:, int(rng.integers(p))] = 0.0
+        if p > 1 and n > 1 and rng.random() < 0.15:
+            X[1:, 1] = 0.0
+        yield X
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_grouped_solver_is_the_port_up_to_rounding(seed):
-    n_aliased = 0
-    for X, y in _grouped_problems(25, seed):
-        fast = OneVsRestGLM(solver="grouped").fit(X, y)
-        for got, ref in zip(fast.fits_, _one_at_a_time(X, y)):
-            _agree_to_rounding(ref, got, rtol=1e-9)
-            n_aliased += int(ref.aliased.sum())
-        exact = OneVsRestGLM().fit(X, y)
-        # the same predictions, except where two classes tie to rounding (a saturated
-        # design fits equal shares: then rounding picks which tied class comes first)
-        top2 = np.sort(exact.decision_function(X), axis=1)[:, -2:]
-        clear = top2[:, 1] - top2[:, 0] > 1e-9
-        np.testing.assert_array_equal(fast.predict(X)[clear], exact.predict(X)[clear])
-    assert n_aliased > 0
+def test_dqrdc2_keeps_and_cycles_columns_by_rs_rule():
+    n_cycled = n_short = 0
+    for X in _qr_problems(150, 11):
+        qr, k, qraux, pivot = _dqrdc2(X, 1e-11)
+        rank, order = _dqrdc2_rule(X, 1e-11)
+        assert (k, pivot.tolist()) == (rank, order)
+        assert sorted(pivot.tolist()) == list(range(X.shape[1]))
+        n_cycled += k < min(X.shape)
+        n_short += X.shape[0] < X.shape[1]
+    assert n_cycled > 20 and n_short > 10
 
 
-def test_grouped_solver_on_the_demos_cloning_fits():
-    """On separable cloning data the port sometimes keeps a column that is an exact
-    combination of others; the grouped solver always keeps the design's rank. Where the
-    port keeps the true rank too, both make the same decisions."""
-    from companion.demos import collect_demonstrations
-    from companion.features import row_col_onehot
-    from companion.planning import value_iteration
-    from companion.worlds import source_gridworld
-    world = source_gridworld()
-    expert = value_iteration(world, terminal_value="reward").policy
-    phi = row_col_onehot(world)
-    same = extra = same_pred = n_sets = 0
-    for n_eps in (5, 40, 160):
-        for seed in range(8):
-            demos = collect_demonstrations(world, expert, n_eps,
-                                           np.random.default_rng([seed, n_eps]),
-                                           epsilon=0.15, max_steps=50)
-            X = phi[demos.states]
-            design = np.column_stack([np.ones(len(X)), X])
-            true_rank = np.linalg.matrix_rank(design)
-            fast = OneVsRestGLM(solver="grouped").fit(X, demos.actions)
-            exact = OneVsRestGLM().fit(X, demos.actions)
-            for got, ref in zip(fast.fits_, exact.fits_):
-                assert got.rank == true_rank
-                if ref.rank == true_rank:
-                    assert got.pivot.tolist() == ref.pivot.tolist()
-                    assert got.iterations == ref.iterations
-                    same += 1
-                else:                                   # the port's extra, aliased column
-                    assert ref.rank == true_rank + 1
-                    extra += 1
-            same_pred += np.array_equal(fast.predict(phi), exact.predict(phi))
-            n_sets += 1
-    assert same > 3 * extra and extra > 0
-    assert same_pred >= n_sets - 1
+def test_dqrdc2_known_answer_from_r_with_fewer_rows_than_columns():
+    # R 4.2.2: q <- qr(cbind(0, matrix(c(1,2,3,4,5,7,1,0,2,3,3,1), 3)), tol = 1e-11)
+    # q$rank: 3; q$pivot: 2 3 4 5 1 (the zero column goes to the very end, past column n)
+    X = np.column_stack([np.zeros(3),
+                         np.array([1, 2, 3, 4, 5, 7, 1, 0, 2, 3, 3, 1.0]).reshape(4, 3).T])
+    _, k, _, pivot = _dqrdc2(X, 1e-11)
+    assert k == 3 and (pivot + 1).tolist() == [2, 3, 4, 5, 1]
 
 
-def test_grouped_solver_short_designs_use_the_port():
-    X = np.array([[0.0], [1.0]])                           # n <= p with the intercept
-    fast = OneVsRestGLM(solver="grouped").fit(X, [0, 1])
-    exact = OneVsRestGLM().fit(X, [0, 1])
-    assert all(_fits_equal(a, b) for a, b in zip(fast.fits_, exact.fits_))
-    zero = OneVsRestGLM(fit_intercept=False, solver="grouped").fit(np.zeros((6, 2)),
-                                                                   [0, 1, 0, 1, 1, 0])
-    assert zero.rank_.tolist() == [0, 0]                   # every column aliased
+@pytest.mark.parametrize("k, kept", [(30, True), (35, True), (38, False), (45, False)])
+def test_dqrdc2_decides_near_its_tolerance_from_recomputed_norms(k, kept):
+    # a column 2^-k from a combination of the first two: its residual ratio is ~2^-k, here
+    # 9.3e-10, 2.9e-11 (both kept), 3.6e-12, 2.8e-14 (both cycled) against tol = 1e-11. The
+    # norm downdate loses every digit at such a cancellation, so these decisions rest on
+    # dqrdc2's recomputation of the remaining norm (the |tt| < 1e-6 branch).
+    rng = np.random.default_rng(k)
+    base = np.round(rng.normal(size=(50, 2)) * 64) / 64
+    z = np.round(rng.normal(size=50) * 8) / 8
+    z -= base @ np.linalg.lstsq(base, z, rcond=None)[0]           # orthogonal to the others
+    z /= np.linalg.norm(z)
+    col = base[:, 0] + base[:, 1]
+    X = np.column_stack([base, col + 2.0**-k * np.linalg.norm(col) * z])
+    ratio = 2.0**-k * np.linalg.norm(col) / np.linalg.norm(X[:, 2])
+    assert (ratio > 1e-11) == kept and not 0.5 < ratio / 1e-11 < 2   # rounding is ~1e-16
+    _, rank, _, pivot = _dqrdc2(X, 1e-11)
+    assert rank == (3 if kept else 2) and pivot.tolist() == [0, 1, 2]
 
 
-def test_distinct_rows_survive_a_projection_collision(monkeypatch):
-    import companion.rstats as rstats
-    rng = np.random.default_rng(5)
-    X = rng.integers(0, 3, size=(50, 4)).astype(float)
-    rows, inverse, counts = rstats._distinct_rows(X)
-    np.testing.assert_array_equal(rows[inverse], X)
-    assert counts.sum() == 50 and len(rows) == len(np.unique(X, axis=0))
-    monkeypatch.setattr(rstats, "_ROW_KEY", np.zeros(64))   # every row projects to 0
-    rows, inverse, counts = rstats._distinct_rows(X)
-    np.testing.assert_array_equal(rows[inverse], X)
-    assert len(rows) == len(np.unique(X, axis=0))
+def test_dqrls_rank_deficient_is_least_squares_on_the_kept_columns():
+    for X in _qr_problems(60, 12):
+        b = np.random.default_rng(X.shape[0]).normal(size=X.shape[0])
+        coef, k, pivot = _dqrls(X, b, 1e-11)
+        kept = pivot[:k]
+        assert np.all(coef[k:] == 0.0)
+        if k:
+            ref = np.linalg.lstsq(X[:, kept], b, rcond=None)[0]
+            fitted, ref_fitted = X[:, kept] @ coef[:k], X[:, kept] @ ref
+            assert np.linalg.norm(fitted - ref_fitted) <= 1e-8 * max(1.0, np.linalg.norm(b))
 
 
-def test_kept_columns_follow_dqrdc2s_rule():
-    from companion.rstats import _kept_columns
-    rng = np.random.default_rng(11)
-    for _ in range(60):
-        m, p = int(rng.integers(2, 12)), int(rng.integers(1, 14))
-        X = rng.normal(size=(m, p))
-        for j in range(p):
-            if rng.random() < 0.3 and j >= 2:
-                X[:, j] = X[:, 0] - 2.0 * X[:, 1]                   # aliased
-            elif rng.random() < 0.1:
-                X[:, j] = 0.0
-        # the port's QR on the rows padded to p (dqrdc2 tests only min(n, p) columns)
-        padded = np.vstack([X, np.zeros((max(p - m, 0), p))])
-        _, k, _, pivot = _dqrdc2(padded, 1e-11)
-        kept = _kept_columns(X, 1e-11)
-        assert kept.sum() == k == np.linalg.matrix_rank(X)
-        assert np.flatnonzero(kept).tolist() == sorted(pivot[:k].tolist())
+# ------------------------------------------------------------------------------------------
+# The robustness check reaches the glm's design
+# ------------------------------------------------------------------------------------------
 
+def test_glm_design_is_moved_under_the_robustness_check_and_its_decisions_hold(
+        monkeypatch, logistic_data):
+    from companion import _checks
 
-def test_grouped_solver_bad_input():
-    X, y = np.eye(3)[[0, 1, 2, 0, 1, 2]], [0, 1, 0, 1, 0, 1]
-    for bad in ("lapack", None, 1):
-        with pytest.raises(ValueError, match="solver"):
-            OneVsRestGLM(solver=bad).fit(X, y)
-
-
-def test_grouped_solver_hands_a_class_to_the_port_when_the_rank_rule_breaks(monkeypatch):
-    import companion.rstats as rstats
-    rng = np.random.default_rng(4)
-    base = rng.normal(size=(12, 3))
-    base[:, 2] = base[:, 0] + base[:, 1]                  # aliased: the rule must drop it
-    X = base[rng.integers(0, 12, size=300)]
-    y = rng.integers(0, 3, size=300)
-    # a wrong first guess (keep every column) breaks the rule in the first iteration
-    monkeypatch.setattr(rstats, "_kept_columns", lambda rows, tol: np.ones(rows.shape[1], bool))
-    fast = OneVsRestGLM(solver="grouped").fit(X, y)
-    for got, ref in zip(fast.fits_, _one_at_a_time(X, y)):
-        assert _fits_equal(got, ref)                      # the port's own fit, bit for bit
-    assert np.all(fast.rank_ == 3)                        # intercept + 2 of the 3 columns
+    X, y = logistic_data
+    monkeypatch.delenv(_checks.PERTURB_ENV, raising=False)
+    ref = glm_binomial_fit(X, y)
+    monkeypatch.setenv(_checks.PERTURB_ENV, "1e-12")
+    monkeypatch.setattr(_checks, "_perturb_rng", None)
+    got = glm_binomial_fit(X, y)                 # y (0/1) is exempt; X moves in its last bits
+    assert not np.array_equal(got.coefficients, ref.coefficients)
+    np.testing.assert_allclose(got.coefficients, ref.coefficients, rtol=1e-9)
+    assert (got.rank, got.iterations, got.converged) == (ref.rank, ref.iterations, ref.converged)
