@@ -10,12 +10,17 @@ from __future__ import annotations
 
 import contextlib
 
+import numpy  # noqa: F401 -- numpy's and scipy's BLAS loaded before the controller looks
+import scipy.linalg  # noqa: F401
+
 try:  # threadpoolctl ships with scikit-learn; without it the guard does nothing
-    from threadpoolctl import threadpool_limits
+    from threadpoolctl import ThreadpoolController
 except ImportError:  # pragma: no cover
-    threadpool_limits = None
+    ThreadpoolController = None
 
 __all__ = ["one_blas_thread"]
+
+_controller = None
 
 
 def one_blas_thread():
@@ -26,6 +31,10 @@ def one_blas_thread():
     of the process (threadpoolctl applies it when the object is made). The Makefile's
     ``OPENBLAS_NUM_THREADS=1`` does the same for whole runs, before BLAS starts.
     """
-    if threadpool_limits is None:  # pragma: no cover
+    global _controller
+    if ThreadpoolController is None:  # pragma: no cover
         return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
+    if _controller is None:
+        # scanning the loaded libraries costs milliseconds on a busy machine; do it once
+        _controller = ThreadpoolController()
+    return _controller.limit(limits=1, user_api="blas")

@@ -7,17 +7,25 @@ they are, or :class:`companion.rstats.OneVsRestGLM`, the source chapter's one-vs
 regression reproduced the way R's ``glm`` fits it (the default of :class:`BehaviouralCloning`).
 :func:`default_classifier` is the lightly regularised logistic regression of the clones that act
 by their predicted probabilities (the tightrope, DAgger and comparison pages).
+:class:`PenalisedOneVsRest` is the same one-vs-rest model as R's with a ridge penalty, so that
+every fit is the unique minimum of a strictly convex objective: the classifier of the
+multi-seed cloning sweeps, whose fits on separable data must not depend on rounding.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from sklearn.base import BaseEstimator, clone
+from scipy.spatial.distance import cdist
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.linear_model import LogisticRegression
 
-from ._checks import as_float_array, as_index_array, check_classifier, check_int
+from ._checks import (as_float_array, as_index_array, check_classifier, check_int, check_real,
+                      warn_not_converged)
 from .demos import Demonstrations, check_demonstrations
+from .planning import TIE_TOL, greedy_policy
 
-__all__ = ["BehaviouralCloning", "default_classifier"]
+__all__ = ["BehaviouralCloning", "default_classifier", "PenalisedOneVsRest", "first_best",
+           "SCORE_TIE_TOL", "TieBreakingLogisticRegression", "TiedKNeighborsClassifier"]
 
 
 def default_classifier():
@@ -34,6 +42,315 @@ def default_classifier():
     """
     from sklearn.linear_model import LogisticRegression
     return LogisticRegression(C=100.0, max_iter=1000)
+
+
+def first_best(scores, *, tie_tol=TIE_TOL):
+    """Per row, the index of the first column within ``tie_tol`` of the row's best score.
+
+    The rule of :func:`companion.planning.greedy_policy` for a classifier's scores: entries
+    within ``tie_tol * max(1, |best|)`` of a row's maximum count as tied, and the lowest
+    index wins, as R's ``which.max`` lets the first maximum win. Classes tied in exact
+    arithmetic (two classes with the same data) then stay tied whatever the rounding.
+
+    >>> first_best([[0.5, 0.5 + 1e-13, 0.2], [0.0, 1.0, 3.0]]).tolist()
+    [0, 2]
+    """
+    s = as_float_array(scores, "scores", ndim=2)
+    tie_tol = check_real(tie_tol, "tie_tol", low=0.0)
+    best = s.max(axis=1, keepdims=True)
+    return np.argmax(s >= best - tie_tol * np.maximum(1.0, np.abs(best)), axis=1)
+
+
+def _distinct_rows(X):
+    """The distinct rows of ``X`` (sorted) and, for each row of ``X``, the index of its own."""
+    if X.shape[0] == 0:
+        return X[:0], np.zeros(0, dtype=np.int64)
+    order = np.lexsort(X.T[::-1])
+    ordered = X[order]
+    new = np.ones(X.shape[0], dtype=bool)
+    new[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    index = np.empty(X.shape[0], dtype=np.int64)
+    index[order] = np.cumsum(new) - 1
+    return ordered[new], index
+
+
+class PenalisedOneVsRest(BaseEstimator):
+    """One-vs-rest logistic regression with a ridge penalty, fitted to its unique optimum.
+
+    The model of :class:`companion.rstats.OneVsRestGLM` (one logistic regression per class,
+    "this class versus the rest", predict the class with the largest linear score) with the
+    coefficients, not the intercept, penalised. For each class ``c`` the fit minimises
+
+    ``sum_i [log(1 + exp(eta_i)) - 1{y_i = c} eta_i] + (alpha / 2) ||beta||^2``,
+    ``eta_i = beta_0 + beta . x_i``.
+
+    Without the penalty (R's ``glm``) a class that the features separate from the rest has no
+    maximum-likelihood estimate: the coefficients run off for as long as the iterations last,
+    and which way a sparsely visited state tips is decided by where they stop, that is, by
+    rounding. With ``alpha > 0`` the objective is strictly convex and grows without bound in
+    every direction (for two or more classes), separable data or not, aliased columns or not:
+    its minimum is unique and depends continuously on the data, and Newton's method finds it.
+    ``alpha`` is the precision of a normal prior on each coefficient: ``alpha = 0.01`` (a
+    standard deviation of 10 on the logit scale) leaves every effect the data can pin down
+    practically unpenalised and only holds the separable directions at a finite place.
+
+    Parameters
+    ----------
+    alpha : float > 0, default 1.0
+        Ridge penalty on the coefficients (scikit-learn's ``1 / C``).
+    tol : float > 0, default 1e-10
+        Convergence: a full Newton step that moves no coefficient by more than ``tol``
+        (relative to ``max(1, max |coefficient|)``). Newton's method converges
+        quadratically, so the coefficients returned are then exact to rounding.
+    max_iter : int, default 100
+        Newton iterations at most (a ``ConvergenceWarning`` if a class has not converged).
+
+    Attributes
+    ----------
+    classes_ : ndarray
+        Sorted distinct labels.
+    coef_ : ndarray (n_classes, n_features)
+    intercept_ : ndarray (n_classes,)
+    converged_ : ndarray of bool (n_classes,)
+    n_features_in_ : int
+
+    Notes
+    -----
+    The objective depends on the data only through the distinct rows of ``X`` and how often
+    each class occurs at each, so the fit works on those (at most one per state for tabular
+    features) and costs the same for 50 pairs as for 5,000. All classes are fitted at once,
+    each with its own step halving and its own stopping test.
+
+    Examples
+    --------
+    >>> X = np.array([[0.], [1], [2], [3], [4], [5]])
+    >>> clf = PenalisedOneVsRest(alpha=0.01).fit(X, [2, 2, 4, 2, 9, 9])
+    >>> clf.classes_.tolist(), clf.predict(X).tolist(), bool(clf.converged_.all())
+    ([2, 4, 9], [2, 2, 2, 2, 9, 9], True)
+    """
+
+    def __init__(self, alpha=1.0, tol=1e-10, max_iter=100):
+        self.alpha = alpha
+        self.tol = tol
+        self.max_iter = max_iter
+
+    def fit(self, X, y):
+        """Fit one penalised logistic regression per distinct label of ``y``; returns ``self``."""
+        alpha = check_real(self.alpha, "alpha", low=0.0, low_open=True)
+        tol = check_real(self.tol, "tol", low=0.0, low_open=True)
+        max_iter = check_int(self.max_iter, "max_iter", low=1)
+        X = as_float_array(X, "X", ndim=2)
+        y = np.asarray(y)
+        if y.ndim != 1 or y.shape[0] != X.shape[0]:
+            raise ValueError(f"y must be 1-dimensional with one label per row of X "
+                             f"({X.shape[0]}), got shape {y.shape}")
+        if y.dtype.kind in "fc" and not np.all(np.isfinite(y)):
+            raise ValueError("y must not contain NaN or infinite labels")
+        classes, label = np.unique(y, return_inverse=True)
+        if classes.size < 2:
+            raise ValueError(f"y must hold at least two classes, got {classes.size}: with one, "
+                             "'this class versus the rest' has no rest")
+        # The distinct rows, how often each occurs, and how often each class occurs there.
+        rows, row = _distinct_rows(X)
+        n_rows, n_classes = rows.shape[0], classes.size
+        total = np.bincount(row, minlength=n_rows).astype(float)
+        hits = np.bincount(label * n_rows + row, minlength=n_classes * n_rows).astype(float)
+        hits = hits.reshape(n_classes, n_rows)
+        Z = np.column_stack([np.ones(n_rows), rows])          # intercept first
+        penalty = np.full(Z.shape[1], alpha)
+        penalty[0] = 0.0
+
+        def objective(theta):
+            eta = theta @ Z.T
+            return (np.sum(total * np.logaddexp(0.0, eta) - hits * eta, axis=1)
+                    + 0.5 * (theta ** 2) @ penalty)
+
+        theta = np.zeros((n_classes, Z.shape[1]))
+        f = objective(theta)
+        active = np.ones(n_classes, dtype=bool)
+        for _ in range(max_iter):
+            mu = 0.5 + 0.5 * np.tanh(0.5 * (theta @ Z.T))    # the logistic function, stably
+            grad = (total * mu - hits) @ Z + penalty * theta
+            hess = np.einsum("ck,ki,kj->cij", total * mu * (1.0 - mu), Z, Z) + np.diag(penalty)
+            step = -np.linalg.solve(hess, grad[..., None])[..., 0]
+            step[~active] = 0.0
+            decrement = -np.sum(grad * step, axis=1)          # Newton decrement squared
+            # Halve the step until the objective falls enough (Armijo). Once the decrement is
+            # below 1e-10 relative, that comparison would be rounding: take the full step.
+            t = np.ones(n_classes)
+            check = active & (decrement > 1e-10 * (1.0 + np.abs(f)))
+            for _ in range(60):
+                trial = objective(theta + t[:, None] * step)
+                short = check & ~(trial <= f - 0.25 * t * decrement)
+                if not short.any():
+                    break
+                t = np.where(short, 0.5 * t, t)
+            else:
+                trial = objective(theta + t[:, None] * step)
+            theta = theta + t[:, None] * step
+            f = trial
+            scale = np.maximum(1.0, np.abs(theta).max(axis=1))
+            active &= ~((t == 1.0) & (np.abs(step).max(axis=1) <= tol * scale))
+            if not active.any():
+                break
+        if active.any():
+            warn_not_converged("PenalisedOneVsRest", max_iter,
+                               f"classes {classes[active].tolist()} still moved by more than "
+                               f"tol={tol}; raise max_iter")
+        self.classes_ = classes
+        self.intercept_, self.coef_ = theta[:, 0].copy(), theta[:, 1:].copy()
+        self.converged_ = ~active
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def _check_X(self, X):
+        if not hasattr(self, "coef_"):
+            raise RuntimeError("this PenalisedOneVsRest is not fitted yet; call fit() first")
+        X = as_float_array(X, "X", ndim=2)
+        if X.shape[1] != self.n_features_in_:
+            raise ValueError(f"X has {X.shape[1]} features, but the model was fitted with "
+                             f"{self.n_features_in_}")
+        return X
+
+    def decision_function(self, X):
+        """The linear scores ``beta_0 + beta . x`` of every class, shape (n, n_classes)."""
+        return self._check_X(X) @ self.coef_.T + self.intercept_
+
+    def predict(self, X):
+        """The class with the largest score; ties within rounding go to the first
+        (:func:`first_best`)."""
+        best = first_best(self.decision_function(X))
+        return self.classes_[best]
+
+    def predict_proba(self, X):
+        """Each class's logistic probability, normalised per row (as
+        :meth:`companion.rstats.OneVsRestGLM.predict_proba`: not a multinomial model)."""
+        logp = -np.logaddexp(0.0, -self.decision_function(X))
+        logp -= logp.max(axis=1, keepdims=True)
+        p = np.exp(logp)
+        return p / p.sum(axis=1, keepdims=True)
+
+
+#: Relative tolerance within which two classifier scores count as tied
+#: (:class:`TieBreakingLogisticRegression`): far above the solve's error, far below any
+#: difference the data can make.
+SCORE_TIE_TOL = 1e-6
+
+
+class TieBreakingLogisticRegression(LogisticRegression):
+    """scikit-learn's :class:`~sklearn.linear_model.LogisticRegression` whose ``predict`` gives
+    actions tied in score to the lowest class, as :func:`companion.planning.greedy_policy` does
+    for values.
+
+    On one-hot cells a cell's scores are its intercept plus its own coefficients, and a cell no
+    demonstration visited has only the intercepts. Two actions demonstrated in equally many
+    cells, equally often (common with a handful of episodes), have equal intercepts at the
+    optimum; a solver returns them a rounding error apart, and ``argmax`` would then let the
+    CPU's summation order pick the action of every unvisited cell. Here scores within
+    ``SCORE_TIE_TOL * max(1, m)`` of a row's best count as tied, ``m`` the largest magnitude
+    of a row's best score among the rows predicted (the rule of
+    :func:`~companion.planning.greedy_policy`), and the lowest class wins. The tolerance must
+    lie between the solve's error and the smallest difference the data make: the Gymnasium
+    page's ``cloner`` (:mod:`companion.studies.beyond_gridworld`) solves by Newton steps to a gradient below ``1e-8``, which leaves
+    tied intercepts within about ``1e-7`` of each other, while intercepts the data set apart
+    differ by ``1e-2`` or more on the page's data sets.
+
+    Examples
+    --------
+    Two cells, one demonstration each, of actions 2 and 3: in a cell nobody visited (a row
+    of zeros) only the intercepts speak, and they are equal.
+
+    >>> clf = TieBreakingLogisticRegression(solver="newton-cg", tol=1e-8)
+    >>> clf.fit(np.eye(2), [3, 2]).predict([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]).tolist()
+    [3, 2, 2]
+    """
+
+    def fit(self, X, y, sample_weight=None):
+        """Fit as scikit-learn does, leaving out the columns that are zero in every row.
+
+        A column of zeros (the indicator of a cell no demonstration visited) adds nothing to
+        the log-loss, and the penalty holds its coefficients at exactly zero, so the optimum
+        is the same with it or without it; without, Newton's method on Taxi's 500 cells costs
+        a fraction. Its coefficients are put back as zeros. Returns ``self``.
+        """
+        x = as_float_array(X, "X", ndim=2)
+        keep = np.any(x != 0.0, axis=0)
+        if not keep.any():
+            keep[:] = True
+        super().fit(x[:, keep], y, sample_weight=sample_weight)
+        coef = np.zeros((self.coef_.shape[0], x.shape[1]))
+        coef[:, keep] = self.coef_
+        self.coef_, self.n_features_in_ = coef, x.shape[1]
+        return self
+
+    def predict(self, X):
+        """The class of the highest score, ties within the tolerance to the lowest class."""
+        scores = self.decision_function(as_float_array(X, "X", ndim=2))
+        if scores.ndim == 1:                        # two classes: the score of the second
+            scores = np.c_[np.zeros_like(scores), scores]
+        return self.classes_[greedy_policy(scores, tie_tol=SCORE_TIE_TOL)]
+
+
+class TiedKNeighborsClassifier(ClassifierMixin, BaseEstimator):
+    """The ``n_neighbors`` nearest neighbours' vote, counting every neighbour tied with the last.
+
+    On discrete features (cell indicators) dozens of demonstrated pairs lie at exactly the same
+    distance from a state, and "the five nearest" is then not defined: scikit-learn's
+    :class:`~sklearn.neighbors.KNeighborsClassifier` takes five of them in an order that the
+    data's order and rounding decide. This rule takes the distance of the ``n_neighbors``-th
+    nearest pair and lets every pair within ``tol`` (relative, at least absolute) of it vote,
+    one vote each; a tied vote goes to the lowest class. The answer is then a property of the
+    data, the same for any order of the pairs and any last bits of the features.
+
+    Parameters
+    ----------
+    n_neighbors : int >= 1, default 5
+    tol : float >= 0, default 1e-9
+        Distances within ``tol * max(1, d_k)`` of the ``n_neighbors``-th smallest ``d_k`` tie.
+
+    Examples
+    --------
+    Four pairs at distance 0 from the first query, two of each class: all four vote, the tie
+    goes to class 0. The second query's nearest pair is the fifth, alone at distance 1.
+
+    >>> x = np.array([[0.0], [0.0], [0.0], [0.0], [3.0]])
+    >>> knn = TiedKNeighborsClassifier(n_neighbors=1).fit(x, [1, 0, 1, 0, 2])
+    >>> knn.predict([[0.0], [4.0]]).tolist()
+    [0, 2]
+    """
+
+    def __init__(self, n_neighbors=5, tol=1e-9):
+        self.n_neighbors = n_neighbors
+        self.tol = tol
+
+    def fit(self, X, y):
+        """Store the pairs; returns ``self``."""
+        x = as_float_array(X, "X", ndim=2)
+        y = np.asarray(y)
+        if y.shape != (x.shape[0],) or x.shape[0] == 0:
+            raise ValueError(f"y must hold one label per row of X ({x.shape[0]}), got shape {y.shape}")
+        check_int(self.n_neighbors, "n_neighbors", low=1)
+        check_real(self.tol, "tol", low=0.0)
+        self.classes_, self.labels_ = np.unique(y, return_inverse=True)
+        self.X_ = x
+        return self
+
+    def predict_proba(self, X):
+        """Each class's share of the votes, shape (n, n_classes)."""
+        if not hasattr(self, "X_"):
+            raise RuntimeError("this TiedKNeighborsClassifier is not fitted yet; call fit() first")
+        d = cdist(as_float_array(X, "X", ndim=2), self.X_)
+        k = min(int(self.n_neighbors), d.shape[1])
+        kth = np.partition(d, k - 1, axis=1)[:, k - 1:k]
+        near = d <= kth + float(self.tol) * np.maximum(1.0, kth)
+        votes = np.stack([near[:, self.labels_ == c].sum(axis=1)
+                          for c in range(self.classes_.size)], axis=1)
+        return votes / votes.sum(axis=1, keepdims=True)
+
+    def predict(self, X):
+        """The class with the most votes, ties to the lowest class (the votes are integers)."""
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
 
 
 class BehaviouralCloning(BaseEstimator):

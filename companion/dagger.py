@@ -49,6 +49,7 @@ from .demos import (Demonstrations, _action_table, _check_starts, _rollout, as_s
                     check_demonstrations, make_actor)
 from .evaluation import action_accuracy, evaluate_policy
 from .mdp import check_mdp
+from .planning import TIE_TOL
 from .worlds.corridor import Corridor
 
 __all__ = [
@@ -443,12 +444,15 @@ def best_round(evaluations, criterion="return"):
 
     ``criterion`` is ``"return"`` (largest mean return, ties by success), ``"success"``
     (largest success rate, ties by return) or a callable of a
-    :class:`~companion.evaluation.PolicyEvaluation` returning a sortable score. Remaining ties
-    go to the earliest round, which cost fewer queries.
+    :class:`~companion.evaluation.PolicyEvaluation` returning a number or a tuple of numbers,
+    compared in order. Scores within :data:`companion.planning.TIE_TOL` (relative to
+    ``max(1, |best|)``) of the best count as tied, so that two rounds with the same policy tie
+    whatever the rounding of their evaluations; remaining ties go to the earliest round, which
+    cost fewer queries.
 
     >>> from companion.evaluation import PolicyEvaluation
     >>> evs = [PolicyEvaluation(np.array([0]), np.array([s]), np.array([r]))
-    ...        for s, r in [(0.5, 1.0), (1.0, 2.0), (1.0, 2.0)]]
+    ...        for s, r in [(0.5, 1.0), (1.0, 2.0), (1.0, 2.0 + 1e-13)]]
     >>> best_round(evs), best_round(evs, lambda ev: -ev.mean_return)
     (1, 0)
     """
@@ -458,8 +462,16 @@ def best_round(evaluations, criterion="return"):
     if not (callable(criterion) or (isinstance(criterion, str) and criterion in _CRITERIA)):
         raise ValueError(f"criterion must be 'return', 'success' or a callable, got {criterion!r}")
     key = _CRITERIA[criterion] if isinstance(criterion, str) else criterion
-    scores = [key(ev) for ev in evaluations]
-    return max(range(len(scores)), key=lambda k: (scores[k], -k))
+    scores = [np.atleast_1d(np.asarray(key(ev), dtype=float)) for ev in evaluations]
+    if len({sc.shape for sc in scores}) != 1 or scores[0].ndim != 1:
+        raise ValueError("criterion must return a number or a tuple of numbers of one length")
+    table = np.array(scores)                          # (rounds, components)
+    candidates = np.arange(len(scores))
+    for column in table.T:                            # lexicographic, each within rounding
+        values = column[candidates]
+        top = values.max()
+        candidates = candidates[values >= top - TIE_TOL * max(1.0, abs(top))]
+    return int(candidates[0])
 
 
 # ---------------------------------------------------------------------------- the tightrope

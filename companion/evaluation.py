@@ -96,7 +96,10 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
         starts = mdp.nonterminal_states
     starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
 
-    p_pi = mdp.policy_matrix(pi)                      # terminal rows are zero
+    # From the policy as given: an action per state makes exact 0/1 weights (pi, a checked
+    # copy, would be taken as a stochastic policy and moved in its last bits by the
+    # robustness check, so that a sure success would come out as 1 - 1e-13).
+    p_pi = mdp.policy_matrix(policy)                  # terminal rows are zero
     live = ~mdp.terminal
     r_pi = np.where(live, np.sum(pi * mdp.reward, axis=1), 0.0)
     goal = mdp.goals.astype(float)

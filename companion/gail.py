@@ -450,6 +450,12 @@ class GAIL(BaseEstimator):
         a quarter of the cost of an iteration, so a fit whose history is never read can pass
         ``record_every=n_iter`` (two records). The fit itself does not depend on it: the
         policy, occupancy and discriminator are the same bit for bit.
+    record_task : bool, default True
+        Also record the learner's task metrics (``"success"``, ``"return"``,
+        ``"start_success"``). They need an exact evaluation from every state, most of a
+        record's cost; ``False`` records only the game (``"tv"``, ``"js"``,
+        ``"disc_loss"``), for a run whose distance curve is all that is read. The fit is the
+        same bit for bit either way.
 
     Attributes
     ----------
@@ -469,7 +475,8 @@ class GAIL(BaseEstimator):
         :func:`occupancy_distance`), ``"disc_loss"`` (loss of the discriminator fitted against
         it), ``"success"`` and ``"return"`` (exact task metrics over every non-terminal start,
         :func:`~companion.evaluation.evaluate_policy`) and ``"start_success"`` (success from
-        the MDP's start distribution, where the demonstrations begin).
+        the MDP's start distribution, where the demonstrations begin); the last three only
+        with ``record_task=True``.
     history_iterations_ : ndarray of int
         The iterations recorded in ``history_``, increasing, from 0 to ``n_iter``.
 
@@ -507,7 +514,7 @@ class GAIL(BaseEstimator):
 
     def __init__(self, features=None, *, n_iter=100, entropy=0.05, step_size="harmonic",
                  reward="logit", l2=1e-3, disc_steps=5, max_steps=50, absorbing=True,
-                 gamma=None, init_policy=None, record_every=1):
+                 gamma=None, init_policy=None, record_every=1, record_task=True):
         self.features = features
         self.n_iter = n_iter
         self.entropy = entropy
@@ -520,6 +527,7 @@ class GAIL(BaseEstimator):
         self.gamma = gamma
         self.init_policy = init_policy
         self.record_every = record_every
+        self.record_task = record_task
 
     def _expert_occupancy(self, mdp, expert, max_steps):
         is_trajs = isinstance(expert, (list, tuple)) and len(expert) > 0 and all(
@@ -560,6 +568,8 @@ class GAIL(BaseEstimator):
         if not isinstance(self.absorbing, (bool, np.bool_)):
             raise TypeError(f"absorbing must be a bool, got {type(self.absorbing).__name__}")
         check_int(self.record_every, "record_every", low=1)
+        if not isinstance(self.record_task, (bool, np.bool_)):
+            raise TypeError(f"record_task must be a bool, got {type(self.record_task).__name__}")
 
     def fit(self, mdp, expert):
         """Run GAIL on ``mdp`` against ``expert``.
@@ -604,15 +614,17 @@ class GAIL(BaseEstimator):
 
     def _record(self, mdp, rho_e, rho, disc, pi, hist):
         """Append the game's distances and the learner's exact task metrics to ``hist``."""
-        hist = hist or {key: [] for key in ("tv", "js", "disc_loss", "success",
-                                            "start_success", "return")}
-        # One exact evaluation from every state serves both task metrics.
-        ev = evaluate_policy(mdp, pi, starts=np.arange(mdp.n_states), max_steps=self.max_steps)
-        live = mdp.nonterminal_states
+        task = bool(self.record_task)
+        hist = hist or {key: [] for key in ("tv", "js", "disc_loss")
+                        + (("success", "start_success", "return") if task else ())}
         hist["tv"].append(occupancy_distance(rho_e, rho, "tv"))
         hist["js"].append(occupancy_distance(rho_e, rho, "js"))
         hist["disc_loss"].append(disc.loss_)
-        hist["success"].append(ev.success[live].mean())
-        hist["return"].append(ev.returns[live].mean())
-        hist["start_success"].append(mdp.start_dist @ ev.success)
+        if task:
+            # One exact evaluation from every state serves the task metrics.
+            ev = evaluate_policy(mdp, pi, starts=np.arange(mdp.n_states), max_steps=self.max_steps)
+            live = mdp.nonterminal_states
+            hist["success"].append(ev.success[live].mean())
+            hist["return"].append(ev.returns[live].mean())
+            hist["start_success"].append(mdp.start_dist @ ev.success)
         return hist

@@ -12,8 +12,8 @@ module does each step on a tabular MDP:
    ``P(first preferred) = sigma(beta * (G_first - G_second))`` (Bradley & Terry 1952).
 3. :class:`PreferenceRewardModel` is a reward linear in state features, ``r(s) = w . phi(s)``,
    fitted by maximum likelihood of the same model on the trajectories' discounted feature
-   counts (:func:`fit_bradley_terry`: L-BFGS with the exact gradient of
-   :func:`bradley_terry_loss` and a small L2 penalty).
+   counts (:func:`fit_bradley_terry`: Newton's method on the strictly convex
+   :func:`bradley_terry_loss` with a small L2 penalty, solved to rounding level).
 4. Planning on the learned reward is :func:`companion.planning.plan`; the page's sweep over
    comparison budgets and seeds, which scores those plans under the *true* reward, is
    :func:`companion.studies.rl_and_rlhf.preference_sweep`.
@@ -32,7 +32,8 @@ import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.linalg import cho_factor, cho_solve
+from scipy.optimize import OptimizeResult
 from scipy.special import expit
 from sklearn.base import BaseEstimator
 
@@ -46,9 +47,10 @@ from ._checks import (
     check_real,
     warn_not_converged,
 )
-from .demos import _rollout, as_stream, draw_start, make_actor
+from .demos import _check_starts, _draw, _rollout, as_stream, make_actor
 from .mdp import check_mdp
 from .occupancy import trajectory_feature_counts
+from .planning import TIE_TOL
 
 
 __all__ = [
@@ -160,12 +162,13 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     max_steps = check_int(max_steps, "max_steps", low=1)
     if starts is not None:
         starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
+    checked = _check_starts(mdp, None, starts)   # draw_start's rule, its arguments checked once
 
     first, second = [], []
     src = np.zeros((n_pairs, 2), dtype=np.int64)
     s0 = np.zeros(n_pairs, dtype=np.int64)
     for i in range(n_pairs):
-        s0[i] = draw_start(mdp, rng, starts=starts)
+        s0[i] = _draw(mdp, rng, checked)
         # the start s0[i] as a one-state set: like rollout(start=s0[i]), it draws nothing
         point = s0[i:i + 1]
         for j, bucket in enumerate((first, second)):
@@ -197,7 +200,9 @@ def bradley_terry_probability(g_first, g_second, beta=1.0):
     """``P(first preferred) = sigma(beta * (G_first - G_second))`` (Bradley & Terry 1952).
 
     ``beta`` is the annotator's rationality: 0 is a coin flip, ``np.inf`` always picks the
-    higher return (and is indifferent, 1/2, on a tie).
+    higher return (and is indifferent, 1/2, on a tie: returns within
+    :data:`~companion.planning.TIE_TOL` of each other, relative to ``max(1, |G|)``, which
+    two trajectories that end alike by different routes have in exact arithmetic).
 
     Examples
     --------
@@ -208,7 +213,9 @@ def bradley_terry_probability(g_first, g_second, beta=1.0):
     g1 = as_float_array(g_first, "g_first", ndim=1)
     g2 = as_float_array(g_second, "g_second", shape=g1.shape)
     if np.isinf(beta):
-        return 0.5 + 0.5 * np.sign(g1 - g2)
+        diff = g1 - g2
+        scale = np.maximum(1.0, np.maximum(np.abs(g1), np.abs(g2)))
+        return 0.5 + 0.5 * np.where(np.abs(diff) > TIE_TOL * scale, np.sign(diff), 0.0)
     return expit(beta * (g1 - g2))
 
 
@@ -263,12 +270,19 @@ def bradley_terry_loss(weights, diffs, labels, l2=0.0):
     return loss, grad
 
 
-def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=1000):
-    """The Bradley-Terry fit: ``w`` minimising :func:`bradley_terry_loss` by L-BFGS.
+def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=100, tol=1e-10):
+    """The Bradley-Terry fit: ``w`` minimising :func:`bradley_terry_loss` by Newton's method.
 
-    Maximum likelihood of ``P(y_i = 1) = sigma(w . d_i)`` with the penalty ``(l2 / 2) |w|^2``;
-    the loss is convex, so L-BFGS with the exact gradient finds its unique minimiser (for
-    ``l2 > 0``) from ``w = 0``.
+    Maximum likelihood of ``P(y_i = 1) = sigma(w . d_i)`` with the penalty ``(l2 / 2) |w|^2``.
+    With ``z_i = (2 y_i - 1) w . d_i`` and ``s_i = sigma(z_i) (1 - sigma(z_i))`` the Hessian is
+    ``H = sum_i s_i d_i d_i^T + l2 I``, positive definite for ``l2 > 0``: the loss is strictly
+    convex and has one minimiser. Each iteration solves ``H p = -grad`` (Cholesky) and halves
+    the step until the loss decreases enough (Armijo); it stops after a full step smaller than
+    ``tol`` relative to ``max(1, max |w|)``. Newton's method converges quadratically near the
+    minimiser, so the last step takes the error from about ``tol`` to rounding level: the
+    answer is the minimiser's, a property of the data, not of where an optimiser happened to
+    stop. (Without the penalty the minimiser need not exist: on preferences that some ``w``
+    orders perfectly the weights run off, and the fit stops at ``max_iter`` and says so.)
 
     Parameters
     ----------
@@ -277,23 +291,66 @@ def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=1000):
     labels : array of {0, 1} (n,)
         1 where the first member was preferred.
     l2 : float >= 0, default 0.1
-    max_iter : int, default 1000
+    max_iter : int, default 100
+        Newton iterations (a dozen or two is usual).
+    tol : float > 0, default 1e-10
+        The relative size of the last step.
 
     Returns
     -------
     scipy.optimize.OptimizeResult
-        ``.x`` the weights, ``.fun`` the loss, ``.nit``, ``.success``.
+        ``.x`` the weights, ``.fun`` the loss and ``.jac`` its gradient there, ``.nit``,
+        ``.success`` and ``.message``.
 
     Examples
     --------
     >>> res = fit_bradley_terry([[1.0]] * 10, [1] * 8 + [0] * 2, l2=0.0)
-    >>> round(float(res.x[0]), 3)             # log(8 / 2)
-    1.386
+    >>> round(float(res.x[0]), 9), round(float(np.log(8 / 2)), 9), bool(res.success)
+    (1.386294361, 1.386294361, True)
     """
     d = as_float_array(diffs, "diffs", ndim=2)
-    with one_blas_thread():       # tiny dense updates: one thread is the fastest
-        return minimize(bradley_terry_loss, np.zeros(d.shape[1]), args=(d, labels, l2),
-                        jac=True, method="L-BFGS-B", options={"maxiter": max_iter, "gtol": 1e-8})
+    y = as_index_array(labels, "labels", n=2, ndim=1)
+    if y.shape != (d.shape[0],):
+        raise ValueError(f"labels must have one entry per row of diffs ({d.shape[0]}), got {y.size}")
+    l2 = check_real(l2, "l2", low=0.0)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+    tol = check_real(tol, "tol", low=0.0, low_open=True)
+    a = (2.0 * y - 1.0)[:, None] * d               # rows z_i = a_i . w
+    k = d.shape[1]
+    ridge = l2 * np.eye(k)
+
+    def loss_grad(w):
+        z = a @ w
+        return (float(np.sum(np.logaddexp(0.0, -z)) + 0.5 * l2 * (w @ w)),
+                -(expit(-z) @ a) + l2 * w, z)
+
+    w = np.zeros(k)
+    converged, message = False, "the step was still larger than tol at max_iter"
+    with one_blas_thread():       # tiny dense products: one thread is the fastest
+        f, g, z = loss_grad(w)
+        for it in range(1, max_iter + 1):
+            weight = expit(z) * expit(-z)              # sigma (1 - sigma), without cancellation
+            hess = (a.T * weight) @ a + ridge
+            try:
+                step = cho_solve(cho_factor(hess), -g)
+            except np.linalg.LinAlgError:             # l2 = 0 and a flat direction
+                step = np.linalg.lstsq(hess, -g, rcond=1e-12)[0]
+            # Armijo backtracking; the slack lets a step through whose gain is below rounding
+            slope, slack = float(g @ step), 8 * np.finfo(float).eps * abs(f)
+            t, (f_new, g_new, z_new) = 1.0, loss_grad(w + step)
+            while f_new > f + 1e-4 * t * slope + slack and t >= 1e-10:
+                t *= 0.5
+                f_new, g_new, z_new = loss_grad(w + t * step)
+            if t < 1e-10:
+                message = "the line search found no decrease"
+                break
+            w, f, g, z = w + t * step, f_new, g_new, z_new
+            # a full Newton step below tol: the error left is rounding (quadratic convergence)
+            scale = max(1.0, float(np.max(np.abs(w), initial=0.0)))
+            if t == 1.0 and float(np.max(np.abs(step), initial=0.0)) <= tol * scale:
+                converged, message = True, "the Newton step fell below tol"
+                break
+    return OptimizeResult(x=w, fun=f, jac=g, nit=it, success=converged, message=message)
 
 
 class PreferenceRewardModel(BaseEstimator):
@@ -314,8 +371,8 @@ class PreferenceRewardModel(BaseEstimator):
         Discount of the feature counts; use the annotator's (the MDP's) discount.
     l2 : float, default 0.1
         Penalty weight.
-    max_iter : int, default 1000
-        L-BFGS iterations; a fit that stops there warns with ``ConvergenceWarning``.
+    max_iter : int, default 100
+        Newton iterations; a fit that stops there warns with ``ConvergenceWarning``.
 
     Attributes
     ----------
@@ -341,7 +398,7 @@ class PreferenceRewardModel(BaseEstimator):
     Without the penalty the answer would be ``r(0) - r(1) = log(8 / 2)``, i.e. +-0.693.
     """
 
-    def __init__(self, features, gamma, l2=0.1, max_iter=1000):
+    def __init__(self, features, gamma, l2=0.1, max_iter=100):
         self.features = features
         self.gamma = gamma
         self.l2 = l2

@@ -11,7 +11,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["markdown_table", "text_table", "r_matrix"]
+__all__ = ["markdown_table", "text_table", "r_matrix", "about"]
 
 
 def _cell(value, digits):
@@ -85,6 +85,45 @@ def r_matrix(matrix):
     for head, row in zip(row_heads, cells):
         lines.append(head.ljust(pad) + "".join(" " + c.rjust(w) for c, w in zip(row, widths)))
     return "\n".join(lines)
+
+
+def about(value, *, margin=0.05):
+    """A round figure for a count that the last bits of the arithmetic can move a little.
+
+    An optimiser's iteration count stops where a gradient first falls below a tolerance, and a
+    change in the last bits of the data can move that by a few iterations; printed as it is,
+    such a count is what rounding decides. ``about`` gives the nearest number of the form
+    1, 2, 3 or 5 times a power of ten (nearest on a log scale), and refuses (ValueError) a value
+    within ``margin`` (relative) of the boundary between two such numbers, where the figure
+    itself would hinge on rounding.
+
+    Examples
+    --------
+    >>> about(108.2), about(34.4), about(98.4)
+    (100, 30, 100)
+    >>> about(40.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: 40 is within 5 % of the boundary between 30 and 50 (38.7); give the value another way
+    """
+    value = float(value)
+    if not np.isfinite(value) or value <= 0:
+        raise ValueError(f"value must be a positive finite number, got {value!r}")
+    margin = float(margin)
+    if not 0.0 <= margin < 1.0:
+        raise ValueError(f"margin must be in [0, 1), got {margin!r}")
+    decade = 10.0 ** np.floor(np.log10(value))
+    ladder = [m * decade * f for f in (0.1, 1.0, 10.0) for m in (1, 2, 3, 5)]
+    best = min(ladder, key=lambda r: abs(np.log(value / r)))
+    for other in ladder:
+        if other == best:
+            continue
+        edge = float(np.sqrt(best * other))       # where the nearest figure changes
+        if abs(value - edge) < margin * edge:
+            raise ValueError(f"{value:g} is within {100 * margin:g} % of the boundary between "
+                             f"{min(best, other):g} and {max(best, other):g} ({edge:.3g}); "
+                             "give the value another way")
+    return int(round(best)) if best >= 1 else best
 
 
 def _is_number(text):

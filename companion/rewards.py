@@ -119,11 +119,25 @@ def features_from_function(n_states, fn, *, vectorized=False):
     return check_features(out, n_states, "fn output")
 
 
-def fit_linear_reward(phi, reward):
+#: Singular values of a feature matrix below this fraction of its largest count as zero in
+#: :func:`fit_linear_reward`: features dependent in exact arithmetic stay dependent.
+RANK_TOL = 1e-10
+
+
+def fit_linear_reward(phi, reward, *, rank_tol=RANK_TOL):
     """Least-squares weights ``w`` with ``phi @ w ~ reward``, and the largest residual.
 
     A residual of (numerically) zero means the reward lies in the linear class spanned by the
     features; a large one means no ``w`` reproduces it, the misspecified case.
+
+    Features that are linearly dependent in exact arithmetic (row and column indicators both
+    sum to one in every state) have a smallest singular value that is zero only up to
+    rounding, and a change in the last bits of ``phi`` makes it ``1e-12`` or so. Read as a
+    real direction, that noise would let the fit reach a little way outside the class the
+    features span, by an amount rounding decides. So singular values below
+    ``rank_tol`` times the largest count as zero (``numpy.linalg.lstsq``'s ``rcond``): the
+    residual is that of the projection on the span the features have in exact arithmetic,
+    whenever the independent directions are well clear of ``rank_tol``.
 
     Returns
     -------
@@ -137,10 +151,17 @@ def fit_linear_reward(phi, reward):
     >>> w, res = fit_linear_reward([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]], [2.0, -1.0, 1.0])
     >>> [round(float(v), 6) for v in w], round(res, 9)
     ([2.0, -1.0], 0.0)
+
+    Two copies of one feature, one moved in its last bits, still span one direction:
+
+    >>> x = np.array([[1.0, 1.0 + 1e-13], [0.0, 0.0], [1.0, 1.0]])
+    >>> round(fit_linear_reward(x, [1.0, 0.0, 0.0])[1], 9)
+    0.5
     """
     phi = as_float_array(phi, "phi", ndim=2)
     reward = as_float_array(reward, "reward", shape=(phi.shape[0],))
-    w, *_ = np.linalg.lstsq(phi, reward, rcond=None)
+    rank_tol = check_real(rank_tol, "rank_tol", low=0.0, high=1.0)
+    w, *_ = np.linalg.lstsq(phi, reward, rcond=rank_tol)
     return w, float(np.max(np.abs(phi @ w - reward)))
 
 

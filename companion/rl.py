@@ -29,7 +29,7 @@ from sklearn.base import BaseEstimator
 from ._checks import as_float_array, as_index_array, check_int, check_probability, check_real
 from .demos import _check_starts, _draw, as_stream
 from .mdp import check_mdp
-from .planning import greedy_policy
+from .planning import TIE_TOL, greedy_policy
 
 __all__ = [
     "warm_start_q",
@@ -82,13 +82,21 @@ def q_learning_update(q, s, a, r, s_next, terminal, alpha, gamma):
 
 
 def _behaviour_action(row, epsilon, rng):
-    """Epsilon-greedy on one row of Q (a list of floats), greedy ties broken uniformly at random."""
+    """Epsilon-greedy on one row of Q (a list of floats), greedy ties broken uniformly at random.
+
+    The greedy actions are those within :data:`~companion.planning.TIE_TOL` of the row's best
+    value (relative to ``max(1, |best|)``), as in :func:`~companion.planning.greedy_policy`:
+    two actions whose values are equal in exact arithmetic (two untried actions, or two
+    updated from rewards that differ in their last bits only) stay tied, so a rounding error
+    cannot decide which one is taken, and with it the rest of the run.
+    """
     if epsilon > 0 and rng.random() < epsilon:
         return int(rng.integers(len(row)))
     top = max(row)
-    if row.count(top) == 1:                      # the usual case: one greedy action
-        return row.index(top)
-    best = [a for a, value in enumerate(row) if value == top]
+    floor = top - TIE_TOL * (abs(top) if abs(top) > 1.0 else 1.0)
+    best = [a for a, value in enumerate(row) if value >= floor]
+    if len(best) == 1:                           # the usual case: one greedy action
+        return best[0]
     return best[int(rng.integers(len(best)))]
 
 
@@ -138,7 +146,8 @@ class QLearning(BaseEstimator):
     """Tabular Q-learning (Watkins & Dayan 1992), from scratch or warm-started.
 
     At each step in state ``s`` the agent takes a uniformly random action with probability
-    ``epsilon`` and otherwise a greedy one (ties broken uniformly at random), observes the
+    ``epsilon`` and otherwise a greedy one (ties, values within
+    :data:`~companion.planning.TIE_TOL` of the best, broken uniformly at random), observes the
     reward ``r`` of entering ``s'`` and updates
 
     ``Q(s, a) <- Q(s, a) + alpha * (r + gamma * max_a' Q(s', a') - Q(s, a))``,
@@ -177,7 +186,8 @@ class QLearning(BaseEstimator):
         The final table.
     initial_q_ : ndarray (S, A)
     policy_ : ndarray of int (S,)
-        Greedy policy of ``q_`` (ties to the lowest action).
+        Greedy policy of ``q_`` (:func:`~companion.planning.greedy_policy`: ties to the lowest
+        action).
     steps_ : ndarray of int (n_records,)
         Environment steps at which the greedy policy was recorded.
     greedy_policies_ : ndarray of int (n_records, S)
@@ -264,7 +274,9 @@ class QLearning(BaseEstimator):
 def steps_to_reach(steps, curve, threshold):
     """First number of steps at which ``curve >= threshold`` (``inf`` if it never does).
 
-    ``curve`` may be 2-D (runs x evaluations); the answer is then one number per run.
+    ``curve`` may be 2-D (runs x evaluations); the answer is then one number per run. A
+    threshold that the curve can attain exactly (a success rate of 1) is an edge that rounding
+    decides: ask for ``1 - 1e-9`` instead.
 
     Examples
     --------
@@ -273,7 +285,7 @@ def steps_to_reach(steps, curve, threshold):
     >>> steps_to_reach([0, 10], [[0.0, 0.1], [1.0, 1.0]], 0.5).tolist()
     [inf, 0.0]
     """
-    steps = as_float_array(steps, "steps", ndim=1)
+    steps = as_float_array(steps, "steps", ndim=1, exact=True)     # counts, not measurements
     curve = as_float_array(curve, "curve")
     if curve.shape[-1] != steps.size or curve.ndim not in (1, 2):
         raise ValueError(f"curve must have shape (n,) or (runs, n) with n = {steps.size}, "
