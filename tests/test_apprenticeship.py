@@ -235,6 +235,30 @@ def test_best_response_is_the_plan_on_the_linear_reward():
     np.testing.assert_array_equal(best_response(world, phi, w), expected)
 
 
+def test_max_margin_run_is_not_decided_by_rounding():
+    # The twelve-feature run of the page's exercise: its RL steps pass through rewards under
+    # which two routes to the goal are equally long, tied in exact arithmetic. Each best
+    # response gives such ties to the first action (greedy_policy), so features and mu_E moved
+    # in their last bits (another CPU's summation order) find the same policies, in the same
+    # number of steps; before, the count was 17 on one machine and 18 on another.
+    from companion.features import stack_features
+    world = source_gridworld()
+    phi = stack_features(row_col_onehot(world), world.goals[:, None].astype(float),
+                         world.traps[:, None].astype(float))
+    mu = feature_expectations(world, noisy(world, 0.15), phi)
+    rng = np.random.default_rng(1)
+    moved_phi = phi * (1 + 1e-12 * rng.uniform(-1.0, 1.0, phi.shape))
+    moved_mu = mu * (1 + 1e-12 * rng.uniform(-1.0, 1.0, mu.shape))
+    stay = np.zeros(world.n_states, dtype=int)
+    a = max_margin(world, phi, mu, epsilon=0.01, max_iter=200, initial_policy=stay)
+    b = max_margin(world, moved_phi, moved_mu, epsilon=0.01, max_iter=200, initial_policy=stay)
+    assert a.converged_ and a.n_iter_ == b.n_iter_
+    for p, q in zip(a.policies_, b.policies_):
+        np.testing.assert_array_equal(p, q)
+    # the stopping test is clear of its edge: the last margin above epsilon is well above it
+    assert a.margins_[-2] > 2 * 0.01 and a.margins_[-1] <= 0.01
+
+
 def test_iteration_bound_formula():
     assert projection_iteration_bound(3, 0.95, 0.5) == 4800
     assert projection_iteration_bound(2, 0.5, 1.0, feature_bound=2.0) == 32

@@ -7,9 +7,10 @@ study); every data set here comes from other seeds.
 import numpy as np
 import pytest
 
+from companion.cloning import BehaviouralCloning
 from companion.studies.beyond_gridworld import (
-    TRANSFER_TARGETS, budget_sweep, fit_policy, make_task, performance, slip_study,
-    slippery_cliff_task, taxi_clones, transfer_study)
+    TRANSFER_TARGETS, budget_sweep, cloner, fit_policy, lake_task, make_task, performance,
+    slip_study, slippery_cliff_task, taxi_clones, transfer_study)
 from companion.toy_text import record_episodes
 
 SEEDS = (101, 102)
@@ -122,3 +123,56 @@ def test_exercise_the_taxi_tree(tasks, seed):
                            record_episodes(taxi.env, p, 50, mdp=taxi.mdp, seed=seed + 1).trajectories])
                for k, p in clones.items()}
     assert illegal["decoded, decision tree"] > illegal["one-hot, logistic regression"]
+
+
+# ---------------------------------------------------------------------------- the clone's ties
+def _moved(features, seed):
+    """``features`` multiplied by (1 + 1e-12 u): another CPU's rounding, by hand."""
+    u = np.random.default_rng(seed).uniform(-1.0, 1.0, size=np.shape(features))
+    return features * (1.0 + 1e-12 * u)
+
+
+def test_tie_breaking_logistic_regression_gives_ties_to_the_lowest_class():
+    clf = cloner().fit(np.eye(3), [2, 0, 1])             # one cell per action: tied intercepts
+    assert clf.predict(np.zeros((1, 3))).tolist() == [0]
+    assert clf.predict(np.eye(3)).tolist() == [2, 0, 1]
+    two = cloner().fit(np.eye(2), [3, 1])                # two classes: one score column
+    assert two.predict(np.zeros((1, 2))).tolist() == [1]
+
+
+def test_the_dry_clone_does_not_depend_on_rounding():
+    """The dry lake's expert moves down and right equally often, so off its path the clone's
+    two actions tie exactly; the tie goes to down (1) for any last bits of the features."""
+    dry = lake_task("8x8", is_slippery=False)
+    demos = record_episodes(dry.env, dry.expert, 10, mdp=dry.mdp, seed=0)
+    assert np.sum(demos.actions == 1) == np.sum(demos.actions == 2)
+    policy = BehaviouralCloning(dry.onehot, cloner()).fit(demos).policy_
+    off = ~np.isin(np.arange(dry.mdp.n_states), demos.states)
+    assert np.all(policy[off] == 1)
+    for seed in range(3):
+        again = BehaviouralCloning(_moved(dry.onehot, seed), cloner()).fit(demos).policy_
+        assert np.array_equal(again, policy)
+
+
+def test_the_taxi_clone_from_one_episode_does_not_depend_on_rounding(tasks):
+    """One Taxi episode labels a dozen states once each; actions used equally often tie in
+    every other state. scikit-learn's default fit, a plain argmax, let rounding choose."""
+    taxi = tasks["Taxi"]
+    for seed in (1000, 1002):                           # the page's one-episode data sets 0, 2
+        demos = record_episodes(taxi.env, taxi.expert, 1, mdp=taxi.mdp, seed=seed)
+        policy = BehaviouralCloning(taxi.onehot, cloner()).fit(demos).policy_
+        for k in range(2):
+            again = BehaviouralCloning(_moved(taxi.onehot, k), cloner()).fit(demos).policy_
+            assert np.array_equal(again, policy)
+
+
+def test_tie_breaking_fit_leaves_out_empty_columns_without_changing_the_optimum():
+    from sklearn.linear_model import LogisticRegression
+    x = np.eye(6)[[0, 0, 1, 2, 2, 2, 4]]                 # cells 3 and 5 never visited
+    y = [0, 1, 1, 2, 2, 0, 3]
+    ours = cloner().fit(x, y)
+    full = LogisticRegression(C=100.0, solver="newton-cg", tol=1e-10).fit(x, y)
+    assert ours.coef_.shape == full.coef_.shape and ours.n_features_in_ == 6
+    assert np.all(ours.coef_[:, [3, 5]] == 0.0)
+    np.testing.assert_allclose(ours.decision_function(np.eye(6)), full.decision_function(np.eye(6)),
+                               atol=1e-5)

@@ -201,3 +201,136 @@ def test_one_class_is_fine_for_a_classifier_that_accepts_it(world):
     bc = BehaviouralCloning(onehot_states(world), DecisionTreeClassifier()).fit(
         Demonstrations.from_pairs([0, 1], [1, 1]))
     assert set(bc.policy_.tolist()) == {1}
+
+
+# ---------------------------------------------------------------------------- PenalisedOneVsRest
+from companion.cloning import PenalisedOneVsRest, first_best  # noqa: E402
+
+
+def _demo_sets(world, expert, sizes, seeds):
+    return [collect_demonstrations(world, expert, n, np.random.default_rng([s, n]), epsilon=0.15)
+            for n in sizes for s in seeds]
+
+
+def test_penalised_fit_is_sklearns_ridge_logistic_one_class_at_a_time(world, expert):
+    """The same objective as scikit-learn's binary L2 logistic regression with C = 1 / alpha
+    (intercept not penalised), solved independently: the coefficients agree closely."""
+    phi = row_col_onehot(world)
+    for demos in _demo_sets(world, expert, [5, 40], [0, 1]):
+        X, y = phi[demos.states], demos.actions
+        ours = PenalisedOneVsRest(alpha=0.1).fit(X, y)
+        assert ours.converged_.all()
+        for k, c in enumerate(ours.classes_):
+            ref = LogisticRegression(C=10.0, solver="newton-cg", tol=1e-12, max_iter=1000)
+            ref.fit(X, (y == c).astype(int))
+            np.testing.assert_allclose(ours.coef_[k], ref.coef_[0], atol=1e-6)
+            np.testing.assert_allclose(ours.intercept_[k], ref.intercept_[0], atol=1e-6)
+
+
+def test_penalised_fit_reaches_its_optimum_on_separable_data(world, expert):
+    """The gradient of the penalised objective vanishes at the returned coefficients, even
+    where the unpenalised fit would run off."""
+    X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    y = np.array([0, 0, 1, 1])                            # perfectly separable
+    clf = PenalisedOneVsRest(alpha=0.01).fit(X, y)
+    assert clf.converged_.all()
+    Z = np.column_stack([np.ones(4), X])
+    for k, c in enumerate(clf.classes_):
+        theta = np.r_[clf.intercept_[k], clf.coef_[k]]
+        mu = 1.0 / (1.0 + np.exp(-Z @ theta))
+        grad = Z.T @ (mu - (y == c)) + 0.01 * np.r_[0.0, theta[1:]]
+        assert np.abs(grad).max() < 1e-9
+    assert 1.0 < np.abs(clf.coef_).max() < 100.0          # finite, held by the penalty
+    np.testing.assert_array_equal(clf.predict(X), y)
+
+
+def test_penalised_fit_does_not_depend_on_rounding(world, expert):
+    """The root cause of the demo's fragile sweep, fixed: the clone is the same when the
+    features move in their last bits (1 + 1e-12 u) and when the pairs come in another order,
+    and its scores move by far less than the tie tolerance."""
+    phi = row_col_onehot(world)
+    jitter = np.random.default_rng(5)
+    for demos in _demo_sets(world, expert, [5, 10, 160], range(500, 510)):
+        X, y = phi[demos.states], demos.actions
+        base = PenalisedOneVsRest(alpha=0.01).fit(X, y)
+        order = jitter.permutation(y.size)
+        moved = PenalisedOneVsRest(alpha=0.01).fit(X[order] * (1 + 1e-12 * jitter.uniform(
+            -1, 1, X.shape)), y[order])
+        np.testing.assert_array_equal(moved.predict(phi), base.predict(phi))
+        np.testing.assert_allclose(moved.decision_function(phi), base.decision_function(phi),
+                                   rtol=0, atol=1e-8)
+
+
+def test_penalised_fit_works_on_distinct_rows(world, expert):
+    """The fit sees the data only through the distinct rows and the label counts at each:
+    every pair twice with twice the penalty is the same objective (times two), so the same
+    coefficients."""
+    phi = row_col_onehot(world)
+    demos = _demo_sets(world, expert, [20], [3])[0]
+    X, y = phi[demos.states], demos.actions
+    once = PenalisedOneVsRest(alpha=0.05).fit(X, y)
+    twice = PenalisedOneVsRest(alpha=0.1).fit(np.vstack([X, X]), np.r_[y, y])
+    np.testing.assert_allclose(twice.coef_, once.coef_, atol=1e-8)
+    np.testing.assert_allclose(twice.intercept_, once.intercept_, atol=1e-8)
+
+
+def test_exact_ties_go_to_the_lowest_class():
+    """Two classes with the same data pattern tie in exact arithmetic; the first one wins, as
+    R's which.max lets it, whatever the rounding of the two fits."""
+    X = np.eye(3)
+    y = [2, 1, 0]                                   # each class in one cell, the same way
+    clf = PenalisedOneVsRest(alpha=1.0).fit(X, y)
+    unseen = np.zeros((1, 3))                       # no indicator on: intercepts only
+    assert clf.predict(unseen).tolist() == [0]
+    shifted = clf.decision_function(unseen) + np.array([[0.0, 1e-13, 2e-13]])
+    assert first_best(shifted).tolist() == [0]
+    assert first_best([[0.0, 1e-6]]).tolist() == [1]          # a real difference counts
+    assert first_best([[0.0, 1e-6]], tie_tol=1e-5).tolist() == [0]
+
+
+def test_penalised_fit_on_one_hot_cells_copies_each_cells_majority(world, expert):
+    """The behavioural cloning page's claim: on one-hot cells the fit takes in every visited
+    cell a label recorded there most often, so its accuracy is the best any policy can reach,
+    never below the expert's (seeds the page does not use)."""
+    hot = onehot_states(world)
+    for demos in _demo_sets(world, expert, [40], range(900, 915)):
+        bc = BehaviouralCloning(hot, PenalisedOneVsRest(alpha=0.01)).fit(demos)
+        counts = np.zeros((world.n_states, world.n_actions))
+        np.add.at(counts, (demos.states, demos.actions), 1)
+        seen = demos.distinct_states()
+        chosen = counts[seen, bc.policy_[seen]]
+        np.testing.assert_array_equal(chosen, counts[seen].max(axis=1))
+
+
+@pytest.mark.parametrize("make, exc, pattern", [
+    (lambda: PenalisedOneVsRest(alpha=0.0).fit(np.eye(2), [0, 1]), ValueError, "alpha"),
+    (lambda: PenalisedOneVsRest(tol=-1.0).fit(np.eye(2), [0, 1]), ValueError, "tol"),
+    (lambda: PenalisedOneVsRest(max_iter=0).fit(np.eye(2), [0, 1]), ValueError, "max_iter"),
+    (lambda: PenalisedOneVsRest().fit(np.eye(2), [1, 1]), ValueError, "two classes"),
+    (lambda: PenalisedOneVsRest().fit(np.eye(2), [0, 1, 1]), ValueError, "one label per row"),
+    (lambda: PenalisedOneVsRest().fit(np.ones(3), [0, 1, 1]), ValueError, "X"),
+    (lambda: PenalisedOneVsRest().fit([[0.0], [np.nan]], [0, 1]), ValueError, "finite"),
+    (lambda: PenalisedOneVsRest().predict(np.eye(2)), RuntimeError, "not fitted"),
+    (lambda: PenalisedOneVsRest().fit(np.eye(2), [0, 1]).predict(np.eye(3)), ValueError,
+     "features"),
+])
+def test_penalised_fit_bad_inputs(make, exc, pattern):
+    with pytest.raises(exc, match=pattern):
+        make()
+
+
+def test_penalised_fit_reports_non_convergence():
+    from sklearn.exceptions import ConvergenceWarning
+    X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    with pytest.warns(ConvergenceWarning, match="PenalisedOneVsRest"):
+        clf = PenalisedOneVsRest(alpha=1e-3, max_iter=2).fit(X, [0, 0, 1, 1])
+    assert not clf.converged_.all()
+
+
+def test_penalised_fit_in_cloning_and_its_probabilities(world, all_start_demos):
+    bc = BehaviouralCloning(row_col_onehot(world), PenalisedOneVsRest(alpha=0.01)).fit(
+        all_start_demos)
+    pi = bc.policy_matrix(world.n_actions)
+    np.testing.assert_allclose(pi.sum(axis=1), 1.0)
+    np.testing.assert_array_equal(np.argmax(pi, axis=1)[~world.terminal],
+                                  bc.policy_[~world.terminal])

@@ -10,8 +10,9 @@ import pytest
 from companion import one_blas_thread
 
 from companion.apprenticeship import MixturePolicy
+from companion.gail import GAIL
 from companion.studies.comparison import (
-    METHODS, cost_table, distribution_shift, evaluate_any,
+    GAIL_ENTROPY, METHODS, MethodCost, cost_table, distribution_shift, evaluate_any,
     fit_methods, method_policies, suboptimal_experts, task_features, transfer, transfer_worlds)
 from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
@@ -108,6 +109,50 @@ def test_cost_table_rows(small_fit):
     assert rows[0][2:5] == [0, 0, 0]
 
 
+def test_cost_table_rounds_only_the_optimiser_counts(small_fit):
+    """An L-BFGS count moves by a few iterations with the last bits of the arithmetic: with
+    ``rounded_over`` the MaxEnt rows show a round figure of the mean, the rest as counted."""
+    c = small_fit.costs
+    shifted = dict(c, maxent_onehot=MethodCost(0.0, 1, 0, 0, 104, 97),
+                   maxent_task=MethodCost(0.0, 1, 0, 0, 36, 31))
+    base = dict(c, maxent_onehot=MethodCost(0.0, 1, 0, 0, 112, 103),
+                maxent_task=MethodCost(0.0, 1, 0, 0, 34, 29))
+    rows = {r[0]: r for r in cost_table(c, rounded_over=[base, shifted])}
+    assert rows["MaxEnt IRL, one-hot"][4:] == ["about 100", "about 100"]
+    assert rows["MaxEnt IRL, task features"][4:] == ["about 30", "about 30"]
+    exact = {r[0]: r for r in cost_table(c)}
+    for name in ("Behavioural cloning", "DAgger", "Apprenticeship (max-margin)", "GAIL"):
+        assert rows[name] == exact[name]
+    with pytest.raises(ValueError, match="rounded_over"):
+        cost_table(c, rounded_over=[])
+
+
+def _gail_reward(demos, entropy, monkeypatch, perturb):
+    world = source_gridworld()
+    if perturb:
+        monkeypatch.setenv("COMPANION_PERTURB", "1e-12")
+    else:
+        monkeypatch.delenv("COMPANION_PERTURB", raising=False)
+    try:
+        return GAIL(entropy=entropy, max_steps=50, record_every=100).fit(world, demos).reward_
+    finally:
+        monkeypatch.delenv("COMPANION_PERTURB", raising=False)
+
+
+def test_gail_at_the_comparison_entropy_does_not_amplify_rounding(monkeypatch):
+    """Transfer data set 7: at the GAIL page's entropy 0.05 a change of the inputs in their last
+    bits (1e-12) grows over 100 iterations to more than 1e-5 in the learned reward; at the
+    comparison's GAIL_ENTROPY it stays far below anything a plan could notice."""
+    world = source_gridworld()
+    demos = collect_demonstrations(world, value_iteration(world).policy, 40,
+                                   np.random.default_rng(7), epsilon=0.15, max_steps=50)
+    diff = {e: np.abs(_gail_reward(demos, e, monkeypatch, False)
+                      - _gail_reward(demos, e, monkeypatch, True)).max()
+            for e in (0.05, GAIL_ENTROPY)}
+    assert diff[0.05] > 1e-5
+    assert diff[GAIL_ENTROPY] < 1e-9
+
+
 def test_one_hot_plan_is_maxent_planned_policy(small_fit):
     # Oracle: re-planning in the fitting world equals MaxEnt's own planned policy.
     world = small_fit.mdp
@@ -169,8 +214,9 @@ def test_plans_on_learned_rewards_beat_the_noisy_demonstrator(subopt):
 
 def test_copies_stay_near_the_demonstrator(subopt):
     m, d = by_name(subopt), subopt.demonstrator["success"]
-    for name in ("Cloning, sampled", "DAgger, sampled", "GAIL: policy"):
+    for name in ("Cloning, sampled", "DAgger, sampled"):
         assert d - 0.1 < m[name] < d + 0.05, name
+    assert d - 0.15 < m["GAIL: policy"] < d          # its entropy bonus: a little below
     for name in ("Cloning, sampled", "Cloning, greedy", "GAIL: policy"):
         assert m[name] < d, name
     assert m["Cloning, greedy"] < d - 0.3
@@ -209,7 +255,7 @@ def test_only_task_feature_rewards_follow_a_moved_goal(moved):
     for name in TASK_PLANS:
         assert moved.success[w, moved.methods.index(name)].min() > 0.999
     assert m[ONE_HOT] <= 0.01 and m["GAIL: plan on its reward"] <= 0.01
-    assert all(m[name] < 0.35 for name in COPIES)
+    assert m["GAIL: policy"] < 0.4                  # it arrives only by wandering
     assert max(m[name] for name in COPIES if name != "GAIL: policy") <= 0.02
 
 
@@ -278,3 +324,15 @@ def test_input_validation(small_fit):
         cost_table({"x": 1})
     with pytest.raises(ValueError, match="metric"):
         transfer([0], gail_iter=2, dagger_rounds=1).mean("accuracy")
+
+
+def test_about_is_a_round_figure_that_last_bits_cannot_move():
+    from companion.reporting import about
+    for value, figure in [(108.2, 100), (98.4, 100), (34.4, 30), (29.1, 30), (3.0, 3), (7.6, 10)]:
+        assert about(value) == figure
+        assert about(value * (1 + 1e-3)) == about(value * (1 - 1e-3)) == figure
+    for edge in (38.7, 70.7, 141.4, 1.41):                # between 30|50, 50|100, 100|200, 1|2
+        with pytest.raises(ValueError, match="boundary"):
+            about(edge)
+    with pytest.raises(ValueError, match="positive"):
+        about(0)

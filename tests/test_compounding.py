@@ -273,25 +273,28 @@ def test_remedied_clones_grow_linearly_and_history_alone_does_not_help():
 def test_gridworld_accuracy_does_not_predict_success():
     """The page's gridworld claims, re-run on seeds 200..219 (the page uses 0..49)."""
     from sklearn.linear_model import LogisticRegression
-    from sklearn.neighbors import KNeighborsClassifier
     from sklearn.tree import DecisionTreeClassifier
 
+    from companion.cloning import PenalisedOneVsRest
     from companion.demos import collect_demonstrations
     from companion.evaluation import action_accuracy
     from companion.studies.gridworld_demo import cloning_sweep
+    from companion.cloning import TiedKNeighborsClassifier
     from companion.features import onehot_states, row_col_onehot
     from companion.worlds.gridworld import source_gridworld
     from companion.planning import value_iteration
-    from companion.rstats import OneVsRestGLM
 
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy
     seeds = range(200, 220)
-    ceiling = np.array([action_accuracy(expert, d.states, d.actions) for d in (
-        collect_demonstrations(world, expert, 40, np.random.default_rng([s, 40]), epsilon=0.15,
-                               max_steps=50) for s in seeds)])
+    data = [collect_demonstrations(world, expert, 40, np.random.default_rng([s, 40]),
+                                   epsilon=0.15, max_steps=50) for s in seeds]
+    ceiling = np.array([action_accuracy(expert, d.states, d.actions) for d in data])
+    counts = [np.bincount(d.states * 4 + d.actions, minlength=100).reshape(25, 4) for d in data]
+    most = np.array([c.max(axis=1).sum() / c.sum() for c in counts])
     classifiers = {"lr": LogisticRegression(), "tree": DecisionTreeClassifier(random_state=0),
-                   "knn": KNeighborsClassifier(n_neighbors=5), "glm": OneVsRestGLM()}
+                   "knn": TiedKNeighborsClassifier(n_neighbors=5),
+                   "ovr": PenalisedOneVsRest(alpha=0.01)}
     features = {"rc": row_col_onehot(world), "hot": onehot_states(world)}
     acc, succ = {}, {}
     for fname, phi in features.items():
@@ -300,24 +303,24 @@ def test_gridworld_accuracy_does_not_predict_success():
                                classifier=clf)
             acc[cname, fname], succ[cname, fname] = sw.accuracy[0], sw.success[0]
     acc_means = np.array([a.mean() for a in acc.values()])
-    succ_means = {k: s.mean() for k, s in succ.items()}
+    full = {k: np.mean(np.isclose(s, 1.0)) for k, s in succ.items()}
     # Accuracy hardly moves between policy classes, within a point of the expert's own ...
     assert acc_means.max() - acc_means.min() < 0.015
     assert np.all(np.abs(acc_means - ceiling.mean()) < 0.012)
-    # ... while the task performance moves a lot.
-    assert max(succ_means.values()) - min(succ_means.values()) > 0.2
-    # One-hot cells with R's glm: as accurate as the expert on (almost) every seed, yet failing.
-    assert np.mean(acc["glm", "hot"] >= ceiling - 1e-12) >= 0.9
-    assert np.all(succ["glm", "hot"] < 0.9)
-    assert min(succ_means, key=succ_means.get) == ("glm", "hot")
-    # Nearest neighbours on row and column indicators do best; linear scores rarely match the expert.
-    assert max(succ_means, key=succ_means.get) == ("knn", "rc")
-    assert np.mean(succ["lr", "rc"] == 1.0) < 0.1
-    # On these 20 seeds the runner-up (logistic regression on one-hot cells, the runner-up on
-    # the page too) is within 0.002; on 100 fresh seeds the two part clearly (0.947, 0.923).
+    # ... while whether a clone is as good as the expert moves a lot.
+    assert max(full.values()) - min(full.values()) > 0.2
+    # One-hot cells, penalised one-vs-rest: each cell's most frequent label, so at least the
+    # expert's accuracy on every seed, yet as good as the expert on few seeds.
+    np.testing.assert_allclose(acc["ovr", "hot"], most)
+    assert np.all(acc["ovr", "hot"] >= ceiling - 1e-12)
+    assert full["ovr", "hot"] < 0.5
+    # scikit-learn's logistic regression on rows and columns never matches the expert.
+    assert full["lr", "rc"] == 0.0
+    # On rows and columns the neighbour vote does best; the runner-up there (the tree on the
+    # page, within 0.009) is compared on 100 fresh seeds (0.930 against 0.921).
     more = range(300, 400)
     best = cloning_sweep(world, expert, features["rc"], [40], more, epsilon=0.15, max_steps=50,
                          classifier=classifiers["knn"]).success[0].mean()
-    runner_up = cloning_sweep(world, expert, features["hot"], [40], more, epsilon=0.15,
-                              max_steps=50, classifier=classifiers["lr"]).success[0].mean()
-    assert best > runner_up + 0.01
+    runner_up = cloning_sweep(world, expert, features["rc"], [40], more, epsilon=0.15,
+                              max_steps=50, classifier=classifiers["tree"]).success[0].mean()
+    assert best > runner_up + 0.005

@@ -215,6 +215,25 @@ def test_best_policy_of_the_sequence(grid):
         evaluate_rounds(DAgger(), world)                                   # not fitted
 
 
+def test_best_round_ties_within_rounding_go_to_the_earliest_round():
+    """Two rounds with the same policy tie in exact arithmetic; evaluations a rounding error
+    apart must not decide between them (the DAgger page's "best round" must not depend on
+    the CPU), while a real difference still does."""
+    from companion.evaluation import PolicyEvaluation
+
+    def ev(success, ret):
+        return PolicyEvaluation(np.array([0]), np.array([success]), np.array([ret]))
+    same = [ev(0.9, 6.7), ev(1.0, 8.245594203396), ev(1.0, 8.245594203396 * (1 + 1e-13))]
+    assert best_round(same) == 1
+    assert best_round(same[::-1]) == 0
+    assert best_round(same, "success") == 1
+    assert best_round([ev(1.0, 8.0), ev(1.0, 8.0 + 1e-6)]) == 1            # a real gain counts
+    # ties in the first criterion are broken by the second, within rounding too
+    assert best_round([ev(0.5, 2.0), ev(0.5 + 1e-14, 1.0)], "success") == 0
+    with pytest.raises(ValueError, match="tuple of numbers"):
+        best_round(same, criterion=lambda e: np.zeros((2, 2)))
+
+
 def test_stochastic_learner_records_probabilities():
     c = Corridor(length=4)
     log = collect_demonstrations(c, c.expert_policy(), 4, rng=0, epsilon=0.3, max_steps=20)

@@ -54,6 +54,22 @@ def test_chain_stochastic_policy_by_hand():
     np.testing.assert_allclose(ev.success, [0.25, 0.5])
 
 
+def test_an_action_per_state_is_evaluated_exactly_under_the_robustness_check(monkeypatch):
+    # An action per state is a 0/1 policy: the robustness check (which moves every float
+    # array that enters the package in its last bits) has nothing to move, so a sure success
+    # stays exactly 1 and a return moves only with the rewards. (It used to pass the policy on
+    # as an (S, A) float matrix, which the check moved: success 1 - 1e-13, and every
+    # "success == 1" decided by rounding.)
+    world = GridWorld()
+    policy = value_iteration(world).policy
+    plain = evaluate_policy(world, policy)
+    monkeypatch.setenv("COMPANION_PERTURB", "1e-12")
+    moved = evaluate_policy(world, policy)
+    assert plain.success_rate == 1.0 and moved.success_rate == 1.0
+    np.testing.assert_array_equal(moved.success, plain.success)
+    np.testing.assert_allclose(moved.returns, plain.returns, rtol=1e-10)
+
+
 def test_looping_policy_never_succeeds():
     max_steps = 50
     ev = evaluate_policy(chain(), [LEFT, LEFT, LEFT], max_steps=max_steps)

@@ -32,19 +32,28 @@ def test_occupancy_policy_matches_random_mixtures(seed):
 
 @pytest.mark.parametrize("trap", [(1, 3), (3, 1)])
 def test_goal_and_trap_indicators_make_matching_succeed(trap):
-    # ex-apprenticeship-3 with the trap moved: the return from the start matches.
+    # ex-apprenticeship-3 with the trap moved: the return from the start matches, up to what
+    # the value-gap theorem allows, ||w||_2 ||mu_mixture - mu_E||_2 / gamma <= ||w||_2 eps / gamma
+    # (the return from the start is w . mu less R(s0), over gamma). How far inside that bound
+    # a run ends (at a zero margin, or anywhere in (0, eps]) is the algorithm's path, not a claim.
     world = GridWorld(traps=[trap])
     optimal = value_iteration(world, terminal_value="reward").policy
     pi_expert = 0.85 * np.eye(4)[optimal] + 0.15 / 4
     phi = stack_features(row_col_onehot(world), world.goals[:, None].astype(float),
                          world.traps[:, None].astype(float))
-    assert fit_linear_reward(phi, world.state_reward)[1] < 1e-9
+    w, resid = fit_linear_reward(phi, world.state_reward)
+    assert resid < 1e-9
+    mu_e = feature_expectations(world, pi_expert, phi)
     res = Apprenticeship("max-margin", epsilon=0.01, max_iter=200,
-                         initial_policy=np.zeros(25, int)).fit(world, phi, feature_expectations(world, pi_expert, phi))
+                         initial_policy=np.zeros(25, int)).fit(world, phi, mu_e)
+    assert res.converged_
+    distance = np.linalg.norm(res.mu_mixture_ - mu_e)
+    assert distance <= 0.01 + 1e-9
     s0 = world.start_state
-    mixture = res.mixture_.evaluate(world, starts=[s0], max_steps=200).mean_return
-    expert = evaluate_policy(world, pi_expert, starts=[s0], max_steps=200).mean_return
-    assert abs(mixture - expert) < 1e-3
+    # a cap long enough that truncation is below rounding (0.95^1000 ~ 5e-23)
+    mixture = res.mixture_.evaluate(world, starts=[s0], max_steps=1000).mean_return
+    expert = evaluate_policy(world, pi_expert, starts=[s0], max_steps=1000).mean_return
+    assert abs(mixture - expert) <= np.linalg.norm(w) * distance / world.gamma + 1e-9
 
 
 @pytest.mark.parametrize("r, k, gamma", [(0.5, 3, 0.95), (0.2, 10, 0.9), (1.0, 2, 0.99)])

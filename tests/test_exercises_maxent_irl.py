@@ -5,7 +5,8 @@ import pytest
 
 from companion.demos import collect_demonstrations
 from companion.features import onehot_states
-from companion.maxent import MaxEntIRL, finite_difference_gradient, trajectory_log_likelihood
+from companion.maxent import (MaxEntIRL, finite_difference_gradient, trajectory_gradient,
+                              trajectory_log_likelihood)
 from companion.occupancy import trajectory_states
 from companion.planning import value_iteration
 from companion.soft import soft_value_iteration, softmax_policy
@@ -21,8 +22,11 @@ def test_hessian_is_minus_the_covariance(seed):
     demo = rng.integers(0, 6, size=4)
     w = rng.normal(scale=0.5, size=3)
     h = 1e-4
-    hess = np.array([(finite_difference_gradient(lambda v: trajectory_log_likelihood(v, phi, demo), w + e)
-                      - finite_difference_gradient(lambda v: trajectory_log_likelihood(v, phi, demo), w - e))
+    # As on the page: central differences of the analytic gradient, which is itself checked
+    # against the log-likelihood (differencing differences would divide rounding by h * eps).
+    grad_fd = finite_difference_gradient(lambda v: trajectory_log_likelihood(v, phi, demo), w, 1e-5)
+    np.testing.assert_allclose(trajectory_gradient(w, phi, demo), grad_fd, atol=1e-7)
+    hess = np.array([(trajectory_gradient(w + e, phi, demo) - trajectory_gradient(w - e, phi, demo))
                      / (2 * h) for e in np.eye(3) * h])
     p = np.exp(phi @ w)
     p /= p.sum()

@@ -38,7 +38,7 @@ def test_greedy_clone_beats_its_noisy_demonstrator(gridworld):
     assert study.expert_success == pytest.approx(1.0)
     assert study.demonstrator_success < 0.99
     assert np.all(study.clone_success > study.demonstrator_success)     # the mode removes noise
-    assert np.all(study.clone_start_success == 1.0)
+    assert np.all(study.clone_start_success > 1 - 1e-9)               # exact up to rounding
     assert study.demonstrator_start_success < 1.0
     np.testing.assert_array_equal(study.clone_policies[:, world.nonterminal_states],
                                   np.broadcast_to(expert[world.nonterminal_states],
@@ -78,7 +78,7 @@ def test_exercise_3_sampled_clone_keeps_the_slips(gridworld):
 def test_exercise_4_very_noisy_demonstrator(gridworld):
     world, expert = gridworld
     study = noisy_demonstrator_study(world, expert, 200, SEEDS[:5], epsilon=0.6)
-    assert np.all(study.clone_success == 1.0)
+    assert np.all(study.clone_success > 1 - 1e-9)
     assert study.demonstrator_success < 0.9
 
 

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from companion.cloning import BehaviouralCloning
+from companion.cloning import BehaviouralCloning, PenalisedOneVsRest
 from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import row_col_onehot
-from companion.planning import value_iteration
+from companion.planning import greedy_policy, value_iteration
 from companion.preferences import sample_trajectory_pairs
 from companion.rl import steps_to_reach
 from companion.studies.rl_and_rlhf import learning_curves
@@ -37,7 +37,7 @@ def test_terminal_corrected_shift_moves_every_q_by_the_same_constant(world, c):
     q, q_c = (value_iteration(world.with_rewards(x)).q for x in (r, corrected))
     live = ~world.terminal
     np.testing.assert_allclose(q_c[live] - q[live], c / (1 - g), atol=1e-6)
-    assert np.array_equal(q_c.argmax(axis=1), q.argmax(axis=1))
+    assert np.array_equal(greedy_policy(q_c), greedy_policy(q))     # ties to the first action
 
 
 def test_plain_per_step_shift_changes_the_plan(world):
@@ -91,9 +91,9 @@ def test_small_but_not_tiny_bonus_keeps_the_clone_on_other_seeds(world):
     expert = value_iteration(world, terminal_value="reward").policy
     seeds = np.arange(100, 106)
     phi = row_col_onehot(world)
-    clones = np.array([BehaviouralCloning(phi).fit(collect_demonstrations(
-        world, expert, 40, np.random.default_rng([int(s), 1]), epsilon=0.15, max_steps=50)).policy_
-        for s in seeds])
+    clones = np.array([BehaviouralCloning(phi, PenalisedOneVsRest(alpha=0.01)).fit(
+        collect_demonstrations(world, expert, 40, np.random.default_rng([int(s), 1]),
+                               epsilon=0.15, max_steps=50)).policy_ for s in seeds])
     kw = dict(alpha=0.5, epsilon=0.2, starts=world.nonterminal_states, max_episode_steps=50,
               eval_every=25)
     target = 0.99 * evaluate_policy(world, expert).mean_return

@@ -11,16 +11,17 @@ from sklearn.linear_model import LogisticRegression
 
 from companion.cloning import BehaviouralCloning
 from companion.demos import Demonstrations, collect_demonstrations
+from companion.evaluation import evaluate_policy
 from companion.features import onehot_states, row_col_onehot
 from companion.gail import (
     GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy, empirical_occupancy,
     episode_outcomes, epsilon_greedy, normalise_occupancy, occupancy_distance,
     optimal_discriminator)
-from companion.studies.gail import imitation_study
+from companion.studies.gail import imitation_study, tail_behaviour
 from companion.worlds.gridworld import GridWorld
 from companion.occupancy import state_action_occupancy
-from companion.planning import policy_evaluation, value_iteration
-from companion.rstats import OneVsRestGLM
+from companion.planning import greedy_policy, policy_evaluation, value_iteration
+from companion.cloning import PenalisedOneVsRest
 from companion.soft import soft_value_iteration
 
 MAX_STEPS = 50
@@ -253,6 +254,20 @@ def test_recording_less_history_leaves_the_fit_bitwise_unchanged(world, expert, 
         np.testing.assert_array_equal(values, full.history_[key][recorded])
 
 
+def test_recording_only_the_game_leaves_the_fit_bitwise_unchanged(world, expert):
+    demos = collect_demonstrations(world, expert, 10, np.random.default_rng(3), epsilon=EPSILON,
+                                   max_steps=MAX_STEPS)
+    full = GAIL(n_iter=6, step_size=0.5, max_steps=MAX_STEPS).fit(world, demos)
+    game = GAIL(n_iter=6, step_size=0.5, max_steps=MAX_STEPS, record_task=False).fit(world, demos)
+    assert set(game.history_) == {"tv", "js", "disc_loss"}
+    for key in game.history_:
+        np.testing.assert_array_equal(game.history_[key], full.history_[key])
+    for attr in ("policy_", "reward_", "occupancy_"):
+        np.testing.assert_array_equal(getattr(game, attr), getattr(full, attr))
+    with pytest.raises(TypeError, match="record_task"):
+        GAIL(record_task=1).fit(world, demos)
+
+
 def test_gail_with_another_discount_and_plain_ends():
     world = GridWorld((3, 3), traps=[])
     expert = value_iteration(world).policy
@@ -283,12 +298,13 @@ COMPARISON_SEEDS = range(100, 104)
 def comparison(world, expert):
     gail = _cached_gail(world)
     methods = {
-        "bc_rc": lambda d: BehaviouralCloning(row_col_onehot(world), OneVsRestGLM()).fit(d).policy_,
+        "bc_rc": lambda d: BehaviouralCloning(row_col_onehot(world), PenalisedOneVsRest(alpha=0.01))
+        .fit(d).policy_,
         "bc_tab": lambda d: BehaviouralCloning(onehot_states(world),
                                                LogisticRegression(C=100.0, max_iter=1000))
         .fit(d).policy_matrix(world.n_actions),
         "gail": gail,
-        "gail_greedy": lambda d: gail(d).argmax(axis=1),
+        "gail_greedy": lambda d: greedy_policy(gail(d)),
     }
     study = imitation_study(world, expert, methods, seeds=COMPARISON_SEEDS, n_episodes=40,
                             epsilon=EPSILON, max_steps=MAX_STEPS)
@@ -326,6 +342,28 @@ def test_gail_copies_the_accidents_of_its_sample(comparison):
     assert np.all(study.other_terminal[gail][accident] > ref["other_terminal"])
 
 
+def test_a_copied_accident_keeps_the_run_from_settling(world, expert):
+    """On a set whose demonstrations end in the trap the best responses keep swinging, so a
+    change in the twelfth digit of the first policy moves the final success beyond 1e-5 (the
+    page's two decimals); on a set without an accident the twin agrees to rounding."""
+    uniform = np.full((world.n_states, world.n_actions), 1.0 / world.n_actions)
+    moved = uniform * (1.0 + 1e-12 * np.random.default_rng(1).uniform(-1, 1, uniform.shape))
+    moved /= moved.sum(axis=1, keepdims=True)
+    trap = int(np.flatnonzero(world.traps)[0])
+    gaps = {}
+    for seed in (100, 103):                  # 103: two of its episodes end in the trap
+        demos = collect_demonstrations(world, expert, 40, np.random.default_rng(seed),
+                                       epsilon=EPSILON, max_steps=MAX_STEPS)
+        falls = sum(t.final_state == trap for t in demos.trajectories)
+        assert (falls > 0) == (seed == 103)
+        runs = [GAIL(max_steps=MAX_STEPS, record_every=100, init_policy=p).fit(world, demos)
+                for p in (uniform, moved)]
+        assert (runs[0].reward_[trap].mean() > 0) == (falls > 0)
+        success = [evaluate_policy(world, r.policy_, max_steps=MAX_STEPS).success_rate for r in runs]
+        gaps[seed] = abs(success[0] - success[1])
+    assert gaps[100] < 1e-9 and 1e-5 < gaps[103] < 5e-3
+
+
 def test_on_the_route_gail_and_counting_are_alike(comparison):
     study, _ = comparison
     i = {m: k for k, m in enumerate(study.methods)}
@@ -337,17 +375,45 @@ def test_on_the_route_gail_and_counting_are_alike(comparison):
     assert study.start_success[i["bc_rc"]].mean() >= ref["start_success"]
 
 
-def test_only_the_averaging_step_settles(world, expert):
+def test_only_the_averaging_step_settles_and_constant_steps_are_chaotic(world, expert):
+    """The step-size table on another seed: eta = 1 cycles with period two, eta = 0.5 swings
+    irregularly over the page's range, the averaging schedule settles. And the chaos is real:
+    a twin run whose first policy differs in the twelfth digit agrees at first and then parts
+    ways at eta = 0.5, while the period-two cycle of eta = 1 absorbs the difference."""
     demos = collect_demonstrations(world, expert, 40, np.random.default_rng(105), epsilon=EPSILON,
                                    max_steps=MAX_STEPS)
+    uniform = np.full((world.n_states, world.n_actions), 1.0 / world.n_actions)
+    moved = uniform * (1.0 + 1e-12 * np.random.default_rng(0).uniform(-1, 1, uniform.shape))
+    moved /= moved.sum(axis=1, keepdims=True)
     tail = {s: GAIL(step_size=s, max_steps=MAX_STEPS).fit(world, demos).history_
             for s in (1.0, 0.5, "harmonic")}
-    best = tail[1.0]
-    assert best["tv"][-20:].max() > 0.5 and best["tv"][-20:].min() < 0.15
-    assert best["start_success"][-20:].min() < 0.05             # the looping reply
-    assert np.ptp(tail[0.5]["tv"][-20:]) > 0.1
-    assert np.ptp(tail["harmonic"]["tv"][-20:]) < 0.005
-    assert tail["harmonic"]["tv"][-1] < 0.05
+    twin = {s: GAIL(step_size=s, max_steps=MAX_STEPS, init_policy=moved).fit(world, demos).history_
+            for s in (1.0, 0.5)}
+    kinds = {s: tail_behaviour(h["tv"]) for s, h in tail.items()}
+    assert (kinds[1.0].kind, kinds[1.0].period) == ("cycle", 2)
+    assert kinds[1.0].high > 0.5 and kinds[1.0].low < 0.15
+    assert tail[1.0]["start_success"][-20:].min() < 0.05           # the looping reply
+    assert kinds["harmonic"].kind == "settles" and tail["harmonic"]["tv"][-1] < 0.05
+    for h in (tail[0.5], twin[0.5]):                               # the page's claims, twice
+        t = tail_behaviour(h["tv"])
+        assert t.kind == "irregular" and t.low < 0.25 and t.high > 0.6
+    gap = np.abs(tail[0.5]["tv"] - twin[0.5]["tv"])
+    assert gap[:20].max() < 1e-6 < 0.05 < gap[-30:].max()           # sensitive dependence
+    assert np.abs(tail[1.0]["tv"] - twin[1.0]["tv"])[-30:].max() < 1e-6
+
+
+def test_tail_behaviour_labels_with_margins():
+    assert tail_behaviour(np.tile([0.2, 0.5, 0.9], 20)).period == 3
+    assert tail_behaviour(np.full(60, 0.3)).kind == "settles"
+    rng = np.random.default_rng(0)
+    assert tail_behaviour(rng.uniform(0.1, 0.8, 80)).kind == "irregular"
+    # near a threshold the label would be rounding's to pick: "unclear" instead
+    assert tail_behaviour(0.3 + 0.01 * rng.uniform(size=60)).kind == "unclear"
+    assert tail_behaviour(np.tile([0.2, 0.5], 30) + 1e-4 * rng.uniform(size=60)).kind == "unclear"
+    with pytest.raises(ValueError, match="window"):
+        tail_behaviour(np.ones(10))
+    with pytest.raises(ValueError, match="period_tol"):
+        tail_behaviour(np.ones(60), period_tol=0.01)
 
 
 @pytest.fixture(scope="module")

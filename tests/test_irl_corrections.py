@@ -71,3 +71,37 @@ def test_item8_boundary_counts_have_no_stationary_point():
         w[unvisited] -= shift
         assert np.all(free.objective(world, w, demos)[1][unvisited] < 0)
     assert fit.converged_ and np.abs(fit.reward_).max() < 10
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
+def test_runaway_weights_are_reported_only_as_above_the_threshold(monkeypatch):
+    # maxent_irl, slippery table: on a data set whose 20 episodes all end, the unpenalised fit
+    # has no finite optimum and stops wherever L-BFGS's line search gives up. That stopping
+    # point is decided by the last bits (a 1e-12 change of the inputs moves it by a large
+    # factor), so the page prints only "above 1000"; that, and the penalised fit, are robust.
+    import numpy as np
+
+    from companion._checks import PERTURB_ENV
+    from companion.demos import collect_demonstrations
+    from companion.features import onehot_states
+    from companion.maxent import MaxEntIRL
+    from companion.soft import softmax_policy
+    from companion.worlds.gridworld import GridWorld
+
+    slippery = GridWorld(slip=0.2)
+    expert = softmax_policy(value_iteration(slippery).q, 1.0)
+    data = collect_demonstrations(slippery, expert, 20, np.random.default_rng([1, 20]), max_steps=50)
+    assert all(t.terminated for t in data.trajectories)           # the boundary case
+    phi = onehot_states(slippery)
+    goal, trap = np.flatnonzero(slippery.goals)[0], np.flatnonzero(slippery.traps)[0]
+    free, ridge = [], []
+    for eps in ("", "1e-12"):
+        monkeypatch.setenv(PERTURB_ENV, eps)
+        fit = MaxEntIRL(phi, horizon=50, l2=0.0).fit(slippery, data)
+        assert not fit.converged_
+        free.append(fit.reward_[[goal, trap]])
+        ridge.append(MaxEntIRL(phi, horizon=50, l2=1e-3).fit(slippery, data).reward_)
+    free = np.array(free)
+    assert free.min() > 1e6                                       # far above the 1000 printed
+    np.testing.assert_allclose(ridge[0], ridge[1], atol=1e-4)     # a finite optimum: robust
+    assert np.abs(ridge[0]).max() < 100

@@ -89,6 +89,50 @@ def test_source_gradient_check_reproduced():
     assert np.max(np.abs(analytic - numeric)) < 1e-9
 
 
+def _moved(x, rng, eps=1e-12):
+    """``x`` multiplied by ``1 + eps u`` (u uniform on [-1, 1]): a change in its last bits."""
+    x = np.asarray(x, dtype=float)
+    return x * (1.0 + eps * rng.uniform(-1.0, 1.0, x.shape))
+
+
+def test_page_gradient_checks_survive_last_bit_changes():
+    """The page's checks print bounds that a 1e-12 change of every input cannot cross.
+
+    A central difference divides the function's rounding error by 2 eps: with the source's
+    eps = 1e-6 a 1e-12 change of the inputs moves the numeric gradient by ~1e-7, across the
+    sixth decimal of 0.60890453; with eps = 1e-5 its five decimals and the 1e-6 bound hold.
+    Nested differences for the Hessian divide it by h * eps and miss the page's 1e-5; central
+    differences of the analytic gradient do not.
+    """
+    phi = np.array([[2, 0], [1, 1], [0, 2], [1, 0], [0, 1]], dtype=float)
+    demo, w0 = [0, 0, 1], np.array([0.3, -0.2])
+    analytic = trajectory_gradient(w0, phi, demo)
+    p = np.exp(phi @ w0)
+    p /= p.sum()
+    centred = phi - p @ phi
+    minus_cov = -(centred.T @ (p[:, None] * centred))
+    rng = np.random.default_rng(5)
+
+    def f(w):                          # every call sees freshly moved inputs
+        return trajectory_log_likelihood(_moved(w, rng), _moved(phi, rng), demo)
+
+    def g(w):
+        return trajectory_gradient(_moved(w, rng), _moved(phi, rng), demo)
+
+    nested_worst = 0.0
+    for _ in range(10):
+        numeric = finite_difference_gradient(f, w0, 1e-5)
+        assert np.max(np.abs(numeric - analytic)) < 1e-7              # page: below 1e-6
+        assert np.round(numeric, 5).tolist() == np.round(analytic, 5).tolist() == [0.6089, -0.23282]
+        hess = np.array([(g(w0 + e) - g(w0 - e)) / 2e-4 for e in 1e-4 * np.eye(2)])
+        assert np.max(np.abs(hess - minus_cov)) < 1e-7                # page: atol 1e-5
+        assert np.round(hess, 5).tolist() == np.round(minus_cov, 5).tolist()
+        nested = np.array([(finite_difference_gradient(f, w0 + e) - finite_difference_gradient(f, w0 - e))
+                           / 2e-4 for e in 1e-4 * np.eye(2)])
+        nested_worst = max(nested_worst, np.max(np.abs(nested - minus_cov)))
+    assert nested_worst > 1e-5         # the page's former check: decided by the last bits
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_trajectory_gradient_matches_finite_differences(seed):
     rng = np.random.default_rng(seed)
@@ -323,7 +367,7 @@ def test_adam_reaches_the_lbfgs_optimum():
     phi = np.hstack([world.goals[:, None], np.ones((9, 1))]).astype(float)
     d = state_visitation(world, soft_value_iteration(world, phi @ [2.0, -0.5], horizon=8,
                                                      gamma=1.0).policy, horizon=8, gamma=1.0)
-    lb = MaxEntIRL(phi, horizon=8, tol=1e-10).fit(world, visitation=d)
+    lb = MaxEntIRL(phi, horizon=8, tol=1e-9).fit(world, visitation=d)   # 1e-10: at rounding's edge
     ad = MaxEntIRL(phi, horizon=8, optimizer="adam", lr=0.05, n_iter=3000, tol=1e-8).fit(
         world, visitation=d)
     np.testing.assert_allclose(lb.weights_, [2.0, -0.5], atol=1e-6)

@@ -18,7 +18,10 @@ BOOK = Path(__file__).resolve().parents[1] / "book"
 SKIP_TAGS = {"nbval-ignore-output", "nbval-skip", "nbval-raises-exception"}
 
 #: (notebook, index among its code cells) -> why its output is not compared
-TAGGED = {}
+TAGGED = {
+    ("gridworld_demo.ipynb", 10): "exercise 6: how many separable glm fits keep an aliased column "
+                                  "is decided by rounding, which is the exercise's point",
+}
 
 
 def _code_cells():

@@ -16,8 +16,11 @@ from companion.evaluation import evaluate_policy
 from companion.occupancy import state_visitation
 from companion.worlds.braking_road import BRAKE, DRIVE, BrakingRoad
 from companion.worlds.cue_maze import CueMaze
-from companion.studies.pitfalls import (
-    causal_confusion_study, clone_ceiling_study, hidden_state_study)
+from companion.cloning import TieBreakingLogisticRegression, TiedKNeighborsClassifier
+from companion.studies.gridworld_demo import cloning_sweep
+from companion.studies.pitfalls import causal_confusion_study, clone_ceiling_study, hidden_state_study
+from companion.features import row_col_onehot
+from companion.worlds.gridworld import source_gridworld
 from companion.planning import value_iteration
 from companion.worlds.shortcut import shortcut_worlds
 
@@ -28,6 +31,57 @@ SEEDS = list(range(100, 110))
 def one_thread():
     with one_blas_thread():
         yield
+
+
+# ============================================================================ policy classes
+def test_tied_neighbours_do_not_depend_on_order_or_rounding():
+    """Ten pairs in one cell, six labelled 1 and four 0: the five nearest of scikit-learn's rule
+    are five of the ten, picked by the order of the data and the last bits of the features;
+    counting every pair tied with the fifth, the vote is 6 to 4 whatever the order."""
+    from sklearn.neighbors import KNeighborsClassifier
+    x = np.r_[np.zeros((10, 2)), np.ones((3, 2))]
+    y = np.r_[[1] * 6 + [0] * 4, [2] * 3]
+    rng = np.random.default_rng(0)
+    plain = set()
+    for _ in range(20):
+        order = rng.permutation(len(y))
+        moved = x[order] * (1 + 1e-12 * rng.uniform(-1, 1, x.shape))
+        tied = TiedKNeighborsClassifier(n_neighbors=5).fit(moved, y[order])
+        assert tied.predict([[0.0, 0.0]]).tolist() == [1]
+        np.testing.assert_allclose(tied.predict_proba([[0.0, 0.0]]), [[0.4, 0.6, 0.0]])
+        plain.add(float(KNeighborsClassifier(n_neighbors=5).fit(moved, y[order])
+                        .predict_proba([[0.0, 0.0]])[0, 1]))
+    assert len(plain) > 1                        # the plain rule's vote depends on the order
+    # a tied vote goes to the lowest class
+    two = TiedKNeighborsClassifier(n_neighbors=2).fit([[0.0], [0.0]], [3, 1])
+    assert two.predict([[0.0]]).tolist() == [1]
+    with pytest.raises(RuntimeError, match="not fitted"):
+        TiedKNeighborsClassifier().predict([[0.0]])
+    with pytest.raises(ValueError, match="one label per row"):
+        TiedKNeighborsClassifier().fit(np.zeros((3, 1)), [0, 1])
+
+
+def test_page_claims_policy_classes_on_other_seeds():
+    """Lesson 1: on the same row and column indicators the neighbour rule has the lowest label
+    accuracy of the three classes and the highest success rate; and none of the three depends
+    on the last bits of the features."""
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    phi = row_col_onehot(world)
+    seeds = range(100, 120)
+    acc, succ = [], []
+    for clf in (TieBreakingLogisticRegression(C=100.0, solver="newton-cg", tol=1e-8),
+                DecisionTreeClassifier(random_state=0), TiedKNeighborsClassifier(n_neighbors=5)):
+        sw = cloning_sweep(world, expert, phi, [40], seeds, epsilon=0.15, max_steps=50,
+                           classifier=clf)
+        u = np.random.default_rng(1).uniform(-1, 1, phi.shape)
+        again = cloning_sweep(world, expert, phi * (1 + 1e-12 * u), [40], seeds, epsilon=0.15,
+                              max_steps=50, classifier=clf)
+        np.testing.assert_array_equal(again.accuracy, sw.accuracy)
+        np.testing.assert_allclose(again.success, sw.success, atol=1e-9)
+        acc.append(sw.accuracy.mean())
+        succ.append(sw.success.mean())
+    assert acc[2] < min(acc[:2]) and succ[2] > max(succ[:2]) + 0.01
 
 
 # ============================================================================ the cue maze

@@ -118,6 +118,21 @@ def test_bradley_terry_probability_known_values():
         bradley_terry_probability([3.0, 1.0, 2.0], [1.0, 3.0, 2.0], beta=np.inf), [1.0, 0.0, 0.5])
 
 
+def test_a_noiseless_annotator_is_indifferent_between_returns_equal_up_to_rounding():
+    # Two trajectories that end alike by different cells have equal returns in exact
+    # arithmetic; a last-bit difference must not decide the noiseless annotator's verdict.
+    g = -0.1 * (1 - 0.95 ** 7) / (1 - 0.95)
+    p = bradley_terry_probability([g, g, 1.0], [g * (1 + 1e-15), g * (1 - 1e-15), 1.0 - 1e-6],
+                                  beta=np.inf)
+    np.testing.assert_array_equal(p, [0.5, 0.5, 1.0])
+
+
+def test_held_out_ties_are_ties_whatever_their_last_bits():
+    from companion.studies.rl_and_rlhf import _tied_sign
+    np.testing.assert_array_equal(_tied_sign([3e-15, -2.0, 1e-6, -4e-15, 0.0]),
+                                  [0.0, -1.0, 1.0, 0.0, 0.0])
+
+
 def test_simulated_annotator_matches_its_probabilities():
     n = 20000
     g1, g2 = np.full(n, 1.0), np.zeros(n)
@@ -145,6 +160,37 @@ def test_bradley_terry_gradient_matches_finite_differences():
     p_first = expit(d @ w)
     nll = -np.sum(np.where(y == 1, np.log(p_first), np.log(1 - p_first)))
     assert loss == pytest.approx(nll + 0.15 * w @ w, rel=1e-12)
+
+
+def test_the_fit_is_the_minimiser_to_rounding_and_a_property_of_the_data(world, policies):
+    # Newton's method on the strictly convex penalised loss: the gradient at the answer is at
+    # rounding level, a tightly converged L-BFGS run agrees, and comparisons moved in their
+    # last bits (what another CPU's summation order gives) move the weights by no more.
+    from scipy.optimize import minimize
+    pairs, labels = labelled_pairs(world, policies, 600, np.random.default_rng(4), beta=1.0)
+    for phi in (three_features(world), onehot_states(world)):
+        d = (trajectory_feature_counts(pairs.first, phi, world.gamma, include_start=False)
+             - trajectory_feature_counts(pairs.second, phi, world.gamma, include_start=False))
+        res = fit_bradley_terry(d, labels, l2=0.1)
+        assert res.success and res.nit < 30
+        assert np.max(np.abs(res.jac)) < 1e-10 * len(labels)
+        ref = minimize(bradley_terry_loss, np.zeros(d.shape[1]), args=(d, labels, 0.1), jac=True,
+                       method="L-BFGS-B", options={"maxiter": 20000, "gtol": 1e-12, "ftol": 0.0})
+        np.testing.assert_allclose(res.x, ref.x, atol=1e-5)
+        assert res.fun <= ref.fun + 1e-9
+        moved = d * (1 + 1e-12 * np.random.default_rng(0).uniform(-1.0, 1.0, d.shape))
+        np.testing.assert_allclose(fit_bradley_terry(moved, labels, l2=0.1).x, res.x,
+                                   rtol=0, atol=1e-9)
+
+
+def test_an_unpenalised_fit_on_separable_preferences_says_it_did_not_converge():
+    from sklearn.exceptions import ConvergenceWarning
+    diffs = np.array([[1.0, 0.0], [2.0, -1.0], [0.5, 0.5]])      # w = (1, 0) orders them all
+    res = fit_bradley_terry(diffs, [1, 1, 1], l2=0.0, max_iter=50)
+    assert not res.success
+    with pytest.warns(ConvergenceWarning, match="PreferenceRewardModel"):
+        PreferenceRewardModel(np.eye(2), gamma=1.0, l2=0.0, max_iter=50).fit(diffs, [1, 1, 1])
+    assert fit_bradley_terry(diffs, [1, 1, 1], l2=0.1).success     # the penalty: a minimiser
 
 
 def test_two_state_fit_has_the_closed_form_answer():

@@ -51,6 +51,26 @@ def test_source_reward_is_linear_in_goal_trap_step_features():
     assert fit_linear_reward(row_col_onehot(world), world.state_reward)[1] > 1.0
 
 
+@pytest.mark.parametrize("make", [source_gridworld] + OTHER_WORLDS)
+def test_fit_linear_reward_rank_is_that_of_exact_arithmetic(make):
+    # Row and column indicators are dependent (both blocks sum to one). A change in the last
+    # bits of phi must not turn that null direction into a real one: the residual is the
+    # exact-arithmetic projection's, on every perturbation (the page's 6.068 on its grid).
+    world = make()
+    phi = row_col_onehot(world).astype(float)
+    _, exact = fit_linear_reward(phi, world.state_reward)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        moved = phi * (1.0 + 1e-12 * rng.uniform(-1.0, 1.0, phi.shape))
+        assert abs(fit_linear_reward(moved, world.state_reward)[1] - exact) < 1e-8
+    # the cause: with no rank tolerance the noise direction is fitted, and the residual moves
+    _, noisy = fit_linear_reward(phi * (1.0 + 1e-12 * rng.uniform(-1.0, 1.0, phi.shape)),
+                                 world.state_reward, rank_tol=0.0)
+    assert abs(noisy - exact) > 1e-3
+    if make is source_gridworld:
+        assert round(exact, 3) == 6.068
+
+
 def test_features_from_function_vectorised_equals_per_state():
     world = source_gridworld()
     rows, cols = np.divmod(np.arange(world.n_states), world.n_cols)

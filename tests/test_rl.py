@@ -13,7 +13,7 @@ import pytest
 from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.cloning import BehaviouralCloning
+from companion.cloning import BehaviouralCloning, PenalisedOneVsRest
 from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import onehot_states, row_col_onehot
@@ -21,7 +21,7 @@ from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.mdp import TabularMDP
 from companion.planning import greedy_policy, value_iteration
 from companion.studies.rl_and_rlhf import learning_curves
-from companion.rl import QLearning, q_learning_update, steps_to_reach, warm_start_q
+from companion.rl import QLearning, _behaviour_action, q_learning_update, steps_to_reach, warm_start_q
 from companion.worlds.shortcut import shortcut_worlds
 from companion.rstats import RRandom
 
@@ -162,6 +162,49 @@ def test_steps_to_reach_known_answers():
         steps_to_reach([0, 5, 10], [[1.0, 2.0, 3.0], [3.0, 0.0, 0.0]], 2.0), [5.0, 0.0])
 
 
+def test_steps_to_reach_is_not_moved_by_the_robustness_check(monkeypatch):
+    # The steps are counts: the check leaves them alone (a median of 2950 and 3075 is 3012.5,
+    # exactly, which a moved last bit would print as 3013). A success curve that reaches 1 is
+    # asked for 1 - 1e-9, which the check's moved copy of it reaches at the same step.
+    monkeypatch.setenv("COMPANION_PERTURB", "1e-12")
+    steps = [0, 25, 50, 75]
+    assert steps_to_reach(steps, [0.5, 0.9, 1.0, 1.0], 1 - 1e-9) == 50.0
+    reach = steps_to_reach(steps, [[0.0, 1.0, 1.0, 1.0], [0.0, 0.0, 0.0, 1.0]], 1 - 1e-9)
+    np.testing.assert_array_equal(reach, [25.0, 75.0])
+    assert np.median(reach) == 50.0
+
+
+def test_greedy_ties_of_the_behaviour_policy_are_within_a_tolerance():
+    # Values equal in exact arithmetic but a rounding error apart are tied (each is taken
+    # about half of the time); a clear difference is not.
+    rng = np.random.default_rng(0)
+    picks = [_behaviour_action([0.3, -0.05, -0.05 * (1 + 1e-15), -1.0], 0.0, rng)
+             for _ in range(400)]
+    assert 0 in set(picks) and len(set(picks)) == 1
+    picks = [_behaviour_action([-0.05, -0.05 * (1 + 1e-15), -1.0, -0.2], 0.0, rng)
+             for _ in range(400)]
+    assert set(picks) == {0, 1} and 120 < picks.count(0) < 280
+    assert _behaviour_action([5.0, 5.0 - 1e-6, 0.0], 0.0, rng) == 0   # 1e-6: a real gap
+
+
+@pytest.mark.parametrize("make", [source_gridworld, lambda: shortcut_worlds()[0]])
+def test_a_run_is_not_decided_by_the_last_bits_of_the_rewards(make):
+    # Q-learning is seeded, and its arithmetic is Python's: on every machine a run is the same.
+    # Rewards moved in their last bits (what another world-building computation could give)
+    # must not change which actions it takes either: values tied in exact arithmetic stay
+    # tied, so the same random numbers are drawn for the same decisions.
+    world = make()
+    u = np.random.default_rng(3).uniform(-1.0, 1.0, world.n_states)
+    moved = world.with_rewards(world.state_reward * (1 + 1e-12 * u))
+    params = dict(alpha=0.5, epsilon=0.2, starts=world.nonterminal_states, record_every=100)
+    for seed in (0, 1, 2):
+        a = run(world, 3000, rng=np.random.default_rng(seed), **params)
+        b = run(moved, 3000, rng=np.random.default_rng(seed), **params)
+        np.testing.assert_array_equal(a.episode_lengths_, b.episode_lengths_)
+        np.testing.assert_array_equal(a.greedy_policies_, b.greedy_policies_)
+        np.testing.assert_allclose(a.q_, b.q_, rtol=0, atol=1e-9)
+
+
 def test_learning_curves_evaluate_individual_runs_exactly():
     world = source_gridworld()
     clone = value_iteration(world).policy
@@ -242,18 +285,38 @@ def world_and_clone():
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy
     demos = collect_demonstrations(world, expert, 40, np.random.default_rng([7, 1]), epsilon=0.15)
-    return world, BehaviouralCloning(row_col_onehot(world)).fit(demos).policy_
+    return world, page_clone(world, demos)
 
 
 @pytest.fixture(scope="module")
 def gridworld_runs():
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy
-    clones = np.array([BehaviouralCloning(row_col_onehot(world)).fit(
-        collect_demonstrations(world, expert, 40, np.random.default_rng([int(s), 1]),
-                               epsilon=0.15)).policy_ for s in SEEDS])
+    clones = np.array([page_clone(world, collect_demonstrations(
+        world, expert, 40, np.random.default_rng([int(s), 1]), epsilon=0.15)) for s in SEEDS])
     return (world, expert, clones) + warm_and_scratch(world, clones, 4000, eval_every=25,
                                                       bonuses=(0.1, 5.0))
+
+
+def page_clone(world, demos):
+    """The page's clone: a ridge-penalised one-vs-rest logistic regression on rows and columns."""
+    return BehaviouralCloning(row_col_onehot(world), PenalisedOneVsRest(alpha=0.01)).fit(demos).policy_
+
+
+def test_the_clone_is_a_property_of_the_demonstrations():
+    # A strictly convex fit has one answer: features moved in their last bits give the same
+    # clone. (The unpenalised R-style fit, on these separable demonstrations, did not: moved
+    # like this, six of the page's 20 clones changed policy, among them seeds 4, 5 and 8.)
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    phi = row_col_onehot(world)
+    moved = phi * (1 + 1e-12 * np.random.default_rng(0).uniform(-1.0, 1.0, phi.shape))
+    for seed in (4, 5, 8, 9):
+        demos = collect_demonstrations(world, expert, 40, np.random.default_rng([seed, 1]),
+                                       epsilon=0.15)
+        clf = PenalisedOneVsRest(alpha=0.01)
+        np.testing.assert_array_equal(page_clone(world, demos),
+                                      BehaviouralCloning(moved, clf).fit(demos).policy_)
 
 
 def test_warm_start_reaches_near_expert_return_in_fewer_steps(gridworld_runs):
@@ -265,8 +328,8 @@ def test_warm_start_reaches_near_expert_return_in_fewer_steps(gridworld_runs):
     assert np.median(reach_w) * 5 < np.median(reach_s)
     assert np.median(reach_w) <= 250
     assert np.mean(reach_w < reach_s) >= 0.75
-    everywhere_w = steps_to_reach(warm.steps, warm.success, 1.0)
-    everywhere_s = steps_to_reach(scratch.steps, scratch.success, 1.0)
+    everywhere_w = steps_to_reach(warm.steps, warm.success, 1 - 1e-9)
+    everywhere_s = steps_to_reach(scratch.steps, scratch.success, 1 - 1e-9)
     assert np.median(everywhere_w) < np.median(everywhere_s)
     # scratch does get to success everywhere within several hundred steps ("hundreds, not
     # millions")

@@ -26,10 +26,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.envs.toy_text.frozen_lake import generate_random_map
 from sklearn.exceptions import ConvergenceWarning
-from sklearn.linear_model import LogisticRegression
 
 from .._checks import as_index_array, check_int
-from ..cloning import BehaviouralCloning
+from ..cloning import BehaviouralCloning, TieBreakingLogisticRegression
 from ..dagger import DAgger
 from ..evaluation import evaluate_policy
 from ..gail import GAIL
@@ -38,7 +37,8 @@ from ..occupancy import state_visitation
 from ..planning import value_iteration
 from ..toy_text import from_gymnasium, record_episodes
 
-__all__ = ["GAMMA", "MAX_STEPS", "METHODS", "Task", "make_task", "lake_task", "cloner",
+__all__ = ["GAMMA", "MAX_STEPS", "METHODS", "Task", "make_task", "lake_task",
+           "cloner",
            "fit_policy", "performance", "monte_carlo", "MethodTable", "method_table",
            "BudgetSweep", "budget_sweep", "SlipStudy", "slip_study", "TransferStudy",
            "transfer_study", "TRANSFER_TARGETS", "slippery_cliff_task", "taxi_clones"]
@@ -142,8 +142,10 @@ def make_task(name):
 
 def cloner():
     """The policy class of cloning and DAgger: logistic regression on one-hot cells, nearly
-    unregularised so that a demonstrated cell's action is copied."""
-    return LogisticRegression(C=100.0, max_iter=2000)
+    unregularised (``C = 100``) so that a demonstrated cell's action is copied, solved by
+    Newton-CG to a gradient below ``1e-8``, with ties between actions to the lowest index
+    (:class:`TieBreakingLogisticRegression`)."""
+    return TieBreakingLogisticRegression(C=100.0, solver="newton-cg", tol=1e-8, max_iter=200)
 
 
 def fit_policy(task, demos, method, *, seed=0):
@@ -151,8 +153,8 @@ def fit_policy(task, demos, method, *, seed=0):
 
     Cloning and DAgger return their greedy policy (S,), MaxEnt the plan on its learned reward
     (value iteration with the MDP's discount), GAIL its stochastic learner (S, A). ``info``
-    holds ``"queries"`` (DAgger's extra expert labels; ``"distinct"``: in how many states) and,
-    for MaxEnt, ``"weights"``.
+    holds ``"queries"`` (DAgger's extra expert labels; ``"distinct"``: in how many states;
+    ``"clone"``: its round-0 policy, the clone of ``demos``) and, for MaxEnt, ``"weights"``.
     """
     mdp = task.mdp
     if method == "cloning":
@@ -162,8 +164,10 @@ def fit_policy(task, demos, method, *, seed=0):
                        max_steps=MAX_STEPS, rng=seed).fit(mdp, task.expert, task.onehot,
                                                           initial_demos=demos)
         asked = model.data_.states[demos.n_pairs:]
+        # Round 0 is cloning on ``demos`` itself: its policy is the plain clone's.
         return model.policy_, {"queries": int(model.n_queries_),
-                               "distinct": int(np.unique(asked).size)}
+                               "distinct": int(np.unique(asked).size),
+                               "clone": model.rounds_[0].policy}
     if method in ("MaxEnt, hand-made", "MaxEnt, one-hot"):
         phi = task.features if method == "MaxEnt, hand-made" else np.eye(mdp.n_states)
         with warnings.catch_warnings():
@@ -348,17 +352,19 @@ def slip_study(budgets, seeds):
             for k, seed in enumerate(seeds):
                 demos = record_episodes(task.env, task.expert, int(n), mdp=mdp,
                                         seed=int(1000 * n + seed))
-                policy, _ = fit_policy(task, demos, "cloning")
+                if i == 0:                     # DAgger's round 0 is the clone: fit once
+                    dagger, info = fit_policy(task, demos, "DAgger", seed=int(seed))
+                    dag[:2, b, k] = performance(mdp, dagger)
+                    dag[2, b, k] = info["queries"]
+                    policy = info["clone"]
+                else:
+                    policy, _ = fit_policy(task, demos, "cloning")
                 succ[i, b, k], ret[i, b, k] = performance(mdp, policy)
                 # Expected visits over the capped episode (gamma = 1), live states only.
                 d = state_visitation(mdp, policy, horizon=MAX_STEPS - 1, gamma=1.0) * ~mdp.terminal
                 seen = np.zeros(mdp.n_states, dtype=bool)
                 seen[demos.states] = True
                 unseen[i, b, k] = d[~seen].sum() / d.sum()
-                if i == 0:
-                    policy, info = fit_policy(task, demos, "DAgger", seed=int(seed))
-                    dag[:2, b, k] = performance(mdp, policy)
-                    dag[2, b, k] = info["queries"]
     return SlipStudy(budgets, seeds, succ, ret, unseen, dag[0], dag[1], dag[2].astype(int),
                      np.array([performance(t.mdp, t.expert) for t in lakes]))
 

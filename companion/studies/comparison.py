@@ -58,6 +58,7 @@ from ..maxent import MaxEntIRL
 from ..mdp import as_policy_matrix, check_mdp
 from ..occupancy import empirical_feature_expectations
 from ..planning import plan, value_iteration
+from ..reporting import about
 from ..soft import softmax_policy
 
 __all__ = [
@@ -67,6 +68,8 @@ __all__ = [
     "MethodCost",
     "FittedMethods",
     "fit_methods",
+    "GAIL_ENTROPY",
+    "OPTIMISER_COUNTED",
     "METHODS",
     "FAMILIES",
     "method_policies",
@@ -293,8 +296,17 @@ def _labeller(expert, mdp, rng):
     return lambda s: act(s, rng)
 
 
+#: GAIL's entropy weight in the comparison (the GAIL page uses 0.05). At 0.05 the
+#: fictitious-play loop is so sharp on some data sets that a change in the last bits of its
+#: input grows, over 100 iterations, to a change of order 1e-3 in the learned reward and the
+#: policy, enough to move the plan on that reward: a result rounding decides. At 0.15 the
+#: softer best responses damp it (tests/test_comparison.py checks both).
+GAIL_ENTROPY = 0.15
+
+
 def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=4,
-                dagger_episodes=5, gail_iter=100, horizon=50, l2=1e-3):
+                dagger_episodes=5, gail_iter=100, gail_entropy=GAIL_ENTROPY, horizon=50,
+                l2=1e-3):
     """Fit every method of the comparison to the same demonstrations, timing and counting.
 
     - behavioural cloning: :class:`~companion.cloning.BehaviouralCloning` on one-hot states;
@@ -306,10 +318,11 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
       from the stay-at-home policy as on its page (``epsilon = 0.05``);
     - MaxEnt IRL: :class:`~companion.maxent.MaxEntIRL` with one indicator per cell and with
       the task features (``horizon``, ``gamma = 1``, ridge ``l2``);
-    - GAIL: :class:`~companion.gail.GAIL` with its defaults and ``gail_iter`` iterations
-      (its ``history_`` records only the first and the last iteration, ``record_every =
-      gail_iter``: the comparison reads only the fitted learner and reward, and the per-
-      iteration evaluations are no part of the method's cost).
+    - GAIL: :class:`~companion.gail.GAIL` with its defaults but the entropy weight
+      ``gail_entropy`` (:data:`GAIL_ENTROPY`), and ``gail_iter`` iterations (its ``history_``
+      records only the first and the last iteration, ``record_every = gail_iter``: the
+      comparison reads only the fitted learner and reward, and the per-iteration evaluations
+      are no part of the method's cost).
 
     Parameters
     ----------
@@ -325,6 +338,8 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     classifier : optional
         Classifier of cloning and DAgger; default :func:`companion.cloning.default_classifier`.
     dagger_rounds, dagger_episodes, gail_iter : int
+    gail_entropy : float > 0, default :data:`GAIL_ENTROPY`
+        GAIL's entropy weight ``lambda``.
     horizon : int, default 50
         MaxEnt horizon and GAIL's step cap (at least the longest demonstration).
     l2 : float, default 1e-3
@@ -359,6 +374,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     dagger_rounds = check_int(dagger_rounds, "dagger_rounds", low=1)
     dagger_episodes = check_int(dagger_episodes, "dagger_episodes", low=1)
     gail_iter = check_int(gail_iter, "gail_iter", low=1)
+    gail_entropy = check_real(gail_entropy, "gail_entropy", low=0.0, low_open=True)
     horizon = check_int(horizon, "horizon", low=1)
     l2 = check_real(l2, "l2", low=0.0)
     clf = default_classifier() if classifier is None else classifier
@@ -397,7 +413,8 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
             fitted[key] = model
 
         t0 = time.perf_counter()
-        gail = GAIL(n_iter=gail_iter, max_steps=horizon, record_every=gail_iter).fit(mdp, demos)
+        gail = GAIL(n_iter=gail_iter, entropy=gail_entropy, max_steps=horizon,
+                    record_every=gail_iter).fit(mdp, demos)
         costs["gail"] = MethodCost(time.perf_counter() - t0, n, 0, 0, gail_iter, gail_iter)
 
     direction = app.directions_[-1] if app.n_iter_ else np.zeros(phi.shape[1])
@@ -757,20 +774,54 @@ _COST_NAMES = {"cloning": "Behavioural cloning", "dagger": "DAgger",
                "gail": "GAIL"}
 
 
-def cost_table(costs):
-    """The deterministic counts of one fit's costs as table rows (wall time left out).
+#: The families whose solve and iteration counts are an optimiser's (L-BFGS stops where the
+#: gradient first falls below its tolerance, which the last bits of the arithmetic move by a
+#: few iterations): :func:`cost_table` can give them as round figures.
+OPTIMISER_COUNTED = ("maxent_onehot", "maxent_task")
+
+
+def cost_table(costs, *, rounded_over=None):
+    """The counts of one fit's costs as table rows (wall time left out).
 
     Parameters
     ----------
     costs : dict of str -> MethodCost
         the ``costs`` of :class:`FittedMethods`.
+    rounded_over : list of such dicts, optional
+        The costs of every data set (e.g. ``TransferEvidence.costs``). When given, the forward
+        solves and iterations of :data:`OPTIMISER_COUNTED` are shown as
+        ``"about N"``, ``N`` the round figure (:func:`companion.reporting.about`) of their mean
+        over these data sets, and the other counts as counted in ``costs``.
 
     Returns
     -------
     list of list
         ``[name, demo pairs, expert queries, environment steps, planner calls, iterations]``.
+
+    Examples
+    --------
+    >>> c = MethodCost(0.1, 380, 0, 0, 112, 103)
+    >>> cost_table({"maxent_onehot": c})[0][4:]
+    [112, 103]
+    >>> cost_table({"maxent_onehot": c}, rounded_over=[{"maxent_onehot": c}])[0][4:]
+    ['about 100', 'about 100']
     """
-    if not isinstance(costs, dict) or not all(isinstance(c, MethodCost) for c in costs.values()):
-        raise TypeError("costs must be a dict of name -> MethodCost (FittedMethods.costs)")
-    return [[_COST_NAMES.get(k, k), c.demo_pairs, c.expert_queries, c.env_steps, c.planner_calls,
-             c.iterations] for k, c in costs.items()]
+    def check(c):
+        if not isinstance(c, dict) or not all(isinstance(v, MethodCost) for v in c.values()):
+            raise TypeError("costs must be a dict of name -> MethodCost (FittedMethods.costs)")
+        return c
+
+    check(costs)
+    if rounded_over is not None:
+        rounded_over = [check(c) for c in rounded_over]
+        if not rounded_over:
+            raise ValueError("rounded_over must hold the costs of at least one data set")
+    rows = []
+    for k, c in costs.items():
+        solves, iterations = c.planner_calls, c.iterations
+        if rounded_over is not None and k in OPTIMISER_COUNTED:
+            solves, iterations = (f"about {about(np.mean([getattr(d[k], f) for d in rounded_over]))}"
+                                  for f in ("planner_calls", "iterations"))
+        rows.append([_COST_NAMES.get(k, k), c.demo_pairs, c.expert_queries, c.env_steps,
+                     solves, iterations])
+    return rows

@@ -2,6 +2,7 @@
 
 - :func:`imitation_study` -- GAIL and cloning fitted to the same demonstrations, over seeds.
 - :func:`one_state_saddle` -- the saddle point of a one-state game with an entropy bonus.
+- :func:`tail_behaviour` -- whether a learning curve settles, cycles or swings irregularly.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import numpy as np
 from ..gail import occupancy_distance
 
 
-__all__ = ["ImitationStudy", "imitation_study", "OneStateSaddle", "one_state_saddle"]
+__all__ = ["ImitationStudy", "imitation_study", "OneStateSaddle", "one_state_saddle",
+           "TailBehaviour", "tail_behaviour"]
 
 
 # ---------------------------------------------------------------------------- experiments
@@ -197,3 +199,77 @@ def one_state_saddle(p, entropy, *, objective="js"):
     q = np.exp(z) / np.exp(z).sum()
     return OneStateSaddle(q=q, d_star=p / (p + q), reward=log_p - np.log(q),
                           objective=float(res.fun))
+
+
+# ------------------------------------------------------------------ how a learning curve ends
+@dataclass(frozen=True)
+class TailBehaviour:
+    """Result of :func:`tail_behaviour`.
+
+    Attributes
+    ----------
+    kind : {"settles", "cycle", "irregular", "unclear"}
+    period : int or None
+        The cycle's period (``kind == "cycle"``), else None.
+    low, high : float
+        The smallest and largest value of the window. They are properties of the run only for
+        a curve that settles or cycles; for an irregular one they are whatever its rounding
+        made them.
+    spread : float
+        ``high - low``.
+    """
+
+    kind: str
+    period: int | None
+    low: float
+    high: float
+    spread: float
+
+
+def tail_behaviour(values, *, window=50, settle_tol=0.01, period_tol=1e-6, max_period=10):
+    """How the last ``window`` values of a curve (a GAIL run's total variation) behave.
+
+    - ``"settles"``: they spread over less than ``settle_tol / 5``;
+    - ``"cycle"``: they spread over more than ``5 * settle_tol`` and repeat with some period
+      ``p <= max_period`` to within ``period_tol`` (``max |x_t - x_{t-p}|``); the smallest such
+      ``p`` is the period;
+    - ``"irregular"``: they spread over more than ``5 * settle_tol`` and no period up to
+      ``max_period`` brings them within ``settle_tol`` of themselves, the signature of a
+      chaotic loop, whose late values a change in the last bits of the inputs reshuffles;
+    - ``"unclear"``: anything else. The factors between the thresholds are margins: a curve
+      near a threshold, whose label rounding could flip, is reported as unclear, not labelled.
+
+    Examples
+    --------
+    >>> tail_behaviour(np.tile([0.1, 0.9], 30)).kind, tail_behaviour(np.tile([0.1, 0.9], 30)).period
+    ('cycle', 2)
+    >>> tail_behaviour(0.02 + 1e-5 / np.arange(1, 61)).kind
+    'settles'
+    >>> x = [0.3]
+    >>> for _ in range(99):
+    ...     x.append(3.9 * x[-1] * (1 - x[-1]))        # the logistic map, chaotic at 3.9
+    >>> tail_behaviour(x).kind
+    'irregular'
+    """
+    x = as_float_array(values, "values", ndim=1)
+    window = check_int(window, "window", low=2)
+    max_period = check_int(max_period, "max_period", low=1, high=window - 1)
+    settle_tol = check_real(settle_tol, "settle_tol", low=0.0, low_open=True)
+    period_tol = check_real(period_tol, "period_tol", low=0.0, low_open=True)
+    if period_tol * 5 > settle_tol:
+        raise ValueError("period_tol must be far below settle_tol (at most settle_tol / 5)")
+    if x.size < window:
+        raise ValueError(f"values must have at least window={window} entries, got {x.size}")
+    tail = x[-window:]
+    low, high = float(tail.min()), float(tail.max())
+    spread = high - low
+    residual = np.array([np.max(np.abs(tail[p:] - tail[:-p])) for p in range(1, max_period + 1)])
+    if spread < settle_tol / 5:
+        kind, period = "settles", None
+    elif spread > 5 * settle_tol and residual.min() < period_tol:
+        kind, period = "cycle", int(np.argmax(residual < period_tol)) + 1
+    elif spread > 5 * settle_tol and residual.min() > settle_tol:
+        kind, period = "irregular", None
+    else:
+        kind, period = "unclear", None
+    return TailBehaviour(kind, period, low, high, spread)

@@ -14,12 +14,33 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_index_array, check_features, check_int, check_probability
-from ..cloning import BehaviouralCloning
+from ..cloning import BehaviouralCloning, PenalisedOneVsRest
 from ..demos import as_seeds, check_action_table, collect_demonstrations
 from ..evaluation import action_accuracy, evaluate_policy
 from ..mdp import check_mdp
 
-__all__ = ["CloningSweep", "cloning_sweep"]
+__all__ = ["SWEEP_ALPHA", "sweep_classifier", "CloningSweep", "cloning_sweep"]
+
+#: The ridge penalty of the sweep's fits: the precision of a normal prior with standard
+#: deviation 10 on each logit coefficient, weak enough to leave every effect the data pin down
+#: practically unpenalised, strong enough to hold the separable directions at a finite optimum.
+SWEEP_ALPHA = 0.01
+
+
+def sweep_classifier():
+    """``PenalisedOneVsRest(alpha=SWEEP_ALPHA)``: the classifier of the demo page's sweep.
+
+    The model of the page's R-style clone (one logistic regression per action, the largest
+    linear score wins) with a weak ridge penalty, so that each fit is the unique minimum of a
+    strictly convex objective, found to rounding by Newton's method, and scores tied within
+    rounding go to the lowest action. Unpenalised, the fits on these separable data stop
+    wherever R's iterations do, and a clone's action in a thinly covered cell is then
+    decided by rounding.
+
+    >>> sweep_classifier().alpha
+    0.01
+    """
+    return PenalisedOneVsRest(alpha=SWEEP_ALPHA)
 
 
 @dataclass(frozen=True)
@@ -73,7 +94,9 @@ def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max
     max_steps : int, default 50
         Step cap of demonstrations and of evaluation.
     classifier : optional
-        Passed to :class:`~companion.cloning.BehaviouralCloning` (default: R-style one-vs-rest logistic regression).
+        Passed to :class:`~companion.cloning.BehaviouralCloning` (cloned for every fit).
+        Default: :func:`sweep_classifier`, the page's one-vs-rest logistic model with a weak
+        ridge penalty.
 
     Returns
     -------
@@ -88,17 +111,23 @@ def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max
     max_steps = check_int(max_steps, "max_steps", low=1)
     expert = check_action_table(expert, mdp)
     features = check_features(features, mdp.n_states)
+    if classifier is None:
+        classifier = sweep_classifier()
 
     shape = (sizes.size, seeds.size)
     success, returns, accuracy = np.zeros(shape), np.zeros(shape), np.zeros(shape)
     n_pairs, n_distinct = np.zeros(shape, dtype=np.int64), np.zeros(shape, dtype=np.int64)
+    evaluated = {}          # many data sets give the same clone: evaluate each clone once
     for i, n_eps in enumerate(sizes):
         for j, seed in enumerate(seeds):
             rng = np.random.default_rng([int(seed), int(n_eps)])
             demos = collect_demonstrations(mdp, expert, int(n_eps), rng, epsilon=epsilon,
                                            max_steps=max_steps)
             bc = BehaviouralCloning(features, classifier).fit(demos)
-            ev = evaluate_policy(mdp, bc.policy_, max_steps=max_steps)
+            key = bc.policy_.tobytes()
+            if key not in evaluated:
+                evaluated[key] = evaluate_policy(mdp, bc.policy_, max_steps=max_steps)
+            ev = evaluated[key]
             success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
             accuracy[i, j] = action_accuracy(bc.policy_, demos.states, demos.actions)
             n_pairs[i, j], n_distinct[i, j] = demos.n_pairs, demos.distinct_states().size

@@ -35,12 +35,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
-from .._checks import as_index_array, check_classifier, check_features, check_int, check_probability
-from ..cloning import BehaviouralCloning
+from .._checks import (as_float_array, as_index_array, check_classifier, check_features, check_int,
+                       check_probability)
+from ..cloning import BehaviouralCloning, TiedKNeighborsClassifier
 from ..dagger import DAgger
 from ..demos import as_seeds, check_action_table, collect_demonstrations, uniform_start
 from ..evaluation import evaluate_policy

@@ -15,7 +15,7 @@ from .._checks import as_index_array, check_features, check_int
 from ..demos import as_seeds
 from ..evaluation import evaluate_policy
 from ..mdp import check_mdp
-from ..planning import plan, value_iteration
+from ..planning import TIE_TOL, plan, value_iteration
 from ..preferences import (PreferenceRewardModel, _check_beta, _count_differences,
                            sample_trajectory_pairs, simulate_preferences)
 from ..rl import QLearning
@@ -117,6 +117,15 @@ def learning_curves(mdp, n_steps, seeds, *, init_policies=None, eval_every=100, 
 
 
 # ---------------------------------------------------------------------------- the pipeline
+def _tied_sign(x):
+    """``np.sign(x)``, with 0 for entries within :data:`~companion.planning.TIE_TOL` (relative to
+    ``max(1, max |x|)``) of zero: two returns equal in exact arithmetic (two trajectories that
+    end alike, by different cells) are a tie, whatever their last bits say."""
+    x = np.asarray(x, dtype=float)
+    slack = TIE_TOL * max(1.0, float(np.max(np.abs(x), initial=0.0)))
+    return np.where(np.abs(x) > slack, np.sign(x), 0.0)
+
+
 @dataclass(frozen=True)
 class PreferenceSweep:
     """Results of :func:`preference_sweep`; arrays are indexed ``[budget, seed]``.
@@ -130,7 +139,8 @@ class PreferenceSweep:
         non-terminal start, of the policy planned on the learned reward.
     agreement : ndarray
         Fraction of held-out pairs (drawn from the same mix, never labelled) that the learned
-        reward orders like the true return (ties in the true return are skipped).
+        reward orders like the true return. Pairs whose true returns tie (within
+        :data:`~companion.planning.TIE_TOL`) are skipped; a learned tie is not an ordering.
     rewards : ndarray (n_budgets, n_seeds, S)
         The learned rewards.
     optimal_success, optimal_return : float
@@ -240,8 +250,9 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
         test = sample_trajectory_pairs(mdp, policies, n_test, rng, epsilon=epsilon,
                                        starts=starts, max_steps=max_steps)
         t1, t2 = test.returns(mdp.gamma)
-        decided = t1 != t2
-        test_sign = np.sign(t1 - t2)[decided]
+        true_sign = _tied_sign(t1 - t2)
+        decided = true_sign != 0
+        test_sign = true_sign[decided]
         for name, phi in maps.items():
             success, returns, agreement, rewards = out[name]
             diffs = _count_differences(pairs, phi, mdp.gamma)
@@ -251,7 +262,7 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
                 planned = plan(mdp, model.reward_).policy
                 ev = evaluate_policy(mdp, planned, max_steps=max_steps)
                 success[i, j], returns[i, j] = ev.success_rate, ev.mean_return
-                agreement[i, j] = (np.mean(np.sign(test_diffs @ model.weights_) == test_sign)
+                agreement[i, j] = (np.mean(_tied_sign(test_diffs @ model.weights_) == test_sign)
                                    if test_sign.size else np.nan)
                 rewards[i, j] = model.reward_
     ev_opt = evaluate_policy(mdp, value_iteration(mdp).policy, max_steps=max_steps)
