@@ -47,6 +47,10 @@ ENTRIES = {
         ("sklearn.base.clone", "py:function", "modules/generated/$.html#$"),
         ("sklearn.exceptions.ConvergenceWarning", "py:class", "modules/generated/$.html#$"),
         ("sklearn.linear_model.LogisticRegression", "py:class", "modules/generated/$.html#$"),
+        # autodoc names a subclass's base by its defining module
+        ("sklearn.linear_model._logistic.LogisticRegression", "py:class",
+         "modules/generated/sklearn.linear_model.LogisticRegression.html"
+         "#sklearn.linear_model.LogisticRegression"),
         ("sklearn.tree.DecisionTreeClassifier", "py:class", "modules/generated/$.html#$"),
         ("sklearn.neighbors.KNeighborsClassifier", "py:class", "modules/generated/$.html#$"),
     ]),

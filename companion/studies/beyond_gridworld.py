@@ -144,7 +144,7 @@ def cloner():
     """The policy class of cloning and DAgger: logistic regression on one-hot cells, nearly
     unregularised (``C = 100``) so that a demonstrated cell's action is copied, solved by
     Newton-CG to a gradient below ``1e-8``, with ties between actions to the lowest index
-    (:class:`TieBreakingLogisticRegression`)."""
+    (:class:`~companion.cloning.TieBreakingLogisticRegression`)."""
     return TieBreakingLogisticRegression(C=100.0, solver="newton-cg", tol=1e-8, max_iter=200)
 
 

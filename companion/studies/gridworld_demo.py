@@ -21,7 +21,7 @@ from ..mdp import check_mdp
 
 __all__ = ["SWEEP_ALPHA", "sweep_classifier", "CloningSweep", "cloning_sweep"]
 
-#: The ridge penalty of the sweep's fits: the precision of a normal prior with standard
+#: The ridge penalty of the sweep's fits, the precision of a normal prior with standard
 #: deviation 10 on each logit coefficient, weak enough to leave every effect the data pin down
 #: practically unpenalised, strong enough to hold the separable directions at a finite optimum.
 SWEEP_ALPHA = 0.01
