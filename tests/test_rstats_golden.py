@@ -33,7 +33,7 @@ Where all of a case's decisions are clear, the port must make R's: the same alia
 coefficients, rank, pivot, iteration count and convergence; and its coefficients must be R's to
 ``COEF_RTOL`` (relative to ``max(1, max |coefficient|)``). Measured on a 2-core AMD EPYC with
 numpy's OpenBLAS picking its Haswell kernels, and by hand with its SandyBridge and Prescott
-kernels (``OPENBLAS_CORETYPE``): at most 1.7e-7 (``sep_all_ones``, a constant response whose
+kernels (selected by hand for one run): at most 1.7e-7 (``sep_all_ones``, a constant response whose
 intercept runs off towards infinity), next about 1e-7 (the separable one-hot fits); every clear
 case made R's decisions under all three.
 
