@@ -4,7 +4,8 @@ One clean page must pass at both widths; pages with the first draft's defects pu
 equation wider than the column, an equation with no scroll box of its own, an output line too
 long, inline code that pushes the page sideways, a figure with tiny text, a figure with no
 text-size metadata, a figure kept wide on the phone without a scroll box, alt text that is the
-file name, raw TeX, a MathJax error, a console error, a network request, a missing image) must
+file name, raw TeX, a MathJax error, MyST markup shown as text, a rich output's fallback text,
+a link that lost its title, a console error, a network request, a missing image) must
 fail, naming the page and the element, each defect on
 its own (several share a page where the check is per element).
 
@@ -173,6 +174,15 @@ CLEAN = page("clean", "\n".join([
     + "x" * 88 + "</pre></div>",
     figure("good.png", 1, "Two panels: a rising line labelled mu_E, and an empty panel.", width=683,
            cls=GOOD_PHONE),
+    # MyST syntax where it is meant: a code cell's source and an inline code literal
+    '<div class="cell"><div class="cell_input"><pre>print("```{note} in a string")</pre></div></div>',
+    '<p>Write <code class="docutils literal notranslate">{term}`coupling`</code> for a glossary link; '
+    'see <a class="reference internal" href="index.html#ex-1"><span>The drift lemma</span></a>.</p>',
+    # a numbered reference in a sentence is meant; only an index entry must show its title
+    '<p>As <a class="reference internal" href="index.html#ex-6"><span class="std std-numref">'
+    "Exercise 6</span></a> shows.</p>",
+    '<ul><li><a class="reference internal" href="index.html#ex-2"><span>Swap the classifier</span>'
+    "</a></li></ul>",
 ]), math=True)
 
 # Where a check is per element (equations, outputs, figures, TeX), several defects share a page;
@@ -204,6 +214,18 @@ DEFECTS = {
     "console_error.html": page("console", "<script>const THEBE_JS_URL = 1;</script>"
                                "<script>const THEBE_JS_URL = 2;</script><p>Twice.</p>"),
 
+    # the second review's rendering defects (issue 20), each on its own page
+    "raw_markup.html": page("markup", "\n".join([
+        "<p>```{prf:algorithm} Reading a Gymnasium transition table (<code class=\"docutils literal "
+        "notranslate\"><span class=\"pre\">from_gymnasium</span></code>)</p>",
+    ])),
+    "repr_fallback.html": page("repr", '<div class="cell"><div class="cell_output docutils container">'
+                               "<div><pre>BehaviouralCloning(classifier=...)</pre><b>In a Jupyter "
+                               "environment, please rerun this cell to show the HTML representation "
+                               "or trust the notebook.</b></div></div></div>"),
+    "untitled_link.html": page("untitled", '<table><tr><td><p><a class="reference internal" '
+                               'href="maxent_irl.html#ex-maxent_irl-3"><span class="std std-numref">'
+                               "Exercise 27</span></a></p></td></tr></table>"),
     "network.html": page("network", '<p>A font from a CDN.</p><img src="https://cdn.example.invalid/x.png" alt="remote">'),
 }
 
@@ -375,6 +397,36 @@ def test_mathjax_error_fails(defect_report):
     assert len(f) == 1 and "frac" in f[0].element + f[0].detail
 
 
+def test_myst_markup_shown_as_text_fails_once(defect_report):
+    f = failures(defect_report, "raw_markup", "raw-markup")
+    assert len(f) == 1 and f[0].width == 1280
+    assert "{prf:algorithm}" in f[0].detail and "Reading a Gymnasium" in f[0].element
+
+
+def test_a_role_left_as_typed_is_markup_too():
+    assert check_html  # the pattern is the page script's; check it on the strings it must catch
+    import re
+    js = re.search(r"const markupPattern = /(.*)/;", check_html.MEASURE_JS).group(1)
+    pattern = re.compile(js.replace("\\/", "/"))
+    for text in ["See {doc}`intro` first", "{glue:text}`gw_s0:.3f` of the cells",
+                 "::::{dropdown} Folded", "```{exercise} Title"]:
+        assert pattern.search(text), text
+    for text in ["a set {1, 2}", "the dict {'a': 1}", "f(x) = `x`"]:
+        assert not pattern.search(text), text
+
+
+def test_a_rich_output_printed_as_its_fallback_text_fails(defect_report):
+    f = failures(defect_report, "repr_fallback", "repr-fallback")
+    assert len(f) == 1 and f[0].width == 1280 and f[0].element == "output of cell 1"
+    assert "rerun this cell" in f[0].detail
+
+
+def test_a_link_that_lost_its_title_fails(defect_report):
+    f = failures(defect_report, "untitled_link", "untitled-link")
+    assert len(f) == 1 and f[0].width == 1280
+    assert "ex-maxent_irl-3" in f[0].element and "Exercise 27" in f[0].detail
+
+
 def test_console_error_fails(defect_report):
     f = failures(defect_report, "console_error", "console", 1280)
     assert len(f) == 1 and "THEBE_JS_URL" in f[0].detail and "already been declared" in f[0].detail
@@ -395,7 +447,8 @@ def test_a_late_console_message_is_the_page_that_logged_it():
 
         def evaluate(self, js, *args):
             return {"vw": 1280, "scrollWidth": 1280, "equations": [], "outputs": [],
-                    "images": [], "rawtex": [], "merrors": [], "sideways": []}
+                    "images": [], "rawtex": [], "merrors": [], "sideways": [], "rawmarkup": [],
+                    "reprs": [], "untitled": []}
 
     events = []
     browser_page = Page(events)

@@ -27,6 +27,16 @@ naming the page and the element, when
   such as ``\\(``, ``$$`` or ``$...\\cmd...$`` in the page's text outside code) or reported
   an error (``mjx-merror``);
 * an image's alt text is empty or is its file name;
+* MyST markup is shown as text: a directive fence (```` ```{prf:algorithm} ````) or a role
+  (``{doc}`x` ``) in prose, a literal block or an output; code cells' source and inline code
+  are exempt ("raw-markup");
+* a cell's output is a rich object's fallback text: an estimator's "In a Jupyter environment,
+  please rerun this cell to show the HTML representation", ``<... object at 0x...>``,
+  ``<Figure size ... with N Axes>`` ("repr-fallback");
+* an index entry (a link that is the whole of its table cell or list item) shows a bare
+  "Exercise 27" (or Solution, Algorithm, Theorem, Lemma, Definition and a number) instead of
+  its title, as a link does whose title Sphinx could not use ("untitled-link"; in a sentence a
+  numbered reference is meant);
 * the browser console logs an error, or a script throws (until the page is left: each page
   is followed by about:blank, so a late message is charged to the page that logged it);
 * any request goes anywhere but the loopback server (it is blocked and reported).
@@ -73,7 +83,8 @@ SKIP_DIRS = {"_static", "_sources", "_images"}
 class Failure:
     page: str
     width: int
-    kind: str           # equation, output, sideways, image, image-text, alt-text, raw-tex, mathjax-error, console, network, load
+    kind: str           # equation, output, sideways, image, image-text, alt-text, raw-tex, mathjax-error,
+                        # raw-markup, repr-fallback, untitled-link, console, network, load
     element: str
     detail: str
 
@@ -245,6 +256,40 @@ MEASURE_JS = r"""
   }
   document.querySelectorAll('span.math').forEach((s) => {
     if (!s.querySelector('mjx-container')) out.rawtex.push({label: describe(s), text: s.textContent.slice(0, 80)});
+  });
+  // MyST left as typed: a directive fence or a role in what a reader sees. Code cells' source
+  // and inline code literals may show such syntax on purpose; prose, literal blocks and
+  // outputs may not.
+  const markupPattern = /(?:`{3,}|:{3,})\{[A-Za-z][\w:-]*\}|\{(?:[a-z]+:)?[a-z][\w-]*\}`[^`\n]+`/;
+  const markupSkip = 'div.cell_input, script, style, textarea, code.literal, mjx-container';
+  const walker2 = document.createTreeWalker(article, NodeFilter.SHOW_TEXT);
+  out.rawmarkup = [];
+  for (let n = walker2.nextNode(); n; n = walker2.nextNode()) {
+    const p = n.parentElement;
+    if (!p || p.closest(markupSkip)) continue;
+    const m = n.textContent.match(markupPattern);
+    if (m) out.rawmarkup.push({label: describe(p.closest('pre, p, li, td, div') || p), text: m[0].slice(0, 80)});
+  }
+  // A rich object printed as the text a notebook shows when it cannot render it: an
+  // estimator's HTML-repr fallback, a default object repr, a figure's text stand-in.
+  const reprPattern = /In a Jupyter environment, please rerun this cell to show the HTML representation|On GitHub, the HTML representation is unable to render|<[\w.]+ object at 0x[0-9a-fA-F]+>|<Figure size [\d.]+x[\d.]+ with \d+ Axes>/;
+  out.reprs = [];
+  document.querySelectorAll('div.cell_output, div.output').forEach((el) => {
+    if (el.parentElement && el.parentElement.closest('div.cell_output, div.output')) return;
+    const m = (el.textContent || '').match(reprPattern);
+    if (m) out.reprs.push({label: (cellIndex(el) ? 'output of cell ' + cellIndex(el) : 'output'), text: m[0].slice(0, 80)});
+  });
+  // An index entry that lost its title: a link that is the whole of its table cell or list
+  // item shows the bare number Sphinx falls back to ("Exercise 27"). In a sentence, "see
+  // Exercise 6" is a numbered reference as meant.
+  out.untitled = [];
+  const squash = (t) => (t || '').replace(/\s+/g, ' ').trim();
+  document.querySelectorAll('a.reference').forEach((a) => {
+    const t = squash(a.textContent);
+    if (!/^(Exercise|Solution|Algorithm|Theorem|Lemma|Definition)\s+\d+(\.\d+)*$/.test(t)) return;
+    const entry = a.closest('td, th, li, dt');
+    if (entry && squash(entry.textContent) === t)
+      out.untitled.push({label: 'link to ' + (a.getAttribute('href') || '?'), text: t});
   });
   const seenErr = new Set();
   document.querySelectorAll('mjx-merror, [data-mjx-error]').forEach((e) => {
@@ -466,6 +511,13 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events, sc
         fail("raw-tex", r["label"], f'TeX left untypeset: "{r["text"]}"')
     for r in m["merrors"]:
         fail("mathjax-error", r["label"], r["text"])
+    if width == widths_first(args):                     # text defects: judged at one width
+        for r in m["rawmarkup"]:
+            fail("raw-markup", r["label"], f'MyST markup shown as text: "{r["text"]}"')
+        for r in m["reprs"]:
+            fail("repr-fallback", r["label"], f'a rich output printed as its fallback text: "{r["text"]}"')
+        for r in m["untitled"]:
+            fail("untitled-link", r["label"], f'shows "{r["text"]}" instead of its title')
 
 
 def widths_first(args):
