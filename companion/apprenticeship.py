@@ -16,8 +16,8 @@ found so far, then solve the RL problem for that reward. This module implements
   ``"projection"``), with :func:`best_response` (:func:`companion.planning.plan`) as the RL
   step;
 - :class:`MixturePolicy`, what the algorithms actually learn: one of the policies
-  ``pi_j`` is drawn at the start of each episode with probability ``lambda_j`` and followed
-  throughout, so its feature expectations are exactly ``sum_j lambda_j mu(pi_j)``;
+  ``pi_j`` is drawn at the start of each episode with probability ``omega_j`` and followed
+  throughout, so its feature expectations are exactly ``sum_j omega_j mu(pi_j)``;
 - the iteration bound of the projection algorithm (:func:`projection_iteration_bound`) and the
   Hoeffding radius of the expert's empirical feature expectations (:func:`hoeffding_radius`).
 
@@ -118,7 +118,7 @@ class MixturePolicy:
                 raise ValueError(f"policies[{j}] does not fit the MDP: {exc}") from None
 
     def feature_expectations(self, mdp, phi, *, horizon=None, gamma=None, start=None):
-        """Exact ``sum_j lambda_j mu(pi_j)`` (see :func:`companion.occupancy.feature_expectations`)."""
+        """Exact ``sum_j omega_j mu(pi_j)`` (see :func:`companion.occupancy.feature_expectations`)."""
         self._check(mdp)
         keep = np.flatnonzero(self.weights > 0)
         return sum(self.weights[j] * feature_expectations(mdp, self.policies[j], phi, horizon=horizon,
@@ -185,7 +185,7 @@ def best_response(mdp, phi, w, *, tol=1e-10):
 
 
 def closest_mixture(mu_expert, mus):
-    """The mixture weights ``lambda`` minimising ``||mu_E - sum_j lambda_j mu_j||_2``.
+    """The mixture weights ``omega`` minimising ``||mu_E - sum_j omega_j mu_j||_2``.
 
     A small quadratic programme over the probability simplex, solved with SLSQP.
 
@@ -198,8 +198,8 @@ def closest_mixture(mu_expert, mus):
     --------
     The point of the segment from (0, 0) to (2, 0) closest to (0.5, 1) is (0.5, 0):
 
-    >>> lam, d = closest_mixture([0.5, 1.0], [[0.0, 0.0], [2.0, 0.0]])
-    >>> [round(float(v), 4) for v in lam], round(d, 4)
+    >>> omega, d = closest_mixture([0.5, 1.0], [[0.0, 0.0], [2.0, 0.0]])
+    >>> [round(float(v), 4) for v in omega], round(d, 4)
     ([0.75, 0.25], 1.0)
     """
     mu_e = as_float_array(mu_expert, "mu_expert", ndim=1)
@@ -211,23 +211,23 @@ def closest_mixture(mu_expert, mus):
     scale = max(float(np.abs(m - mu_e).max()), 1e-300)
     a = (m - mu_e) / scale                                   # (J, k): rows mu_j - mu_E
 
-    def f(lam):
-        r = lam @ a
+    def f(omega):
+        r = omega @ a
         return 0.5 * float(r @ r), a @ r
 
     lam0 = np.full(n, 1.0 / n)
     res = minimize(f, lam0, jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * n,
-                   constraints=[{"type": "eq", "fun": lambda lam: lam.sum() - 1.0,
-                                 "jac": lambda lam: np.ones_like(lam)}],
+                   constraints=[{"type": "eq", "fun": lambda omega: omega.sum() - 1.0,
+                                 "jac": lambda omega: np.ones_like(omega)}],
                    options={"ftol": 1e-15, "maxiter": 1000})
-    lam = np.clip(res.x, 0.0, None)
-    lam /= lam.sum()
+    omega = np.clip(res.x, 0.0, None)
+    omega /= omega.sum()
     # The best vertex is feasible too; never return something worse than it.
     dists = np.linalg.norm(m - mu_e, axis=1)
-    d = float(np.linalg.norm(lam @ m - mu_e))
+    d = float(np.linalg.norm(omega @ m - mu_e))
     if dists.min() < d:
-        lam, d = np.eye(n)[int(np.argmin(dists))], float(dists.min())
-    return lam, d
+        omega, d = np.eye(n)[int(np.argmin(dists))], float(dists.min())
+    return omega, d
 
 
 def max_margin_step(mu_expert, mus):
@@ -269,9 +269,9 @@ def max_margin_step(mu_expert, mus):
 
     candidates = []
     # Dual answer: direction from the closest hull point to the expert.
-    lam, dist = closest_mixture(mu_e, m)
+    omega, dist = closest_mixture(mu_e, m)
     if dist > 0:
-        candidates.append((mu_e - lam @ m) / dist)
+        candidates.append((mu_e - omega @ m) / dist)
     # Primal answer by SLSQP on (w, t), started from the dual direction (or the mean gap).
     w0 = candidates[0] if candidates else gs.mean(axis=0)
     nrm = np.linalg.norm(w0)
@@ -299,18 +299,18 @@ def max_margin_step(mu_expert, mus):
 def projection_step(mu_bar, mu_new, mu_expert):
     """Project ``mu_E`` onto the segment from ``mu_bar`` to ``mu_new`` (Abbeel & Ng, Sec. 3).
 
-    ``mu_bar' = mu_bar + alpha (mu_new - mu_bar)`` with
-    ``alpha = (mu_new - mu_bar) . (mu_E - mu_bar) / ||mu_new - mu_bar||^2``, clipped to
+    ``mu_bar' = mu_bar + eta (mu_new - mu_bar)`` with
+    ``eta = (mu_new - mu_bar) . (mu_E - mu_bar) / ||mu_new - mu_bar||^2``, clipped to
     ``[0, 1]``. With exact quantities and ``mu_new`` a best response to ``w = mu_E - mu_bar``,
-    ``alpha`` already lies in ``[0, 1]``; the clip keeps ``mu_bar'`` a mixture when ``mu_E`` is
+    ``eta`` already lies in ``[0, 1]``; the clip keeps ``mu_bar'`` a mixture when ``mu_E`` is
     only an estimate.
 
     Returns
     -------
     mu_bar_new : ndarray (k,)
-    alpha : float
+    eta : float
         The weight moved to the new policy: the mixture weights become
-        ``(1 - alpha) * lambda`` and ``alpha`` for the new policy.
+        ``(1 - eta) * omega`` and ``eta`` for the new policy.
 
     Examples
     --------
@@ -323,8 +323,8 @@ def projection_step(mu_bar, mu_new, mu_expert):
     mn = as_float_array(mu_new, "mu_new", shape=mu_e.shape)
     u = mn - mb
     uu = float(u @ u)
-    alpha = 0.0 if uu == 0.0 else float(np.clip(u @ (mu_e - mb) / uu, 0.0, 1.0))
-    return mb + alpha * u, alpha
+    eta = 0.0 if uu == 0.0 else float(np.clip(u @ (mu_e - mb) / uu, 0.0, 1.0))
+    return mb + eta * u, eta
 
 
 # --------------------------------------------------------------------------- the estimator
@@ -377,9 +377,9 @@ class Apprenticeship(BaseEstimator):
         Max-margin only: ``t`` of the programme over ``mu_0..mu_j`` (equal to
         ``distances_[j]`` by duality); ``margins_[j]`` gave ``directions_[j]``.
     mixture_weights_ : ndarray (n + 1,)
-        Final weights ``lambda`` over the policies.
+        Final weights ``omega`` over the policies.
     mu_mixture_ : ndarray (k,)
-        ``sum_j lambda_j mu_j``.
+        ``sum_j omega_j mu_j``.
     mixture_ : MixturePolicy
         The learned mixture (components with zero weight dropped).
     component_distances_ : ndarray (n + 1,)
@@ -427,40 +427,40 @@ class Apprenticeship(BaseEstimator):
         directions, margins, distances, mu_bars = [], [], [], []
         while True:
             w, t = max_margin_step(mu_e, np.array(mus))
-            lam, dist = closest_mixture(mu_e, np.array(mus))
+            omega, dist = closest_mixture(mu_e, np.array(mus))
             margins.append(t)
             distances.append(dist)
-            mu_bars.append(lam @ np.array(mus))
+            mu_bars.append(omega @ np.array(mus))
             if t <= epsilon or len(policies) - 1 >= max_iter:
                 break
             pi = best_response(mdp, phi, w)
             directions.append(_unit(w))
             policies.append(pi)
             mus.append(feature_expectations(mdp, pi, phi))
-        lam, _ = closest_mixture(mu_e, np.array(mus))
+        omega, _ = closest_mixture(mu_e, np.array(mus))
         return dict(policies=policies, mus=mus, directions=directions, margins=margins,
-                    distances=distances, mu_bars=mu_bars, weights=lam,
+                    distances=distances, mu_bars=mu_bars, weights=omega,
                     converged=margins[-1] <= epsilon)
 
     def _fit_projection(self, mdp, phi, mu_e, pi0, epsilon, max_iter):
         """The projection loop; returns its record as a dict."""
         policies, mus = [pi0], [feature_expectations(mdp, pi0, phi)]
-        mu_bar, lam = mus[0].copy(), np.ones(1)
+        mu_bar, omega = mus[0].copy(), np.ones(1)
         directions, mu_bars = [], [mu_bar]
         distances = [float(np.linalg.norm(mu_e - mu_bar))]
         while distances[-1] > epsilon and len(policies) - 1 < max_iter:
             w = mu_e - mu_bar
             pi = best_response(mdp, phi, w)
             mu = feature_expectations(mdp, pi, phi)
-            mu_bar, alpha = projection_step(mu_bar, mu, mu_e)
-            lam = np.append((1.0 - alpha) * lam, alpha)     # the new point's mixture weights
+            mu_bar, eta = projection_step(mu_bar, mu, mu_e)
+            omega = np.append((1.0 - eta) * omega, eta)     # the new point's mixture weights
             directions.append(_unit(w))
             policies.append(pi)
             mus.append(mu)
             mu_bars.append(mu_bar)
             distances.append(float(np.linalg.norm(mu_e - mu_bar)))
         return dict(policies=policies, mus=mus, directions=directions, margins=None,
-                    distances=distances, mu_bars=mu_bars, weights=lam,
+                    distances=distances, mu_bars=mu_bars, weights=omega,
                     converged=distances[-1] <= epsilon)
 
     def fit(self, mdp, phi, mu_expert):

@@ -81,7 +81,7 @@ __all__ = [
     "use_book_style", "book_style", "figsize", "subplots", "displayed_px",
     "smallest_font_pt", "figure_png", "read_png_text", "readable_width",
     "plot_policy", "plot_grid_values", "plot_visit_counts",
-    "DISAGREE_COLOUR", "GOAL_COLOUR", "TRAP_COLOUR",
+    "COLOURS", "PALETTE", "DISAGREE_COLOUR", "GOAL_COLOUR", "TRAP_COLOUR",
 ]
 
 #: Width of the book's text column at desktop width, in CSS px.
@@ -97,10 +97,31 @@ MIN_DISPLAY_PX = 9.0
 MIN_FONT_PT = MIN_DISPLAY_PX * 72 / CSS_PX_PER_IN    # 6.48 pt
 CELL_FONT_RANGE = (7.0, 10.0)                        # in-cell numbers: 9.7 to 13.9 px
 
-DISAGREE_COLOUR = "#d62728"
-GOAL_COLOUR = "#2ca02c"
-TRAP_COLOUR = "#d62728"
-START_COLOUR = "#1f4fbf"
+#: The book's colours, the palette of Okabe & Ito (2008), *Color universal design*, whose
+#: eight colours stay distinct under the common colour-vision deficiencies (Wong 2011, *Points
+#: of view: Color blindness*, Nature Methods 8, 441). Figures take their colours from here, by
+#: name, and tell their series apart by marker or line style as well, never by colour alone.
+COLOURS = {
+    "blue": "#0072B2",
+    "orange": "#E69F00",
+    "green": "#009E73",           # Okabe & Ito's bluish green
+    "vermillion": "#D55E00",
+    "purple": "#CC79A7",          # reddish purple
+    "sky": "#56B4E9",
+    "yellow": "#F0E442",
+    "black": "#000000",
+}
+#: The order in which a plot's lines take the colours (matplotlib's property cycle).
+PALETTE = [COLOURS[k] for k in ("blue", "orange", "green", "vermillion", "purple", "sky", "black")]
+
+#: The arrows of cells where a policy differs from its reference (:func:`plot_policy`).
+DISAGREE_COLOUR = COLOURS["vermillion"]
+#: The goal's letter G in the gridworld drawings.
+GOAL_COLOUR = COLOURS["green"]
+#: The trap's letter X in the gridworld drawings.
+TRAP_COLOUR = COLOURS["vermillion"]
+#: The start's letter S in the gridworld drawings.
+START_COLOUR = COLOURS["blue"]
 WALL_COLOUR = "0.55"
 
 PNG_KEY_FONT = "companion.min_font_pt"
@@ -132,6 +153,7 @@ BOOK_RC = {
     "lines.linewidth": 1.8,
     "lines.markersize": 5.0,
     "image.cmap": "viridis",
+    "axes.prop_cycle": f"cycler(color={PALETTE!r})",     # matplotlib parses the string
 }
 
 # The rows x columns a panel count is laid out in: line plots at most two side by side (a
@@ -470,7 +492,9 @@ def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start
     ax : matplotlib Axes, optional
     title : str, optional
     reference : array of int (S,), optional
-        Another policy (e.g. the expert's); cells where ``policy`` differs get red arrows.
+        Another policy (e.g. the expert's); cells where ``policy`` differs are shaded and get
+        vermillion arrows (:data:`~companion.plotting.DISAGREE_COLOUR`), so the difference
+        does not rest on colour alone.
     show_start : bool, default True
         Mark the start cell with a blue ``S``.
 
@@ -507,7 +531,10 @@ def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start
                     color=TRAP_COLOUR)
             continue
         dr, dc = ACTION_DELTAS[policy[s]]
-        colour = DISAGREE_COLOUR if reference is not None and policy[s] != reference[s] else "black"
+        differs = reference is not None and policy[s] != reference[s]
+        colour = DISAGREE_COLOUR if differs else "black"
+        if differs:                                   # shaded too: not colour alone
+            ax.add_patch(_rect(c, r, DISAGREE_COLOUR, alpha=0.2))
         ax.annotate("", xy=(c + 0.34 * dc, r + 0.34 * dr), xytext=(c - 0.2 * dc, r - 0.2 * dr),
                     arrowprops=dict(arrowstyle="-|>", lw=max(1.2, arrow_scale / 7), color=colour,
                                     mutation_scale=arrow_scale),

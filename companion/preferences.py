@@ -8,8 +8,9 @@ module does each step on a tabular MDP:
 1. :func:`sample_trajectory_pairs` rolls out pairs of trajectories from a mix of policies; both
    members of a pair start in the same state (the same "prompt").
 2. :func:`simulate_preferences` is the annotator: it prefers the trajectory with the higher
-   true return, noisily, with the Bradley-Terry probability
-   ``P(first preferred) = sigma(beta * (G_first - G_second))`` (Bradley & Terry 1952).
+   true return, noisily, as a Boltzmann-rational chooser with a ``temperature`` (the page's
+   lambda): the Bradley-Terry probability
+   ``P(first preferred) = sigma((G_first - G_second) / temperature)`` (Bradley & Terry 1952).
 3. :class:`PreferenceRewardModel` is a reward linear in state features, ``r(s) = w . phi(s)``,
    fitted by maximum likelihood of the same model on the trajectories' discounted feature
    counts (:func:`fit_bradley_terry`: Newton's method on the strictly convex
@@ -19,11 +20,13 @@ module does each step on a tabular MDP:
    :func:`companion.studies.rl_and_rlhf.preference_sweep`.
 
 Identifiability. The likelihood sees the reward only through differences of returns between
-the two members of a pair. Its scale is tied to the annotator's ``beta`` (the model learns
-``beta * r``, and planning does not care about a positive scale); a constant added to every
-state's reward shifts each return by that constant times the trajectory's discounted length, so
-it is pinned down only by pairs of different lengths; and the reward of a state that no
-trajectory ever enters is not identified at all (the penalty sets it to zero).
+the two members of a pair, so a shift that moves both returns of every pair by the same amount
+is invisible. Its scale is tied to the annotator's ``temperature`` (the model learns
+``r / temperature``, and planning does not care about a positive scale); a constant added to
+every state's reward shifts each return by that constant times the trajectory's discounted
+length, so it cancels in pairs of equal length and is pinned down only by pairs of different
+lengths; and the reward of a state that no trajectory ever enters is not identified at all (the
+penalty sets it to zero).
 """
 
 from __future__ import annotations
@@ -190,47 +193,81 @@ def _count_differences(pairs, phi, gamma):
 
 
 # ---------------------------------------------------------------------------- annotator
-def _check_beta(beta):
-    if isinstance(beta, numbers.Real) and not isinstance(beta, bool) and np.isposinf(beta):
+def _check_temperature(temperature):
+    """The annotator's temperature as a float in ``[0, inf]``, or an error that names it."""
+    if (isinstance(temperature, numbers.Real) and not isinstance(temperature, bool)
+            and np.isposinf(temperature)):
         return np.inf
-    return check_real(beta, "beta", low=0.0)
+    return check_real(temperature, "temperature", low=0.0)
 
 
-def bradley_terry_probability(g_first, g_second, beta=1.0):
-    """``P(first preferred) = sigma(beta * (G_first - G_second))`` (Bradley & Terry 1952).
+def bradley_terry_probability(g_first, g_second, temperature=1.0):
+    """``P(first preferred) = sigma((G_first - G_second) / temperature)`` (Bradley & Terry 1952).
 
-    ``beta`` is the annotator's rationality: 0 is a coin flip, ``np.inf`` always picks the
-    higher return (and is indifferent, 1/2, on a tie: returns within
-    :data:`~companion.planning.TIE_TOL` of each other, relative to ``max(1, |G|)``, which
-    two trajectories that end alike by different routes have in exact arithmetic).
+    The annotator is a Boltzmann-rational chooser between the two trajectories: it picks each
+    with probability proportional to ``exp(G / temperature)``. The smaller the temperature, the
+    more reliable the choice.
+
+    Parameters
+    ----------
+    g_first, g_second : array (n,)
+        The returns of the two members of each pair.
+    temperature : float in [0, inf], default 1
+        0 always picks the higher return, and is indifferent (1/2) on a tie: returns within
+        :data:`~companion.planning.TIE_TOL` of each other, relative to ``max(1, |G|)``, which
+        two trajectories that end alike by different routes have in exact arithmetic.
+        ``np.inf`` is a coin flip.
+
+    Returns
+    -------
+    ndarray (n,)
+        The probability that the first member of each pair is preferred.
 
     Examples
     --------
-    >>> bradley_terry_probability([1.0, 0.0], [0.0, 0.0], beta=2.0).round(4).tolist()
+    >>> bradley_terry_probability([1.0, 0.0], [0.0, 0.0], temperature=0.5).round(4).tolist()
     [0.8808, 0.5]
+    >>> bradley_terry_probability([1.0, 0.0, 2.0], [0.0, 1.0, 2.0], temperature=0).tolist()
+    [1.0, 0.0, 0.5]
+    >>> bradley_terry_probability([1.0], [0.0], temperature=np.inf).tolist()
+    [0.5]
     """
-    beta = _check_beta(beta)
+    temperature = _check_temperature(temperature)
     g1 = as_float_array(g_first, "g_first", ndim=1)
     g2 = as_float_array(g_second, "g_second", shape=g1.shape)
-    if np.isinf(beta):
-        diff = g1 - g2
+    diff = g1 - g2
+    if temperature == 0.0:
         scale = np.maximum(1.0, np.maximum(np.abs(g1), np.abs(g2)))
         return 0.5 + 0.5 * np.where(np.abs(diff) > TIE_TOL * scale, np.sign(diff), 0.0)
-    return expit(beta * (g1 - g2))
+    return expit(diff / temperature)
 
 
-def simulate_preferences(g_first, g_second, beta=1.0, rng=None):
+def simulate_preferences(g_first, g_second, temperature=1.0, rng=None):
     """A simulated annotator: label 1 when the first trajectory is preferred, else 0.
 
-    Each label is drawn independently with the Bradley-Terry probability of
-    :func:`bradley_terry_probability` (one ``rng.random()`` per pair).
+    Each label is drawn independently with the probability of
+    :func:`bradley_terry_probability` (one ``rng.random()`` per pair, also when the
+    temperature is 0).
+
+    Parameters
+    ----------
+    g_first, g_second : array (n,)
+        The returns of the two members of each pair.
+    temperature : float in [0, inf], default 1
+        The annotator's temperature: 0 always prefers the higher return (a coin flip on a tie),
+        large values approach a coin flip.
+    rng : None, int, numpy Generator or RRandom
+
+    Returns
+    -------
+    ndarray of int (n,)
 
     Examples
     --------
-    >>> simulate_preferences([5.0, 0.0], [0.0, 5.0], beta=np.inf, rng=0).tolist()
+    >>> simulate_preferences([5.0, 0.0], [0.0, 5.0], temperature=0, rng=0).tolist()
     [1, 0]
     """
-    p = bradley_terry_probability(g_first, g_second, beta)
+    p = bradley_terry_probability(g_first, g_second, temperature)
     rng = as_stream(rng)
     u = np.array([rng.random() for _ in range(p.size)])
     return (u < p).astype(np.int64)

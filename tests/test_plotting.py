@@ -15,6 +15,7 @@ from companion.planning import value_iteration  # noqa: E402
 
 from companion import plotting  # noqa: E402
 from companion.plotting import (  # noqa: E402
+    COLOURS,
     DISAGREE_COLOUR,
     GOAL_COLOUR,
     TRAP_COLOUR,
@@ -52,6 +53,12 @@ def arrow_cell(ann, n_cols):
     return r * n_cols + c
 
 
+def patch_cell(patch, n_cols):
+    """The state a cell-sized rectangle covers."""
+    x, y = patch.get_xy()
+    return int(round(y + 0.5)) * n_cols + int(round(x + 0.5))
+
+
 def arrow_colour(ann):
     return ann.arrow_patch.get_edgecolor()
 
@@ -83,7 +90,7 @@ def test_arrows_point_in_the_action_direction(expert):
     assert ax.get_ylim()[0] > ax.get_ylim()[1]       # y axis inverted: row 0 on top
 
 
-def test_disagreeing_cells_are_red(expert):
+def test_disagreeing_cells_are_marked(expert):
     world = GridWorld()
     clone = expert.copy()
     changed = [0, 7, 21]
@@ -100,7 +107,9 @@ def test_disagreeing_cells_are_red(expert):
         else:
             np.testing.assert_allclose(colour, to_rgba("black"))
     assert reds == set(changed)
-    assert DISAGREE_COLOUR.lower() == "#d62728"
+    assert DISAGREE_COLOUR == COLOURS["vermillion"]
+    shaded = {patch_cell(p, world.n_cols) for p in ax.patches if p.get_alpha() == 0.2}
+    assert shaded == set(changed)             # shaded as well: the difference is not colour alone
 
 
 def test_walls_are_grey_patches_and_show_start_off():
@@ -459,3 +468,42 @@ def test_notebook_figures_carry_width_and_text_size_through_the_kernel():
     shown = images[0]["metadata"]["image/png"]["width"]
     assert shown == round(width_px * 100 / plotting.SAVE_DPI)
     assert 640 <= shown <= 700                      # a full-width figure: about the 672 px column
+
+
+# ---------------------------------------------------------------- the book's colours
+
+def _code_of_the_book():
+    """(where, source) of every code cell of the book and every module of the package."""
+    import json
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[1]
+    for nb in sorted((root / "book").glob("*.ipynb")):
+        for i, cell in enumerate(json.loads(nb.read_text())["cells"]):
+            if cell["cell_type"] == "code":
+                yield f"{nb.name} cell {i}", "".join(cell["source"])
+    for mod in sorted((root / "companion").rglob("*.py")):
+        yield str(mod.relative_to(root)), mod.read_text()
+
+
+def _is_grey(hex_colour):
+    r, g, b = (int(hex_colour[i:i + 2], 16) for i in (1, 3, 5))
+    return max(r, g, b) - min(r, g, b) <= 8
+
+
+def test_figures_take_their_colours_from_the_palette():
+    """No figure of the book picks a colour outside the Okabe-Ito palette (greys aside), and none
+    names red or green: the palette is what keeps series apart for colour-blind readers."""
+    import re
+    allowed = {c.lower() for c in COLOURS.values()}
+    hex_colour = re.compile(r"""["'](#[0-9a-fA-F]{6})["']""")
+    named = re.compile(r"""colou?r\s*=\s*["'](red|green|tab:\w+|C\d|r|g)["']""")
+    offenders = []
+    for where, src in _code_of_the_book():
+        for m in hex_colour.finditer(src):
+            c = m.group(1).lower()
+            if c not in allowed and not _is_grey(c):
+                offenders.append((where, c))
+        offenders.extend((where, m.group(1)) for m in named.finditer(src))
+        offenders.extend((where, m.group(1)) for m in re.finditer(
+            r"""cmap\s*=\s*["']((?:RdYlGn|Spectral|jet|hsv|rainbow|gist_rainbow)(?:_r)?)["']""", src))
+    assert offenders == []

@@ -41,12 +41,13 @@ def pairs(world, policies):
                                    starts=world.nonterminal_states)
 
 
-def labelled_pairs(world, policies, n, rng, beta):
+def labelled_pairs(world, policies, n, rng, temperature):
     """``n`` pairs from the page's mix of policies, labelled by the simulated annotator."""
     pols, eps = policies
     pairs = sample_trajectory_pairs(world, pols, n, rng, epsilon=eps,
                                     starts=world.nonterminal_states)
-    return pairs, simulate_preferences(*pairs.returns(world.gamma), beta=beta, rng=rng)
+    return pairs, simulate_preferences(*pairs.returns(world.gamma), temperature=temperature,
+                                       rng=rng)
 
 
 def three_features(world):
@@ -111,11 +112,46 @@ def test_feature_counts_hand_example():
 
 # ---------------------------------------------------------------------------- annotator
 def test_bradley_terry_probability_known_values():
-    p = bradley_terry_probability([1.0, 0.0, -2.0], [0.0, 0.0, 0.0], beta=1.5)
+    p = bradley_terry_probability([1.0, 0.0, -2.0], [0.0, 0.0, 0.0], temperature=2 / 3)
     np.testing.assert_allclose(p, expit([1.5, 0.0, -3.0]))
-    np.testing.assert_allclose(bradley_terry_probability([3.0, 1.0], [1.0, 3.0], beta=0.0), 0.5)
+    # an infinitely hot annotator flips a coin; a frozen one always picks the higher return
+    np.testing.assert_allclose(
+        bradley_terry_probability([3.0, 1.0], [1.0, 3.0], temperature=np.inf), 0.5)
     np.testing.assert_array_equal(
-        bradley_terry_probability([3.0, 1.0, 2.0], [1.0, 3.0, 2.0], beta=np.inf), [1.0, 0.0, 0.5])
+        bradley_terry_probability([3.0, 1.0, 2.0], [1.0, 3.0, 2.0], temperature=0.0),
+        [1.0, 0.0, 0.5])
+    assert bradley_terry_probability([1.0], [0.0], temperature=0)[0] == 1.0   # an int 0 too
+
+
+@pytest.mark.parametrize("t", [0.25, 0.5, 1.0, 2.0, 4.0, 0.3, 3.0])
+def test_temperature_t_is_the_old_rationality_beta_one_over_t(t):
+    # The annotator's argument was `beta`, the rate of sigma(beta (G1 - G2)); it is now the
+    # temperature t = 1 / beta of sigma((G1 - G2) / t). The same annotator, renamed: the same
+    # probabilities, and (where t and 1 / t are exact, powers of two) the same labels.
+    rng = np.random.default_rng(12)
+    g1, g2 = rng.normal(scale=3.0, size=500), rng.normal(scale=3.0, size=500)
+    beta = 1.0 / t
+    old = expit(beta * (g1 - g2))                        # the former beta=1/t formula
+    np.testing.assert_allclose(bradley_terry_probability(g1, g2, temperature=t), old,
+                               rtol=1e-14, atol=0)
+    if np.log2(t) == round(np.log2(t)):
+        u = np.random.default_rng(5).random(g1.size)      # simulate_preferences's draws
+        np.testing.assert_array_equal(
+            simulate_preferences(g1, g2, temperature=t, rng=np.random.default_rng(5)),
+            (u < old).astype(int))
+
+
+def test_temperature_zero_is_the_old_infinite_beta_hard_choice():
+    # the former beta=np.inf: always the higher return, 1/2 on a tie; one draw per pair still
+    g1, g2 = np.array([2.0, -1.0, 4.0, 0.5]), np.array([1.0, 0.0, 4.0, 0.5 * (1 + 1e-15)])
+    np.testing.assert_array_equal(bradley_terry_probability(g1, g2, temperature=0.0),
+                                  [1.0, 0.0, 0.5, 0.5])
+    labels = simulate_preferences(g1, g2, temperature=0.0, rng=np.random.default_rng(9))
+    u = np.random.default_rng(9).random(4)
+    np.testing.assert_array_equal(labels, [1, 0, int(u[2] < 0.5), int(u[3] < 0.5)])
+    # the limit of small temperatures is the hard choice off the ties
+    np.testing.assert_allclose(bradley_terry_probability(g1[:2], g2[:2], temperature=1e-3),
+                               [1.0, 0.0], atol=1e-300)
 
 
 def test_a_noiseless_annotator_is_indifferent_between_returns_equal_up_to_rounding():
@@ -123,7 +159,7 @@ def test_a_noiseless_annotator_is_indifferent_between_returns_equal_up_to_roundi
     # arithmetic; a last-bit difference must not decide the noiseless annotator's verdict.
     g = -0.1 * (1 - 0.95 ** 7) / (1 - 0.95)
     p = bradley_terry_probability([g, g, 1.0], [g * (1 + 1e-15), g * (1 - 1e-15), 1.0 - 1e-6],
-                                  beta=np.inf)
+                                  temperature=0.0)
     np.testing.assert_array_equal(p, [0.5, 0.5, 1.0])
 
 
@@ -136,11 +172,11 @@ def test_held_out_ties_are_ties_whatever_their_last_bits():
 def test_simulated_annotator_matches_its_probabilities():
     n = 20000
     g1, g2 = np.full(n, 1.0), np.zeros(n)
-    labels = simulate_preferences(g1, g2, beta=1.0, rng=np.random.default_rng(3))
+    labels = simulate_preferences(g1, g2, temperature=1.0, rng=np.random.default_rng(3))
     p = expit(1.0)
     assert set(np.unique(labels)) <= {0, 1}
     assert abs(labels.mean() - p) < 4 * np.sqrt(p * (1 - p) / n)
-    noiseless = simulate_preferences([2.0, -1.0], [1.0, 0.0], beta=np.inf, rng=0)
+    noiseless = simulate_preferences([2.0, -1.0], [1.0, 0.0], temperature=0.0, rng=0)
     np.testing.assert_array_equal(noiseless, [1, 0])
 
 
@@ -167,7 +203,8 @@ def test_the_fit_is_the_minimiser_to_rounding_and_a_property_of_the_data(world, 
     # rounding level, a tightly converged L-BFGS run agrees, and comparisons moved in their
     # last bits (what another CPU's summation order gives) move the weights by no more.
     from scipy.optimize import minimize
-    pairs, labels = labelled_pairs(world, policies, 600, np.random.default_rng(4), beta=1.0)
+    pairs, labels = labelled_pairs(world, policies, 600, np.random.default_rng(4),
+                                   temperature=1.0)
     for phi in (three_features(world), onehot_states(world)):
         d = (trajectory_feature_counts(pairs.first, phi, world.gamma, include_start=False)
              - trajectory_feature_counts(pairs.second, phi, world.gamma, include_start=False))
@@ -226,9 +263,9 @@ def test_constant_shift_is_invisible_when_lengths_are_equal():
 
 def test_noiseless_abundant_preferences_rank_trajectories_like_the_true_return(world, policies):
     rng = np.random.default_rng(21)
-    train, labels = labelled_pairs(world, policies, 3000, rng, beta=np.inf)
+    train, labels = labelled_pairs(world, policies, 3000, rng, temperature=0.0)
     model = PreferenceRewardModel(onehot_states(world), world.gamma, l2=0.01).fit(train, labels)
-    test, _ = labelled_pairs(world, policies, 400, rng, beta=np.inf)
+    test, _ = labelled_pairs(world, policies, 400, rng, temperature=0.0)
     trajs = test.first + test.second
     g = np.array([t.discounted_return(world.gamma) for t in trajs])
     learned = model.returns(trajs)
@@ -244,12 +281,12 @@ def test_noiseless_abundant_preferences_rank_trajectories_like_the_true_return(w
 
 
 def test_three_feature_model_recovers_what_comparisons_identify(world, policies):
-    # beta = 1: the model estimates return *differences* in the true units. Of the three
+    # temperature 1: the model estimates return *differences* in the true units. Of the three
     # weights (goal, trap, constant) only goal - c g/(1-g) and trap - c g/(1-g) are pinned
     # down by pairs that both end in a terminal state (see the next test); the constant itself
     # is identified only weakly, through the trajectories cut off at the step cap.
     rng = np.random.default_rng(5)
-    pairs, labels = labelled_pairs(world, policies, 4000, rng, beta=1.0)
+    pairs, labels = labelled_pairs(world, policies, 4000, rng, temperature=1.0)
     phi = three_features(world)
     model = PreferenceRewardModel(phi, world.gamma, l2=0.0).fit(pairs, labels)
     goal, trap, const = model.weights_
@@ -257,7 +294,7 @@ def test_three_feature_model_recovers_what_comparisons_identify(world, policies)
     true_goal, true_trap, true_const = 10.1, -9.9, -0.1          # r = w . (goal, trap, 1)
     assert goal - k * const == pytest.approx(true_goal - k * true_const, abs=1.0)
     assert trap - k * const == pytest.approx(true_trap - k * true_const, abs=1.0)
-    test, _ = labelled_pairs(world, policies, 500, rng, beta=1.0)
+    test, _ = labelled_pairs(world, policies, 500, rng, temperature=1.0)
     t1, t2 = test.returns(world.gamma)
     learned = model.returns(test.first) - model.returns(test.second)
     slope = np.polyfit(t1 - t2, learned, 1)[0]
@@ -297,8 +334,8 @@ BUDGETS = [5, 10, 20, 200, 2000]
 @pytest.fixture(scope="module")
 def sweeps(world, policies):
     pols, eps = policies
-    kw = dict(seeds=range(1000, 1010), epsilon=eps, starts=world.nonterminal_states, beta=1.0,
-              l2=0.1, max_steps=50)
+    kw = dict(seeds=range(1000, 1010), epsilon=eps, starts=world.nonterminal_states,
+              temperature=1.0, l2=0.1, max_steps=50)
     both = preference_sweep(world, pols, {"three": three_features(world),
                                           "one-hot": onehot_states(world)}, BUDGETS, **kw)
     return both["three"], both["one-hot"]
@@ -373,10 +410,20 @@ def test_input_validation(world, policies, pairs):
         trajectory_feature_counts([], phi, 0.9, include_start=False)
     with pytest.raises(ValueError, match="gamma"):
         trajectory_feature_counts(pairs.first, phi, 1.5, include_start=False)
-    with pytest.raises(ValueError, match="beta"):
-        bradley_terry_probability([1.0], [0.0], beta=-1.0)
+    with pytest.raises(ValueError, match="temperature must be >= 0"):
+        bradley_terry_probability([1.0], [0.0], temperature=-1.0)
+    with pytest.raises(ValueError, match="temperature"):
+        simulate_preferences([1.0], [0.0], temperature=-np.inf)
+    with pytest.raises(ValueError, match="temperature"):
+        bradley_terry_probability([1.0], [0.0], temperature=np.nan)
+    with pytest.raises(TypeError, match="temperature"):
+        simulate_preferences([1.0], [0.0], temperature="hot")
+    with pytest.raises(TypeError, match="beta"):                  # no alias for the old name
+        bradley_terry_probability([1.0], [0.0], beta=1.0)
+    with pytest.raises(ValueError, match="temperature"):
+        preference_sweep(world, pols, phi, [5], seeds=[0], temperature=-0.5)
     with pytest.raises(ValueError, match="g_second"):
-        bradley_terry_probability([1.0, 2.0], [0.0], beta=1.0)
+        bradley_terry_probability([1.0, 2.0], [0.0], temperature=1.0)
     with pytest.raises(ValueError, match="labels"):
         bradley_terry_loss([0.0], [[1.0]], [2])
     with pytest.raises(ValueError, match="labels"):
@@ -433,7 +480,7 @@ def test_reward_model_warns_when_it_stops_at_max_iter(world, pairs):
     from sklearn.exceptions import ConvergenceWarning
     phi = onehot_states(world)
     g1, g2 = pairs.returns(world.gamma)
-    labels = simulate_preferences(g1, g2, beta=1.0, rng=0)
+    labels = simulate_preferences(g1, g2, temperature=1.0, rng=0)
     with pytest.warns(ConvergenceWarning, match="max_iter=1"):
         model = PreferenceRewardModel(phi, world.gamma, l2=0.01, max_iter=1).fit(pairs, labels)
     assert not model.converged_
