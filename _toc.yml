@@ -14,6 +14,7 @@ parts:
       - file: book/apprenticeship
       - file: book/maxent_irl
       - file: book/gail
+      - file: book/gail_experiments
   - caption: Putting it together
     chapters:
       - file: book/comparison

@@ -65,7 +65,8 @@ Studies (:mod:`companion.studies`), one per page
 - :mod:`companion.studies.irl_ambiguity` -- the exact window of harmless constant offsets.
 - :mod:`companion.studies.apprenticeship` -- the Hoeffding rate of feature expectations.
 - :mod:`companion.studies.maxent_irl` -- MaxEnt planning against cloning noisy experts.
-- :mod:`companion.studies.gail` -- GAIL against cloning over seeds.
+- :mod:`companion.studies.gail` -- the one-state saddle point with an entropy bonus.
+- :mod:`companion.studies.gail_experiments` -- GAIL against cloning, step sizes and reward forms over seeds.
 - :mod:`companion.studies.comparison` -- the measured comparison table.
 - :mod:`companion.studies.rl_and_rlhf` -- learning curves and preference sweeps.
 - :mod:`companion.studies.pitfalls` -- hidden state, causal confusion, the clone's ceiling.

@@ -40,7 +40,7 @@ The policy step is the package's soft value iteration (:func:`companion.soft.sof
 shared with maximum-entropy IRL) on the discriminator's (S, A) reward (:func:`policy_update`);
 one iteration of the game, policy update then discriminator update, is :func:`gail_step`, and
 :class:`GAIL` loops it. The page's comparison with cloning over seeds is
-:func:`companion.studies.gail.imitation_study`.
+:func:`companion.studies.gail_experiments.imitation_study`.
 
 References
 ----------

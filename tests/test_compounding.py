@@ -238,8 +238,10 @@ def test_cloning_gap_grows_quadratically_and_respects_the_bound(seed):
     assert curve.under_bound                                      # gap <= T^2 eps
     assert np.all(curve.gaps <= curve.sharp_bound + 1e-9)         # gap <= sum_t (T-t+1) eps_t
     assert np.all(curve.gaps > curve.linear_bound)                # and above T eps
-    # Before saturation the tightrope nearly attains the sharp bound.
-    assert np.all(curve.gaps[curve.fit.mask] >= 0.9 * curve.sharp_bound[curve.fit.mask])
+    # Before saturation the tightrope nearly attains the sharp bound (the page: at least 0.95
+    # of it up to the bend), while the gap stays below 0.6 T^2 eps (T(T+1)/2 <= 0.6 T^2, T >= 5).
+    assert np.all(curve.gaps[curve.fit.mask] >= 0.95 * curve.sharp_bound[curve.fit.mask])
+    assert np.max(curve.gaps / curve.quadratic_bound) < 0.6
     assert 0.0005 < curve.epsilon < 0.005
 
 
@@ -314,8 +316,10 @@ def test_gridworld_accuracy_does_not_predict_success():
     np.testing.assert_allclose(acc["ovr", "hot"], most)
     assert np.all(acc["ovr", "hot"] >= ceiling - 1e-12)
     assert full["ovr", "hot"] < 0.5
-    # scikit-learn's logistic regression on rows and columns never matches the expert.
+    # scikit-learn's logistic regression on rows and columns never matches the expert, and the
+    # two linear classes match it on fewer seeds there than the tree and the neighbour vote.
     assert full["lr", "rc"] == 0.0
+    assert full["ovr", "rc"] < min(full["tree", "rc"], full["knn", "rc"])
     # On rows and columns the neighbour vote does best; the runner-up there (the tree on the
     # page, within 0.009) is compared on 100 fresh seeds (0.930 against 0.921).
     more = range(300, 400)

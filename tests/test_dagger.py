@@ -436,6 +436,11 @@ def test_dagger_gap_grows_linearly_on_the_tightrope(tightrope_runs):
         assert run.bc_own_error[-1] > 20 * run.bc_own_error[0]
         # the missing factor of T: at T = 500 the clone pays two orders of magnitude more
         assert run.bc_curve.gaps[-1] > 50 * run.dagger_curve.gaps[-1]
+        # at T = 5 the clone's gap is about (T + 1) / 2 = 3 times DAgger's, scaled by the ratio
+        # of their error rates: a slip has cost the clone 3 steps on average, DAgger one
+        ratio5 = run.bc_curve.gaps[0] / run.dagger_curve.gaps[0]
+        assert T[0] == 5
+        assert np.isclose(ratio5, 3 * run.bc_curve.epsilon / run.dagger_own_error[0], rtol=0.05)
         assert np.all(run.dagger_curve.gaps <= 1.5 * run.dagger_curve.linear_bound)
 
 

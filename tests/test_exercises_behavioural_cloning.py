@@ -56,9 +56,18 @@ def test_ex3_a_tree_also_answers_on_the_ground_as_on_the_rope(corridor):
 
 
 def test_ex4_ten_times_the_label_noise(corridor):
+    rope = corridor.to_state(0, 0)
+    late = SHORT >= 250
     for seed in SEEDS:
-        curve = compounding_experiment(corridor, SHORT, seed=seed,
-                                       protocol=CloningProtocol(label_noise=0.03))
+        run = run_protocol(corridor, CloningProtocol(label_noise=0.03), seed=seed)
+        curve = gap_curve(run.mdp, run.policy, run.expert, SHORT, saturation=0.1)
         assert abs(curve.epsilon - 0.02) < 0.005
         assert curve.under_bound
         assert curve.gaps[-1] > 500 * curve.epsilon
+        # long after the bend each step costs about two thirds: the long-run share of steps
+        # on the ground, (r + 1/r) / (1 + r + 1/r) with r = p_left / p_right
+        per_step = np.polyfit(SHORT[late], curve.gaps[late], 1)[0]
+        r = run.policy[rope, 1] / run.policy[rope, 2]
+        share = (r + 1 / r) / (1 + r + 1 / r)
+        assert abs(per_step - 2 / 3) < 0.05 and abs(per_step - share) < 0.005
+        assert share >= 2 / 3 - 1e-12

@@ -31,6 +31,12 @@ def test_ex2_mixing_sum_is_bounded_for_geometric_schedules():
             for N in (5, 50, 500):
                 total = sum(min(1.0, T * p ** i) for i in range(1, N + 1))
                 assert total <= n0 + 1 / (1 - p) + 1e-12
+                assert total < (1 + np.log(T)) / (1 - p)          # the page's form
+    # beta_i = 1/i decays but its sum grows: about T (1 + log(N / T)) for N > T
+    for T in (10, 100):
+        for N in (10 * T, 100 * T):
+            total = sum(min(1.0, T / i) for i in range(1, N + 1))
+            assert abs(total / (T * (1 + np.log(N / T))) - 1) < 0.05
     # and the coupling bound 1 - (1 - beta)^(t - 1) <= min(1, T beta)
     for beta in (0.0, 0.01, 0.3, 1.0):
         for T in (1, 10, 100):

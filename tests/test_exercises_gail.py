@@ -8,13 +8,10 @@ does not use.
 import numpy as np
 import pytest
 
-from companion.demos import collect_demonstrations
 from companion.evaluation import episode_outcomes
 from companion.gail import GAIL, OccupancyDiscriminator, absorbing_occupancy
-from companion.planning import value_iteration
 from companion.soft import soft_value_iteration
 from companion.studies.gail import one_state_saddle
-from companion.worlds.gridworld import source_gridworld
 
 P = np.array([0.85, 0.05, 0.05, 0.05])
 
@@ -31,6 +28,18 @@ def test_one_state_saddle_without_entropy_is_the_expert():
         out = one_state_saddle(P, 0.0, objective=objective)
         np.testing.assert_allclose(out.q, P, atol=1e-6)
         np.testing.assert_allclose(out.d_star, 0.5, atol=1e-6)
+
+
+@pytest.mark.parametrize("lam", [0.05, 0.5])
+def test_only_an_entropy_maximising_expert_is_its_own_saddle_point(lam):
+    """The page's condition: with lambda > 0 the minimiser is the expert's occupancy when the
+    expert already maximises the entropy (in one state: uniform), and not otherwise."""
+    for objective in ("js", "kl"):
+        uniform = one_state_saddle(np.full(3, 1 / 3), lam, objective=objective)
+        np.testing.assert_allclose(uniform.q, 1 / 3, atol=1e-9)
+        np.testing.assert_allclose(uniform.d_star, 0.5, atol=1e-9)
+        skewed = one_state_saddle([0.5, 0.3, 0.2], lam, objective=objective)
+        assert np.abs(skewed.d_star - 0.5).max() > 1e-3
 
 
 @pytest.mark.parametrize("lam", [0.01, 0.05, 0.3, 1.0])
@@ -64,21 +73,12 @@ def test_one_state_saddle_validates_its_arguments():
         one_state_saddle(P, 0.1, objective="tv")
 
 
-@pytest.fixture(scope="module")
-def world_and_expert():
-    world = source_gridworld()
-    return world, value_iteration(world, terminal_value="reward").policy
-
-
-def _demos(world, expert, seed):
-    return collect_demonstrations(world, expert, 40, np.random.default_rng(seed), epsilon=0.15,
-                                  max_steps=50)
 
 
 @pytest.mark.parametrize("seed", [3, 11])
-def test_flipped_reward_sends_the_learner_into_the_trap(world_and_expert, seed):
+def test_flipped_reward_sends_the_learner_into_the_trap(noisy_demos, world_and_expert, seed):
     world, expert = world_and_expert
-    demos = _demos(world, expert, seed)
+    demos = noisy_demos(world, expert, seed)
     rho_e = GAIL(n_iter=1, max_steps=50).fit(world, demos).expert_occupancy_
     uniform = np.full((world.n_states, world.n_actions), 1.0 / world.n_actions)
     first = OccupancyDiscriminator(l2=1e-3).fit(rho_e, absorbing_occupancy(world, uniform, horizon=50))
@@ -92,9 +92,9 @@ def test_flipped_reward_sends_the_learner_into_the_trap(world_and_expert, seed):
     assert out[-1]["other_terminal"] > 0.99 and out[-1]["goal"] < 0.01
 
 
-def test_residual_mismatch_grows_with_the_entropy_weight(world_and_expert):
+def test_residual_mismatch_grows_with_the_entropy_weight(noisy_demos, world_and_expert):
     world, expert = world_and_expert
-    demos = _demos(world, expert, 5)
+    demos = noisy_demos(world, expert, 5)
     tv, gap = [], []
     for lam in (0.01, 0.2):
         model = GAIL(entropy=lam, max_steps=50, record_every=100).fit(world, demos)   # last TV only

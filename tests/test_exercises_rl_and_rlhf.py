@@ -4,7 +4,9 @@
   moves every optimal Q value by c / (1 - gamma) and leaves the plan alone, while the plain
   per-step shift changes the plan (issue 13, item 3);
 - pairs that both finish cannot see the corrected shift; pairs of unequal length see the plain one;
-- the KL-regularised optimum is pi_0 exp(r / beta) / Z (issue 13, item 10; exercise 2);
+- the Bradley-Terry fit learns w* / lambda from an annotator of temperature lambda (exercise 1);
+- the KL-regularised optimum is pi_0 exp(r / lambda) / Z, lambda the KL weight (issue 13,
+  item 10; exercise 2);
 - a warm-start bonus of 0.3 keeps the clone's return and reaches 99 % of the expert far sooner
   than learning from scratch, on seeds the page does not use (exercise 4).
 """
@@ -18,7 +20,8 @@ from companion.demos import collect_demonstrations
 from companion.evaluation import evaluate_policy
 from companion.features import row_col_onehot
 from companion.planning import greedy_policy, value_iteration
-from companion.preferences import sample_trajectory_pairs
+from companion.preferences import (fit_bradley_terry, sample_trajectory_pairs,
+                                   simulate_preferences)
 from companion.rl import steps_to_reach
 from companion.studies.rl_and_rlhf import learning_curves
 from companion.worlds.gridworld import source_gridworld
@@ -71,20 +74,35 @@ def test_which_pairs_see_which_shift(world):
         assert (abs(d_level) > 1e-9) == (len(a) != len(b))
 
 
+@pytest.mark.parametrize("temperature", [0.5, 2.0])
+def test_the_fit_learns_the_true_weights_over_the_temperature(temperature):
+    # Exercise 1: labels from sigma(w* . d / lambda) follow the model with parameter
+    # w* / lambda, so the unpenalised fit on many comparisons lands near it: a colder annotator
+    # gives a proportionally larger learned reward.
+    rng = np.random.default_rng(31)
+    w_star = np.array([1.5, -1.0, 0.5])
+    d = rng.normal(size=(20000, 3))
+    labels = simulate_preferences(d @ w_star, np.zeros(len(d)), temperature=temperature,
+                                  rng=rng)
+    fit = fit_bradley_terry(d, labels, l2=0.0)
+    assert fit.success
+    np.testing.assert_allclose(fit.x, w_star / temperature, rtol=0.08)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_kl_regularised_optimum_is_the_tilted_reference(seed):
     rng = np.random.default_rng(seed)
-    pi0, r, beta = rng.dirichlet(np.ones(5)), rng.normal(size=5), rng.uniform(0.2, 2.0)
+    pi0, r, lam = rng.dirichlet(np.ones(5)), rng.normal(size=5), rng.uniform(0.2, 2.0)
 
     def negative_f(z):
         pi = np.exp(z - z.max()) / np.exp(z - z.max()).sum()
-        return -(pi @ r - beta * np.sum(pi * np.log(pi / pi0)))
+        return -(pi @ r - lam * np.sum(pi * np.log(pi / pi0)))
 
     z = minimize(negative_f, np.zeros(5), method="BFGS", options={"gtol": 1e-10}).x
     pi = np.exp(z - z.max()) / np.exp(z - z.max()).sum()
-    closed = pi0 * np.exp(r / beta) / np.sum(pi0 * np.exp(r / beta))
+    closed = pi0 * np.exp(r / lam) / np.sum(pi0 * np.exp(r / lam))
     np.testing.assert_allclose(pi, closed, atol=1e-5)
-    assert -negative_f(np.log(closed)) == pytest.approx(beta * np.log(np.sum(pi0 * np.exp(r / beta))))
+    assert -negative_f(np.log(closed)) == pytest.approx(lam * np.log(np.sum(pi0 * np.exp(r / lam))))
 
 
 def test_small_but_not_tiny_bonus_keeps_the_clone_on_other_seeds(world):

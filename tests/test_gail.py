@@ -1,7 +1,9 @@
-"""Tabular GAIL: closed-form oracles for each player, and the page's claims on other seeds.
+"""Tabular GAIL: closed-form oracles for each player, and the pages' claims on other seeds.
 
-The GAIL page uses demonstration seeds 0-9; the claims it makes are re-checked here on seeds
-100 and above, so that they are properties of the method and not of one draw.
+The two GAIL pages (book/gail.ipynb, the single run; book/gail_experiments.ipynb, the
+comparison with cloning, the step sizes and the reward forms) use demonstration seeds 0-9; the
+claims they make are re-checked here on seeds 100 and above, so that they are properties of the
+method and not of one draw.
 """
 
 import numpy as np
@@ -17,7 +19,7 @@ from companion.gail import (
     GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy, empirical_occupancy,
     episode_outcomes, epsilon_greedy, normalise_occupancy, occupancy_distance,
     optimal_discriminator)
-from companion.studies.gail import imitation_study, tail_behaviour
+from companion.studies.gail_experiments import imitation_study, tail_behaviour
 from companion.worlds.gridworld import GridWorld
 from companion.occupancy import state_action_occupancy
 from companion.planning import greedy_policy, policy_evaluation, value_iteration

@@ -319,6 +319,32 @@ def test_the_clone_is_a_property_of_the_demonstrations():
                                       BehaviouralCloning(moved, clf).fit(demos).policy_)
 
 
+def test_the_clones_err_only_where_the_demonstrations_do_not_reach():
+    # The page: the row-and-column clones lose to the demonstrator over all cells because of
+    # coverage, not the policy class (which contains the expert, exercise 4 of the demonstration
+    # page) nor the teacher. The cell above the trap, where the expert turns right, is off the
+    # expert's route; every clone goes down there, and it goes wrong only in cells with at most
+    # a couple of demonstrated pairs.
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    trap_row, trap_col = world.to_rc(int(np.flatnonzero(world.traps)[0]))
+    above = world.to_state(trap_row - 1, trap_col)
+    assert expert[above] == 3                                         # right
+    route = collect_demonstrations(world, expert, 1, 0, start=world.start_state).states
+    assert above not in route
+    empty = 0
+    for seed in SEEDS:
+        demos = collect_demonstrations(world, expert, 40, np.random.default_rng([int(seed), 1]),
+                                       epsilon=0.15)
+        clone = page_clone(world, demos)
+        assert clone[above] == 1                                      # down, into the trap
+        wrong = np.flatnonzero((clone != expert) & ~world.terminal)
+        visits = np.array([np.sum(demos.states == s) for s in wrong])
+        assert visits.max() <= 2, (seed, wrong, visits)
+        empty += int(np.sum(demos.states == above) == 0)
+    assert empty >= 0.6 * len(SEEDS)
+
+
 def test_warm_start_reaches_near_expert_return_in_fewer_steps(gridworld_runs):
     world, expert, clones, warm, scratch, _ = gridworld_runs
     target = 0.99 * evaluate_policy(world, expert).mean_return

@@ -89,8 +89,9 @@ def render():
         lines.append(f"\n## {page_title(text, stem)}\n")
         lines.append("| Exercise | Kind | Difficulty |\n| --- | --- | --- |")
         for label, title, kind, stars in exs:
-            # a link's text cannot hold math, so a title with math links by the label alone
-            link = f"{{ref}}`{label}`" if "$" in title else f"{{ref}}`{title} <{label}>`"
+            # a Markdown link, not {ref}: its text is parsed, so a title keeps its math (a
+            # {ref} with math in its title shows the bare "Exercise N" instead)
+            link = f"[{title}](#{label})"
             lines.append(f"| {link} | {kind} | {stars} |")
     lines.append(f"\n{total} exercises in all.\n")
     return "\n".join(lines)

@@ -69,7 +69,7 @@ def occupancy_policy(mdp, mixture, *, gamma=None):
     """The stationary policy with the same discounted occupancy as a mixture of policies.
 
     A :class:`~companion.apprenticeship.MixturePolicy` draws one component per episode; its
-    discounted state-action occupancy is ``rho = sum_j lambda_j rho_j``. The stationary policy
+    discounted state-action occupancy is ``rho = sum_j omega_j rho_j``. The stationary policy
     ``pi(a | s) = rho(s, a) / sum_b rho(s, b)`` (uniform where ``rho(s, .) = 0``) has exactly
     that occupancy: ``d_mix`` solves the flow equation ``d = rho_0 + gamma P_pi^T d`` of ``pi``,
     whose solution is unique. So it has the mixture's feature expectations for every ``phi``,

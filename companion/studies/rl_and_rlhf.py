@@ -16,7 +16,7 @@ from ..demos import as_seeds
 from ..evaluation import evaluate_policy
 from ..mdp import check_mdp
 from ..planning import TIE_TOL, plan, value_iteration
-from ..preferences import (PreferenceRewardModel, _check_beta, _count_differences,
+from ..preferences import (PreferenceRewardModel, _check_temperature, _count_differences,
                            sample_trajectory_pairs, simulate_preferences)
 from ..rl import QLearning
 
@@ -157,8 +157,8 @@ class PreferenceSweep:
     optimal_return: float
 
 
-def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0, epsilon=0.0,
-                     starts=None, l2=0.1, max_steps=50, n_test=200):
+def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, temperature=1.0,
+                     epsilon=0.0, starts=None, l2=0.1, max_steps=50, n_test=200):
     """Learn a reward from ``n`` comparisons, plan on it, score the plan on the true reward.
 
     For every seed, the largest budget of trajectory pairs is drawn once with numpy's
@@ -167,11 +167,11 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     pairs (a growing annotation set, as in practice). The pairs and labels depend on the seed
     only, so two feature maps swept with the same seeds see exactly the same comparisons;
     passing several maps at once (a mapping) samples them once and fits every map on them,
-    with the same results as one call per map.
-    For each budget a :class:`~companion.preferences.PreferenceRewardModel` is fitted, the policy is the value-
-    iteration policy of the learned reward (:func:`companion.planning.plan`, terminal value
-    0), and it is
-    evaluated with :func:`companion.evaluation.evaluate_policy` under the true reward.
+    with the same results as one call per map. For each budget a
+    :class:`~companion.preferences.PreferenceRewardModel` is fitted (ridge penalty ``l2``), the
+    policy is the value-iteration policy of the learned reward
+    (:func:`companion.planning.plan`, terminal value 0), and it is evaluated with
+    :func:`companion.evaluation.evaluate_policy` under the true reward.
 
     Parameters
     ----------
@@ -184,10 +184,11 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
         comparisons.
     n_comparisons : sequence of int
     seeds : sequence of int
-    beta : float, default 1
-        Annotator rationality (:func:`~companion.preferences.simulate_preferences`).
+    temperature : float in [0, inf], default 1
+        The annotator's temperature (:func:`~companion.preferences.simulate_preferences`): 0
+        always prefers the higher true return, larger values choose more nearly at random.
     l2 : float, default 0.1
-        Penalty of the reward model.
+        Ridge penalty of the reward model (the page's kappa).
     n_test : int, default 200
         Held-out pairs for ``agreement``.
 
@@ -233,7 +234,7 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
     if budgets.min() < 1:
         raise ValueError("n_comparisons must hold positive numbers of comparisons")
     seeds = as_seeds(seeds)
-    beta = _check_beta(beta)
+    temperature = _check_temperature(temperature)
     max_steps = check_int(max_steps, "max_steps", low=1)
     n_test = check_int(n_test, "n_test", low=1)
 
@@ -246,7 +247,7 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, beta=1.0,
         pairs = sample_trajectory_pairs(mdp, policies, int(budgets.max()), rng, epsilon=epsilon,
                                         starts=starts, max_steps=max_steps)
         g1, g2 = pairs.returns(mdp.gamma)
-        labels = simulate_preferences(g1, g2, beta, rng)
+        labels = simulate_preferences(g1, g2, temperature, rng)
         test = sample_trajectory_pairs(mdp, policies, n_test, rng, epsilon=epsilon,
                                        starts=starts, max_steps=max_steps)
         t1, t2 = test.returns(mdp.gamma)
