@@ -22,6 +22,7 @@ from sklearn.linear_model import LogisticRegression
 from ._checks import (as_float_array, as_index_array, check_classifier, check_int, check_real,
                       warn_not_converged)
 from .demos import Demonstrations, check_demonstrations
+from .mdp import check_mdp
 from .planning import TIE_TOL, greedy_policy
 
 __all__ = ["BehaviouralCloning", "default_classifier", "PenalisedOneVsRest", "first_best",
@@ -405,7 +406,8 @@ class BehaviouralCloning(BaseEstimator):
         actions : array of int (N,), only with an array of states
         mdp : TabularMDP, optional
             When given, ``demos`` is checked against it first
-            (:func:`companion.demos.check_demonstrations`: ranges and feasible steps).
+            (:func:`companion.demos.check_demonstrations`: ranges and feasible steps; no
+            action in a terminal state, a ``ValueError`` otherwise).
 
         Returns
         -------
@@ -450,9 +452,8 @@ class BehaviouralCloning(BaseEstimator):
             acts = as_index_array(actions, "actions", ndim=1)
             if acts.size and acts.min() < 0:
                 raise ValueError(f"actions must hold non-negative action indices, got {int(acts.min())}")
-            if mdp is not None and acts.size and acts.max() >= mdp.n_actions:
-                raise ValueError(f"actions must be below the MDP's {mdp.n_actions} actions, "
-                                 f"got {int(acts.max())}")
+            if mdp is not None and acts.shape == states.shape:
+                check_demonstrations(Demonstrations.from_pairs(states, acts), mdp, name="states")
         if states.size == 0:
             raise ValueError("demos must contain at least one state-action pair")
         if states.max() >= n_states:

@@ -95,23 +95,53 @@ def noisy_labeller(expert, label_noise, n_actions, rng=None):
     Each question draws one ``rng.random()``, plus one ``rng.integers(n_actions)`` when the
     answer is random (so two thirds of the noisy answers are wrong with three actions).
 
+    Parameters
+    ----------
+    expert : int array (S,) or callable ``state -> action``
+        An action table, every entry in ``[0, n_actions)``, or a callable whose answers are
+        checked to be such an action when it is asked.
+    label_noise : float in [0, 1]
+    n_actions : int >= 1
+    rng : None, int >= 0, numpy Generator or RRandom
+
+    Returns
+    -------
+    callable ``state -> action``
+        Asked with a state of the table (``0 <= s < S``); its answers are always in
+        ``[0, n_actions)``.
+
+    Raises
+    ------
+    ValueError
+        At the door, when the table holds an action outside ``[0, n_actions)``; when asked,
+        for a state outside the table or an answer of the callable outside that range.
+
     Examples
     --------
     >>> ask = noisy_labeller([0, 1, 2], label_noise=0.0, n_actions=3)
     >>> [ask(s) for s in range(3)]
     [0, 1, 2]
     """
-    table = as_index_array(expert, "expert", ndim=1)
     n_actions = check_int(n_actions, "n_actions", low=1)
-    if table.size and table.max() >= n_actions:
-        raise ValueError(f"expert must hold actions in [0, {n_actions}), got {int(table.max())}")
     label_noise = check_probability(label_noise, "label_noise")
     rng = as_stream(rng)
+    if callable(expert):
+        def ask(s):
+            if rng.random() < label_noise:
+                return int(rng.integers(n_actions))
+            return check_int(expert(s), "action returned by expert", low=0, high=n_actions - 1)
+        return ask
+    # Checked here: a negative entry would otherwise be handed out as an action, and a
+    # negative state would silently read the table from its end.
+    table = as_index_array(expert, "expert", n=n_actions, ndim=1).tolist()
+    n_states = len(table)
 
     def ask(s):
+        if not 0 <= s < n_states:
+            raise ValueError(f"state must be in [0, {n_states}) (the expert's table), got {s}")
         if rng.random() < label_noise:
             return int(rng.integers(n_actions))
-        return int(table[s])
+        return table[s]
     return ask
 
 

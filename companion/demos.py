@@ -34,7 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import as_index_array, check_int, check_probability, check_real, check_rng, check_seed
+from ._checks import (as_float_array, as_index_array, check_int, check_probability, check_real,
+                      check_rng, check_seed)
 from .mdp import as_policy_matrix, check_mdp, sample_index, start_distribution
 
 __all__ = ["Trajectory", "Demonstrations", "check_demonstrations", "check_action_table",
@@ -86,13 +87,61 @@ def _non_negative(arr, name):
 class Trajectory:
     """One episode: ``states[t]`` and ``actions[t]`` for each step, the reward received after
     it, the state the episode ended in, and whether that state is terminal (rather than the
-    step cap being hit)."""
+    step cap being hit).
+
+    The fields are checked on construction: ``states`` and ``actions`` become int64 arrays
+    of non-negative indices (a float index is accepted only when it is a whole number, so
+    ``0.9`` is refused rather than truncated to state 0), ``rewards`` a float array of the
+    same length, ``final_state`` an int and ``terminated`` a bool. Whether the episode fits a
+    particular MDP is checked by :func:`check_demonstrations`.
+
+    Raises
+    ------
+    TypeError
+        When an index is not a whole number or ``terminated`` is not a bool.
+    ValueError
+        When an index is negative, an array is not 1-D, or the lengths differ.
+
+    Examples
+    --------
+    >>> Trajectory([0, 1], [1, 1], [0.0, 1.0], 2, True).states
+    array([0, 1])
+    >>> Trajectory([0.9, 1], [1, 1], [0.0, 1.0], 2, True)
+    Traceback (most recent call last):
+    ...
+    TypeError: states must hold integer indices, got dtype float64
+    """
 
     states: np.ndarray
     actions: np.ndarray
     rewards: np.ndarray
     final_state: int
     terminated: bool
+
+    def __post_init__(self):
+        states = _non_negative(as_index_array(self.states, "states", ndim=1), "states")
+        actions = _non_negative(as_index_array(self.actions, "actions", ndim=1), "actions")
+        # A record, not a problem's input: kept bit for bit (no robustness perturbation).
+        rewards = as_float_array(self.rewards, "rewards", ndim=1, exact=True)
+        if not states.shape == actions.shape == rewards.shape:
+            raise ValueError(f"actions and rewards must have the same length as states "
+                             f"({states.size}), got {actions.size} and {rewards.size}")
+        final = _non_negative(as_index_array(self.final_state, "final_state", ndim=0),
+                              "final_state")
+        if not isinstance(self.terminated, (bool, np.bool_)):
+            raise TypeError(f"terminated must be a bool, got {type(self.terminated).__name__}")
+        for name, value in (("states", states), ("actions", actions), ("rewards", rewards),
+                            ("final_state", int(final)), ("terminated", bool(self.terminated))):
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def _unchecked(cls, states, actions, rewards, final_state, terminated):
+        """A trajectory from fields valid by construction (the package's step loop)."""
+        traj = object.__new__(cls)
+        for name, value in (("states", states), ("actions", actions), ("rewards", rewards),
+                            ("final_state", final_state), ("terminated", terminated)):
+            object.__setattr__(traj, name, value)
+        return traj
 
     def __len__(self):
         return int(self.states.size)
@@ -194,10 +243,13 @@ def check_demonstrations(demos, mdp, name="demos"):
     """Check that ``demos`` can have come from ``mdp``; return ``demos``.
 
     Every learner calls this at the door. It raises ``ValueError`` when a state or an action
-    is out of the MDP's range (a data set recorded in a larger world, say), and when an
-    episode makes a step the MDP cannot make: ``s_{t+1}`` (or the final state) must be a
-    successor of ``(s_t, a_t)`` with positive probability under the *executed* action, so
-    demonstrations that walk through a wall are refused.
+    is out of the MDP's range (a data set recorded in a larger world, say), when an episode
+    acts in a terminal state (only its final state may be terminal: an episode ends on
+    entering one), and when an episode makes a step the MDP cannot make: ``s_{t+1}`` (or the
+    final state) must be a successor of ``(s_t, a_t)`` with positive probability under the
+    *executed* action, so demonstrations that walk through a wall are refused. Bare pairs
+    (a set built by :meth:`Demonstrations.from_pairs`, without trajectories) are checked for
+    their range and for acting in a terminal state.
 
     Examples
     --------
@@ -217,7 +269,14 @@ def check_demonstrations(demos, mdp, name="demos"):
             raise ValueError(f"{name} holds {what} {int(arr.max())}, but the MDP has {n} {what}s "
                              f"({what}s 0 to {n - 1}): demonstrations from another MDP?")
     trajs = [t for t in demos.trajectories if len(t)]
-    if not trajs:
+    if not trajs:                                    # bare pairs: no steps to check, only states
+        bad = np.flatnonzero(mdp.terminal[demos.states])
+        if bad.size:
+            k = int(bad[0])
+            raise ValueError(f"{name} must not act in a terminal state (an episode ends on "
+                             f"entering one), got action {int(demos.actions[k])} in terminal "
+                             f"state {int(demos.states[k])} (pair {k}): recorded with other "
+                             "terminal states?")
         return demos
     s = np.concatenate([t.states for t in trajs]).astype(np.int64)
     a = np.concatenate([t.actions for t in trajs]).astype(np.int64)
@@ -226,6 +285,15 @@ def check_demonstrations(demos, mdp, name="demos"):
         if arr.min() < 0 or arr.max() >= n:
             raise ValueError(f"{name}.trajectories hold {what}s outside 0 to {n - 1}: "
                              "demonstrations from another MDP?")
+    if mdp.terminal[s].any():
+        for i, traj in enumerate(demos.trajectories):
+            steps = np.flatnonzero(mdp.terminal[traj.states])
+            if steps.size:
+                t = int(steps[0])
+                raise ValueError(
+                    f"{name}.trajectories[{i}] must not act in a terminal state (an episode ends "
+                    f"on entering one), got action {int(traj.actions[t])} in terminal state "
+                    f"{int(traj.states[t])} at step {t}: recorded with other terminal states?")
     possible = np.any((mdp.next_states[s, a] == s2[:, None]) & (mdp.probs[s, a] > 0), axis=1)
     if not possible.all():
         k = int(np.argmin(possible))
@@ -425,7 +493,7 @@ def _rollout(mdp, act, rng, starts, epsilon, max_steps):
         rewards = mdp.state_reward[entered].astype(float)
     else:
         rewards = mdp.reward[states, actions].astype(float)
-    return Trajectory(states, actions, rewards, int(s), bool(terminal[s]))
+    return Trajectory._unchecked(states, actions, rewards, int(s), bool(terminal[s]))
 
 
 _LABELS = ("executed", "intended")

@@ -17,7 +17,7 @@ import numpy as np
 
 from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
 from .mdp import as_policy_matrix, check_mdp
-from .occupancy import state_visitation
+from .occupancy import _check_horizon, state_visitation
 
 __all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy", "episode_outcomes"]
 
@@ -64,7 +64,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
         Start states; by default every non-terminal state (the source chapter's protocol,
         which exposes the states the demonstrations never covered).
     max_steps : int, default 50
-        Episode length cap.
+        Episode length cap, at most :data:`companion.occupancy.MAX_HORIZON` (``10**6``).
     gamma : float in [0, 1], optional
         Discount of the return; defaults to ``mdp.gamma``. ``gamma=1`` gives the undiscounted
         finite-horizon total, as in the horizon-``T`` cost analyses of behavioural cloning.
@@ -72,6 +72,14 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     Returns
     -------
     PolicyEvaluation
+
+    Raises
+    ------
+    ValueError
+        When ``max_steps`` exceeds :data:`~companion.occupancy.MAX_HORIZON` (one backward
+        sweep per step: the sweeps stop early, with the same result, once the values no
+        longer change, but a policy that never ends an episode would sweep to the end), or
+        ``starts`` is omitted and ``mdp`` has no non-terminal state to start from.
 
     Notes
     -----
@@ -89,11 +97,16 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     (1.0, 8.246)
     """
     check_mdp(mdp)
-    max_steps = check_int(max_steps, "max_steps", low=0)
+    max_steps = _check_horizon(max_steps, "max_steps", instead=_LONG_RUN)
     g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
     pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
     if starts is None:
         starts = mdp.nonterminal_states
+        if starts.size == 0:
+            raise ValueError(f"mdp must have a non-terminal state to start from when starts is "
+                             f"omitted, got an MDP whose {mdp.n_states} states are all terminal"
+                             f"{' or walls' if hasattr(mdp, 'walls') else ''}; pass starts= to "
+                             "choose the start states")
     starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
 
     # From the policy as given: an action per state makes exact 0/1 weights (pi, a checked
@@ -105,6 +118,10 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     goal = mdp.goals.astype(float)
     ret, succ = _backward_sweeps(p_pi, r_pi, goal, g, max_steps)
     return PolicyEvaluation(starts=starts, success=succ[starts], returns=ret[starts])
+
+
+#: What to use instead of a longer step cap (the cap's error message says it).
+_LONG_RUN = ("companion.planning.policy_evaluation, the infinite-horizon values (gamma < 1)")
 
 
 def _csr_columns(mat):
@@ -134,6 +151,11 @@ def _backward_sweeps(p_pi, r_pi, goal, g, max_steps):
     order (numpy adds fewer than eight terms sequentially), so the results are those of
     ``p_pi @ x`` bit for bit at a fraction of its per-call cost on small matrices. Rows with
     eight or more entries use the sparse product itself.
+
+    A sweep is a function of the previous values alone, so once one leaves them unchanged,
+    bit for bit, every later sweep does too: this is checked every 16 sweeps, and the loop
+    stops there with the result of the full loop (a policy that ends every episode within
+    ``L`` steps reaches that point after ``L`` sweeps).
     """
     n = p_pi.shape[0]
     ret, succ = np.zeros(n), goal.copy()
@@ -141,9 +163,12 @@ def _backward_sweeps(p_pi, r_pi, goal, g, max_steps):
         return ret, succ
     cols, weights = _csr_columns(p_pi)
     if cols.shape[0] >= 8:
-        for _ in range(max_steps):
+        for h in range(max_steps):
+            before = (ret, succ)
             ret = r_pi + g * (p_pi @ ret)
             succ = goal + (1.0 - goal) * (p_pi @ succ)
+            if h & 15 == 15 and _same_bits(ret, before[0]) and _same_bits(succ, before[1]):
+                break
         return ret, succ
     x = np.stack([ret, succ])                         # (2, S): returns, successes
     flat = x.reshape(-1)                              # a view: one flat gather per step
@@ -153,13 +178,24 @@ def _backward_sweeps(p_pi, r_pi, goal, g, max_steps):
     shift = np.stack([r_pi, goal])
     prod = np.empty(cols.shape)
     y = np.empty((2, n))
-    for _ in range(max_steps):
+    before = np.empty_like(x)
+    for h in range(max_steps):
+        check = h & 15 == 15
+        if check:
+            before[...] = x
         flat.take(cols, out=prod)
         prod *= weights
         np.add.reduce(prod, axis=1, out=y, initial=0.0)
         np.multiply(y, scale, out=x)
         x += shift
+        if check and _same_bits(x, before):
+            break                                     # a fixed point: the rest repeat it
     return x[0].copy(), x[1].copy()
+
+
+def _same_bits(a, b):
+    """True when two float arrays hold the same bits (so -0.0 differs from 0.0)."""
+    return np.array_equal(a.view(np.uint64), b.view(np.uint64))
 
 
 def action_accuracy(policy, states, actions, *, n_actions=None):
@@ -224,7 +260,7 @@ def episode_outcomes(mdp, policy, *, max_steps=50):
     (0.0, 50.0)
     """
     check_mdp(mdp)
-    max_steps = check_int(max_steps, "max_steps", low=1)
+    max_steps = _check_horizon(max_steps, "max_steps", low=1, instead=None)
     # With gamma = 1, Pr(s_t = s) for a terminal s is the probability of entering it at t.
     _, steps = state_visitation(mdp, policy, horizon=max_steps, gamma=1.0, per_step=True)
     entered = steps.sum(axis=0) * mdp.terminal

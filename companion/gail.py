@@ -54,12 +54,14 @@ reward bias in adversarial imitation learning. ICLR.
 
 from __future__ import annotations
 
+import warnings
 
 import numpy as np
 from scipy.special import expit
 from sklearn.base import BaseEstimator
+from sklearn.exceptions import ConvergenceWarning
 
-from ._checks import as_float_array, check_gamma, check_int, check_real
+from ._checks import as_float_array, check_gamma, check_int, check_real, warn_not_converged
 # epsilon_greedy, episode_outcomes and the two occupancy estimators live in the general
 # modules; they are re-exported here because the GAIL page introduced them.
 from .demos import Demonstrations, Trajectory, check_demonstrations, epsilon_greedy
@@ -242,6 +244,10 @@ class OccupancyDiscriminator(BaseEstimator):
         The (regularised) loss after the last :meth:`fit` or :meth:`partial_fit`.
     n_iter_ : int
         Newton steps taken by the last :meth:`fit` or :meth:`partial_fit`.
+    converged_ : bool or None
+        Whether the last :meth:`fit` ended with the gradient's largest entry below ``tol``
+        (a ``ConvergenceWarning`` otherwise); None after :meth:`partial_fit`, whose fixed
+        number of steps is not meant to converge.
 
     References
     ----------
@@ -297,22 +303,56 @@ class OccupancyDiscriminator(BaseEstimator):
         w, b = np.zeros(k), 0.0
         if warm and getattr(self, "coef_", None) is not None and self.coef_.shape == (k,):
             w, b = self.coef_.copy(), float(self.intercept_)
-        w, b, loss, n_iter = newton_discriminator(x, p.ravel(), q.ravel(), w, b, l2=l2,
-                                                  n_steps=n_steps, tol=tol,
-                                                  fit_intercept=bool(self.fit_intercept))
+        pr, qr = p.ravel(), q.ravel()
+        w, b, loss, n_iter = newton_discriminator(x, pr, qr, w, b, l2=l2, n_steps=n_steps,
+                                                  tol=tol, fit_intercept=bool(self.fit_intercept))
         self.coef_, self.intercept_ = w, float(b)
         self.loss_, self.n_iter_ = float(loss), n_iter
         self._shape = p.shape
+        self.converged_ = None
+        if not warm:
+            # The stopping test, once more at the point returned (the loop does not test after
+            # its last step): fit promises convergence, partial_fit a number of steps.
+            d = expit((w if x is None else x @ w) + b)
+            resid = (pr + qr) * d - pr
+            grad = np.max(np.abs((resid if x is None else x.T @ resid) + l2 * w))
+            if self.fit_intercept:
+                grad = max(grad, abs(resid.sum()))
+            self.converged_ = bool(grad < tol)
+            if not self.converged_:
+                hint = ("raise max_iter" if n_iter == n_steps else
+                        "the line search found no decrease (rounding); raise tol")
+                hint += ", or l2 (with l2=0 a pair only one occupancy visits has no finite logit)"
+                detail = f"the gradient's largest entry is still {grad:.3g} >= tol={tol:g}; {hint}"
+                if n_iter == n_steps:
+                    warn_not_converged("OccupancyDiscriminator", n_steps, detail, stacklevel=4)
+                else:
+                    warnings.warn(f"OccupancyDiscriminator stopped after {n_iter} of max_iter="
+                                  f"{n_steps} Newton steps without converging: {detail}",
+                                  ConvergenceWarning, stacklevel=3)
         return self
 
     def fit(self, rho_expert, rho_learner):
-        """Fit to two occupancy measures of shape (S, A), from zero; returns ``self``."""
+        """Fit to two occupancy measures of shape (S, A), from zero, to convergence; returns
+        ``self``.
+
+        Warns
+        -----
+        ConvergenceWarning
+            When the Newton steps stop (at ``max_iter``, or where the line search finds no
+            decrease) with the gradient's largest entry still ``>= tol``; ``converged_`` is
+            then False.
+        """
         return self._run(rho_expert, rho_learner, check_int(self.max_iter, "max_iter", low=1),
                          warm=False)
 
     def partial_fit(self, rho_expert, rho_learner, *, n_steps):
         """``n_steps`` more Newton steps from the current coefficients (GAIL's alternating
-        updates); from zero when not fitted yet. Returns ``self``."""
+        updates); from zero when not fitted yet. Returns ``self``.
+
+        A fixed number of warm-started steps, not a fit to convergence: it does not warn
+        when the steps end above ``tol``, and sets ``converged_`` to None (not checked).
+        """
         return self._run(rho_expert, rho_learner, check_int(n_steps, "n_steps", low=1), warm=True)
 
     def _check_fitted(self):
@@ -543,8 +583,17 @@ class GAIL(BaseEstimator):
             if max(lengths) > max_steps:
                 raise ValueError(f"max_steps={max_steps} is shorter than a demonstration "
                                  f"({max(lengths)} steps)")
+            if max(lengths) == 0:
+                raise ValueError(f"expert must contain at least one step (a state and the action "
+                                 f"taken there), got {len(trajs)} episode(s), all of zero steps "
+                                 "(started in a terminal state, or capped at max_steps=0): there "
+                                 "is nothing to imitate")
             return empirical_occupancy(expert, mdp.n_states, mdp.n_actions, mdp.gamma,
                                        absorbing_horizon=max_steps if self.absorbing else None)
+        if isinstance(expert, (list, tuple)) and len(expert) == 0:
+            raise ValueError("expert must be a Demonstrations set, a list of Trajectory or an "
+                             f"(S, A) = ({mdp.n_states}, {mdp.n_actions}) occupancy, got an "
+                             f"empty {type(expert).__name__}")
         rho = as_float_array(expert, "expert", shape=(mdp.n_states, mdp.n_actions))
         normalise_occupancy(rho, "expert")           # validates: non-negative, positive mass
         if not self.absorbing and np.any(rho[mdp.terminal] > 0):
@@ -579,6 +628,13 @@ class GAIL(BaseEstimator):
         occupancy of shape (S, A) in the same convention as the learner's
         (:func:`absorbing_occupancy` with ``horizon=max_steps``, or ``state_action_occupancy``
         when ``absorbing=False``). Returns ``self``.
+
+        Raises
+        ------
+        ValueError
+            When ``expert`` does not fit ``mdp`` (:func:`~companion.demos.check_demonstrations`)
+            or is longer than ``max_steps``, when every episode has zero steps (nothing to
+            imitate), or when a given occupancy has no positive mass.
         """
         check_mdp(mdp)
         self._check_params()
@@ -589,8 +645,10 @@ class GAIL(BaseEstimator):
               else as_policy_matrix(self.init_policy, mdp.n_states, mdp.n_actions).copy())
         horizon, absorbing = self.max_steps, self.absorbing
         rho = learner_occupancy(model, pi, horizon=horizon, absorbing=absorbing)
-        disc = OccupancyDiscriminator(self.features, l2=self.l2,
-                                      max_iter=10 * self.disc_steps).fit(rho_e, rho)
+        # The first discriminator gets a fixed budget of steps, as every later update does
+        # (partial_fit from zero: the same steps as fit, without fit's promise to converge).
+        disc = OccupancyDiscriminator(self.features, l2=self.l2, max_iter=10 * self.disc_steps
+                                      ).partial_fit(rho_e, rho, n_steps=10 * self.disc_steps)
         hist = self._record(mdp, rho_e, rho, disc, pi, None)
         recorded = [0]
         values = None

@@ -245,6 +245,12 @@ def _evidence(mdp, phi, horizon, gamma, demos, visitation, feature_expectations,
                          "states are used")
     trajs = _as_trajectories(demos)
     m = len(trajs)
+    if not any(len(t) for t in trajs):
+        # Every episode is its start state alone: the objective's gradient is zero at any
+        # weights, so a fit would report w = 0 as converged having matched nothing.
+        raise ValueError(f"demos must contain at least one step (a state and the action taken "
+                         f"there), got {m} episode(s), all of zero steps (started in a "
+                         "terminal state, or capped at max_steps=0): there is nothing to match")
     observed = np.zeros(n)
     rho0 = np.zeros(n)
     cut = {}                                   # censoring time -> mass on the stop states
@@ -546,6 +552,19 @@ class MaxEntIRL(BaseEstimator):
         Returns
         -------
         self
+
+        Raises
+        ------
+        ValueError
+            When the demonstrations do not fit ``mdp`` (:func:`companion.demos.check_demonstrations`),
+            act in a terminal state, are longer than ``horizon``, or take no step at all (every
+            episode of zero steps: nothing to match).
+
+        Warns
+        -----
+        ConvergenceWarning
+            When the optimiser stops at ``n_iter`` with the gradient's largest entry still
+            ``>= tol`` (``converged_`` is then False).
         """
         p, phi, ev = self._setup(mdp, demos, visitation, feature_expectations, start)
         k = phi.shape[1]

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, as_index_array, check_distribution, check_gamma, check_int
+from ._checks import as_float_array, check_distribution, check_gamma, check_int
 from .demos import Demonstrations, Trajectory
 from .mdp import TabularMDP, as_policy_matrix, check_mdp, start_distribution
 
@@ -40,8 +40,26 @@ __all__ = [
     "trajectory_states",
     "empirical_occupancy",
     "absorbing_occupancy",
+    "MAX_HORIZON",
 ]
 
+
+#: The longest finite horizon (and :func:`companion.evaluation.evaluate_policy`'s longest
+#: ``max_steps``) accepted: a pass costs one sweep per time step, so a horizon of ``10**9``
+#: would run for hours. A longer horizon is refused with a ``ValueError``; for long runs the
+#: infinite-horizon solve (``horizon=None``, ``gamma < 1``) is the tool.
+MAX_HORIZON = 10**6
+
+
+def _check_horizon(value, name, *, low=0, instead="horizon=None (the infinite-horizon solve, "
+                                                   "gamma < 1)"):
+    """A finite horizon: an int in ``[low, MAX_HORIZON]``, the cap's error saying what to use."""
+    value = check_int(value, name, low=low)
+    if value > MAX_HORIZON:
+        hint = f"; for a longer horizon use {instead}" if instead else ""
+        raise ValueError(f"{name} must be <= {MAX_HORIZON:_} (one sweep per time step), got "
+                         f"{value:_}{hint}")
+    return value
 
 
 def _gamma(mdp, gamma, horizon):
@@ -120,7 +138,9 @@ def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
     valid by construction (MaxEnt's evaluation, on a soft policy it has just computed) calls
     it directly, so that an (H, S, A) policy is not re-validated on every evaluation.
     Only the current ``d_t`` and the running total are kept (plus the rows, if asked), so
-    memory does not grow with the horizon unless ``per_step`` asks for it.
+    memory does not grow with the horizon unless ``per_step`` asks for it. Once every
+    episode has ended (``d_t`` exactly zero, checked every 16 steps) the pass stops: the
+    steps left would add exact zeros.
     """
     flow = _Flow(mdp)
     d_t = np.array(d0, dtype=float)
@@ -133,6 +153,13 @@ def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
         total += disc * d_t
         if per_step:
             steps.append(d_t)
+        if t & 15 == 15 and not d_t.any():
+            # Every episode has ended: each remaining d_t is +0.0 everywhere (a sum of zero
+            # weights) and adds +0.0 to a total of non-negative entries, so stopping here
+            # returns the full pass's result bit for bit.
+            if per_step:
+                steps.extend([np.zeros_like(d_t)] * (horizon - 1 - t))
+            break
     return (total, np.array(steps)) if per_step else total
 
 
@@ -177,8 +204,9 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     mdp : TabularMDP
     policy : array (S,), (S, A) or (H, S, A)
     horizon : int, optional
-        Number of steps ``H``; time steps ``0..H`` are counted. ``None`` means an infinite
-        horizon (then ``gamma < 1`` and the policy must be stationary).
+        Number of steps ``H``, at most :data:`MAX_HORIZON` (``10**6``); time steps ``0..H``
+        are counted. ``None`` means an infinite horizon (then ``gamma < 1`` and the policy
+        must be stationary): one sparse solve, the tool for long horizons.
     gamma : float, optional
         Discount; defaults to ``mdp.gamma``. ``gamma = 1`` is allowed with a finite horizon.
     start : int or array (S,), optional
@@ -189,6 +217,13 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     Returns
     -------
     ndarray (S,), or ``(D, per_step_array)`` when ``per_step`` is True.
+
+    Raises
+    ------
+    ValueError
+        When ``horizon`` exceeds :data:`MAX_HORIZON` (a pass costs one sweep per step; the
+        pass stops early, with the same result, once every episode has ended, but a policy
+        that never ends an episode would sweep to the end).
 
     Examples
     --------
@@ -204,7 +239,7 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     """
     check_mdp(mdp)
     if horizon is not None:
-        horizon = check_int(horizon, "horizon", low=0)
+        horizon = _check_horizon(horizon, "horizon")
     g = _gamma(mdp, gamma, horizon)
     d0 = _start(mdp, start)
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
@@ -220,11 +255,11 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
     """``rho(s, a) = sum_t gamma^t Pr(s_t = s, a_t = a)`` over non-terminal states, (S, A).
 
     Actions are taken only in non-terminal states, so terminal rows are zero; with a finite
-    horizon ``H`` the actions at steps ``0..H-1`` are counted.
+    horizon ``H`` (at most :data:`MAX_HORIZON`) the actions at steps ``0..H-1`` are counted.
     """
     check_mdp(mdp)
     if horizon is not None:
-        horizon = check_int(horizon, "horizon", low=0)
+        horizon = _check_horizon(horizon, "horizon")
     g = _gamma(mdp, gamma, horizon)
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
     if horizon is None:
@@ -253,7 +288,7 @@ def trajectory_states(trajectory):
     return np.append(trajectory.states, trajectory.final_state).astype(np.int64)
 
 
-def trajectory_feature_counts(trajectories, phi, gamma, *, include_start=True):
+def trajectory_feature_counts(trajectories, phi, gamma, *, include_start=True, n_states=None):
     """Discounted feature counts of every trajectory, shape (n, k): the one implementation.
 
     ``include_start=True`` (the convention of :func:`feature_expectations`) counts the states
@@ -263,6 +298,17 @@ def trajectory_feature_counts(trajectories, phi, gamma, *, include_start=True):
     convention), a linear reward ``R = w . phi`` then gives each trajectory the return
     ``w . Phi(tau)`` exactly. The two differ by ``Phi_start = phi(s_0) + gamma Phi_enter``.
     Computed for all trajectories with one scatter-add.
+
+    ``phi`` must have one row per state of the trajectories' MDP. Without the MDP only part
+    of that can be checked: a state beyond ``phi``'s rows is refused, but a ``phi`` with
+    *more* rows (a 5 x 5 world's features for a 3 x 3 world's trajectories) indexes
+    silently. Pass ``n_states`` (``mdp.n_states``) to have ``phi``'s rows checked against it.
+
+    Raises
+    ------
+    ValueError
+        When a trajectory visits a state that ``phi`` has no row for, or ``phi`` does not
+        have ``n_states`` rows.
 
     Examples
     --------
@@ -279,11 +325,20 @@ def trajectory_feature_counts(trajectories, phi, gamma, *, include_start=True):
     if not all(isinstance(t, Trajectory) for t in trajectories):
         raise TypeError("trajectories must be a sequence of Trajectory objects")
     phi = as_float_array(phi, "phi", ndim=2)
+    if n_states is not None:
+        n_states = check_int(n_states, "n_states", low=1)
+        if phi.shape[0] != n_states:
+            raise ValueError(f"phi must have one row per state (n_states={n_states}), got "
+                             f"{phi.shape[0]} rows")
     g = check_gamma(gamma, finite_horizon=True)          # trajectories are finite
     first = 0 if include_start else 1
     counted = [trajectory_states(t)[first:] for t in trajectories]
     lengths = np.array([c.size for c in counted])
-    states = as_index_array(np.concatenate(counted), "trajectory states", n=phi.shape[0])
+    states = np.concatenate(counted)
+    if states.size and states.max() >= phi.shape[0]:
+        raise ValueError(f"phi must have one row per state of the trajectories' MDP, got "
+                         f"{phi.shape[0]} rows, but a trajectory visits state "
+                         f"{int(states.max())}: features of another world?")
     owner = np.repeat(np.arange(len(counted)), lengths)
     # time index within each trajectory: position minus the trajectory's offset
     t = np.arange(states.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
@@ -292,13 +347,32 @@ def trajectory_feature_counts(trajectories, phi, gamma, *, include_start=True):
     return out
 
 
-def empirical_feature_expectations(trajectories, phi, gamma):
+def empirical_feature_expectations(trajectories, phi, gamma, *, n_states=None):
     """Monte-Carlo estimate ``(1/m) sum_i sum_t gamma^t phi(s_t^(i))`` from trajectories.
 
     The mean of :func:`trajectory_feature_counts` (final states included), so the estimate
     is unbiased for :func:`feature_expectations` with ``horizon`` equal to the step cap.
+
+    Parameters
+    ----------
+    trajectories : sequence of Trajectory
+    phi : array (S, k)
+        One row per state of the trajectories' MDP.
+    gamma : float in [0, 1]
+    n_states : int, optional
+        The MDP's number of states, ``mdp.n_states``: ``phi`` must then have that many rows.
+        Without it, a state beyond ``phi``'s rows is still refused, but a ``phi`` of a
+        *larger* world (more rows than states) cannot be told from the right one. The errors
+        are those of :func:`trajectory_feature_counts`.
+
+    Examples
+    --------
+    >>> from companion.demos import Trajectory
+    >>> tau = Trajectory(np.array([0, 1]), np.array([1, 1]), np.zeros(2), 2, True)
+    >>> empirical_feature_expectations([tau], np.eye(3), 0.5, n_states=3).tolist()
+    [1.0, 0.5, 0.25]
     """
-    return trajectory_feature_counts(trajectories, phi, gamma).mean(axis=0)
+    return trajectory_feature_counts(trajectories, phi, gamma, n_states=n_states).mean(axis=0)
 
 
 def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=None):
@@ -385,7 +459,7 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     True
     """
     check_mdp(mdp)
-    horizon = check_int(horizon, "horizon", low=1)
+    horizon = _check_horizon(horizon, "horizon", low=1, instead=None)
     g = mdp.gamma if gamma is None else check_gamma(gamma, finite_horizon=True)
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
     # One forward pass gives both parts: Pr(s_t = s) for t < H, and for a terminal s that is

@@ -32,6 +32,7 @@ penalty sets it to zero).
 from __future__ import annotations
 
 import numbers
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,6 +40,7 @@ from scipy.linalg import cho_factor, cho_solve
 from scipy.optimize import OptimizeResult
 from scipy.special import expit
 from sklearn.base import BaseEstimator
+from sklearn.exceptions import ConvergenceWarning
 
 from ._threads import one_blas_thread
 from ._checks import (
@@ -339,6 +341,12 @@ def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=100, tol=1e-10):
         ``.x`` the weights, ``.fun`` the loss and ``.jac`` its gradient there, ``.nit``,
         ``.success`` and ``.message``.
 
+    Warns
+    -----
+    ConvergenceWarning
+        When the fit stops at ``max_iter``, or where the line search finds no decrease,
+        before a full step below ``tol`` (``.success`` is then False).
+
     Examples
     --------
     >>> res = fit_bradley_terry([[1.0]] * 10, [1] * 8 + [0] * 2, l2=0.0)
@@ -387,7 +395,22 @@ def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=100, tol=1e-10):
             if t == 1.0 and float(np.max(np.abs(step), initial=0.0)) <= tol * scale:
                 converged, message = True, "the Newton step fell below tol"
                 break
+    if not converged:
+        _warn_unconverged("fit_bradley_terry", max_iter, it, message, l2)
     return OptimizeResult(x=w, fun=f, jac=g, nit=it, success=converged, message=message)
+
+
+def _warn_unconverged(what, max_iter, n_iter, message, l2, stacklevel=4):
+    """The ``ConvergenceWarning`` of a Newton fit that stopped short of its stopping rule."""
+    capped = "max_iter" in message            # else the line search found no decrease
+    hint = "raise max_iter" if capped else "the loss is flat to rounding there"
+    if l2 == 0:
+        hint += "; without a penalty (l2=0) preferences that some w orders perfectly have no minimiser"
+    if capped:
+        warn_not_converged(what, max_iter, f"{message}; {hint}", stacklevel=stacklevel)
+    else:
+        warnings.warn(f"{what} stopped after {n_iter} Newton iterations without converging: "
+                      f"{message}; {hint}", ConvergenceWarning, stacklevel=stacklevel - 1)
 
 
 class PreferenceRewardModel(BaseEstimator):
@@ -466,9 +489,11 @@ class PreferenceRewardModel(BaseEstimator):
         y = as_index_array(labels, "labels", n=2, ndim=1)
         if y.shape != (d.shape[0],):
             raise ValueError(f"labels must have one entry per pair ({d.shape[0]}), got {y.size}")
-        res = fit_bradley_terry(d, y, l2=l2, max_iter=max_iter)
+        with warnings.catch_warnings():         # warned below, under the model's name
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            res = fit_bradley_terry(d, y, l2=l2, max_iter=max_iter)
         if not res.success:
-            warn_not_converged("PreferenceRewardModel", max_iter, str(res.message))
+            _warn_unconverged("PreferenceRewardModel", max_iter, int(res.nit), str(res.message), l2)
         self.weights_ = res.x
         self.reward_ = phi @ res.x
         self.loss_ = float(res.fun)

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import check_int, perturb
+from ._checks import check_int, perturb, warn_not_converged
 
 __all__ = ["RRandom", "GLMFit", "GLMWarning", "glm_binomial_fit", "OneVsRestGLM"]
 
@@ -725,6 +725,26 @@ def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
 # The chapter's one-vs-rest classifier
 # --------------------------------------------------------------------------------------
 
+def _separated(X, y):
+    """Whether some coefficients separate the ``y`` rows of ``X`` from the others.
+
+    True when a ``beta`` has ``x_i . beta >= 0`` where ``y_i`` and ``<= 0`` elsewhere, with
+    at least one inequality strict: complete or quasi-complete separation, where the
+    logistic maximum-likelihood estimate does not exist (Albert & Anderson 1984). Decided by
+    the linear program of Konis (2007): maximise ``sum_i s_i x_i . beta`` subject to
+    ``s_i x_i . beta >= 0`` and ``|beta_j| <= 1`` (``s_i = +-1`` the label's sign), whose
+    optimum is positive exactly when the data are separated; repeated rows are one constraint.
+    """
+    from scipy.optimize import linprog
+
+    signed = np.unique(np.where(np.asarray(y, dtype=bool)[:, None], X, -X), axis=0)
+    res = linprog(-signed.sum(axis=0), A_ub=-signed, b_ub=np.zeros(signed.shape[0]),
+                  bounds=(-1.0, 1.0), method="highs")
+    # The optimum is 0 (no separation) or of the order of the data; rounding, or last-bit
+    # perturbations of aliased columns, leave far less than this margin.
+    return bool(res.status == 0 and -res.fun > 1e-6 * max(1.0, float(np.abs(signed).sum())))
+
+
 class OneVsRestGLM:
     """One ``glm(y == a ~ ., family = binomial())`` per class; predict by the largest link.
 
@@ -756,10 +776,28 @@ class OneVsRestGLM:
         The per-class fits, for everything else R reports.
     n_features_in_ : int
 
+    Warns
+    -----
+    ConvergenceWarning
+        When a class stops at ``max_iter`` without meeting R's stopping rule although its
+        data are not separated (a finite maximum-likelihood estimate exists, and more
+        iterations would reach it).
+
     Notes
     -----
-    R's warnings (non-convergence, fitted probabilities 0 or 1) are expected on separable
-    demonstration data and are not emitted here; inspect ``converged_`` instead.
+    R's own warnings (non-convergence, fitted probabilities 0 or 1) are expected on separable
+    demonstration data and are not emitted here: where some coefficients separate a class
+    from the rest (completely or quasi-completely; decided exactly by a linear program,
+    Konis 2007), the estimate does not exist, IRLS runs on towards infinity, and R's fit
+    reports wherever ``max_iter`` stops it, as the source chapter's does. Inspect
+    ``converged_`` for those classes.
+
+    References
+    ----------
+    Albert, A. & Anderson, J. A. (1984). On the existence of maximum likelihood estimates in
+    logistic regression models. *Biometrika* 71(1), 1-10.
+    Konis, K. (2007). *Linear programming algorithms for detecting separated data in binary
+    logistic regression models*. DPhil thesis, University of Oxford.
 
     Examples
     --------
@@ -785,7 +823,7 @@ class OneVsRestGLM:
         """Fit one binomial GLM per distinct label of ``y``; returns ``self``."""
         if not isinstance(self.fit_intercept, (bool, np.bool_)):
             raise TypeError(f"fit_intercept must be a bool, got {type(self.fit_intercept).__name__}")
-        _check_control(self.max_iter, self.tol)
+        max_iter, tol = _check_control(self.max_iter, self.tol)
         X = _check_matrix(X, "X")
         y = np.asarray(y)
         if y.ndim != 1:
@@ -809,6 +847,15 @@ class OneVsRestGLM:
         self.n_iter_ = np.array([f.iterations for f in fits])
         self.converged_ = np.array([f.converged for f in fits])
         self.rank_ = np.array([f.rank for f in fits])
+        # A class stopped by the cap is warned about unless its data are separated: there the
+        # estimate does not exist and, as in R, max_iter decides where IRLS stops (see Notes).
+        capped = [c for c, f in zip(classes, fits) if not f.converged and f.iterations == max_iter
+                  and not _separated(design, y == c)]
+        if capped:
+            warn_not_converged("OneVsRestGLM", max_iter,
+                               f"classes {np.asarray(capped).tolist()} are not separated from the "
+                               "rest (their estimates exist) but did not meet R's stopping rule "
+                               f"|dev - devold| / (|dev| + 0.1) < tol={tol:g}; raise max_iter")
         return self
 
     def _check_X(self, X):

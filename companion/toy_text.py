@@ -54,7 +54,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_probability
+from ._checks import (as_float_array, as_index_array, check_gamma, check_int, check_probability,
+                      check_seed)
 from .demos import Demonstrations, Trajectory, make_actor
 from .mdp import TabularMDP, check_mdp, sample_index, start_distribution
 
@@ -88,10 +89,15 @@ class GymnasiumMDP(TabularMDP):
         The registered id of the environment read, when it has one.
     """
 
-    def with_rewards(self, rewards):
-        """A copy with other rewards; the per-successor rewards follow them."""
-        new = super().with_rewards(rewards)
-        new.transition_reward = _successor_rewards(new)
+    def replace(self, *, rewards=None, **kwargs):
+        """:meth:`TabularMDP.replace <companion.mdp.TabularMDP.replace>`; with ``rewards``, the
+        per-successor rewards (``transition_reward``, what :class:`MDPEnv` pays) follow them.
+
+        :meth:`~companion.mdp.TabularMDP.with_rewards` calls this, so both pay the new reward.
+        """
+        new = super().replace(rewards=rewards, **kwargs)
+        if rewards is not None:
+            new.transition_reward = _successor_rewards(new)
         return new
 
     def __repr__(self):
@@ -331,9 +337,9 @@ def record_episodes(env, policy, n_episodes, *, mdp, seed=None, epsilon=0.0):
     n_episodes : int >= 1
     mdp : GymnasiumMDP
         From :func:`from_gymnasium` on this environment.
-    seed : int, optional
+    seed : int >= 0, optional
         Seeds the environment at the first reset (later resets continue its stream) and the
-        policy's own random choices.
+        policy's own random choices. A Generator is refused: ``env.reset`` takes an int.
     epsilon : float in [0, 1], default 0
         Probability of a uniformly random action instead of the policy's at each step.
 
@@ -355,6 +361,10 @@ def record_episodes(env, policy, n_episodes, *, mdp, seed=None, epsilon=0.0):
         raise TypeError(f"mdp must be a GymnasiumMDP from from_gymnasium, got {type(mdp).__name__}")
     n_episodes = check_int(n_episodes, "n_episodes", low=1)
     epsilon = check_probability(epsilon, "epsilon")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, numbers.Integral)):
+        raise TypeError(f"seed must be None or an integer >= 0 (it seeds env.reset, which takes "
+                        f"an int), got {type(seed).__name__}")
+    seed = check_seed(seed, "seed")                  # a Python int: what env.reset accepts
     space = getattr(env, "observation_space", None)
     if not isinstance(space, spaces.Discrete) or int(space.n) != mdp.n_observations:
         raise ValueError(f"env must have a Discrete({mdp.n_observations}) observation space "
@@ -405,6 +415,7 @@ class MDPEnv(gym.Env):
     terminal state; the environment never truncates (``gym.make`` adds a ``TimeLimit`` for the
     registered ids). A step pays the reward of the successor drawn: the entering-state reward
     when the MDP has one, else ``r(s, a)`` (a :class:`GymnasiumMDP` pays Gymnasium's own).
+    An episode starts live: ``reset(options={"state": s})`` refuses a terminal ``s``.
 
     Parameters
     ----------
@@ -482,7 +493,14 @@ class MDPEnv(gym.Env):
         return table
 
     def reset(self, *, seed=None, options=None):
-        """Start an episode; ``options={"state": s}`` starts it in companion state ``s``."""
+        """Start an episode; ``options={"state": s}`` starts it in companion state ``s``.
+
+        ``s`` must be a non-terminal state: a Gymnasium episode starts live (``reset``
+        returns no ``terminated`` flag, and ``step`` would have nothing to do), so a terminal
+        ``s`` is refused here with a ``ValueError`` rather than at the first ``step``. A start
+        drawn from ``mdp.start_dist`` is not refused: an MDP whose start distribution covers
+        a terminal state gives an episode that is over at once, and ``step`` says so.
+        """
         super().reset(seed=seed)
         if options is not None and not isinstance(options, dict):
             raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
@@ -491,8 +509,12 @@ class MDPEnv(gym.Env):
         if unknown:
             raise ValueError(f"options: unknown keys {sorted(unknown)}; only 'state' is understood")
         if "state" in options:
-            self.state = check_int(options["state"], "options['state']", low=0,
-                                   high=self.mdp.n_states - 1)
+            state = check_int(options["state"], "options['state']", low=0,
+                              high=self.mdp.n_states - 1)
+            if self.mdp.terminal[state]:
+                raise ValueError(f"options['state'] must be a non-terminal state (an episode "
+                                 f"cannot start where episodes end), got terminal state {state}")
+            self.state = state
         else:
             self.state = self.mdp.sample_start(self.np_random)
         self.lastaction = None
@@ -502,6 +524,9 @@ class MDPEnv(gym.Env):
         if self.state is None:
             raise RuntimeError("call reset() before step()")
         if self.mdp.terminal[self.state]:
+            if self.lastaction is None:
+                raise RuntimeError(f"the episode started in terminal state {self.state} (reset() "
+                                   "drew it from mdp.start_dist), so it is over; call reset()")
             raise RuntimeError("the episode has terminated; call reset()")
         a = check_int(action, "action", low=0, high=self.mdp.n_actions - 1)
         s = self.state

@@ -334,3 +334,23 @@ def test_penalised_fit_in_cloning_and_its_probabilities(world, all_start_demos):
     np.testing.assert_allclose(pi.sum(axis=1), 1.0)
     np.testing.assert_array_equal(np.argmax(pi, axis=1)[~world.terminal],
                                   bc.policy_[~world.terminal])
+
+
+def test_fit_with_an_mdp_refuses_a_step_taken_in_a_terminal_state(world, expert):
+    # State 12 is a trap (terminal): an episode ends on entering it, so no pair can start there.
+    from companion.demos import Trajectory
+    assert world.terminal[12]
+    after = int(world.next_states[12, 1, 0])
+    bad = Trajectory(np.array([12]), np.array([1]), np.array([0.0]), after, bool(world.terminal[after]))
+    good = rollout(world, expert, rng=0)
+    tree = DecisionTreeClassifier(random_state=0)
+    as_episodes = Demonstrations.from_trajectories([good, bad])
+    as_pairs = Demonstrations.from_pairs(as_episodes.states, as_episodes.actions)  # no episodes
+    for demos, actions in ((as_episodes, None), (as_pairs, None),
+                           (as_episodes.states, as_episodes.actions)):
+        with pytest.raises(ValueError, match=r"must not act in a terminal state.*terminal state 12"):
+            BehaviouralCloning(onehot_states(world), tree).fit(demos, actions, mdp=world)
+        # without an MDP nothing says which states are terminal: the pairs are fitted
+        BehaviouralCloning(onehot_states(world), tree).fit(demos, actions)
+    with pytest.raises(ValueError, match=r"states holds state 27, but the MDP has 25 states"):
+        BehaviouralCloning(np.eye(30), tree).fit([0, 27], [1, 1], mdp=world)

@@ -513,3 +513,30 @@ def test_schedule_table_orderings(grid):
         else:
             # a first learner that is already good: the schedule hardly matters
             assert max(q.values()) < 1.1 * min(q.values())
+
+
+def test_noisy_labeller_answers_only_valid_actions():
+    # A negative entry of the table used to be handed out as an action (noisy_labeller([-1, 0],
+    # 0.0, 2)(0) == -1), and a negative state read the table from its end; both are refused.
+    with pytest.raises(ValueError, match=r"expert must hold indices in \[0, 2\), got values in \[-1, 0\]"):
+        noisy_labeller([-1, 0], 0.0, 2)
+    with pytest.raises(ValueError, match=r"expert must hold indices in \[0, 2\)"):
+        noisy_labeller([0, 2], 0.5, 2)
+    ask = noisy_labeller([1, 0], 0.0, 2, rng=0)
+    for s in (-1, 2):
+        with pytest.raises(ValueError, match=r"state must be in \[0, 2\).*got " + str(s)):
+            ask(s)
+    # a callable expert is asked, and its answers checked, only when the label is not noise
+    asked = []
+    ask = noisy_labeller(lambda s: asked.append(s) or s % 2, 0.5, 3, rng=0)
+    answers = [ask(s) for s in range(200)]
+    assert set(answers) <= {0, 1, 2} and 0 < len(asked) < 200
+    with pytest.raises(ValueError, match="action returned by expert must be <= 1, got 5"):
+        noisy_labeller(lambda s: 5, 0.0, 2)(0)
+    with pytest.raises(ValueError, match="action returned by expert must be >= 0, got -1"):
+        noisy_labeller(lambda s: -1, 0.0, 2)(0)
+    # every combination of noise and action count answers inside [0, n_actions)
+    for noise in (0.0, 0.3, 1.0):
+        for n_actions in (1, 2, 5):
+            ask = noisy_labeller([0] * 4, noise, n_actions, rng=1)
+            assert all(0 <= ask(s % 4) < n_actions for s in range(100))

@@ -251,3 +251,53 @@ def test_backward_sweeps_match_the_sparse_product_bit_for_bit():
             fast_ret, fast_succ = _backward_sweeps(p_pi, r_pi, goal, 0.9, 30)
             assert fast_ret.tobytes() == ret.tobytes()
             assert fast_succ.tobytes() == succ.tobytes()
+
+
+# ---------------------------------------------------------------------- bad inputs of a new user
+
+
+def test_an_all_terminal_mdp_says_there_is_no_state_to_start_from():
+    world = GridWorld((3, 3), traps=[])
+    ended = world.replace(terminal=np.ones(9, dtype=bool))
+    with pytest.raises(ValueError, match="mdp must have a non-terminal state to start from when "
+                                         "starts is omitted, got an MDP whose 9 states are all "
+                                         "terminal"):
+        evaluate_policy(ended, np.zeros(9, dtype=int))
+    # with starts given there is something to evaluate: a start in a goal has succeeded
+    assert evaluate_policy(ended, np.zeros(9, dtype=int), starts=[8]).success.tolist() == [1.0]
+
+
+def test_a_step_cap_beyond_the_limit_is_refused_at_once():
+    from companion.evaluation import episode_outcomes
+    from companion.occupancy import MAX_HORIZON
+    world = GridWorld()
+    with pytest.raises(ValueError, match=f"max_steps must be <= {MAX_HORIZON:_}.* got "
+                                         "1_000_000_000; .*companion.planning.policy_evaluation"):
+        evaluate_policy(world, np.zeros(25, dtype=int), max_steps=10**9)
+    with pytest.raises(ValueError, match="max_steps must be <= "):
+        episode_outcomes(world, np.zeros(25, dtype=int), max_steps=10**9)
+
+
+@pytest.mark.parametrize("slip", [0.0, 0.2])
+def test_the_sweeps_stop_at_a_fixed_point_with_the_same_bits(slip):
+    # from every start the expert ends its episode and a clone stuck against the top border
+    # converges in floating point: after that no sweep changes a bit, and the loop stops
+    from companion.evaluation import _backward_sweeps
+    world = GridWorld(slip=slip)
+    for pi, g in ((value_iteration(world).policy, 0.95), (np.zeros(25, dtype=int), 0.95),
+                  (np.zeros(25, dtype=int), 1.0)):
+        p_pi = world.policy_matrix(pi)
+        r_pi = np.where(~world.terminal, world.reward[np.arange(25), pi], 0.0)
+        goal = world.goals.astype(float)
+        ret, succ = np.zeros(25), goal.copy()
+        for _ in range(2000):
+            ret = r_pi + g * (p_pi @ ret)
+            succ = goal + (1.0 - goal) * (p_pi @ succ)
+        fast_ret, fast_succ = _backward_sweeps(p_pi, r_pi, goal, g, 2000)
+        assert fast_ret.tobytes() == ret.tobytes()
+        assert fast_succ.tobytes() == succ.tobytes()
+    # a long cap on an expert that ends every episode costs a few sweeps
+    expert = value_iteration(world).policy
+    long = evaluate_policy(world, expert, max_steps=10**6)
+    short = evaluate_policy(world, expert, max_steps=2000)
+    assert long.returns.tobytes() == short.returns.tobytes()

@@ -9,6 +9,7 @@ method and not of one draw.
 import numpy as np
 import pytest
 from scipy.special import expit
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
 from companion.cloning import BehaviouralCloning
@@ -98,7 +99,8 @@ def test_explicit_onehot_features_match_the_default():
 
 def test_newton_steps_never_increase_the_loss():
     p, q = random_occupancies(2)
-    d = OccupancyDiscriminator(l2=1e-4, max_iter=1).fit(p, q)
+    with pytest.warns(ConvergenceWarning, match="max_iter=1"):     # one step does not converge
+        d = OccupancyDiscriminator(l2=1e-4, max_iter=1).fit(p, q)
     losses = [d.loss_] + [d.partial_fit(p, q, n_steps=1).loss_ for _ in range(14)]
     assert np.all(np.diff(losses) <= 1e-14)
     assert losses[-1] < losses[0]
@@ -575,3 +577,53 @@ def test_helpers_validate_their_arguments(world, expert):
         imitation_study(world, expert, {"expert": lambda d: expert}, seeds=[])
     with pytest.raises(TypeError, match="mdp"):
         imitation_study("world", expert, {"expert": lambda d: expert}, seeds=[0])
+
+
+# ------------------------------------------------------------------ convergence and empty data
+def test_discriminator_fit_warns_at_its_cap_and_reports_convergence():
+    import warnings
+    p, q = random_occupancies(2)
+    with pytest.warns(ConvergenceWarning, match=r"OccupancyDiscriminator stopped at max_iter=1 "
+                                                r"without converging: the gradient's largest entry"):
+        capped = OccupancyDiscriminator(l2=1e-4, max_iter=1).fit(p, q)
+    assert capped.converged_ is False and capped.n_iter_ == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                   # the default cap converges, silently
+        full = OccupancyDiscriminator(l2=1e-4).fit(p, q)
+        assert full.converged_ is True and full.n_iter_ < full.max_iter
+        # partial_fit takes a fixed number of steps by design (GAIL's updates): no warning,
+        # and no claim about convergence
+        d = OccupancyDiscriminator(l2=1e-4, max_iter=1)
+        for _ in range(3):
+            d.partial_fit(p, q, n_steps=1)
+            assert d.converged_ is None and d.n_iter_ == 1
+
+
+def test_gail_stays_silent_with_few_discriminator_steps(world, expert):
+    # GAIL's first discriminator fit and every update are capped on purpose (disc_steps).
+    import warnings
+    rho = absorbing_occupancy(world, expert, horizon=20)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gail = GAIL(n_iter=3, disc_steps=1, max_steps=20, record_task=False).fit(world, rho)
+    assert gail.discriminator_.converged_ is None
+
+
+def test_gail_refuses_demonstrations_without_a_step(world, expert):
+    from companion.demos import rollout
+    in_goal = rollout(world, expert, start=24)                      # starts terminal: no step
+    capped = rollout(world, expert, start=0, max_steps=0)           # cut at zero steps
+    for absorbing in (True, False):
+        for demos in ([in_goal], (capped,), Demonstrations.from_trajectories([in_goal, capped])):
+            # it used to name an internal quantity: "rho_expert must have positive total mass"
+            with pytest.raises(ValueError, match=r"expert must contain at least one step .*got "
+                                                 r"\d episode\(s\), all of zero steps"):
+                GAIL(n_iter=1, absorbing=absorbing).fit(world, demos)
+    with pytest.raises(ValueError, match=r"expert must be a Demonstrations set, a list of "
+                                         r"Trajectory or an \(S, A\) = \(25, 4\) occupancy, got an empty list"):
+        GAIL(n_iter=1).fit(world, [])
+    with pytest.raises(ValueError, match="expert must have positive total mass"):
+        GAIL(n_iter=1).fit(world, np.zeros((25, 4)))
+    # an empty episode beside real ones is fine
+    full = rollout(world, expert, rng=0)
+    GAIL(n_iter=1, record_task=False).fit(world, [in_goal, full])

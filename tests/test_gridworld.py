@@ -273,3 +273,45 @@ def test_large_slippery_grid_tables_are_linear_in_states():
     assert p.shape == (S, S)
     assert p.nnz <= S * A * K
     np.testing.assert_allclose(np.asarray(p.sum(axis=1)).ravel(), (~world.terminal).astype(float))
+
+
+# ---------------------------------------------------------------------- cells of goals, traps, walls
+
+
+@pytest.mark.parametrize("kwargs, argname", [
+    (dict(goals=[4, 4]), "goals"),                  # one cell (4, 4), or the states 4 and 4?
+    (dict(goals=(4, 4)), "goals"),
+    (dict(traps=[2, 2]), "traps"),
+    (dict(walls=[1, 2, 3]), "walls"),
+])
+def test_a_flat_sequence_of_ints_is_refused_and_the_fix_shown(kwargs, argname):
+    with pytest.raises(ValueError, match=rf"{argname} must be a sequence of \(row, col\) cells, "
+                                         r"got the flat sequence .*write one cell as \[\("):
+        GridWorld(**kwargs)
+
+
+def test_a_flat_sequence_of_three_ints_gets_a_clear_error_not_numpy_reshape():
+    with pytest.raises(ValueError, match=r"goals must be a sequence of \(row, col\) cells, got "
+                                         r"the flat sequence \[1, 2, 3\]"):
+        GridWorld(goals=[1, 2, 3])
+
+
+@pytest.mark.parametrize("kwargs, exc, match", [
+    (dict(goals=[(1, 2, 3)]), ValueError, r"goals must be a sequence of \(row, col\) cells"),
+    (dict(walls=[(1, 2), (3,)]), ValueError, r"walls must be a sequence of \(row, col\) cells"),
+    (dict(goals=[(1.5, 2)]), TypeError, r"goals must hold integer \(row, col\) coordinates"),
+    (dict(start=5), ValueError, r"start must be one \(row, col\) cell"),
+    (dict(start=[(0, 0)]), ValueError, r"start must be one \(row, col\) cell"),
+])
+def test_malformed_cells_name_the_argument(kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        GridWorld(**kwargs)
+
+
+def test_sequences_of_cells_keep_their_meaning():
+    # the forms the book passes: lists of (row, col) pairs, of one or more cells, or empty
+    assert GridWorld(goals=[(4, 4)]).goals.nonzero()[0].tolist() == [24]
+    two = GridWorld(goals=[(0, 4), (4, 0)], traps=[], walls=())
+    assert two.goals.nonzero()[0].tolist() == [4, 20]
+    assert GridWorld(goals=np.array([[4, 4]])).goals.nonzero()[0].tolist() == [24]
+    assert GridWorld(goals=[(4.0, 4.0)]).goals.nonzero()[0].tolist() == [24]   # whole numbers

@@ -17,7 +17,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
 from companion.cloning import BehaviouralCloning
-from companion.demos import Trajectory, collect_demonstrations
+from companion.demos import Demonstrations, Trajectory, collect_demonstrations, rollout
 from companion.evaluation import evaluate_policy
 from companion.features import onehot_states, row_col_onehot
 from companion.worlds.gridworld import GridWorld, source_gridworld
@@ -585,3 +585,24 @@ def test_demonstrations_through_a_wall_are_refused():
 def clone_with(model, **params):
     from sklearn.base import clone
     return clone(model).set_params(**params)
+
+
+# ---------------------------------------------------------------- demonstrations with no step
+def test_fit_refuses_demonstrations_that_take_no_step():
+    # An episode started in a terminal state (24) takes no action; with only such episodes the
+    # gradient is zero at any weights, and the fit used to return w = 0 as "converged".
+    world = GridWorld()
+    empty = rollout(world, np.ones(25, dtype=int), start=24)
+    assert len(empty) == 0 and empty.terminated
+    capped = rollout(world, np.ones(25, dtype=int), start=0, max_steps=0)   # cut at zero steps
+    irl = MaxEntIRL(np.eye(25))
+    for demos in ([empty], Demonstrations.from_trajectories([empty, empty]), [capped]):
+        with pytest.raises(ValueError, match=r"demos must contain at least one step.*"
+                                             r"nothing to match"):
+            irl.fit(world, demos)
+    with pytest.raises(ValueError, match="demos must contain at least one step"):
+        irl.objective(world, np.zeros(25), [empty])
+    # one episode with a step among empty ones is a valid data set
+    full = rollout(world, value_iteration(world).policy, rng=0)
+    fitted = MaxEntIRL(np.eye(25), l2=1e-2).fit(world, [empty, full])
+    assert fitted.converged_ and np.abs(fitted.weights_).max() > 0

@@ -196,3 +196,101 @@ def test_blocks_and_streaming_give_the_same_bits(monkeypatch):
     total, steps = state_visitation(world, pis, horizon=11, gamma=0.9, per_step=True)
     assert np.array_equal(state_visitation(world, pis, horizon=11, gamma=0.9), total)
     assert steps.shape == (12, world.n_states)
+
+
+# ---------------------------------------------------------------------- trajectories as input
+
+
+@pytest.mark.parametrize("fields, exc, argname", [
+    (dict(states=[0.9, 1]), TypeError, "states must hold integer indices"),   # not state 0
+    (dict(actions=[1.5, 1]), TypeError, "actions must hold integer indices"),
+    (dict(final_state=2.5), TypeError, "final_state must hold integer indices"),
+    (dict(states=[-1, 1]), ValueError, "states must hold non-negative indices"),
+    (dict(rewards=[0.0]), ValueError, "actions and rewards must have the same length"),
+    (dict(terminated="yes"), TypeError, "terminated must be a bool"),
+])
+def test_a_trajectory_refuses_non_integral_and_inconsistent_fields(fields, exc, argname):
+    from companion.demos import Trajectory
+    args = dict(states=[0, 1], actions=[1, 1], rewards=[0.0, 1.0], final_state=2, terminated=True)
+    args.update(fields)
+    with pytest.raises(exc, match=argname):
+        Trajectory(**args)
+
+
+def test_a_trajectory_converts_whole_numbers_and_lists():
+    from companion.demos import Trajectory
+    tau = Trajectory([0.0, 1.0], [1, 1], [0, 1], np.int64(2), np.True_)
+    assert tau.states.dtype == np.int64 and tau.states.tolist() == [0, 1]
+    assert tau.rewards.dtype == float and tau.final_state == 2 and tau.terminated is True
+
+
+def test_check_demonstrations_refuses_a_step_from_a_terminal_state():
+    from companion.demos import Demonstrations, Trajectory, check_demonstrations
+    world = GridWorld((3, 3), traps=[])                 # goal 8, terminal
+    fine = Trajectory(np.array([6, 7]), np.array([3, 3]), np.zeros(2), 8, True)
+    # the move 8 -> right -> 8 exists in the table (terminal cells keep their moves), but no
+    # action follows the end of an episode
+    past_the_end = Trajectory(np.array([5, 8]), np.array([1, 3]), np.zeros(2), 8, True)
+    demos = Demonstrations.from_trajectories([fine, past_the_end])
+    with pytest.raises(ValueError, match=r"demos.trajectories\[1\] must not act in a terminal "
+                                         r"state .* got action 3 in terminal state 8 at step 1"):
+        check_demonstrations(demos, world)
+    ok = Demonstrations.from_trajectories([fine])
+    assert check_demonstrations(ok, world) is ok
+
+
+# ---------------------------------------------------------------------- features against states
+
+
+def test_a_state_beyond_phi_is_a_clear_error():
+    from companion.demos import Trajectory
+    tau = Trajectory(np.array([0, 30]), np.array([1, 1]), np.zeros(2), 31, False)
+    with pytest.raises(ValueError, match="phi must have one row per state .* got 25 rows, but a "
+                                         "trajectory visits state 31"):
+        empirical_feature_expectations([tau], np.eye(25), 0.9)
+
+
+def test_n_states_checks_phi_against_the_world():
+    small = GridWorld((3, 3))
+    demos = collect_demonstrations(small, value_iteration(small).policy, 3, rng=0)
+    # a 5 x 5 world's features index a 3 x 3 world's states without error: only n_states tells
+    mu = empirical_feature_expectations(demos.trajectories, np.eye(25), 0.9)
+    assert mu.shape == (25,)
+    with pytest.raises(ValueError, match=r"phi must have one row per state \(n_states=9\), got 25"):
+        empirical_feature_expectations(demos.trajectories, np.eye(25), 0.9, n_states=9)
+    np.testing.assert_array_equal(
+        empirical_feature_expectations(demos.trajectories, np.eye(9), 0.9, n_states=9), mu[:9])
+
+
+# ---------------------------------------------------------------------- long horizons
+
+
+@pytest.mark.parametrize("call", [
+    lambda w, pi: state_visitation(w, pi, horizon=10**9),
+    lambda w, pi: state_action_occupancy(w, pi, horizon=10**9),
+    lambda w, pi: absorbing_occupancy(w, pi, horizon=10**9),
+])
+def test_a_horizon_beyond_the_cap_is_refused_at_once(call):
+    from companion.occupancy import MAX_HORIZON
+    world = GridWorld()
+    with pytest.raises(ValueError, match=f"horizon must be <= {MAX_HORIZON:_}.* got 1_000_000_000"):
+        call(world, np.zeros(25, dtype=int))
+
+
+def test_the_cap_points_to_the_infinite_horizon_solve():
+    with pytest.raises(ValueError, match=r"use horizon=None"):
+        state_visitation(GridWorld(), np.zeros(25, dtype=int), horizon=10**6 + 1)
+
+
+@pytest.mark.parametrize("slip", [0.0, 0.2])
+def test_the_pass_stops_once_every_episode_has_ended_with_the_same_bits(slip):
+    world = GridWorld(slip=slip)
+    expert = value_iteration(world).policy
+    total, steps = state_visitation(world, expert, horizon=3000, gamma=1.0, per_step=True)
+    # the full pass, step by step, for comparison (with slip the mass left underflows to an
+    # exact zero within a few thousand steps)
+    assert np.array_equal(total, textbook_visitation(world, [np.eye(4)[expert]] * 3000, 3000, 1.0))
+    assert steps.shape == (3001, 25) and not steps[-1].any()
+    if slip == 0.0:                                     # every episode ends within 8 steps,
+        assert not steps[9:].any()                      # so a horizon of 10**6 costs nothing
+        assert np.array_equal(state_visitation(world, expert, horizon=10**6, gamma=1.0), total)

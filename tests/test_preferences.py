@@ -223,10 +223,12 @@ def test_the_fit_is_the_minimiser_to_rounding_and_a_property_of_the_data(world, 
 def test_an_unpenalised_fit_on_separable_preferences_says_it_did_not_converge():
     from sklearn.exceptions import ConvergenceWarning
     diffs = np.array([[1.0, 0.0], [2.0, -1.0], [0.5, 0.5]])      # w = (1, 0) orders them all
-    res = fit_bradley_terry(diffs, [1, 1, 1], l2=0.0, max_iter=50)
+    with pytest.warns(ConvergenceWarning, match="fit_bradley_terry stopped at max_iter=50"):
+        res = fit_bradley_terry(diffs, [1, 1, 1], l2=0.0, max_iter=50)
     assert not res.success
-    with pytest.warns(ConvergenceWarning, match="PreferenceRewardModel"):
+    with pytest.warns(ConvergenceWarning, match="PreferenceRewardModel") as record:
         PreferenceRewardModel(np.eye(2), gamma=1.0, l2=0.0, max_iter=50).fit(diffs, [1, 1, 1])
+    assert len(record) == 1                 # the model's warning, not also fit_bradley_terry's
     assert fit_bradley_terry(diffs, [1, 1, 1], l2=0.1).success     # the penalty: a minimiser
 
 
@@ -484,3 +486,17 @@ def test_reward_model_warns_when_it_stops_at_max_iter(world, pairs):
     with pytest.warns(ConvergenceWarning, match="max_iter=1"):
         model = PreferenceRewardModel(phi, world.gamma, l2=0.01, max_iter=1).fit(pairs, labels)
     assert not model.converged_
+
+
+def test_fit_bradley_terry_warns_when_it_stops_at_max_iter():
+    import warnings
+    from sklearn.exceptions import ConvergenceWarning
+    diffs, labels = [[1.0], [1.0], [-1.0]], [1, 0, 1]
+    with pytest.warns(ConvergenceWarning, match=r"fit_bradley_terry stopped at max_iter=1 without "
+                                                r"converging: the step was still larger than tol"):
+        res = fit_bradley_terry(diffs, labels, max_iter=1)
+    assert not res.success and res.nit == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                  # the default cap converges, silently
+        res = fit_bradley_terry(diffs, labels)
+    assert res.success and res.nit < 100

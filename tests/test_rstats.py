@@ -636,3 +636,43 @@ def test_glm_design_is_moved_under_the_robustness_check_and_its_decisions_hold(
     assert not np.array_equal(got.coefficients, ref.coefficients)
     np.testing.assert_allclose(got.coefficients, ref.coefficients, rtol=1e-9)
     assert (got.rank, got.iterations, got.converged) == (ref.rank, ref.iterations, ref.converged)
+
+
+def test_ovr_warns_when_it_stops_at_max_iter_on_data_that_are_not_separated():
+    import warnings
+    from sklearn.exceptions import ConvergenceWarning
+    X = np.arange(6.0)[:, None]
+    y = [0, 0, 1, 0, 1, 1]                         # overlapping classes: the MLE exists
+    with pytest.warns(ConvergenceWarning, match=r"OneVsRestGLM stopped at max_iter=2 without "
+                                                r"converging: classes \[0, 1\] are not separated"):
+        capped = OneVsRestGLM(max_iter=2).fit(X, y)
+    assert not capped.converged_.any() and capped.n_iter_.tolist() == [2, 2]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert OneVsRestGLM().fit(X, y).converged_.all()          # the default cap suffices
+        # separated classes: the estimate does not exist and IRLS stops where max_iter stops
+        # it, as R's does (the source chapter's data); reported in converged_, not warned
+        sep = OneVsRestGLM(max_iter=10).fit(X, [2, 2, 4, 2, 9, 9])
+        assert sep.converged_.tolist() == [True, True, False] and sep.n_iter_[2] == 10
+        # a class that stops early for another reason than the cap is not this warning's
+        assert OneVsRestGLM().fit(X, [6] * 6).classes_.tolist() == [6]
+    # the mixed case warns for the classes that are not separated only
+    with pytest.warns(ConvergenceWarning, match=r"classes \[2, 4\] are not"):
+        OneVsRestGLM(max_iter=2).fit(X, [2, 2, 4, 2, 9, 9])
+
+
+def test_separation_is_decided_exactly():
+    from companion.rstats import _separated
+    Z = np.column_stack([np.ones(6), np.arange(6.0)])
+    assert _separated(Z, np.array([0, 0, 0, 1, 1, 1]))            # complete separation
+    assert _separated(Z, np.array([0, 0, 1, 0, 1, 1])) is False   # overlap
+    # quasi-complete: x = 2 holds both labels, everything else is split at it
+    Zq = np.column_stack([np.ones(6), [0.0, 1, 2, 2, 3, 4]])
+    assert _separated(Zq, np.array([0, 0, 0, 1, 1, 1]))
+    # an aliased column (a copy of the intercept) separates nothing by itself
+    Za = np.column_stack([Z, np.ones(6)])
+    assert not _separated(Za, np.array([0, 0, 1, 0, 1, 1]))
+    # last-bit changes of an aliased design do not create a separation
+    rng = np.random.default_rng(0)
+    assert not _separated(Za * (1 + 1e-12 * rng.uniform(-1, 1, Za.shape)),
+                          np.array([0, 0, 1, 0, 1, 1]))

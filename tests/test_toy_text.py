@@ -497,3 +497,59 @@ def test_record_episodes_errors(lake, kwargs, exc, match):
     args.update(kwargs)
     with pytest.raises(exc, match=match):
         record_episodes(args.pop("env"), args.pop("policy"), args.pop("n_episodes"), **args)
+
+
+# ---------------------------------------------------------------------------- bad inputs of a new user
+@pytest.mark.parametrize("seed, exc, match", [
+    (-1, ValueError, "seed must be >= 0, got -1"),
+    (np.random.default_rng(0), TypeError, r"seed must be None or an integer >= 0 \(it seeds "
+                                          r"env.reset, which takes an int\), got Generator"),
+    (1.5, TypeError, "seed must be None or an integer"),
+    (True, TypeError, "seed must be None or an integer"),
+])
+def test_record_episodes_checks_the_seed_at_the_door(lake, seed, exc, match):
+    env = gym.make("FrozenLake8x8-v1")
+    with pytest.raises(exc, match=match):
+        record_episodes(env, np.zeros(lake.n_states, int), 1, mdp=lake, seed=seed)
+
+
+def test_record_episodes_takes_a_numpy_integer_seed(lake):
+    env = gym.make("FrozenLake8x8-v1", max_episode_steps=20)
+    policy = value_iteration(lake).policy
+    a = record_episodes(env, policy, 3, mdp=lake, seed=np.int64(4))   # Gymnasium wants an int
+    b = record_episodes(env, policy, 3, mdp=lake, seed=4)
+    assert np.array_equal(a.states, b.states)
+
+
+def test_reset_refuses_a_terminal_state():
+    env = MDPEnv(GridWorld())
+    with pytest.raises(ValueError, match=r"options\['state'\] must be a non-terminal state .*"
+                                         r"got terminal state 24"):
+        env.reset(options={"state": 24})
+
+
+def test_a_start_drawn_in_a_terminal_state_says_why_step_refuses():
+    mdp = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1], start=1)
+    env = MDPEnv(mdp)
+    assert env.reset(seed=0)[0] == 1
+    with pytest.raises(RuntimeError, match="the episode started in terminal state 1"):
+        env.step(0)
+    env.reset(options={"state": 0})
+    assert env.step(1)[2] is True
+    with pytest.raises(RuntimeError, match="the episode has terminated; call reset"):
+        env.step(1)
+
+
+@pytest.mark.parametrize("how", ["replace", "with_rewards"])
+def test_new_rewards_of_a_gymnasium_world_are_paid_by_the_env(how):
+    mdp = from_gymnasium(gym.make("FrozenLake-v1", is_slippery=False))
+    rewards = np.full(mdp.n_states, 0.5)
+    new = mdp.replace(rewards=rewards) if how == "replace" else mdp.with_rewards(rewards)
+    assert isinstance(new, GymnasiumMDP)
+    np.testing.assert_array_equal(new.transition_reward, 0.5)
+    env = MDPEnv(new)
+    env.reset(seed=0)
+    assert env.step(2)[1] == 0.5                          # right, from the start: the new reward
+    # the other parts of replace still work, and leave the per-successor rewards alone
+    other = mdp.replace(gamma=0.5)
+    assert other.gamma == 0.5 and other.transition_reward is mdp.transition_reward

@@ -47,6 +47,11 @@ class GridWorld(TabularMDP):
         ``(n_rows // 2, n_cols // 2)`` on grids of at least 3 x 3, none on smaller ones.
     walls : sequence of (int, int), default ()
         Blocked cells; a move into one leaves the agent in place.
+
+        ``goals``, ``traps`` and ``walls`` are always *sequences* of cells, even of one:
+        ``goals=[(4, 4)]``. A flat sequence of integers, ``goals=[4, 4]`` or ``(4, 4)``, is
+        refused rather than read as one cell, since it could as well mean the state indices
+        4 and 4 (a :class:`~companion.mdp.TabularMDP` takes state indices).
     goal_reward, trap_reward, step_reward : float
         Rewards for entering a goal, a trap, or any other cell (defaults 10, -10, -0.1).
     gamma : float, default 0.95
@@ -54,6 +59,15 @@ class GridWorld(TabularMDP):
     slip : float, default 0.0
         Probability that a move goes sideways instead: each of the two perpendicular
         directions is taken with probability ``slip / 2``.
+
+    Raises
+    ------
+    ValueError
+        When a cell is not a (row, col) pair of integers inside the grid, a flat sequence is
+        given for ``goals``, ``traps`` or ``walls``, no goal is given, or two of start,
+        goals, traps and walls share a cell.
+    TypeError
+        When a cell's coordinates are not integers (``(1.5, 2)``).
 
     Examples
     --------
@@ -84,12 +98,18 @@ class GridWorld(TabularMDP):
             traps = [(n_rows // 2, n_cols // 2)] if min(n_rows, n_cols) >= 3 else []
 
         def cells(arg, name):
-            arr = np.asarray(arg, dtype=np.int64).reshape(-1, 2) if len(arg) else np.zeros((0, 2), int)
+            arr = _cell_array(arg, name)
             if arr.size and (arr[:, 0].min() < 0 or arr[:, 0].max() >= n_rows
                              or arr[:, 1].min() < 0 or arr[:, 1].max() >= n_cols):
                 raise ValueError(f"{name} must lie inside the {n_rows}x{n_cols} grid, got {arr.tolist()}")
             return arr[:, 0] * n_cols + arr[:, 1]
 
+        try:
+            start_shape = np.shape(start)
+        except ValueError:                            # ragged
+            start_shape = None
+        if start_shape != (2,):
+            raise ValueError(f"start must be one (row, col) cell such as (0, 0), got {start!r}")
         start_s = cells([start], "start")[0]
         goal_s, trap_s, wall_s = cells(goals, "goals"), cells(traps, "traps"), cells(walls, "walls")
         if goal_s.size == 0:
@@ -222,6 +242,32 @@ class GridWorld(TabularMDP):
         return (f"GridWorld(shape=({self.n_rows}, {self.n_cols}), n_goals={int(self.goals.sum())}, "
                 f"n_traps={int(self.traps.sum())}, n_walls={int(self.walls.sum())}, "
                 f"slip={self.slip}, gamma={self.gamma})")
+
+
+def _cell_array(arg, name):
+    """``arg``, a sequence of (row, col) cells, as an int array (n, 2); refused otherwise.
+
+    A flat sequence of integers is refused, even one of length two: ``[4, 4]`` could mean the
+    cell (4, 4) or the state indices 4 and 4 (a :class:`~companion.mdp.TabularMDP` takes
+    states), and reading it either way silently would be a guess.
+    """
+    try:
+        arr = np.asarray(arg)
+    except ValueError:                                # ragged: cells of different lengths
+        arr = np.asarray(arg, dtype=object)
+    if arr.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if arr.ndim == 1 and arr.dtype != object:
+        one = f"[{tuple(arr.tolist()[:2])}]" if arr.size == 2 else "[(4, 4)]"
+        raise ValueError(f"{name} must be a sequence of (row, col) cells, got the flat sequence "
+                         f"{arr.tolist()!r}: write one cell as {one} and two as [(0, 4), (4, 0)] "
+                         "(state s is the cell divmod(s, n_cols))")
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"{name} must be a sequence of (row, col) cells, such as [(0, 4), "
+                         f"(4, 0)], got {np.asarray(arg, dtype=object).tolist()!r}")
+    if arr.dtype.kind == "f" and not np.all(np.isfinite(arr) & (arr == np.round(arr))):
+        raise TypeError(f"{name} must hold integer (row, col) coordinates, got {arr.tolist()!r}")
+    return as_index_array(arr, name)
 
 
 def source_gridworld():
