@@ -12,7 +12,7 @@ import os
 import warnings
 
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
+from sklearn.exceptions import ConvergenceWarning, NotFittedError
 
 #: The environment variable of the robustness check (``make robustness``). When it holds a
 #: number ``eps`` (the check uses ``1e-12``), every float array that enters a public function
@@ -146,6 +146,23 @@ def check_classifier(classifier, name="classifier", *, proba=False):
         raise TypeError(f"{name} must be a classifier with {', '.join(needed)}; "
                         f"{type(classifier).__name__} lacks {', '.join(missing)}")
     return classifier
+
+
+def check_fitted(estimator, attribute):
+    """Raise scikit-learn's ``NotFittedError`` unless ``estimator`` has ``attribute``.
+
+    The package's one not-fitted check, for every learner and classifier (scikit-learn's own
+    ``check_is_fitted`` needs its estimator tags, which a plain class lacks).
+
+    >>> class Model:
+    ...     pass
+    >>> check_fitted(Model(), "weights_")
+    Traceback (most recent call last):
+    ...
+    sklearn.exceptions.NotFittedError: this Model is not fitted yet; call fit() first
+    """
+    if not hasattr(estimator, attribute):
+        raise NotFittedError(f"this {type(estimator).__name__} is not fitted yet; call fit() first")
 
 
 def warn_not_converged(what, max_iter, detail="", *, stacklevel=3):

@@ -19,8 +19,8 @@ from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.linear_model import LogisticRegression
 
-from ._checks import (as_float_array, as_index_array, check_classifier, check_int, check_real,
-                      warn_not_converged)
+from ._checks import (as_float_array, as_index_array, check_classifier, check_fitted, check_int,
+                      check_real, warn_not_converged)
 from .demos import Demonstrations, check_demonstrations
 from .mdp import check_mdp
 from .planning import TIE_TOL, greedy_policy
@@ -205,8 +205,7 @@ class PenalisedOneVsRest(BaseEstimator):
         return self
 
     def _check_X(self, X):
-        if not hasattr(self, "coef_"):
-            raise RuntimeError("this PenalisedOneVsRest is not fitted yet; call fit() first")
+        check_fitted(self, "coef_")
         X = as_float_array(X, "X", ndim=2)
         if X.shape[1] != self.n_features_in_:
             raise ValueError(f"X has {X.shape[1]} features, but the model was fitted with "
@@ -338,8 +337,7 @@ class TiedKNeighborsClassifier(ClassifierMixin, BaseEstimator):
 
     def predict_proba(self, X):
         """Each class's share of the votes, shape (n, n_classes)."""
-        if not hasattr(self, "X_"):
-            raise RuntimeError("this TiedKNeighborsClassifier is not fitted yet; call fit() first")
+        check_fitted(self, "X_")
         d = cdist(as_float_array(X, "X", ndim=2), self.X_)
         k = min(int(self.n_neighbors), d.shape[1])
         kth = np.partition(d, k - 1, axis=1)[:, k - 1:k]
@@ -489,5 +487,4 @@ class BehaviouralCloning(BaseEstimator):
         return out
 
     def _check_fitted(self):
-        if not hasattr(self, "policy_"):
-            raise RuntimeError("this BehaviouralCloning is not fitted yet; call fit() first")
+        check_fitted(self, "policy_")

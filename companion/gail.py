@@ -61,7 +61,8 @@ from scipy.special import expit
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
-from ._checks import as_float_array, check_gamma, check_int, check_real, warn_not_converged
+from ._checks import (as_float_array, check_fitted, check_gamma, check_int, check_real,
+                      warn_not_converged)
 # epsilon_greedy, episode_outcomes and the two occupancy estimators live in the general
 # modules; they are re-exported here because the GAIL page introduced them.
 from .demos import Demonstrations, Trajectory, check_demonstrations, epsilon_greedy
@@ -356,8 +357,7 @@ class OccupancyDiscriminator(BaseEstimator):
         return self._run(rho_expert, rho_learner, check_int(n_steps, "n_steps", low=1), warm=True)
 
     def _check_fitted(self):
-        if not hasattr(self, "coef_"):
-            raise RuntimeError("this OccupancyDiscriminator is not fitted yet; call fit() first")
+        check_fitted(self, "coef_")
 
     def decision_function(self):
         """The logit ``z(s, a)`` as an (S, A) array."""

@@ -53,7 +53,8 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
 from ._threads import one_blas_thread
-from ._checks import as_float_array, as_index_array, check_gamma, check_int, check_real
+from ._checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
+                      check_real)
 from .demos import Demonstrations, Trajectory, check_demonstrations
 from .mdp import TabularMDP, check_mdp, start_distribution
 from .occupancy import _visitation, _visitation_infinite, state_visitation, trajectory_states
@@ -643,8 +644,7 @@ class MaxEntIRL(BaseEstimator):
         return self
 
     def _check_fitted(self):
-        if not hasattr(self, "weights_"):
-            raise RuntimeError("this MaxEntIRL is not fitted yet; call fit() first")
+        check_fitted(self, "weights_")
 
     def planned_policy(self, mdp, **kwargs):
         """Greedy policy of the learned reward on ``mdp``'s dynamics and discount.

@@ -43,15 +43,8 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
 from ._threads import one_blas_thread
-from ._checks import (
-    as_float_array,
-    as_index_array,
-    check_gamma,
-    check_int,
-    check_probability,
-    check_real,
-    warn_not_converged,
-)
+from ._checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
+                      check_probability, check_real, warn_not_converged)
 from .demos import _check_starts, _draw, _rollout, as_stream, make_actor
 from .mdp import check_mdp
 from .occupancy import trajectory_feature_counts
@@ -502,8 +495,7 @@ class PreferenceRewardModel(BaseEstimator):
         return self
 
     def _check_fitted(self):
-        if not hasattr(self, "weights_"):
-            raise RuntimeError("this PreferenceRewardModel is not fitted yet; call fit() first")
+        check_fitted(self, "weights_")
 
     def returns(self, trajectories):
         """Learned discounted returns ``w . Phi(tau)`` of some trajectories."""

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import check_int, perturb, warn_not_converged
+from ._checks import check_fitted, check_int, perturb, warn_not_converged
 
 __all__ = ["RRandom", "GLMFit", "GLMWarning", "glm_binomial_fit", "OneVsRestGLM"]
 
@@ -859,8 +859,7 @@ class OneVsRestGLM:
         return self
 
     def _check_X(self, X):
-        if not hasattr(self, "fits_"):
-            raise RuntimeError("this OneVsRestGLM is not fitted yet; call fit() first")
+        check_fitted(self, "fits_")
         X = _check_matrix(X, "X", min_rows=0)
         if X.shape[1] != self.n_features_in_:
             raise ValueError(f"X has {X.shape[1]} features, but the model was fitted with "

@@ -153,9 +153,9 @@ def test_fit_errors(world, expert, make, exc, pattern):
 
 def test_predict_and_policy_matrix_before_fit_raise(world):
     bc = BehaviouralCloning(onehot_states(world), classifier=DecisionTreeClassifier())
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(NotFittedError, match="fit"):
         bc.predict([0])
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(NotFittedError, match="fit"):
         bc.policy_matrix(4)
 
 
@@ -310,7 +310,7 @@ def test_penalised_fit_on_one_hot_cells_copies_each_cells_majority(world, expert
     (lambda: PenalisedOneVsRest().fit(np.eye(2), [0, 1, 1]), ValueError, "one label per row"),
     (lambda: PenalisedOneVsRest().fit(np.ones(3), [0, 1, 1]), ValueError, "X"),
     (lambda: PenalisedOneVsRest().fit([[0.0], [np.nan]], [0, 1]), ValueError, "finite"),
-    (lambda: PenalisedOneVsRest().predict(np.eye(2)), RuntimeError, "not fitted"),
+    (lambda: PenalisedOneVsRest().predict(np.eye(2)), NotFittedError, "not fitted"),
     (lambda: PenalisedOneVsRest().fit(np.eye(2), [0, 1]).predict(np.eye(3)), ValueError,
      "features"),
 ])

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 
 from companion.demos import collect_demonstrations
 from companion.features import onehot_states
@@ -126,5 +127,5 @@ def test_argument_checks(gridworld_demos):
         TrajectoryMaxEntIRL(np.eye(25), horizon=10).fit(world, demos)
     with pytest.raises(ValueError, match="l2"):
         TrajectoryMaxEntIRL(np.eye(25), l2=-1.0).fit(world, demos)
-    with pytest.raises(RuntimeError, match="not fitted"):
+    with pytest.raises(NotFittedError, match="not fitted"):
         TrajectoryMaxEntIRL(np.eye(25)).planned_policy(world)

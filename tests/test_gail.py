@@ -8,6 +8,7 @@ method and not of one draw.
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 from scipy.special import expit
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
@@ -533,7 +534,7 @@ def test_discriminator_validates_its_arguments():
         OccupancyDiscriminator().fit(p, q[:3])
     with pytest.raises(ValueError, match="rho_learner"):
         OccupancyDiscriminator().fit(p, np.zeros_like(q))
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(NotFittedError, match="fit"):
         OccupancyDiscriminator().predict_proba()
     with pytest.raises(ValueError, match="n_steps"):
         OccupancyDiscriminator().partial_fit(p, q, n_steps=0)

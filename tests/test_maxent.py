@@ -11,6 +11,7 @@ import copy
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 from scipy import sparse
 from scipy.special import logsumexp
 from sklearn.exceptions import ConvergenceWarning
@@ -488,7 +489,7 @@ def test_fit_validates_inputs():
         irl.objective(world, np.ones(3), demos)
     with pytest.raises(TypeError, match="mdp"):
         irl.fit("grid", demos)
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(NotFittedError, match="fit"):
         MaxEntIRL(np.eye(9)).planned_policy(world)
 
 

@@ -8,6 +8,7 @@ import itertools
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 from sklearn.tree import DecisionTreeClassifier
 from companion import one_blas_thread
 
@@ -55,7 +56,7 @@ def test_tied_neighbours_do_not_depend_on_order_or_rounding():
     # a tied vote goes to the lowest class
     two = TiedKNeighborsClassifier(n_neighbors=2).fit([[0.0], [0.0]], [3, 1])
     assert two.predict([[0.0]]).tolist() == [1]
-    with pytest.raises(RuntimeError, match="not fitted"):
+    with pytest.raises(NotFittedError, match="not fitted"):
         TiedKNeighborsClassifier().predict([[0.0]])
     with pytest.raises(ValueError, match="one label per row"):
         TiedKNeighborsClassifier().fit(np.zeros((3, 1)), [0, 1])

@@ -8,6 +8,7 @@ page's (the page uses 0-19).
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 from scipy.special import expit
 
 from companion.demos import Trajectory
@@ -442,7 +443,7 @@ def test_input_validation(world, policies, pairs):
         PreferenceRewardModel(phi, 0.9).fit(pairs, [1, 0])
     with pytest.raises(ValueError, match="pairs"):
         PreferenceRewardModel(phi, 0.9).fit(np.zeros((3, 2)), [1, 0, 1])
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(NotFittedError, match="fit"):
         PreferenceRewardModel(phi, 0.9).returns(pairs.first)
     with pytest.raises(ValueError, match="n_comparisons"):
         preference_sweep(world, pols, phi, [0, 5], seeds=[0])

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 from scipy.optimize import minimize
 from scipy.special import expit
 
@@ -496,7 +497,7 @@ def test_ovr_predict_proba_normalises_logistic_scores(logistic_data):
 def test_ovr_bad_inputs():
     X = np.arange(12.0).reshape(6, 2)
     y = [0, 1, 0, 1, 1, 0]
-    with pytest.raises(RuntimeError, match="not fitted"):
+    with pytest.raises(NotFittedError, match="not fitted"):
         OneVsRestGLM().predict(X)
     with pytest.raises(ValueError, match="X"):
         OneVsRestGLM().fit(np.arange(6.0), y)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.base import clone
 
-from .._checks import as_index_array, check_int
+from .._checks import as_index_array, check_fitted, check_int
 from ..cloning import BehaviouralCloning
 from ..demos import as_seeds, collect_demonstrations
 from ..evaluation import evaluate_policy
@@ -314,8 +314,7 @@ class TrajectoryMaxEntIRL(_BaseEstimator):
 
     def planned_policy(self, mdp):
         """Greedy policy of the learned reward on ``mdp`` (terminal value 0), as MaxEntIRL's."""
-        if not hasattr(self, "weights_"):
-            raise RuntimeError("this TrajectoryMaxEntIRL is not fitted yet; call fit() first")
+        check_fitted(self, "weights_")
         check_mdp(mdp)
         return _value_iteration(mdp.with_rewards(self.reward_), terminal_value=0.0).policy
 
