@@ -31,8 +31,10 @@ policy over companion states is read at an observation ``o`` as ``policy[o]``.
 *To Gymnasium.* :class:`MDPEnv` is a real :class:`gymnasium.Env` over any ``TabularMDP``:
 ``reset(seed=, options=)``, ``step`` returning ``(obs, reward, terminated, truncated, info)``,
 ``render()`` in ``"ansi"`` mode, and Gymnasium's own ``P`` table, so the two directions compose.
-Importing this module registers the companion's worlds (:func:`register_envs`):
+:func:`register_envs` registers the companion's worlds with Gymnasium; it is an explicit call,
+so importing this module changes no global state:
 
+>>> ids = register_envs()
 >>> env = gym.make("companion/GridWorld-v0")
 >>> obs, info = env.reset(seed=0)
 >>> obs, reward, terminated, truncated, _ = env.step(1)       # down
@@ -596,15 +598,13 @@ COMPANION_ENV_IDS = {
 
 
 def register_envs():
-    """Register the companion's worlds with Gymnasium (done on import; safe to repeat).
+    """Register the companion's worlds with Gymnasium; returns the list of ids.
 
-    Returns the list of ids. Without importing this module first, ``gym.make`` finds them as
-    ``gym.make("companion.toy_text:companion/GridWorld-v0")``.
+    An explicit call (importing the module registers nothing), safe to repeat: ids already in
+    ``gym.registry`` are left as they are. Then ``gym.make("companion/GridWorld-v0")`` and the
+    other ids of :data:`COMPANION_ENV_IDS` build :class:`MDPEnv` objects.
     """
     for env_id, (factory, steps) in COMPANION_ENV_IDS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=f"{__name__}:{factory}", max_episode_steps=steps)
     return list(COMPANION_ENV_IDS)
-
-
-register_envs()

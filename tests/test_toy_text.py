@@ -312,7 +312,7 @@ def test_bad_gamma(gamma, exc):
 
 # ---------------------------------------------------------------------------- the companion as Gymnasium
 @pytest.mark.parametrize("env_id", sorted(COMPANION_ENV_IDS))
-def test_check_env_on_every_registered_world(env_id):
+def test_check_env_on_every_registered_world(env_id, registered):
     with warnings.catch_warnings():
         warnings.simplefilter("error")               # check_env's warnings are failures here
         for mode in (None, "ansi"):
@@ -348,6 +348,21 @@ def test_round_trip_of_companion_worlds_keeps_values(world):
     assert np.allclose(mdp.start_dist[:world.n_states], world.start_dist)
 
 
+@pytest.fixture
+def registered():
+    """The companion's worlds registered with Gymnasium (an explicit call)."""
+    return register_envs()
+
+
+def test_importing_the_module_registers_nothing():
+    import subprocess
+    import sys
+    code = ("import gymnasium as gym, companion.toy_text as t; "
+            "print(any(i in gym.registry for i in t.COMPANION_ENV_IDS))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
 def test_registration_is_idempotent_and_makes_worlds():
     assert register_envs() == register_envs() == list(COMPANION_ENV_IDS)
     env = gym.make("companion/GridWorld-v0", desc=["S.", ".G"], slip=0.1)
@@ -355,7 +370,7 @@ def test_registration_is_idempotent_and_makes_worlds():
     assert gym.make("companion/CueMaze-v0", length=3).unwrapped.mdp.length == 3
 
 
-def test_expert_episode_terminates_at_the_goal():
+def test_expert_episode_terminates_at_the_goal(registered):
     world = GridWorld()
     expert = value_iteration(world).policy
     env = gym.make("companion/GridWorld-v0")
@@ -393,7 +408,7 @@ def test_step_after_termination_and_before_reset_raise():
     assert env.reset()[0] == 0 and env.step(LEFT)[0] == 0
 
 
-def test_truncation_comes_from_the_registered_step_cap():
+def test_truncation_comes_from_the_registered_step_cap(registered):
     env = gym.make("companion/GridWorld-v0", max_episode_steps=3)
     env.reset(seed=1)
     assert [env.step(UP)[2:4] for _ in range(3)] == [(False, False), (False, False), (False, True)]
