@@ -357,12 +357,14 @@ class MaxEntIRL(BaseEstimator):
         Maximum number of optimiser iterations.
     tol : float, default 1e-6
         Stop when the gradient's largest entry is below ``tol``.
-    l2 : float, default 0.0
-        Ridge penalty ``(l2 / 2) |w|^2`` subtracted from the objective. Without it the
-        objective can have no finite maximiser: one-hot weights of states the expert never
-        visits drift towards minus infinity, and when every demonstration ends in a terminal
-        state the terminal rewards can rise without limit. A small value such as ``1e-3``
-        keeps the weights finite at almost no cost in likelihood.
+    l2 : float, default 1e-3
+        Ridge penalty ``(l2 / 2) |w|^2`` subtracted from the objective (the book's
+        ``kappa``). Without it (``l2=0``) the objective can have no finite maximiser: one-hot
+        weights of states the expert never visits drift towards minus infinity, and when every
+        demonstration ends in a terminal state the terminal rewards can rise without limit; the
+        gradient then vanishes only as the weights run off, so a "converged" fit reports where
+        the run stopped, not an optimum. The default keeps the weights finite at almost no cost
+        in likelihood, and makes the objective strictly concave.
     init : array (k,), optional
         Starting weights (zeros by default).
     soft_tol, soft_max_iter : float, int
@@ -406,20 +408,21 @@ class MaxEntIRL(BaseEstimator):
 
     Examples
     --------
-    Fit to the exact visitation of a soft-optimal policy; the model reproduces it.
+    Fit to the exact visitation of a soft-optimal policy; without a penalty (``l2=0``) the
+    model reproduces it.
 
     >>> from companion.worlds.gridworld import GridWorld
     >>> world = GridWorld((3, 3), traps=[])
     >>> phi = np.eye(9)
     >>> true = soft_value_iteration(world, phi @ np.linspace(-1, 1, 9), horizon=6, gamma=1.0)
     >>> d = state_visitation(world, true.policy, horizon=6, gamma=1.0)
-    >>> irl = MaxEntIRL(phi, horizon=6, tol=1e-9).fit(world, visitation=d)
+    >>> irl = MaxEntIRL(phi, horizon=6, tol=1e-9, l2=0.0).fit(world, visitation=d)
     >>> bool(np.max(np.abs(irl.visitation_ - d)) < 1e-7)
     True
     """
 
     def __init__(self, features, *, horizon=50, gamma=1.0, temperature=1.0, optimizer="lbfgs",
-                 lr=0.1, n_iter=200, tol=1e-6, l2=0.0, init=None, soft_tol=1e-10,
+                 lr=0.1, n_iter=200, tol=1e-6, l2=1e-3, init=None, soft_tol=1e-10,
                  soft_max_iter=10_000, check_dynamics=True):
         self.features = features
         self.horizon = horizon

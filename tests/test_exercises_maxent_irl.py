@@ -48,7 +48,7 @@ def test_unvisited_cell_has_no_finite_maximiser(gridworld_demos):
     # ex-maxent_irl-2 on numpy-stream demonstrations and random weights.
     world, demos = gridworld_demos
     phi = onehot_states(world)
-    model = MaxEntIRL(phi, horizon=50, gamma=1.0)
+    model = MaxEntIRL(phi, horizon=50, gamma=1.0, l2=0.0)
     seen = np.zeros(world.n_states, dtype=bool)
     for t in demos.trajectories:
         seen[trajectory_states(t)] = True
@@ -107,11 +107,11 @@ def test_trajectory_model_matches_causal_on_deterministic_and_is_blind_to_symmet
     world, demos = gridworld_demos
     phi = onehot_states(world)
     w = np.random.default_rng(4).normal(size=25)
-    o_t, g_t = TrajectoryMaxEntIRL(phi, horizon=50).objective(world, w, demos)
-    o_c, g_c = MaxEntIRL(phi, horizon=50, gamma=1.0).objective(world, w, demos)
+    o_t, g_t = TrajectoryMaxEntIRL(phi, horizon=50, l2=0.0).objective(world, w, demos)
+    o_c, g_c = MaxEntIRL(phi, horizon=50, gamma=1.0, l2=0.0).objective(world, w, demos)
     assert o_t == pytest.approx(o_c, abs=1e-9) and np.allclose(g_t, g_c, atol=1e-9)
     # sum_a P(s'|s, a) is the same with slip 0.2: same objective, same gradient.
-    o_s, g_s = TrajectoryMaxEntIRL(phi, horizon=50).objective(GridWorld(slip=0.2), w, demos)
+    o_s, g_s = TrajectoryMaxEntIRL(phi, horizon=50, l2=0.0).objective(GridWorld(slip=0.2), w, demos)
     assert o_s == pytest.approx(o_c, abs=1e-9) and np.allclose(g_s, g_c, atol=1e-9)
 
 
@@ -122,10 +122,10 @@ def test_argument_checks(gridworld_demos):
     with pytest.raises(ValueError, match="horizon"):
         trajectory_soft_backward(world, np.zeros(25), 0)
     with pytest.raises(ValueError, match="features"):
-        TrajectoryMaxEntIRL(np.eye(3)).fit(world, demos)
+        TrajectoryMaxEntIRL(np.eye(3), l2=0.0).fit(world, demos)
     with pytest.raises(ValueError, match="horizon=10"):
-        TrajectoryMaxEntIRL(np.eye(25), horizon=10).fit(world, demos)
+        TrajectoryMaxEntIRL(np.eye(25), horizon=10, l2=0.0).fit(world, demos)
     with pytest.raises(ValueError, match="l2"):
         TrajectoryMaxEntIRL(np.eye(25), l2=-1.0).fit(world, demos)
     with pytest.raises(NotFittedError, match="not fitted"):
-        TrajectoryMaxEntIRL(np.eye(25)).planned_policy(world)
+        TrajectoryMaxEntIRL(np.eye(25), l2=0.0).planned_policy(world)

@@ -65,7 +65,7 @@ def test_item8_boundary_counts_have_no_stationary_point():
     fit = MaxEntIRL(phi, horizon=50, gamma=1.0, l2=1e-3).fit(world, demos)
     unvisited = np.flatnonzero(fit.expert_feature_expectations_ == 0)
     assert unvisited.size == 10
-    free = MaxEntIRL(phi, horizon=50, gamma=1.0)
+    free = MaxEntIRL(phi, horizon=50, gamma=1.0, l2=0.0)
     for shift in (0.0, 3.0, 6.0):
         w = fit.weights_.copy()
         w[unvisited] -= shift

@@ -233,7 +233,7 @@ def test_infinite_horizon_loop_is_capped():
     assert fin.converged and fin.values[0, 0] == pytest.approx(301 + 300 * np.log(4))
     with pytest.warns(ConvergenceWarning) as caught:
         irl = MaxEntIRL(np.eye(mdp.n_states), horizon=None, gamma=0.9999, soft_max_iter=30,
-                        n_iter=3).fit(mdp, visitation=np.full(mdp.n_states, 10.0))
+                        n_iter=3, l2=0.0).fit(mdp, visitation=np.full(mdp.n_states, 10.0))
     messages = [str(w.message) for w in caught]
     assert any("max_iter=30" in m for m in messages)          # the capped inner loop
     assert any("n_iter=3" in m for m in messages)             # and the capped outer one
@@ -256,7 +256,7 @@ def test_indexed_passes_equal_dense_reference(seed):
     d_ref = dense_forward(mdp, pi_ref, h, gamma, mdp.start_dist)
     np.testing.assert_allclose(d, d_ref, rtol=1e-12, atol=1e-12)
     target = np.abs(rng.normal(size=mdp.n_states))
-    _, grad = MaxEntIRL(phi, horizon=h, gamma=gamma, temperature=tau).objective(
+    _, grad = MaxEntIRL(phi, horizon=h, gamma=gamma, temperature=tau, l2=0.0).objective(
         mdp, w, visitation=target)
     np.testing.assert_allclose(grad, (phi.T @ target - phi.T @ d_ref) / tau, rtol=1e-12, atol=1e-12)
 
@@ -265,8 +265,8 @@ def test_sparse_features_equal_dense_features():
     world = GridWorld((4, 4), goals=[(3, 3), (0, 3)], slip=0.1)
     demos = collect_demonstrations(world, np.full((16, 4), 0.25), 6, 5, max_steps=20)
     w = np.random.default_rng(5).normal(size=16)
-    dense = MaxEntIRL(np.eye(16), horizon=20).objective(world, w, demos)
-    sp = MaxEntIRL(sparse.identity(16, format="csr"), horizon=20).objective(world, w, demos)
+    dense = MaxEntIRL(np.eye(16), horizon=20, l2=0.0).objective(world, w, demos)
+    sp = MaxEntIRL(sparse.identity(16, format="csr"), horizon=20, l2=0.0).objective(world, w, demos)
     assert dense[0] == pytest.approx(sp[0], abs=1e-12)
     np.testing.assert_allclose(dense[1], sp[1], atol=1e-12)
 
@@ -278,7 +278,7 @@ def test_visitation_mass_conserved_without_terminals(gamma):
     mdp = open_grid((3, 4), slip=0.2)
     h = 11
     w = np.random.default_rng(1).normal(size=mdp.n_states)
-    irl = MaxEntIRL(np.eye(mdp.n_states), horizon=h, gamma=gamma, n_iter=2)
+    irl = MaxEntIRL(np.eye(mdp.n_states), horizon=h, gamma=gamma, n_iter=2, l2=0.0)
     irl.fit(mdp, visitation=np.full(mdp.n_states, 1.0), start=0)
     expected = h + 1 if gamma == 1.0 else (1 - gamma ** (h + 1)) / (1 - gamma)
     assert irl.visitation_.sum() == pytest.approx(expected, abs=1e-12)
@@ -295,7 +295,7 @@ def test_discount_is_consistent_in_both_passes(horizon):
     phi = np.random.default_rng(7).normal(size=(mdp.n_states, 3))
     w = np.array([0.4, -0.3, 0.2])
     target = np.abs(np.random.default_rng(8).normal(size=mdp.n_states))
-    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma)
+    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma, l2=0.0)
     f = lambda x: irl.objective(mdp, x, visitation=target)[0]   # noqa: E731
     fd = finite_difference_gradient(f, w)
     _, grad = irl.objective(mdp, w, visitation=target)
@@ -317,7 +317,7 @@ def test_tabular_gradient_is_the_log_likelihood_gradient():
     assert len({len(t) for t in demos}) > 3 and any(not t.terminated for t in demos)
     phi = onehot_states(world)
     w = np.random.default_rng(2).normal(size=world.n_states) - 1.0     # negative rewards
-    irl = MaxEntIRL(phi, horizon=15)
+    irl = MaxEntIRL(phi, horizon=15, l2=0.0)
     obj, grad = irl.objective(world, w, demos)
 
     def loglik(x):
@@ -334,7 +334,7 @@ def test_stochastic_dynamics_gradient_matches_finite_differences(horizon, gamma,
     demos = demos_with_cuts(world, expert, 10, 11, max_steps=12)
     phi = np.hstack([onehot_states(world)[:, :8], row_col_onehot(world)])
     w = np.random.default_rng(4).normal(size=phi.shape[1])
-    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma, temperature=tau)
+    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma, temperature=tau, l2=0.0)
     fd = finite_difference_gradient(lambda x: irl.objective(world, x, demos)[0], w)
     np.testing.assert_allclose(irl.objective(world, w, demos)[1], fd, atol=1e-7)
 
@@ -355,7 +355,7 @@ def test_recovers_visitation_of_a_soft_optimal_policy(horizon, gamma, slip):
     w_true = np.random.default_rng(9).normal(size=world.n_states)
     soft = soft_value_iteration(world, phi @ w_true, horizon=horizon, gamma=gamma)
     d_true = state_visitation(world, soft.policy, horizon=horizon, gamma=gamma)
-    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma, tol=1e-8, n_iter=500)
+    irl = MaxEntIRL(phi, horizon=horizon, gamma=gamma, tol=1e-8, n_iter=500, l2=0.0)
     irl.fit(world, visitation=d_true)
     assert irl.converged_
     np.testing.assert_allclose(irl.visitation_, d_true, atol=1e-7)
@@ -368,8 +368,8 @@ def test_adam_reaches_the_lbfgs_optimum():
     phi = np.hstack([world.goals[:, None], np.ones((9, 1))]).astype(float)
     d = state_visitation(world, soft_value_iteration(world, phi @ [2.0, -0.5], horizon=8,
                                                      gamma=1.0).policy, horizon=8, gamma=1.0)
-    lb = MaxEntIRL(phi, horizon=8, tol=1e-9).fit(world, visitation=d)   # 1e-10: at rounding's edge
-    ad = MaxEntIRL(phi, horizon=8, optimizer="adam", lr=0.05, n_iter=3000, tol=1e-8).fit(
+    lb = MaxEntIRL(phi, horizon=8, tol=1e-9, l2=0.0).fit(world, visitation=d)   # 1e-10: at rounding's edge
+    ad = MaxEntIRL(phi, horizon=8, optimizer="adam", lr=0.05, n_iter=3000, tol=1e-8, l2=0.0).fit(
         world, visitation=d)
     np.testing.assert_allclose(lb.weights_, [2.0, -0.5], atol=1e-6)
     np.testing.assert_allclose(ad.weights_, [2.0, -0.5], atol=1e-4)
@@ -380,7 +380,7 @@ def test_fit_on_trajectories_several_terminals_and_lengths():
     world = GridWorld((5, 5), goals=[(4, 4), (0, 4)], traps=[(2, 2), (3, 1)])
     expert = softmax_policy(value_iteration(world).q, 0.5)
     demos = demos_with_cuts(world, expert, 30, 21, max_steps=25)
-    irl = MaxEntIRL(onehot_states(world), horizon=25).fit(world, demos)
+    irl = MaxEntIRL(onehot_states(world), horizon=25, l2=0.0).fit(world, demos)
     assert irl.converged_ and irl.policy_.shape == (25, 25, 4)
     assert irl.log_likelihood_ == pytest.approx(irl.objective_[-1], abs=1e-9)
     np.testing.assert_allclose(irl.feature_expectations_, irl.expert_feature_expectations_,
@@ -395,7 +395,7 @@ def test_infinite_horizon_fit_matches_discounted_features():
     world = GridWorld((4, 4), goals=[(3, 3)], traps=[(1, 2)], slip=0.1)
     expert = softmax_policy(value_iteration(world).q, 1.0)
     demos = collect_demonstrations(world, expert, 20, 8, max_steps=40)
-    irl = MaxEntIRL(onehot_states(world), horizon=None, gamma=0.9, tol=1e-8, n_iter=500)
+    irl = MaxEntIRL(onehot_states(world), horizon=None, gamma=0.9, tol=1e-8, n_iter=500, l2=0.0)
     irl.fit(world, demos)
     np.testing.assert_allclose(irl.feature_expectations_, irl.expert_feature_expectations_,
                                atol=1e-6)
@@ -436,7 +436,7 @@ def test_slippery_world_claims_on_other_seeds():
         data = collect_demonstrations(slippery, expert, 20, np.random.default_rng([seed, 20]),
                                       max_steps=50)
         if all(t.terminated for t in data.trajectories) and len(runaway) < 2:
-            free = MaxEntIRL(phi, horizon=50).fit(slippery, data)
+            free = MaxEntIRL(phi, horizon=50, l2=0.0).fit(slippery, data)
             runaway.append(float(free.reward_[slippery.goals][0]))
         if len(mce) < 5:
             for out, model in ((mce, slippery), (det, world)):
@@ -464,17 +464,17 @@ def test_slippery_world_claims_on_other_seeds():
 def test_estimator_validates_hyper_parameters(kwargs, match):
     world = GridWorld((3, 3))
     with pytest.raises((ValueError, TypeError), match=match):
-        MaxEntIRL(np.eye(9), **kwargs).fit(world, visitation=np.ones(9))
+        MaxEntIRL(np.eye(9), **kwargs, l2=0.0).fit(world, visitation=np.ones(9))
 
 
 def test_fit_validates_inputs():
     world = GridWorld((3, 3))
     demos = collect_demonstrations(world, np.full((9, 4), 0.25), 4, 0, max_steps=10)
-    irl = MaxEntIRL(np.eye(9), horizon=10)
+    irl = MaxEntIRL(np.eye(9), horizon=10, l2=0.0)
     with pytest.raises(ValueError, match="features"):
-        MaxEntIRL(np.eye(8)).fit(world, visitation=np.ones(9))
+        MaxEntIRL(np.eye(8), l2=0.0).fit(world, visitation=np.ones(9))
     with pytest.raises(ValueError, match="horizon"):
-        MaxEntIRL(np.eye(9), horizon=3).fit(world, demos)
+        MaxEntIRL(np.eye(9), horizon=3, l2=0.0).fit(world, demos)
     with pytest.raises(ValueError, match="exactly one"):
         irl.fit(world, demos, visitation=np.ones(9))
     with pytest.raises(ValueError, match="visitation"):
@@ -490,7 +490,7 @@ def test_fit_validates_inputs():
     with pytest.raises(TypeError, match="mdp"):
         irl.fit("grid", demos)
     with pytest.raises(NotFittedError, match="fit"):
-        MaxEntIRL(np.eye(9)).planned_policy(world)
+        MaxEntIRL(np.eye(9), l2=0.0).planned_policy(world)
 
 
 def test_functions_validate_inputs():
@@ -518,7 +518,7 @@ def test_functions_validate_inputs():
         finite_difference_gradient(lambda x: 0.0, [1.0], eps=0.0)
     with pytest.raises(TypeError, match="fun"):
         finite_difference_gradient(1.0, [1.0])
-    irl = MaxEntIRL(np.eye(9), horizon=5)
+    irl = MaxEntIRL(np.eye(9), horizon=5, l2=0.0)
     with pytest.raises(TypeError, match="irl"):
         compare_with_cloning(world, np.full((9, 4), 0.25), "irl", None, 2, [0])
     with pytest.raises(TypeError, match="cloner"):
@@ -533,7 +533,7 @@ def test_functions_validate_inputs():
 ])
 def test_start_of_a_visitation_fit_is_parsed_by_the_mdps_start_parser(start, exc):
     world = GridWorld()
-    irl = MaxEntIRL(np.eye(25), horizon=10, gamma=1.0)
+    irl = MaxEntIRL(np.eye(25), horizon=10, gamma=1.0, l2=0.0)
     with pytest.raises(exc, match="start"):
         irl.objective(world, np.zeros(25), visitation=np.ones(25), start=start)
     ok = irl.objective(world, np.zeros(25), visitation=np.ones(25), start=3)
@@ -560,7 +560,7 @@ def test_maxent_is_a_scikit_learn_estimator():
 def test_maxent_warns_when_it_stops_at_n_iter():
     world = GridWorld((3, 3), traps=[])
     with pytest.warns(ConvergenceWarning, match="MaxEntIRL stopped at n_iter=2"):
-        irl = MaxEntIRL(np.eye(9), horizon=6, n_iter=2).fit(world, visitation=np.full(9, 0.5),
+        irl = MaxEntIRL(np.eye(9), horizon=6, n_iter=2, l2=0.0).fit(world, visitation=np.full(9, 0.5),
                                                             start=0)
     assert not irl.converged_
 
@@ -579,7 +579,7 @@ def test_demonstrations_through_a_wall_are_refused():
         # ... unless the caller says the model is wrong on purpose
         assert np.isfinite(clone_with(model, check_dynamics=False).fit(walled, [traj]).log_likelihood_)
     with pytest.raises(ValueError, match="demos holds state 30"):
-        MaxEntIRL(np.eye(25), horizon=10).fit(open_world, [Trajectory(np.array([30]), np.array([1]),
+        MaxEntIRL(np.eye(25), horizon=10, l2=0.0).fit(open_world, [Trajectory(np.array([30]), np.array([1]),
                                                                       np.zeros(1), 24, True)])
 
 
@@ -596,7 +596,7 @@ def test_fit_refuses_demonstrations_that_take_no_step():
     empty = rollout(world, np.ones(25, dtype=int), start=24)
     assert len(empty) == 0 and empty.terminated
     capped = rollout(world, np.ones(25, dtype=int), start=0, max_steps=0)   # cut at zero steps
-    irl = MaxEntIRL(np.eye(25))
+    irl = MaxEntIRL(np.eye(25), l2=0.0)
     for demos in ([empty], Demonstrations.from_trajectories([empty, empty]), [capped]):
         with pytest.raises(ValueError, match=r"demos must contain at least one step.*"
                                              r"nothing to match"):
@@ -607,3 +607,42 @@ def test_fit_refuses_demonstrations_that_take_no_step():
     full = rollout(world, value_iteration(world).policy, rng=0)
     fitted = MaxEntIRL(np.eye(25), l2=1e-2).fit(world, [empty, full])
     assert fitted.converged_ and np.abs(fitted.weights_).max() > 0
+
+
+def test_the_defaults_recover_the_experts_plan_on_the_demo():
+    """A user who fits MaxEntIRL with its defaults (the default penalty) to the demo page's
+    40 episodes gets the expert's plan; without the penalty (l2=0) the rewards run off to
+    +-75 and the plan loses return. On other data sets the default's rewards stay bounded and
+    its plans return more on average (issue 21)."""
+    import warnings
+
+    from companion.demos import collect_demonstrations
+    from companion.evaluation import evaluate_policy
+    from companion.planning import value_iteration
+    from companion.rstats import RRandom
+    from companion.worlds.gridworld import source_gridworld
+    world = source_gridworld()
+    expert = value_iteration(world, terminal_value="reward").policy
+    target = evaluate_policy(world, expert)
+
+    def fit(rng, **kw):
+        demos = collect_demonstrations(world, expert, 40, rng, epsilon=0.15, max_steps=50)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")                 # the default fit warns of nothing
+            irl = MaxEntIRL(np.eye(world.n_states), **kw).fit(world, demos)
+        return irl, evaluate_policy(world, irl.planned_policy(world))
+
+    irl, plan = fit(RRandom(42))
+    assert irl.converged_ and irl.l2 == 1e-3
+    assert plan.success_rate == target.success_rate
+    assert plan.mean_return == pytest.approx(target.mean_return, abs=1e-9)
+    runaway, runaway_plan = fit(RRandom(42), l2=0.0)
+    assert np.max(np.abs(runaway.reward_)) > 50 and runaway_plan.mean_return < target.mean_return
+    default, unpenalised = [], []
+    for seed in range(6):
+        irl, plan = fit(np.random.default_rng(seed))
+        free, free_plan = fit(np.random.default_rng(seed), l2=0.0)
+        assert np.max(np.abs(irl.reward_)) < 10 < np.max(np.abs(free.reward_))
+        default.append(plan.mean_return)
+        unpenalised.append(free_plan.mean_return)
+    assert np.mean(default) > np.mean(unpenalised)

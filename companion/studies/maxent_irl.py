@@ -206,7 +206,7 @@ class TrajectoryMaxEntIRL(_BaseEstimator):
     horizon : int, default 50
         At least the longest demonstration; demonstrations must end in a terminal state or
         last exactly ``horizon`` steps.
-    l2 : float, default 0.0
+    l2 : float, default 1e-3
         Ridge penalty.
     n_iter : int, default 500
         L-BFGS iterations.
@@ -235,7 +235,7 @@ class TrajectoryMaxEntIRL(_BaseEstimator):
     (True, (12, 9, 4))
     """
 
-    def __init__(self, features, *, horizon=50, l2=0.0, n_iter=500, tol=1e-6):
+    def __init__(self, features, *, horizon=50, l2=1e-3, n_iter=500, tol=1e-6):
         self.features = features
         self.horizon = horizon
         self.l2 = l2
