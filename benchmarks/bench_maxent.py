@@ -65,7 +65,7 @@ def maxent_rows(sizes=(10, 20, 40, 80), repeats=None):
         world = GridWorld((n, n), start=(0, 0), goals=[(n - 1, n - 1)], traps=[(n // 2, n // 2)])
         horizon = 2 * n
         phi = sparse.identity(world.n_states, format="csr")
-        irl = MaxEntIRL(phi, horizon=horizon, gamma=1.0)
+        irl = MaxEntIRL(phi, horizon=horizon, gamma=1.0, l2=0.0)     # the reference has no penalty
         w = rng.normal(scale=0.1, size=world.n_states)
         r = phi @ w
         true = soft_value_iteration(world, world.state_reward, horizon=horizon, gamma=1.0)
