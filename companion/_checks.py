@@ -165,6 +165,14 @@ def check_fitted(estimator, attribute):
         raise NotFittedError(f"this {type(estimator).__name__} is not fitted yet; call fit() first")
 
 
+def check_n_features(estimator, X):
+    """Refuse an ``X`` whose column count differs from the one ``estimator`` was fitted on."""
+    if X.shape[1] != estimator.n_features_in_:
+        raise ValueError(f"X has {X.shape[1]} features, but the model was fitted with "
+                         f"{estimator.n_features_in_}")
+    return X
+
+
 def warn_not_converged(what, max_iter, detail="", *, stacklevel=3):
     """Warn with scikit-learn's ``ConvergenceWarning`` that an iteration cap was hit.
 

@@ -20,7 +20,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.linear_model import LogisticRegression
 
 from ._checks import (as_float_array, as_index_array, check_classifier, check_fitted, check_int,
-                      check_real, warn_not_converged)
+                      check_n_features, check_real, warn_not_converged)
 from .demos import Demonstrations, check_demonstrations
 from .mdp import check_mdp
 from .planning import TIE_TOL, greedy_policy
@@ -206,14 +206,10 @@ class PenalisedOneVsRest(BaseEstimator):
 
     def _check_X(self, X):
         check_fitted(self, "coef_")
-        X = as_float_array(X, "X", ndim=2)
-        if X.shape[1] != self.n_features_in_:
-            raise ValueError(f"X has {X.shape[1]} features, but the model was fitted with "
-                             f"{self.n_features_in_}")
-        return X
+        return check_n_features(self, as_float_array(X, "X", ndim=2))
 
     def decision_function(self, X):
-        """The linear scores ``beta_0 + beta . x`` of every class, shape (n, n_classes)."""
+        """The linear scores ``theta_0 + theta . x`` of every class, shape (n, n_classes)."""
         return self._check_X(X) @ self.coef_.T + self.intercept_
 
     def predict(self, X):

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import check_fitted, check_int, perturb, warn_not_converged
+from ._checks import check_fitted, check_int, check_n_features, perturb, warn_not_converged
 
 __all__ = ["RRandom", "GLMFit", "GLMWarning", "glm_binomial_fit", "OneVsRestGLM"]
 
@@ -860,11 +860,7 @@ class OneVsRestGLM:
 
     def _check_X(self, X):
         check_fitted(self, "fits_")
-        X = _check_matrix(X, "X", min_rows=0)
-        if X.shape[1] != self.n_features_in_:
-            raise ValueError(f"X has {X.shape[1]} features, but the model was fitted with "
-                             f"{self.n_features_in_}")
-        return X
+        return check_n_features(self, _check_matrix(X, "X", min_rows=0))
 
     def decision_function(self, X):
         """Link scores ``predict(models[[a]], X, type = "link")``, shape (n, n_classes).
