@@ -61,7 +61,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadfile $(NBVAL) --doctest-modules companion tests book
 
 # The robustness check: every page re-executed with every float array that enters the companion
-# moved in its last bits (x * (1 + 1e-12 u), companion._checks.PERTURB_ENV) and compared with
+# moved in its last bits (x * (1 + 1e-12 u), companion.core.checks.PERTURB_ENV) and compared with
 # its stored outputs. A cell that fails prints a number that rounding decides: what a reader whose
 # CPU picks other BLAS kernels would see differ. The kernel selection itself is left alone.
 robustness: $(STAMP)

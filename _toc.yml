@@ -25,8 +25,8 @@ parts:
     chapters:
       - file: book/reference/index
         sections:
-          - file: book/reference/setting
-          - file: book/reference/solving
+          - file: book/reference/core
+          - file: book/reference/worlds
           - file: book/reference/imitation
           - file: book/reference/irl
           - file: book/reference/rl

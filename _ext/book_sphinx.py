@@ -13,7 +13,7 @@
 3. Figures readable on a phone. At desktop width a figure is shown at its own width, where its
    smallest text is at least 9 CSS px (the browser check asserts it); a phone's column is
    about 390 px, which would shrink that text to 6-7 px. Each figure made under
-   ``companion.plotting``'s style records its smallest font and dpi in the PNG, so the width
+   ``companion.support.plotting``'s style records its smallest font and dpi in the PNG, so the width
    at which its text stays at 9 px is known: the image gets the class ``phone-w-N``, N that
    width rounded up to 20 px, and ``book.css`` keeps it at least that wide on a narrow screen,
    inside a box that scrolls sideways (as wide equations and outputs do).
@@ -87,7 +87,7 @@ PHONE_WIDTH_RANGE = (300, 700)
 
 def phone_width_class(png):
     """``phone-w-N`` for a figure's PNG bytes (None without a text-size record)."""
-    from companion.plotting import readable_width
+    from companion.support.plotting import readable_width
 
     width = readable_width(png)
     if width is None:

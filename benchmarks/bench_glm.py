@@ -3,7 +3,7 @@
 Run with ``make bench`` or ``cd benchmarks && ../.venv/bin/python bench_glm.py``. Timings are
 printed, never asserted.
 
-The demo's cloning sweep fits :class:`companion.rstats.OneVsRestGLM` (one R ``glm.fit`` per
+The demo's cloning sweep fits :class:`companion.core.rstats.OneVsRestGLM` (one R ``glm.fit`` per
 action, plain numpy, written to be read beside R's sources) on row + column one-hot features of
 demonstrations of 5 to 160 episodes. The outside reference is scikit-learn's
 ``LogisticRegression`` fitted the same way, one action versus the rest, with the solver closest to
@@ -26,10 +26,10 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
-from companion.demos import collect_demonstrations
-from companion.features import row_col_onehot
-from companion.planning import value_iteration
-from companion.rstats import OneVsRestGLM
+from companion.core.demos import collect_demonstrations
+from companion.worlds.features import row_col_onehot
+from companion.core.planning import value_iteration
+from companion.core.rstats import OneVsRestGLM
 from companion.worlds import source_gridworld
 
 

@@ -6,7 +6,7 @@ never asserted.
 Deterministic N x N grids, one-hot state features (a sparse identity), horizon ``H = 2N``,
 ``gamma = 1``, a random reward ``w``. One *evaluation* is what MaxEnt/MCE IRL pays per optimiser
 step: the soft backward pass over the horizon, the forward pass for the expected state
-visitation, and the objective and gradient (:meth:`companion.maxent.MaxEntIRL.objective`).
+visitation, and the objective and gradient (:meth:`companion.methods.maxent.MaxEntIRL.objective`).
 
 The reference is the same computation written the plain indexed way: ``q = r[:, None] +
 v[next]``, ``max``/``sum``/``log`` over the action axis, the policy stored (H, S, A), and the
@@ -18,9 +18,9 @@ import numpy as np
 from scipy import sparse
 
 from companion.worlds import GridWorld
-from companion.maxent import MaxEntIRL
-from companion.occupancy import state_visitation
-from companion.soft import soft_value_iteration
+from companion.methods.maxent import MaxEntIRL
+from companion.core.occupancy import state_visitation
+from companion.core.soft import soft_value_iteration
 
 from _timing import median_time, peak_mib
 

@@ -9,7 +9,7 @@ QuantEcon, absorbing with reward 0, which keeps them at 0), and a solve stops at
 whose sup-norm change is below 1e-8 (QuantEcon's ``epsilon`` is set so that its tolerance
 ``epsilon (1 - beta) / (2 beta)`` is 1e-8). The sweep counts are printed and must agree.
 
-- companion: :func:`companion.planning.value_iteration`.
+- companion: :func:`companion.core.planning.value_iteration`.
 - QuantEcon: ``DiscreteDP`` in its sparse state-action formulation (numba), ``solve(method=
   'value_iteration')``; "first" is building the model plus the first solve (in the first row
   that includes numba's compilation or cache load), "warm" the median of later solves.
@@ -25,8 +25,8 @@ import numpy as np
 from scipy import sparse
 
 from companion.worlds import GridWorld
-from companion.mdp import TabularMDP
-from companion.planning import value_iteration
+from companion.core.mdp import TabularMDP
+from companion.core.planning import value_iteration
 
 from _timing import fmt, median_time
 

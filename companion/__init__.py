@@ -1,53 +1,33 @@
 """companion: the code behind the book *Imitation Learning and Inverse Reinforcement Learning*.
 
-The package has three layers, and one rule between them.
+The package has five layers, one folder each, and one rule: a module imports only from its own
+layer or a lower one, with no cycles, and no private name crosses a module boundary.
 
-- **The library** (this package's top-level modules): the MDP type, planning, measurement and
-  every algorithm of the book. Reusable on problems of your own.
-- **The worlds** (:mod:`companion.worlds`): every environment the book uses, one small file
-  each. They are :class:`~companion.mdp.TabularMDP` objects built from the library.
-- **The studies** (:mod:`companion.studies`): the multi-seed experiments of one page each,
-  named after its notebook (``companion/studies/dagger.py`` holds ``book/dagger.ipynb``'s).
+1. :mod:`companion.core` -- the MDP type, exact and soft planning, occupancy measures,
+   demonstrations, exact evaluation, the argument checks, and R's ``glm`` (behavioural
+   cloning's default classifier is its one-vs-rest port, so it sits below the methods).
+2. :mod:`companion.worlds` -- every environment the book uses, one small file each, and the
+   gridworlds' state feature maps.
+3. :mod:`companion.methods` -- every algorithm of the book: imitation, IRL, RL and preferences.
+4. :mod:`companion.support` -- plots, tables and the bridge to Gymnasium.
+5. :mod:`companion.studies` -- the multi-seed experiments of one page each, named after its
+   notebook (``companion/studies/dagger.py`` holds ``book/dagger.ipynb``'s). A study may build
+   on the study of an earlier page of the book, never on a later one.
 
-The rule: no library or world module imports a study, and a study imports only the library
-and the worlds, never another study (``tests/test_layout.py`` checks it). To add an algorithm,
-add a library module; to add an experiment to a page, add it to that page's study.
+``tests/test_layout.py`` checks the rule. To add an algorithm, add a module to
+:mod:`companion.methods`; to add an experiment to a page, add it to that page's study.
 
-Library modules, by what they hold.
+Core (:mod:`companion.core`)
 
-The setting
-
-- :mod:`companion.mdp` -- the tabular MDP type (sparse successor tables, S x A x K).
-- :mod:`companion.features` -- state feature maps ``phi(s)``.
-
-Solving and measuring
-
-- :mod:`companion.planning` -- value iteration, greedy policies, exact policy evaluation.
-- :mod:`companion.soft` -- soft (maximum-entropy) value iteration.
-- :mod:`companion.occupancy` -- state visitation, occupancy measures, feature expectations.
-- :mod:`companion.demos` -- rollouts and demonstration data sets.
-- :mod:`companion.evaluation` -- exact task performance (success, return) and action accuracy.
-- :mod:`companion.compounding` -- compounding error measured exactly, log-log slopes, cloning
-  protocols on the corridor.
-
-Learning from demonstrations and preferences
-
-- :mod:`companion.cloning` -- behavioural cloning with any classifier.
-- :mod:`companion.dagger` -- DAgger (dataset aggregation) with beta schedules.
-- :mod:`companion.rewards` -- linear rewards, reward transformations, optimality checks.
-- :mod:`companion.apprenticeship` -- apprenticeship learning (max-margin, projection).
-- :mod:`companion.maxent` -- maximum-entropy and maximum-causal-entropy IRL.
-- :mod:`companion.gail` -- tabular generative adversarial imitation learning.
-- :mod:`companion.preferences` -- reward learning from trajectory preferences (RLHF in miniature).
-- :mod:`companion.rl` -- model-free Q-learning, from scratch or warm-started.
-
-Support
-
-- :mod:`companion.toy_text` -- the Gymnasium bridge: toy-text tables read exactly, the worlds
-  as ``gymnasium.Env`` (registered as ``companion/GridWorld-v0`` and so on).
-- :mod:`companion.rstats` -- R's random stream and R's ``glm``, to reproduce the source's numbers.
-- :mod:`companion.plotting` -- policy arrows and per-cell maps.
-- :mod:`companion.reporting` -- rounded tables for the pages.
+- :mod:`companion.core.mdp` -- the tabular MDP type (sparse successor tables, S x A x K).
+- :mod:`companion.core.planning` -- value iteration, greedy policies, exact policy evaluation.
+- :mod:`companion.core.soft` -- soft (maximum-entropy) value iteration.
+- :mod:`companion.core.occupancy` -- state visitation, occupancy measures, feature expectations.
+- :mod:`companion.core.demos` -- rollouts and demonstration data sets.
+- :mod:`companion.core.evaluation` -- exact task performance (success, return) and action accuracy.
+- :mod:`companion.core.checks` -- the argument checks every public function calls at the door.
+- :mod:`companion.core.threads` -- the one BLAS-thread limit (``companion.one_blas_thread``).
+- :mod:`companion.core.rstats` -- R's random stream and R's ``glm``, to reproduce the source's numbers.
 
 Worlds (:mod:`companion.worlds`)
 
@@ -56,12 +36,33 @@ Worlds (:mod:`companion.worlds`)
 - :mod:`companion.worlds.cue_maze` -- a T-maze whose cue is visible only at the start.
 - :mod:`companion.worlds.braking_road` -- a car, an obstacle and a tell-tale brake light.
 - :mod:`companion.worlds.shortcut` -- a world with a shortcut its demonstrator does not know.
+- :mod:`companion.worlds.features` -- state feature maps ``phi(s)`` of the gridworlds.
+
+Methods (:mod:`companion.methods`)
+
+- :mod:`companion.methods.cloning` -- behavioural cloning with any classifier.
+- :mod:`companion.methods.compounding` -- compounding error measured exactly, log-log slopes.
+- :mod:`companion.methods.dagger` -- DAgger (dataset aggregation) with beta schedules.
+- :mod:`companion.methods.rewards` -- linear rewards, reward transformations, optimality checks.
+- :mod:`companion.methods.apprenticeship` -- apprenticeship learning (max-margin, projection).
+- :mod:`companion.methods.maxent` -- maximum-entropy and maximum-causal-entropy IRL.
+- :mod:`companion.methods.gail` -- tabular generative adversarial imitation learning.
+- :mod:`companion.methods.preferences` -- reward learning from trajectory preferences (RLHF in miniature).
+- :mod:`companion.methods.rl` -- model-free Q-learning, from scratch or warm-started.
+
+Support (:mod:`companion.support`)
+
+- :mod:`companion.support.toy_text` -- the Gymnasium bridge: toy-text tables read exactly, the
+  worlds as ``gymnasium.Env`` (registered by ``register_envs()`` as ``companion/GridWorld-v0``
+  and so on).
+- :mod:`companion.support.plotting` -- policy arrows and per-cell maps.
+- :mod:`companion.support.reporting` -- rounded tables for the pages.
 
 Studies (:mod:`companion.studies`), one per page
 
 - :mod:`companion.studies.gridworld_demo` -- the data-size sweep of the demo page.
-- :mod:`companion.studies.behavioural_cloning` -- the remedies for compounding error.
-- :mod:`companion.studies.dagger` -- DAgger against cloning over seeds.
+- :mod:`companion.studies.behavioural_cloning` -- cloning protocols on the corridor, the remedies for compounding error.
+- :mod:`companion.studies.dagger` -- DAgger on the corridor, and against cloning over seeds.
 - :mod:`companion.studies.irl_ambiguity` -- the exact window of harmless constant offsets.
 - :mod:`companion.studies.apprenticeship` -- the Hoeffding rate of feature expectations.
 - :mod:`companion.studies.maxent_irl` -- MaxEnt planning against cloning noisy experts.
@@ -71,14 +72,9 @@ Studies (:mod:`companion.studies`), one per page
 - :mod:`companion.studies.rl_and_rlhf` -- learning curves and preference sweeps.
 - :mod:`companion.studies.pitfalls` -- hidden state, causal confusion, the clone's ceiling.
 - :mod:`companion.studies.beyond_gridworld` -- the methods on Gymnasium's toy-text environments.
-
-Private helpers: ``companion._checks`` (argument checks shared by every module),
-``companion._threads`` (the one BLAS-thread limit, exported as
-``companion.one_blas_thread``: pages and tests call it once at the top, the package's
-optimiser loops use it as a context manager).
 """
 
-from ._threads import one_blas_thread
+from .core.threads import one_blas_thread
 
 __version__ = "0.1.0"
 __all__ = ["one_blas_thread"]

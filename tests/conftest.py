@@ -3,7 +3,7 @@
 import pytest
 
 from companion.worlds.gridworld import GridWorld
-from companion.planning import value_iteration
+from companion.core.planning import value_iteration
 
 
 @pytest.fixture(scope="session")
@@ -30,7 +30,7 @@ def noisy_demos():
     at 50 steps, from numpy's Generator seeded by ``seed`` (the GAIL pages' data)."""
     import numpy as np
 
-    from companion.demos import collect_demonstrations
+    from companion.core.demos import collect_demonstrations
 
     def make(world, expert, seed, max_steps=50):
         return collect_demonstrations(world, expert, 40, np.random.default_rng(seed), epsilon=0.15,

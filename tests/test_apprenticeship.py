@@ -6,17 +6,17 @@ import pytest
 from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
-from companion.apprenticeship import (
+from companion.methods.apprenticeship import (
     Apprenticeship, MixturePolicy, best_response, closest_mixture, distance_envelope, hoeffding_radius, max_margin_step,
     projection_iteration_bound, projection_step)
 from companion.studies.apprenticeship import feature_expectation_errors
-from companion.demos import collect_demonstrations
-from companion.evaluation import evaluate_policy
-from companion.features import row_col_onehot
+from companion.core.demos import collect_demonstrations
+from companion.core.evaluation import evaluate_policy
+from companion.worlds.features import row_col_onehot
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.mdp import TabularMDP
-from companion.occupancy import empirical_feature_expectations, feature_expectations
-from companion.planning import policy_evaluation, value_iteration
+from companion.core.mdp import TabularMDP
+from companion.core.occupancy import empirical_feature_expectations, feature_expectations
+from companion.core.planning import policy_evaluation, value_iteration
 
 
 def gts(world):
@@ -241,7 +241,7 @@ def test_max_margin_run_is_not_decided_by_rounding():
     # response gives such ties to the first action (greedy_policy), so features and mu_E moved
     # in their last bits (another CPU's summation order) find the same policies, in the same
     # number of steps; before, the count was 17 on one machine and 18 on another.
-    from companion.features import stack_features
+    from companion.worlds.features import stack_features
     world = source_gridworld()
     phi = stack_features(row_col_onehot(world), world.goals[:, None].astype(float),
                          world.traps[:, None].astype(float))

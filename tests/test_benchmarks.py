@@ -91,7 +91,7 @@ def test_glm_benchmarks_reference_is_one_logistic_regression_per_action(bench):
     scores = np.column_stack([m.decision_function(X) for m in ref.models_])
     np.testing.assert_array_equal(ref.predict(X), ref.classes_[scores.argmax(axis=1)])
     # far from separable, the nearly unpenalised fits are R's glm's (the port's) to 1e-6
-    from companion.rstats import OneVsRestGLM
+    from companion.core.rstats import OneVsRestGLM
     port = OneVsRestGLM().fit(X, y % 3)
     for k, m in enumerate(ref.models_):
         np.testing.assert_allclose(m.coef_[0], port.coef_[k], rtol=0, atol=1e-6)

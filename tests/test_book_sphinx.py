@@ -69,7 +69,7 @@ def test_phone_width_class_keeps_the_smallest_text_at_9_px():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from companion import plotting
+    from companion.support import plotting
 
     fig, ax = plt.subplots(figsize=(6.72, 3))
     ax.plot([0, 1])

@@ -27,7 +27,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-from companion import plotting  # noqa: E402
+from companion.support import plotting  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
@@ -165,7 +165,7 @@ CLEAN = page("clean", "\n".join([
     "<h1>A clean page</h1>",
     r'<p>Inline math <span class="math notranslate nohighlight">\(\pi_E(a \mid s)\)</span> and the '
     "name <code class=\"docutils literal notranslate\"><span class=\"pre\">"
-    "companion.apprenticeship.projection_iteration_bound_for_the_long_names</span></code> "
+    "companion.methods.apprenticeship.projection_iteration_bound_for_the_long_names</span></code> "
     "wraps on a phone.</p>",
     eq(r"G(\pi) = \sum_{t=0}^{T-1} \gamma^t r(s_t, a_t)", 1),
     eq(MEDIUM_TEX, 2),
@@ -209,7 +209,7 @@ DEFECTS = {
         figure("not_there.png", 6, "A figure that is not there."),
     ])),
     "inline_code.html": page("code", "<p>See <code class=\"docutils literal notranslate\"><span class=\"pre\">"
-                             "companion.apprenticeship.projection_iteration_bound_and_more_words</span></code>.</p>",
+                             "companion.methods.apprenticeship.projection_iteration_bound_and_more_words</span></code>.</p>",
                              css="<style>span.pre { white-space: nowrap; }</style>"),
     "console_error.html": page("console", "<script>const THEBE_JS_URL = 1;</script>"
                                "<script>const THEBE_JS_URL = 2;</script><p>Twice.</p>"),

@@ -1,4 +1,4 @@
-"""Tests for companion._checks: the shared argument checks and the convergence warning."""
+"""Tests for companion.core.checks: the shared argument checks and the convergence warning."""
 
 import warnings
 
@@ -8,7 +8,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 from sklearn.svm import SVC
 
-from companion._checks import (
+from companion.core.checks import (
     check_classifier,
     check_features,
     check_gamma,
@@ -139,7 +139,7 @@ def test_warn_not_converged_is_sklearns_convergence_warning():
 
 
 # ----------------------------------------------------------------- the robustness check's perturbation
-from companion import _checks  # noqa: E402
+from companion.core import checks as _checks  # noqa: E402
 
 
 def test_no_perturbation_unless_the_variable_is_set(monkeypatch):

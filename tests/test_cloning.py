@@ -1,4 +1,4 @@
-"""Tests for companion.cloning: behavioural cloning with scikit-learn classifiers."""
+"""Tests for companion.methods.cloning: behavioural cloning with scikit-learn classifiers."""
 
 import numpy as np
 import pytest
@@ -7,9 +7,9 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.utils.validation import check_is_fitted
 
-from companion.cloning import BehaviouralCloning
-from companion.demos import Demonstrations, collect_demonstrations, rollout
-from companion.features import onehot_states, row_col_onehot
+from companion.methods.cloning import BehaviouralCloning
+from companion.core.demos import Demonstrations, collect_demonstrations, rollout
+from companion.worlds.features import onehot_states, row_col_onehot
 
 UP, DOWN, LEFT, RIGHT = range(4)
 
@@ -160,7 +160,7 @@ def test_predict_and_policy_matrix_before_fit_raise(world):
 
 
 def test_default_classifier_is_the_r_glm(world):
-    pytest.importorskip("companion.rstats")
+    pytest.importorskip("companion.core.rstats")
     demos = Demonstrations.from_pairs(states=[0, 5, 10, 0], actions=[1, 1, 3, 1])
     bc = BehaviouralCloning(row_col_onehot(world)).fit(demos)
     np.testing.assert_array_equal(bc.classes_, [1, 3])
@@ -204,7 +204,7 @@ def test_one_class_is_fine_for_a_classifier_that_accepts_it(world):
 
 
 # ---------------------------------------------------------------------------- PenalisedOneVsRest
-from companion.cloning import PenalisedOneVsRest, first_best  # noqa: E402
+from companion.methods.cloning import PenalisedOneVsRest, first_best  # noqa: E402
 
 
 def _demo_sets(world, expert, sizes, seeds):
@@ -338,7 +338,7 @@ def test_penalised_fit_in_cloning_and_its_probabilities(world, all_start_demos):
 
 def test_fit_with_an_mdp_refuses_a_step_taken_in_a_terminal_state(world, expert):
     # State 12 is a trap (terminal): an episode ends on entering it, so no pair can start there.
-    from companion.demos import Trajectory
+    from companion.core.demos import Trajectory
     assert world.terminal[12]
     after = int(world.next_states[12, 1, 0])
     bad = Trajectory(np.array([12]), np.array([1]), np.array([0.0]), after, bool(world.terminal[after]))

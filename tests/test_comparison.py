@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 from companion import one_blas_thread
 
-from companion.apprenticeship import MixturePolicy
-from companion.gail import GAIL
+from companion.methods.apprenticeship import MixturePolicy
+from companion.methods.gail import GAIL
 from companion.studies.comparison import (
     GAIL_ENTROPY, METHODS, MethodCost, cost_table, distribution_shift, evaluate_any,
     fit_methods, method_policies, suboptimal_experts, task_features, transfer, transfer_worlds)
-from companion.demos import collect_demonstrations
-from companion.evaluation import evaluate_policy
-from companion.features import onehot_states
+from companion.core.demos import collect_demonstrations
+from companion.core.evaluation import evaluate_policy
+from companion.worlds.features import onehot_states
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.planning import value_iteration
+from companion.core.planning import value_iteration
 
 SHIFT_SEEDS = [5, 6, 7]
 GRID_SEEDS = list(range(100, 110))
@@ -327,7 +327,7 @@ def test_input_validation(small_fit):
 
 
 def test_about_is_a_round_figure_that_last_bits_cannot_move():
-    from companion.reporting import about
+    from companion.support.reporting import about
     for value, figure in [(108.2, 100), (98.4, 100), (34.4, 30), (29.1, 30), (3.0, 3), (7.6, 10)]:
         assert about(value) == figure
         assert about(value * (1 + 1e-3)) == about(value * (1 - 1e-3)) == figure

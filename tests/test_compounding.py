@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from companion import one_blas_thread
 
-from companion.compounding import (
+from companion.methods.compounding import (
     CloningProtocol, clone_policy, compounding_experiment, cost_gap, expected_cost,
     expert_error, fit_loglog_slope, gap_curve, history_features, lift_to_history,
     run_protocol, with_previous_action)
 from companion.studies.behavioural_cloning import (
     history_input, more_demonstrations, noise_injection, recovery_demonstrations)
 from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
-from companion.demos import Demonstrations
+from companion.core.demos import Demonstrations
 from companion.worlds.gridworld import GridWorld
 
 # Seeds the page does not use (it uses 0..19).
@@ -277,14 +277,14 @@ def test_gridworld_accuracy_does_not_predict_success():
     from sklearn.linear_model import LogisticRegression
     from sklearn.tree import DecisionTreeClassifier
 
-    from companion.cloning import PenalisedOneVsRest
-    from companion.demos import collect_demonstrations
-    from companion.evaluation import action_accuracy
+    from companion.methods.cloning import PenalisedOneVsRest
+    from companion.core.demos import collect_demonstrations
+    from companion.core.evaluation import action_accuracy
     from companion.studies.gridworld_demo import cloning_sweep
-    from companion.cloning import TiedKNeighborsClassifier
-    from companion.features import onehot_states, row_col_onehot
+    from companion.methods.cloning import TiedKNeighborsClassifier
+    from companion.worlds.features import onehot_states, row_col_onehot
     from companion.worlds.gridworld import source_gridworld
-    from companion.planning import value_iteration
+    from companion.core.planning import value_iteration
 
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy

@@ -1,4 +1,4 @@
-"""Tests of companion.dagger: known answers, exact counts, input checks, and re-runs of the
+"""Tests of companion.methods.dagger: known answers, exact counts, input checks, and re-runs of the
 DAgger page's claims on seeds the page does not use.
 
 The page (book/dagger) uses seeds 0-19 on the gridworld and 0-4 on the tightrope.
@@ -11,19 +11,19 @@ from companion import one_blas_thread
 
 from sklearn.base import clone
 
-from companion.cloning import BehaviouralCloning
-from companion.compounding import cost_gap, expert_error, own_distribution_error
+from companion.methods.cloning import BehaviouralCloning
+from companion.methods.compounding import cost_gap, expert_error, own_distribution_error
 from companion.worlds.corridor import Corridor
-from companion.dagger import (
+from companion.methods.dagger import (
     DAgger, as_expert, best_round, beta_schedule, evaluate_rounds, mixture_rollouts,
     noisy_labeller, tightrope_dagger)
 from companion.studies.dagger import cloning_baseline, dagger_vs_cloning
-from companion.demos import Demonstrations, collect_demonstrations
-from companion.evaluation import evaluate_policy
-from companion.features import onehot_states, row_col_onehot
+from companion.core.demos import Demonstrations, collect_demonstrations
+from companion.core.evaluation import evaluate_policy
+from companion.worlds.features import onehot_states, row_col_onehot
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.planning import value_iteration
-from companion.rstats import RRandom
+from companion.core.planning import value_iteration
+from companion.core.rstats import RRandom
 
 HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))   # the cloning page's
 # Ten seeds (300-309) for the gridworld claims: the first half of the twenty (300-319) these
@@ -219,7 +219,7 @@ def test_best_round_ties_within_rounding_go_to_the_earliest_round():
     """Two rounds with the same policy tie in exact arithmetic; evaluations a rounding error
     apart must not decide between them (the DAgger page's "best round" must not depend on
     the CPU), while a real difference still does."""
-    from companion.evaluation import PolicyEvaluation
+    from companion.core.evaluation import PolicyEvaluation
 
     def ev(success, ret):
         return PolicyEvaluation(np.array([0]), np.array([success]), np.array([ret]))

@@ -1,10 +1,10 @@
-"""Tests for companion.demos: rollouts, random streams and demonstration sets."""
+"""Tests for companion.core.demos: rollouts, random streams and demonstration sets."""
 
 import numpy as np
 import pytest
 from scipy import stats
 
-from companion.demos import (
+from companion.core.demos import (
     Demonstrations,
     Trajectory,
     collect_demonstrations,
@@ -12,8 +12,8 @@ from companion.demos import (
     rollout,
 )
 from companion.worlds.gridworld import GridWorld
-from companion.mdp import TabularMDP
-from companion.planning import value_iteration
+from companion.core.mdp import TabularMDP
+from companion.core.planning import value_iteration
 
 UP, DOWN, LEFT, RIGHT = range(4)
 
@@ -234,7 +234,7 @@ def test_collect_demonstrations_counts():
     assert demos.states.dtype == np.int64
     assert all(t.states[0] == 0 for t in demos.trajectories)
     # every consecutive pair within an episode is a possible transition
-    from companion.demos import check_demonstrations
+    from companion.core.demos import check_demonstrations
     assert check_demonstrations(demos, world) is demos
 
 
@@ -394,7 +394,7 @@ def test_negative_indices_are_refused(states, actions):
 
 
 def test_demonstrations_from_another_mdp_are_refused(world, expert):
-    from companion.demos import check_demonstrations
+    from companion.core.demos import check_demonstrations
     big = GridWorld(shape=(6, 6))
     demos = collect_demonstrations(big, value_iteration(big).policy, 2, rng=0)
     with pytest.raises(ValueError, match="demos holds state .* the MDP has 25 states"):
@@ -408,7 +408,7 @@ def test_demonstrations_from_another_mdp_are_refused(world, expert):
 
 
 def test_demonstrations_through_a_wall_are_refused(world, expert):
-    from companion.demos import check_demonstrations
+    from companion.core.demos import check_demonstrations
     demos = collect_demonstrations(world, expert, 1, rng=0)        # 0 -> 5 -> 10 -> ... (down)
     walled = GridWorld(walls=[(2, 0)])
     with pytest.raises(ValueError, match="from state 5 action 1 leads to state 10"):
@@ -426,7 +426,7 @@ def test_negative_seed_names_the_argument(world, expert):
 
 
 def test_one_start_rule_for_every_caller(world, expert):
-    from companion.demos import draw_start
+    from companion.core.demos import draw_start
     starts = world.nonterminal_states
     # a set of starts draws one rng.integers(len(starts)), in the order given
     for seed in range(5):
@@ -442,7 +442,7 @@ def test_one_start_rule_for_every_caller(world, expert):
 
 
 def test_a_start_distribution_is_drawn_by_inversion(world, expert):
-    from companion.demos import draw_start, uniform_start
+    from companion.core.demos import draw_start, uniform_start
     starts = world.nonterminal_states
     dist = uniform_start(starts, world.n_states)
     for seed in range(5):

@@ -1,13 +1,13 @@
-"""Tests for companion.evaluation: exact finite-horizon evaluation and action accuracy."""
+"""Tests for companion.core.evaluation: exact finite-horizon evaluation and action accuracy."""
 
 import numpy as np
 import pytest
 
-from companion.demos import collect_demonstrations, rollout
-from companion.evaluation import PolicyEvaluation, action_accuracy, evaluate_policy
+from companion.core.demos import collect_demonstrations, rollout
+from companion.core.evaluation import PolicyEvaluation, action_accuracy, evaluate_policy
 from companion.worlds.gridworld import GridWorld
-from companion.mdp import TabularMDP
-from companion.planning import value_iteration
+from companion.core.mdp import TabularMDP
+from companion.core.planning import value_iteration
 
 LEFT, RIGHT = 0, 1
 
@@ -235,7 +235,7 @@ def test_action_accuracy_of_a_stochastic_policy_is_its_mean_probability_of_the_l
 
 def test_backward_sweeps_match_the_sparse_product_bit_for_bit():
     # evaluate_policy's fused recursion must give exactly what p_pi @ x gives, slip included.
-    from companion.evaluation import _backward_sweeps
+    from companion.core.evaluation import _backward_sweeps
     rng = np.random.default_rng(7)
     for slip in (0.0, 0.2):
         world = GridWorld(slip=slip)
@@ -268,11 +268,11 @@ def test_an_all_terminal_mdp_says_there_is_no_state_to_start_from():
 
 
 def test_a_step_cap_beyond_the_limit_is_refused_at_once():
-    from companion.evaluation import episode_outcomes
-    from companion.occupancy import MAX_HORIZON
+    from companion.core.evaluation import episode_outcomes
+    from companion.core.occupancy import MAX_HORIZON
     world = GridWorld()
     with pytest.raises(ValueError, match=f"max_steps must be <= {MAX_HORIZON:_}.* got "
-                                         "1_000_000_000; .*companion.planning.policy_evaluation"):
+                                         "1_000_000_000; .*companion.core.planning.policy_evaluation"):
         evaluate_policy(world, np.zeros(25, dtype=int), max_steps=10**9)
     with pytest.raises(ValueError, match="max_steps must be <= "):
         episode_outcomes(world, np.zeros(25, dtype=int), max_steps=10**9)
@@ -282,7 +282,7 @@ def test_a_step_cap_beyond_the_limit_is_refused_at_once():
 def test_the_sweeps_stop_at_a_fixed_point_with_the_same_bits(slip):
     # from every start the expert ends its episode and a clone stuck against the top border
     # converges in floating point: after that no sweep changes a bit, and the loop stops
-    from companion.evaluation import _backward_sweeps
+    from companion.core.evaluation import _backward_sweeps
     world = GridWorld(slip=slip)
     for pi, g in ((value_iteration(world).policy, 0.95), (np.zeros(25, dtype=int), 0.95),
                   (np.zeros(25, dtype=int), 1.0)):

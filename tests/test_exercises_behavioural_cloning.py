@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.compounding import (CloningProtocol, compounding_experiment, gap_curve,
+from companion.methods.compounding import (CloningProtocol, compounding_experiment, gap_curve,
                                    run_protocol)
 from companion.worlds.corridor import Corridor
 

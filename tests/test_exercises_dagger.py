@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.dagger import tightrope_dagger
-from companion.demos import rollout
-from companion.features import row_col_onehot
-from companion.planning import value_iteration
+from companion.methods.dagger import tightrope_dagger
+from companion.core.demos import rollout
+from companion.worlds.features import row_col_onehot
+from companion.core.planning import value_iteration
 from companion.studies.dagger import dagger_vs_cloning
 from companion.worlds.corridor import Corridor
 from companion.worlds.gridworld import source_gridworld

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from sklearn.linear_model import LogisticRegression
 
-from companion.cloning import BehaviouralCloning
-from companion.evaluation import episode_outcomes, evaluate_policy
-from companion.features import onehot_states
-from companion.gail import (REWARD_KINDS, OccupancyDiscriminator, empirical_occupancy,
+from companion.methods.cloning import BehaviouralCloning
+from companion.core.evaluation import episode_outcomes, evaluate_policy
+from companion.worlds.features import onehot_states
+from companion.methods.gail import (REWARD_KINDS, OccupancyDiscriminator, empirical_occupancy,
                             learner_occupancy)
-from companion.planning import greedy_policy
-from companion.soft import soft_value_iteration
+from companion.core.planning import greedy_policy
+from companion.core.soft import soft_value_iteration
 
 MAX_STEPS = 50
 

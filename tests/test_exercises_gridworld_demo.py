@@ -11,12 +11,12 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.cloning import BehaviouralCloning, PenalisedOneVsRest
-from companion.demos import collect_demonstrations
-from companion.evaluation import evaluate_policy
-from companion.features import onehot_states, row_col_onehot
-from companion.planning import value_iteration
-from companion.rstats import OneVsRestGLM, RRandom
+from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
+from companion.core.demos import collect_demonstrations
+from companion.core.evaluation import evaluate_policy
+from companion.worlds.features import onehot_states, row_col_onehot
+from companion.core.planning import value_iteration
+from companion.core.rstats import OneVsRestGLM, RRandom
 from companion.studies.gridworld_demo import cloning_sweep
 from companion.worlds.gridworld import source_gridworld
 

@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from companion.demos import collect_demonstrations
-from companion.features import onehot_states
-from companion.maxent import (MaxEntIRL, finite_difference_gradient, trajectory_gradient,
+from companion.core.demos import collect_demonstrations
+from companion.worlds.features import onehot_states
+from companion.methods.maxent import (MaxEntIRL, finite_difference_gradient, trajectory_gradient,
                               trajectory_log_likelihood)
-from companion.occupancy import trajectory_states
-from companion.planning import value_iteration
-from companion.soft import soft_value_iteration, softmax_policy
+from companion.core.occupancy import trajectory_states
+from companion.core.planning import value_iteration
+from companion.core.soft import soft_value_iteration, softmax_policy
 from companion.studies.maxent_irl import TrajectoryMaxEntIRL, trajectory_soft_backward
 from companion.worlds.gridworld import GridWorld, source_gridworld
 

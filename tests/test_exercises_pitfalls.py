@@ -8,9 +8,9 @@ import pytest
 from sklearn.tree import DecisionTreeClassifier
 from companion import one_blas_thread
 
-from companion.cloning import BehaviouralCloning
-from companion.demos import collect_demonstrations, uniform_start
-from companion.planning import value_iteration
+from companion.methods.cloning import BehaviouralCloning
+from companion.core.demos import collect_demonstrations, uniform_start
+from companion.core.planning import value_iteration
 from companion.studies.pitfalls import (
     clone_ceiling_study, hidden_state_study, noisy_demonstrator_study)
 from companion.worlds.cue_maze import CueMaze

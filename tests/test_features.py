@@ -1,9 +1,9 @@
-"""Tests for companion.features: state feature maps."""
+"""Tests for companion.worlds.features: state feature maps."""
 
 import numpy as np
 import pytest
 
-from companion.features import (
+from companion.worlds.features import (
     feature_names_row_col,
     goal_distance,
     hazard_indicator,

@@ -13,20 +13,20 @@ from scipy.special import expit
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
-from companion.cloning import BehaviouralCloning
-from companion.demos import Demonstrations, collect_demonstrations
-from companion.evaluation import evaluate_policy
-from companion.features import onehot_states, row_col_onehot
-from companion.gail import (
+from companion.methods.cloning import BehaviouralCloning
+from companion.core.demos import Demonstrations, collect_demonstrations
+from companion.core.evaluation import evaluate_policy
+from companion.worlds.features import onehot_states, row_col_onehot
+from companion.methods.gail import (
     GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy, empirical_occupancy,
     episode_outcomes, epsilon_greedy, normalise_occupancy, occupancy_distance,
     optimal_discriminator)
 from companion.studies.gail_experiments import imitation_study, tail_behaviour
 from companion.worlds.gridworld import GridWorld
-from companion.occupancy import state_action_occupancy
-from companion.planning import greedy_policy, policy_evaluation, value_iteration
-from companion.cloning import PenalisedOneVsRest
-from companion.soft import soft_value_iteration
+from companion.core.occupancy import state_action_occupancy
+from companion.core.planning import greedy_policy, policy_evaluation, value_iteration
+from companion.methods.cloning import PenalisedOneVsRest
+from companion.core.soft import soft_value_iteration
 
 MAX_STEPS = 50
 EPSILON = 0.15
@@ -175,7 +175,7 @@ def test_empirical_occupancy_is_unbiased(world, expert):
 
 
 def test_episode_outcomes_agree_with_the_success_evaluation(world, expert):
-    from companion.evaluation import evaluate_policy
+    from companion.core.evaluation import evaluate_policy
     pi = epsilon_greedy(expert, world.n_actions, 0.4)
     out = episode_outcomes(world, pi, max_steps=MAX_STEPS)
     ev = evaluate_policy(world, pi, starts=[world.start_state], max_steps=MAX_STEPS)
@@ -611,7 +611,7 @@ def test_gail_stays_silent_with_few_discriminator_steps(world, expert):
 
 
 def test_gail_refuses_demonstrations_without_a_step(world, expert):
-    from companion.demos import rollout
+    from companion.core.demos import rollout
     in_goal = rollout(world, expert, start=24)                      # starts terminal: no step
     capped = rollout(world, expert, start=0, max_steps=0)           # cut at zero steps
     for absorbing in (True, False):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from companion.planning import value_iteration
+from companion.core.planning import value_iteration
 from companion.studies.irl_ambiguity import constant_window, exit_constant, loiter_constant
 from companion.worlds.gridworld import source_gridworld
 
@@ -25,9 +25,9 @@ def test_item4_stationary_policy_matches_the_mixture():
     # expectations; the share of episodes that never arrive is w_0 + w_1 = 0.069.
     import numpy as np
 
-    from companion.apprenticeship import Apprenticeship
-    from companion.occupancy import feature_expectations
-    from companion.rewards import features_from_function
+    from companion.methods.apprenticeship import Apprenticeship
+    from companion.core.occupancy import feature_expectations
+    from companion.methods.rewards import features_from_function
     from companion.studies.apprenticeship import occupancy_policy
 
     world = source_gridworld()
@@ -53,10 +53,10 @@ def test_item8_boundary_counts_have_no_stationary_point():
     # unpenalised likelihood has no finite maximiser. A ridge penalty gives one.
     import numpy as np
 
-    from companion.demos import collect_demonstrations
-    from companion.features import onehot_states
-    from companion.maxent import MaxEntIRL
-    from companion.rstats import RRandom
+    from companion.core.demos import collect_demonstrations
+    from companion.worlds.features import onehot_states
+    from companion.methods.maxent import MaxEntIRL
+    from companion.core.rstats import RRandom
 
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy
@@ -81,11 +81,11 @@ def test_runaway_weights_are_reported_only_as_above_the_threshold(monkeypatch):
     # factor), so the page prints only "above 1000"; that, and the penalised fit, are robust.
     import numpy as np
 
-    from companion._checks import PERTURB_ENV
-    from companion.demos import collect_demonstrations
-    from companion.features import onehot_states
-    from companion.maxent import MaxEntIRL
-    from companion.soft import softmax_policy
+    from companion.core.checks import PERTURB_ENV
+    from companion.core.demos import collect_demonstrations
+    from companion.worlds.features import onehot_states
+    from companion.methods.maxent import MaxEntIRL
+    from companion.core.soft import softmax_policy
     from companion.worlds.gridworld import GridWorld
 
     slippery = GridWorld(slip=0.2)

@@ -17,19 +17,19 @@ from scipy.special import logsumexp
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
-from companion.cloning import BehaviouralCloning
-from companion.demos import Demonstrations, Trajectory, collect_demonstrations, rollout
-from companion.evaluation import evaluate_policy
-from companion.features import onehot_states, row_col_onehot
+from companion.methods.cloning import BehaviouralCloning
+from companion.core.demos import Demonstrations, Trajectory, collect_demonstrations, rollout
+from companion.core.evaluation import evaluate_policy
+from companion.worlds.features import onehot_states, row_col_onehot
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.maxent import (
+from companion.methods.maxent import (
     MaxEntIRL, demo_log_likelihood, finite_difference_gradient, trajectory_gradient,
     trajectory_log_likelihood)
 from companion.studies.maxent_irl import compare_with_cloning
-from companion.mdp import TabularMDP
-from companion.occupancy import state_visitation
-from companion.planning import value_iteration
-from companion.soft import soft_log_probs, soft_value_iteration, softmax_policy
+from companion.core.mdp import TabularMDP
+from companion.core.occupancy import state_visitation
+from companion.core.planning import value_iteration
+from companion.core.soft import soft_log_probs, soft_value_iteration, softmax_policy
 from test_occupancy import random_mdp      # random stochastic MDPs with a start distribution
 
 
@@ -616,10 +616,10 @@ def test_the_defaults_recover_the_experts_plan_on_the_demo():
     its plans return more on average (issue 21)."""
     import warnings
 
-    from companion.demos import collect_demonstrations
-    from companion.evaluation import evaluate_policy
-    from companion.planning import value_iteration
-    from companion.rstats import RRandom
+    from companion.core.demos import collect_demonstrations
+    from companion.core.evaluation import evaluate_policy
+    from companion.core.planning import value_iteration
+    from companion.core.rstats import RRandom
     from companion.worlds.gridworld import source_gridworld
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy

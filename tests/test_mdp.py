@@ -1,10 +1,10 @@
-"""Tests for companion.mdp: the sparse TabularMDP type and policy matrices."""
+"""Tests for companion.core.mdp: the sparse TabularMDP type and policy matrices."""
 
 import numpy as np
 import pytest
 from scipy import sparse
 
-from companion.mdp import TabularMDP, as_policy_matrix, is_deterministic_policy
+from companion.core.mdp import TabularMDP, as_policy_matrix, is_deterministic_policy
 
 
 def chain():
@@ -367,7 +367,7 @@ def test_replace_checks_what_it_patches(kwargs, exc, argname):
 def test_sample_next_draws_what_sample_index_draws_on_its_row():
     # the cached tables must reproduce sample_index(probs[s, a], rng) draw for draw, also with
     # zero entries before, between and after the non-zero ones and a point mass not at index 0
-    from companion.mdp import sample_index
+    from companion.core.mdp import sample_index
     probs = np.array([[[0.0, 0.3, 0.0, 0.7], [0.0, 0.0, 1.0, 0.0]],
                       [[0.2, 0.2, 0.6, 0.0], [0.1, 0.0, 0.0, 0.9]]])
     next_states = np.array([[[0, 1, 0, 1], [1, 0, 1, 0]], [[1, 0, 1, 1], [0, 1, 1, 0]]])
@@ -382,7 +382,7 @@ def test_sample_next_draws_what_sample_index_draws_on_its_row():
 
 def test_successor_values_match_the_expectation_matrix_bit_for_bit():
     # The planners' fused gather-and-sum must add p_k v(s'_k) exactly as the CSR product does.
-    from companion.mdp import _SuccessorValues
+    from companion.core.mdp import _SuccessorValues
     from companion.worlds.gridworld import GridWorld
     rng = np.random.default_rng(3)
     for slip in (0.0, 0.1, 0.3):

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from companion.demos import collect_demonstrations
+from companion.core.demos import collect_demonstrations
 from companion.worlds.gridworld import GridWorld
-from companion.mdp import TabularMDP
-from companion.occupancy import (absorbing_occupancy, empirical_feature_expectations,
+from companion.core.mdp import TabularMDP
+from companion.core.occupancy import (absorbing_occupancy, empirical_feature_expectations,
                                  feature_expectations, state_action_occupancy, state_visitation,
                                  trajectory_states)
-from companion.planning import value_iteration
+from companion.core.planning import value_iteration
 
 
 def random_mdp(seed, n_states=6, n_actions=3, k=2, n_terminal=0, gamma=0.9):
@@ -88,7 +88,7 @@ def test_occupancy_marginal_and_value_identity():
     pi = random_policy(5, mdp.n_states, mdp.n_actions)
     rho = state_action_occupancy(mdp, pi, horizon=40, gamma=0.9)
     assert np.all(rho[mdp.terminal] == 0)
-    from companion.evaluation import evaluate_policy
+    from companion.core.evaluation import evaluate_policy
     ev = evaluate_policy(mdp, pi, starts=np.arange(mdp.n_states), max_steps=40)
     assert np.sum(rho * mdp.reward) == pytest.approx(mdp.start_dist @ ev.returns, abs=1e-10)
 
@@ -164,7 +164,7 @@ def textbook_visitation(mdp, policies, horizon, gamma):
 
 @pytest.mark.parametrize("seed, k, n_terminal", [(0, 1, 0), (1, 3, 2), (2, 2, 1), (3, 1, 3)])
 def test_forward_pass_is_bitwise_the_textbook_formula(seed, k, n_terminal):
-    from companion.soft import soft_value_iteration
+    from companion.core.soft import soft_value_iteration
     mdp = random_mdp(seed, n_states=40, n_actions=4, k=k, n_terminal=n_terminal)
     rng = np.random.default_rng(seed)
     soft = soft_value_iteration(mdp, rng.normal(size=40), horizon=20, gamma=1.0)
@@ -181,7 +181,7 @@ def test_forward_pass_is_bitwise_the_textbook_formula(seed, k, n_terminal):
 def test_blocks_and_streaming_give_the_same_bits(monkeypatch):
     """Occupancy terms are formed in time blocks, and visitation without per-step rows is
     streamed; neither may change a bit, whatever the block size."""
-    import companion.occupancy as occ
+    import companion.core.occupancy as occ
     rng = np.random.default_rng(8)
     world = GridWorld(slip=0.2)
     pis = rng.dirichlet(np.ones(world.n_actions), size=(12, world.n_states))
@@ -210,7 +210,7 @@ def test_blocks_and_streaming_give_the_same_bits(monkeypatch):
     (dict(terminated="yes"), TypeError, "terminated must be a bool"),
 ])
 def test_a_trajectory_refuses_non_integral_and_inconsistent_fields(fields, exc, argname):
-    from companion.demos import Trajectory
+    from companion.core.demos import Trajectory
     args = dict(states=[0, 1], actions=[1, 1], rewards=[0.0, 1.0], final_state=2, terminated=True)
     args.update(fields)
     with pytest.raises(exc, match=argname):
@@ -218,14 +218,14 @@ def test_a_trajectory_refuses_non_integral_and_inconsistent_fields(fields, exc, 
 
 
 def test_a_trajectory_converts_whole_numbers_and_lists():
-    from companion.demos import Trajectory
+    from companion.core.demos import Trajectory
     tau = Trajectory([0.0, 1.0], [1, 1], [0, 1], np.int64(2), np.True_)
     assert tau.states.dtype == np.int64 and tau.states.tolist() == [0, 1]
     assert tau.rewards.dtype == float and tau.final_state == 2 and tau.terminated is True
 
 
 def test_check_demonstrations_refuses_a_step_from_a_terminal_state():
-    from companion.demos import Demonstrations, Trajectory, check_demonstrations
+    from companion.core.demos import Demonstrations, Trajectory, check_demonstrations
     world = GridWorld((3, 3), traps=[])                 # goal 8, terminal
     fine = Trajectory(np.array([6, 7]), np.array([3, 3]), np.zeros(2), 8, True)
     # the move 8 -> right -> 8 exists in the table (terminal cells keep their moves), but no
@@ -243,7 +243,7 @@ def test_check_demonstrations_refuses_a_step_from_a_terminal_state():
 
 
 def test_a_state_beyond_phi_is_a_clear_error():
-    from companion.demos import Trajectory
+    from companion.core.demos import Trajectory
     tau = Trajectory(np.array([0, 30]), np.array([1, 1]), np.zeros(2), 31, False)
     with pytest.raises(ValueError, match="phi must have one row per state .* got 25 rows, but a "
                                          "trajectory visits state 31"):
@@ -271,7 +271,7 @@ def test_n_states_checks_phi_against_the_world():
     lambda w, pi: absorbing_occupancy(w, pi, horizon=10**9),
 ])
 def test_a_horizon_beyond_the_cap_is_refused_at_once(call):
-    from companion.occupancy import MAX_HORIZON
+    from companion.core.occupancy import MAX_HORIZON
     world = GridWorld()
     with pytest.raises(ValueError, match=f"horizon must be <= {MAX_HORIZON:_}.* got 1_000_000_000"):
         call(world, np.zeros(25, dtype=int))

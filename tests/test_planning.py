@@ -1,4 +1,4 @@
-"""Tests for companion.planning: value iteration, greedy policies, exact policy evaluation."""
+"""Tests for companion.core.planning: value iteration, greedy policies, exact policy evaluation."""
 
 import warnings
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from sklearn.exceptions import ConvergenceWarning
 
-from companion.evaluation import evaluate_policy
+from companion.core.evaluation import evaluate_policy
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.mdp import TabularMDP
-from companion.planning import (
+from companion.core.mdp import TabularMDP
+from companion.core.planning import (
     ValueIterationResult,
     greedy_policy,
     plan,

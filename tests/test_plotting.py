@@ -1,4 +1,4 @@
-"""Tests for companion.plotting: arrows, labels, colours and errors (no pixels compared)."""
+"""Tests for companion.support.plotting: arrows, labels, colours and errors (no pixels compared)."""
 
 import matplotlib
 
@@ -11,10 +11,10 @@ from matplotlib.colors import to_rgba  # noqa: E402
 from matplotlib.text import Annotation  # noqa: E402
 
 from companion.worlds.gridworld import GridWorld  # noqa: E402
-from companion.planning import value_iteration  # noqa: E402
+from companion.core.planning import value_iteration  # noqa: E402
 
-from companion import plotting  # noqa: E402
-from companion.plotting import (  # noqa: E402
+from companion.support import plotting  # noqa: E402
+from companion.support.plotting import (  # noqa: E402
     COLOURS,
     DISAGREE_COLOUR,
     GOAL_COLOUR,
@@ -453,7 +453,7 @@ def test_notebook_figures_carry_width_and_text_size_through_the_kernel():
 
     nb = nbformat.v4.new_notebook()
     nb.cells = [
-        nbformat.v4.new_code_cell("from companion import plotting\nplotting.use_book_style()"),
+        nbformat.v4.new_code_cell("from companion.support import plotting\nplotting.use_book_style()"),
         nbformat.v4.new_code_cell("fig, axes = plotting.subplots(2)\naxes[0].plot([0, 1])\n"
                                   "axes[1].set_title(r'$\\pi_2$');"),
     ]

@@ -1,4 +1,4 @@
-"""Tests for companion.preferences: reward learning from pairwise trajectory preferences.
+"""Tests for companion.methods.preferences: reward learning from pairwise trajectory preferences.
 
 Known answers (returns as feature counts, the Bradley-Terry gradient against finite
 differences, closed-form maximum-likelihood fits, the likelihood's blind spots), the simulated
@@ -11,16 +11,16 @@ import pytest
 from sklearn.exceptions import NotFittedError
 from scipy.special import expit
 
-from companion.demos import Trajectory
-from companion.features import onehot_states
+from companion.core.demos import Trajectory
+from companion.worlds.features import onehot_states
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.planning import value_iteration
-from companion.preferences import (
+from companion.core.planning import value_iteration
+from companion.methods.preferences import (
     PreferenceRewardModel, bradley_terry_loss, bradley_terry_probability,
     fit_bradley_terry, sample_trajectory_pairs, simulate_preferences)
-from companion.occupancy import empirical_feature_expectations, trajectory_feature_counts
+from companion.core.occupancy import empirical_feature_expectations, trajectory_feature_counts
 from companion.studies.rl_and_rlhf import preference_sweep
-from companion.rstats import RRandom
+from companion.core.rstats import RRandom
 
 
 @pytest.fixture(scope="module")

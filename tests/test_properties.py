@@ -12,11 +12,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from companion.mdp import TabularMDP
-from companion.occupancy import absorbing_occupancy, state_action_occupancy
-from companion.planning import q_values, value_iteration
-from companion.rewards import potential_shaping
-from companion.planning import plan
+from companion.core.mdp import TabularMDP
+from companion.core.occupancy import absorbing_occupancy, state_action_occupancy
+from companion.core.planning import q_values, value_iteration
+from companion.methods.rewards import potential_shaping
+from companion.core.planning import plan
 
 PROPERTY = settings(max_examples=25, deadline=None, derandomize=True, database=None)
 

@@ -5,11 +5,11 @@ import itertools
 import numpy as np
 import pytest
 
-from companion.features import goal_distance, onehot_states, row_col_onehot
+from companion.worlds.features import goal_distance, onehot_states, row_col_onehot
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.mdp import TabularMDP
-from companion.planning import policy_evaluation, value_iteration
-from companion.rewards import (RewardSpec, add_constant, features_from_function, fit_linear_reward,
+from companion.core.mdp import TabularMDP
+from companion.core.planning import policy_evaluation, value_iteration
+from companion.methods.rewards import (RewardSpec, add_constant, features_from_function, fit_linear_reward,
                                is_policy_optimal, linear_reward, potential_shaping, reward_spec,
                                scale_reward)
 

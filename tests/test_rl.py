@@ -1,4 +1,4 @@
-"""Tests for companion.rl: tabular Q-learning, warm starts and exact learning curves.
+"""Tests for companion.methods.rl: tabular Q-learning, warm starts and exact learning curves.
 
 Known answers (convergence to the optimal Q on small chains, the warm start's greedy policy,
 the bookkeeping of environment steps, curves that equal an exact evaluation of the table they
@@ -13,17 +13,17 @@ import pytest
 from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.cloning import BehaviouralCloning, PenalisedOneVsRest
-from companion.demos import collect_demonstrations
-from companion.evaluation import evaluate_policy
-from companion.features import onehot_states, row_col_onehot
+from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
+from companion.core.demos import collect_demonstrations
+from companion.core.evaluation import evaluate_policy
+from companion.worlds.features import onehot_states, row_col_onehot
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.mdp import TabularMDP
-from companion.planning import greedy_policy, value_iteration
+from companion.core.mdp import TabularMDP
+from companion.core.planning import greedy_policy, value_iteration
 from companion.studies.rl_and_rlhf import learning_curves
-from companion.rl import QLearning, _behaviour_action, q_learning_update, steps_to_reach, warm_start_q
+from companion.methods.rl import QLearning, _behaviour_action, q_learning_update, steps_to_reach, warm_start_q
 from companion.worlds.shortcut import shortcut_worlds
-from companion.rstats import RRandom
+from companion.core.rstats import RRandom
 
 
 def chain(n=4, gamma=0.9):

@@ -1,4 +1,4 @@
-"""Tests for companion.rstats: R's random stream, R's glm.fit (binomial) and OneVsRestGLM.
+"""Tests for companion.core.rstats: R's random stream, R's glm.fit (binomial) and OneVsRestGLM.
 
 Known answers come from R (printed values quoted in the tests), from hand derivations of
 R's algorithms from those printed uniforms, from an independent maximum-likelihood fit, and,
@@ -14,7 +14,7 @@ from sklearn.exceptions import NotFittedError
 from scipy.optimize import minimize
 from scipy.special import expit
 
-from companion.rstats import (GLMWarning, OneVsRestGLM, RRandom, glm_binomial_fit, _dqrdc2,
+from companion.core.rstats import (GLMWarning, OneVsRestGLM, RRandom, glm_binomial_fit, _dqrdc2,
                               _dqrls, _fixup, _logit_linkinv, _logit_mu_eta,
                               _binomial_dev_resids, _temper_reference, _twist_numpy,
                               _twist_reference)
@@ -626,7 +626,7 @@ def test_dqrls_rank_deficient_is_least_squares_on_the_kept_columns():
 
 def test_glm_design_is_moved_under_the_robustness_check_and_its_decisions_hold(
         monkeypatch, logistic_data):
-    from companion import _checks
+    from companion.core import checks as _checks
 
     X, y = logistic_data
     monkeypatch.delenv(_checks.PERTURB_ENV, raising=False)
@@ -663,7 +663,7 @@ def test_ovr_warns_when_it_stops_at_max_iter_on_data_that_are_not_separated():
 
 
 def test_separation_is_decided_exactly():
-    from companion.rstats import _separated
+    from companion.core.rstats import _separated
     Z = np.column_stack([np.ones(6), np.arange(6.0)])
     assert _separated(Z, np.array([0, 0, 0, 1, 1, 1]))            # complete separation
     assert _separated(Z, np.array([0, 0, 1, 0, 1, 1])) is False   # overlap

@@ -1,4 +1,4 @@
-"""The glm port (:mod:`companion.rstats`) against R itself, from a committed golden file.
+"""The glm port (:mod:`companion.core.rstats`) against R itself, from a committed golden file.
 
 ``tests/data/glm_golden.json`` was written by real R (``tools/glm_golden.R``; ``make
 r-golden`` regenerates it): R 4.2.2 (Debian 12's ``r-base-core``) with Debian's reference BLAS
@@ -63,7 +63,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from companion.rstats import OneVsRestGLM, _dqrdc2, glm_binomial_fit
+from companion.core.rstats import OneVsRestGLM, _dqrdc2, glm_binomial_fit
 
 GOLDEN = Path(__file__).resolve().parent / "data" / "glm_golden.json"
 

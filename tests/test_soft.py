@@ -1,4 +1,4 @@
-"""Tests for companion.soft beyond those in test_maxent.py: convergence and the fast backup."""
+"""Tests for companion.core.soft beyond those in test_maxent.py: convergence and the fast backup."""
 
 import warnings
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from sklearn.exceptions import ConvergenceWarning
 
-from companion.mdp import TabularMDP
-from companion.soft import soft_value_iteration
+from companion.core.mdp import TabularMDP
+from companion.core.soft import soft_value_iteration
 
 
 def loop():

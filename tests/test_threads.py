@@ -1,8 +1,8 @@
-"""companion._threads.one_blas_thread: the one way the package limits BLAS threads."""
+"""companion.core.threads.one_blas_thread: the one way the package limits BLAS threads."""
 
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from companion._threads import one_blas_thread
+from companion.core.threads import one_blas_thread
 
 
 def _blas_threads():

@@ -1,4 +1,4 @@
-"""Tests for companion.toy_text: Gymnasium's tables read exactly, and the companion's worlds as
+"""Tests for companion.support.toy_text: Gymnasium's tables read exactly, and the companion's worlds as
 real Gymnasium environments."""
 
 import warnings
@@ -11,11 +11,11 @@ from gymnasium import spaces
 from gymnasium.error import DeprecatedEnv
 from gymnasium.utils.env_checker import check_env
 
-from companion.demos import rollout
-from companion.evaluation import evaluate_policy
-from companion.mdp import TabularMDP
-from companion.planning import policy_evaluation, value_iteration
-from companion.toy_text import (COMPANION_ENV_IDS, GymnasiumMDP, MDPEnv, from_gymnasium, record_episodes,
+from companion.core.demos import rollout
+from companion.core.evaluation import evaluate_policy
+from companion.core.mdp import TabularMDP
+from companion.core.planning import policy_evaluation, value_iteration
+from companion.support.toy_text import (COMPANION_ENV_IDS, GymnasiumMDP, MDPEnv, from_gymnasium, record_episodes,
                                 register_envs)
 from companion.worlds import BrakingRoad, Corridor, CueMaze, GridWorld
 
@@ -357,7 +357,7 @@ def registered():
 def test_importing_the_module_registers_nothing():
     import subprocess
     import sys
-    code = ("import gymnasium as gym, companion.toy_text as t; "
+    code = ("import gymnasium as gym, companion.support.toy_text as t; "
             "print(any(i in gym.registry for i in t.COMPANION_ENV_IDS))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

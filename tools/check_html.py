@@ -15,7 +15,7 @@ naming the page and the element, when
 * the page scrolls sideways;
 * an image fails to load, or its smallest text is shown smaller than ``--min-text-px`` (9 CSS
   px), at either width. The smallest text comes from the PNG's ``tEXt`` chunks written by
-  ``companion.plotting`` (``companion.min_font_pt``, ``companion.dpi``): ``pt * dpi / 72``
+  ``companion.support.plotting`` (``companion.min_font_pt``, ``companion.dpi``): ``pt * dpi / 72``
   image pixels, times displayed width over natural width. An image without them fails too
   ("unknown"; ``--allow-unknown-images`` only reports it), with an estimate under matplotlib's
   defaults (10 pt text at 100 dpi) for orientation. On a phone the book keeps each figure at
@@ -63,7 +63,7 @@ import threading
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
-from companion.plotting import read_png_text
+from companion.support.plotting import read_png_text
 
 DESKTOP, PHONE = 1280, 420
 MIN_TEXT_PX = 9.0
@@ -502,7 +502,7 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events, sc
             result.smallest_text = entry
         if estimated and not args.allow_unknown_images:
             fail("image-text", img["label"],
-                 f"no text-size metadata (make it under companion.plotting.use_book_style()); "
+                 f"no text-size metadata (make it under companion.support.plotting.use_book_style()); "
                  f"about {px:.1f} px if its text is matplotlib's default 10 pt at 100 dpi")
         elif not estimated and px < args.min_text_px:
             fail("image-text", img["label"], f"smallest text shown {px:.1f} px (< {args.min_text_px:g} px)")

@@ -35,10 +35,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from companion.demos import collect_demonstrations  # noqa: E402
-from companion.features import row_col_onehot  # noqa: E402
-from companion.planning import value_iteration  # noqa: E402
-from companion.rstats import RRandom  # noqa: E402
+from companion.core.demos import collect_demonstrations  # noqa: E402
+from companion.worlds.features import row_col_onehot  # noqa: E402
+from companion.core.planning import value_iteration  # noqa: E402
+from companion.core.rstats import RRandom  # noqa: E402
 from companion.worlds.gridworld import source_gridworld  # noqa: E402
 
 SEED = 20240619

@@ -1,6 +1,6 @@
 # tools/glm_golden.R -- R's own glm.fit(family = binomial()) and qr() on the cases written by
 # tools/glm_cases.py, saved as tests/data/glm_golden.json. tests/test_rstats_golden.py compares
-# the port (companion/rstats.py) with that file; it needs neither R nor this script.
+# the port (companion/core/rstats.py) with that file; it needs neither R nor this script.
 #
 # How to run (Rscript comes with Debian's r-base-core: apt-get install r-base-core):
 #   make r-golden

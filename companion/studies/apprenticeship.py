@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_float_array, as_index_array, check_int
-from ..occupancy import trajectory_feature_counts
+from ..core.checks import as_float_array, as_index_array, check_int
+from ..core.occupancy import trajectory_feature_counts
 
 
 __all__ = ["feature_expectation_errors"]
@@ -20,8 +20,8 @@ def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_
 
     The trajectories are cut into ``len(trajectories) // m`` consecutive disjoint blocks (at
     most ``max_blocks``); each block's estimate is
-    :func:`companion.occupancy.empirical_feature_expectations` (the mean of
-    :func:`~companion.occupancy.trajectory_feature_counts`), and its error is
+    :func:`companion.core.occupancy.empirical_feature_expectations` (the mean of
+    :func:`~companion.core.occupancy.trajectory_feature_counts`), and its error is
     ``||mu_hat - mu_true||_inf``. With independent episodes the blocks are independent draws
     of the estimator. ``mu_true`` should be the exact value for the same step cap
     (``feature_expectations(..., horizon=max_steps)``), for which the estimate is unbiased.
@@ -57,10 +57,10 @@ def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_
 # ---------------------------------------------------------------------------------------------
 # The stationary policy with a mixture's occupancy (hence its feature expectations)
 # ---------------------------------------------------------------------------------------------
-from .._checks import check_real as _check_real
-from ..apprenticeship import MixturePolicy as _MixturePolicy
-from ..mdp import check_mdp as _check_mdp
-from ..occupancy import state_action_occupancy as _state_action_occupancy
+from ..core.checks import check_real as _check_real
+from ..methods.apprenticeship import MixturePolicy as _MixturePolicy
+from ..core.mdp import check_mdp as _check_mdp
+from ..core.occupancy import state_action_occupancy as _state_action_occupancy
 
 __all__ += ["occupancy_policy"]
 
@@ -68,7 +68,7 @@ __all__ += ["occupancy_policy"]
 def occupancy_policy(mdp, mixture, *, gamma=None):
     """The stationary policy with the same discounted occupancy as a mixture of policies.
 
-    A :class:`~companion.apprenticeship.MixturePolicy` draws one component per episode; its
+    A :class:`~companion.methods.apprenticeship.MixturePolicy` draws one component per episode; its
     discounted state-action occupancy is ``rho = sum_j omega_j rho_j``. The stationary policy
     ``pi(a | s) = rho(s, a) / sum_b rho(s, b)`` (uniform where ``rho(s, .) = 0``) has exactly
     that occupancy: ``d_mix`` solves the flow equation ``d = rho_0 + gamma P_pi^T d`` of ``pi``,
@@ -89,8 +89,8 @@ def occupancy_policy(mdp, mixture, *, gamma=None):
 
     Examples
     --------
-    >>> from companion.apprenticeship import MixturePolicy
-    >>> from companion.occupancy import feature_expectations
+    >>> from companion.methods.apprenticeship import MixturePolicy
+    >>> from companion.core.occupancy import feature_expectations
     >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> mix = MixturePolicy([np.full(25, 1), np.full(25, 3)], [0.3, 0.7])

@@ -11,9 +11,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .._checks import check_int, check_probability
-from ..compounding import CloningProtocol, _check_corridor, cost_gap, expert_error, run_protocol
-from ..demos import as_seeds
+from ..core.checks import check_int, check_probability
+from ..methods.compounding import CloningProtocol, _check_corridor, cost_gap, expert_error, run_protocol
+from ..core.demos import as_seeds
 
 
 __all__ = ["RemedyEffect", "more_demonstrations", "noise_injection", "recovery_demonstrations", "history_input", "compare_remedies"]
@@ -233,7 +233,7 @@ def compare_remedies(corridor, seeds, *, horizon=100, base=None, factor=10, nois
         Passed to :func:`more_demonstrations`, :func:`noise_injection` (and
         :func:`history_input`) and :func:`recovery_demonstrations` (as ``length``).
     classifier : optional
-        Passed to :func:`companion.compounding.clone_policy`.
+        Passed to :func:`companion.methods.compounding.clone_policy`.
 
     The single-remedy functions take the same arguments and ``baseline_from``, an earlier
     :class:`RemedyEffect` with the same ``base``, ``seeds`` and ``horizon`` whose baseline

@@ -1,7 +1,7 @@
 """Studies of the page *Beyond the gridworld* (``book/beyond_gridworld.ipynb``).
 
 The book's methods on three of Gymnasium's toy-text environments, read into the companion by
-:func:`companion.toy_text.from_gymnasium`:
+:func:`companion.support.toy_text.from_gymnasium`:
 
 - :func:`make_task` -- an environment, its adapted MDP, the value-iteration expert and the
   features a reader would choose (one-hot cells, and a small hand-made set per environment);
@@ -27,15 +27,15 @@ import numpy as np
 from gymnasium.envs.toy_text.frozen_lake import generate_random_map
 from sklearn.exceptions import ConvergenceWarning
 
-from .._checks import as_index_array, check_int
-from ..cloning import BehaviouralCloning, TieBreakingLogisticRegression
-from ..dagger import DAgger
-from ..evaluation import evaluate_policy
-from ..gail import GAIL
-from ..maxent import MaxEntIRL
-from ..occupancy import state_visitation
-from ..planning import value_iteration
-from ..toy_text import from_gymnasium, record_episodes
+from ..core.checks import as_index_array, check_int
+from ..methods.cloning import BehaviouralCloning, TieBreakingLogisticRegression
+from ..methods.dagger import DAgger
+from ..core.evaluation import evaluate_policy
+from ..methods.gail import GAIL
+from ..methods.maxent import MaxEntIRL
+from ..core.occupancy import state_visitation
+from ..core.planning import value_iteration
+from ..support.toy_text import from_gymnasium, record_episodes
 
 __all__ = ["GAMMA", "MAX_STEPS", "METHODS", "Task", "make_task", "lake_task",
            "cloner",
@@ -144,7 +144,7 @@ def cloner():
     """The policy class of cloning and DAgger: logistic regression on one-hot cells, nearly
     unregularised (``C = 100``) so that a demonstrated cell's action is copied, solved by
     Newton-CG to a gradient below ``1e-8``, with ties between actions to the lowest index
-    (:class:`~companion.cloning.TieBreakingLogisticRegression`)."""
+    (:class:`~companion.methods.cloning.TieBreakingLogisticRegression`)."""
     return TieBreakingLogisticRegression(C=100.0, solver="newton-cg", tol=1e-8, max_iter=200)
 
 

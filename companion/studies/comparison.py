@@ -7,8 +7,8 @@ the earlier pages, with every method taken from its own module (nothing is re-im
 
 - :func:`distribution_shift` -- the growth exponent of the cost gap against the horizon for
   behavioural cloning and for DAgger on the tightrope
-  (:func:`companion.dagger.tightrope_dagger`, which measures with
-  :mod:`companion.compounding`);
+  (:func:`companion.methods.dagger.tightrope_dagger`, which measures with
+  :mod:`companion.methods.compounding`);
 - :func:`fit_methods` -- every method fitted to *one* demonstration set on a gridworld, with
   what each fit cost (wall time, expert queries, environment steps, planner calls);
 - :func:`method_policies` -- what each fitted method does in a given world: the
@@ -42,24 +42,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_index_array, check_int, check_real
-from ..apprenticeship import Apprenticeship, MixturePolicy, best_response
-from ..cloning import BehaviouralCloning, default_classifier
-from ..compounding import cost_gap, run_protocol
+from ..core.checks import as_index_array, check_int, check_real
+from ..methods.apprenticeship import Apprenticeship, MixturePolicy, best_response
+from ..methods.cloning import BehaviouralCloning, default_classifier
+from ..methods.compounding import cost_gap, run_protocol
 from ..worlds.corridor import Corridor
-from ..dagger import DAgger, tightrope_dagger
-from ..demos import Demonstrations, as_seeds, as_stream, collect_demonstrations, make_actor
-from ..evaluation import evaluate_policy
-from ..features import onehot_states
-from ..gail import GAIL
+from ..methods.dagger import DAgger, tightrope_dagger
+from ..core.demos import Demonstrations, as_seeds, as_stream, collect_demonstrations, make_actor
+from ..core.evaluation import evaluate_policy
+from ..worlds.features import onehot_states
+from ..methods.gail import GAIL
 from ..worlds.gridworld import GridWorld, source_gridworld
-from .._threads import one_blas_thread
-from ..maxent import MaxEntIRL
-from ..mdp import as_policy_matrix, check_mdp
-from ..occupancy import empirical_feature_expectations
-from ..planning import plan, value_iteration
-from ..reporting import about
-from ..soft import softmax_policy
+from ..core.threads import one_blas_thread
+from ..methods.maxent import MaxEntIRL
+from ..core.mdp import as_policy_matrix, check_mdp
+from ..core.occupancy import empirical_feature_expectations
+from ..core.planning import plan, value_iteration
+from ..support.reporting import about
+from ..core.soft import softmax_policy
 
 __all__ = [
     "ShiftEvidence",
@@ -107,8 +107,8 @@ class ShiftEvidence:
     maxent_gaps, apprenticeship_gaps : ndarray (n_seeds,)
         Largest cost gap over ``horizons`` of the greedy plan on the reward MaxEnt IRL learns
         from the same demonstrations, and of the max-margin apprenticeship mixture, both on
-        the corridor's lateral features (exact, :func:`companion.compounding.cost_gap`).
-    runs : list of companion.dagger.TightropeDagger
+        the corridor's lateral features (exact, :func:`companion.methods.compounding.cost_gap`).
+    runs : list of companion.methods.dagger.TightropeDagger
     """
 
     seeds: np.ndarray
@@ -129,10 +129,10 @@ class ShiftEvidence:
 def distribution_shift(seeds, *, horizons=None, n_iter=2, corridor=None):
     """Behavioural cloning against DAgger on the tightrope, one run per seed.
 
-    Each seed is one :func:`companion.dagger.tightrope_dagger` run: the cloning page's clone
+    Each seed is one :func:`companion.methods.dagger.tightrope_dagger` run: the cloning page's clone
     (round 0) and DAgger's policy after ``n_iter`` rounds, with their exact cost gaps over
     ``horizons`` and the fitted log-log slopes. The two inverse-RL methods learn from the same
-    demonstrations (:func:`companion.compounding.run_protocol`, same seed) with the
+    demonstrations (:func:`companion.methods.compounding.run_protocol`, same seed) with the
     corridor's lateral features: MaxEnt IRL (horizon = the takes' length, ``gamma = 1``,
     ridge ``1e-3``), then a greedy plan on its reward; max-margin apprenticeship learning on
     the empirical feature expectations, then its mixture. Their gaps are measured exactly too.
@@ -259,8 +259,8 @@ class FittedMethods:
         The world the methods were fitted in.
     demos : Demonstrations
     cloning : BehaviouralCloning
-    dagger : companion.dagger.DAgger
-    apprenticeship : companion.apprenticeship.Apprenticeship
+    dagger : companion.methods.dagger.DAgger
+    apprenticeship : companion.methods.apprenticeship.Apprenticeship
         Max-margin, fitted on :func:`task_features`.
     apprenticeship_direction : ndarray (3,)
         The reward direction of its last RL step.
@@ -309,16 +309,16 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
                 l2=1e-3):
     """Fit every method of the comparison to the same demonstrations, timing and counting.
 
-    - behavioural cloning: :class:`~companion.cloning.BehaviouralCloning` on one-hot states;
-    - DAgger: :class:`~companion.dagger.DAgger` started from the same data
+    - behavioural cloning: :class:`~companion.methods.cloning.BehaviouralCloning` on one-hot states;
+    - DAgger: :class:`~companion.methods.dagger.DAgger` started from the same data
       (``initial_demos``), ``dagger_rounds`` rounds of ``dagger_episodes`` episodes of the
       greedy learner rolled out from every non-terminal cell, labelled by ``expert``;
-    - apprenticeship learning: :class:`~companion.apprenticeship.Apprenticeship` (max-margin) on
+    - apprenticeship learning: :class:`~companion.methods.apprenticeship.Apprenticeship` (max-margin) on
       :func:`task_features`, fed the demonstrations' empirical feature expectations, started
       from the stay-at-home policy as on its page (``epsilon = 0.05``);
-    - MaxEnt IRL: :class:`~companion.maxent.MaxEntIRL` with one indicator per cell and with
+    - MaxEnt IRL: :class:`~companion.methods.maxent.MaxEntIRL` with one indicator per cell and with
       the task features (``horizon``, ``gamma = 1``, ridge ``l2``);
-    - GAIL: :class:`~companion.gail.GAIL` with its defaults but the entropy weight
+    - GAIL: :class:`~companion.methods.gail.GAIL` with its defaults but the entropy weight
       ``gail_entropy`` (:data:`GAIL_ENTROPY`), and ``gail_iter`` iterations (its ``history_``
       records only the first and the last iteration, ``record_every = gail_iter``: the
       comparison reads only the fitted learner and reward, and the per-iteration evaluations
@@ -336,7 +336,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     rng : None, int, numpy Generator
         DAgger's rollouts and labeller.
     classifier : optional
-        Classifier of cloning and DAgger; default :func:`companion.cloning.default_classifier`.
+        Classifier of cloning and DAgger; default :func:`companion.methods.cloning.default_classifier`.
     dagger_rounds, dagger_episodes, gail_iter : int
     gail_entropy : float > 0, default :data:`GAIL_ENTROPY`
         GAIL's entropy weight ``lambda``.
@@ -352,7 +352,7 @@ def fit_methods(mdp, demos, expert, *, rng=None, classifier=None, dagger_rounds=
     Examples
     --------
     >>> from companion.worlds.gridworld import source_gridworld
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world = source_gridworld()
     >>> expert = value_iteration(world).policy
     >>> demos = collect_demonstrations(world, expert, 10, rng=0, epsilon=0.15)
@@ -460,7 +460,7 @@ def method_policies(fitted, world=None):
 
     The methods that learn a policy (cloning, DAgger, GAIL's policy, the apprenticeship
     mixture) act as they are. The methods that learn a reward plan on it *in* ``world``,
-    with value iteration (:func:`companion.apprenticeship.best_response`, i.e. the entering
+    with value iteration (:func:`companion.methods.apprenticeship.best_response`, i.e. the entering
     reward ``w . phi(s)`` of ``world``'s own features and terminal value 0): one-hot MaxEnt
     keeps its reward per cell, the task-feature rewards (MaxEnt and the apprenticeship
     direction) are re-evaluated on ``world``'s goal, trap and ordinary cells, and GAIL's
@@ -471,7 +471,7 @@ def method_policies(fitted, world=None):
     -------
     dict of str -> policy
         Keyed by the names of :data:`METHODS`; values are arrays (S,) or (S, A), or a
-        :class:`~companion.apprenticeship.MixturePolicy`.
+        :class:`~companion.methods.apprenticeship.MixturePolicy`.
     """
     if not isinstance(fitted, FittedMethods):
         raise TypeError(f"fitted must be a FittedMethods, got {type(fitted).__name__}")
@@ -499,7 +499,7 @@ def method_policies(fitted, world=None):
 
 
 def evaluate_any(mdp, policy, **kwargs):
-    """:func:`companion.evaluation.evaluate_policy`, or the exact evaluation of a mixture.
+    """:func:`companion.core.evaluation.evaluate_policy`, or the exact evaluation of a mixture.
 
     Examples
     --------
@@ -595,7 +595,7 @@ def suboptimal_experts(seeds, *, temperature=2.0, n_episodes=20, max_steps=50, w
     """Every method on the demonstrations of a Boltzmann-rational demonstrator, over seeds.
 
     The demonstrator picks action ``a`` in state ``s`` with probability proportional to
-    ``exp(Q*(s, a) / temperature)`` (:func:`companion.soft.softmax_policy` of the optimal
+    ``exp(Q*(s, a) / temperature)`` (:func:`companion.core.soft.softmax_policy` of the optimal
     Q-values). For each seed, ``n_episodes`` demonstrations are drawn with numpy's Generator
     seeded by ``(seed, n_episodes)`` (the seeding of the MaxEnt page's comparison); all methods
     are fitted to them by :func:`fit_methods`, DAgger asking a labeller as noisy as the
@@ -790,7 +790,7 @@ def cost_table(costs, *, rounded_over=None):
     rounded_over : list of such dicts, optional
         The costs of every data set (e.g. ``TransferEvidence.costs``). When given, the forward
         solves and iterations of :data:`OPTIMISER_COUNTED` are shown as
-        ``"about N"``, ``N`` the round figure (:func:`companion.reporting.about`) of their mean
+        ``"about N"``, ``N`` the round figure (:func:`companion.support.reporting.about`) of their mean
         over these data sets, and the other counts as counted in ``costs``.
 
     Returns

@@ -10,13 +10,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_index_array, check_features, check_int, check_probability
-from ..cloning import BehaviouralCloning
-from ..dagger import DAgger, evaluate_rounds
-from ..demos import (Demonstrations, as_seeds, check_action_table, check_demonstrations,
+from ..core.checks import as_index_array, check_features, check_int, check_probability
+from ..methods.cloning import BehaviouralCloning
+from ..methods.dagger import DAgger, evaluate_rounds
+from ..core.demos import (Demonstrations, as_seeds, check_action_table, check_demonstrations,
                      collect_demonstrations, uniform_start)
-from ..evaluation import evaluate_policy
-from ..mdp import check_mdp
+from ..core.evaluation import evaluate_policy
+from ..core.mdp import check_mdp
 
 
 __all__ = ["CloningBaseline", "cloning_baseline", "GridComparison", "dagger_vs_cloning"]
@@ -46,7 +46,7 @@ def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochas
 
     For each budget ``n`` in ``n_labels``, a clone is fitted on the first ``n`` pairs of
     ``demos`` (episodes in recorded order, as an expert recording more would produce them)
-    and evaluated exactly with :func:`companion.evaluation.evaluate_policy`.
+    and evaluated exactly with :func:`companion.core.evaluation.evaluate_policy`.
 
     Parameters
     ----------
@@ -56,11 +56,11 @@ def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochas
     features : array (S, k)
     n_labels : sequence of int >= 1
     classifier : optional
-        As in :class:`~companion.cloning.BehaviouralCloning`.
+        As in :class:`~companion.methods.cloning.BehaviouralCloning`.
     stochastic : bool, default False
         Evaluate the clone by its predicted probabilities instead of its most probable action.
     eval_starts, eval_max_steps, gamma
-        As in :func:`companion.evaluation.evaluate_policy`.
+        As in :func:`companion.core.evaluation.evaluate_policy`.
 
     Returns
     -------
@@ -70,9 +70,9 @@ def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochas
     --------
     >>> from sklearn.tree import DecisionTreeClassifier
     >>> from companion.worlds.gridworld import source_gridworld
-    >>> from companion.planning import value_iteration
-    >>> from companion.features import row_col_onehot
-    >>> from companion.demos import collect_demonstrations
+    >>> from companion.core.planning import value_iteration
+    >>> from companion.worlds.features import row_col_onehot
+    >>> from companion.core.demos import collect_demonstrations
     >>> world = source_gridworld()
     >>> expert = value_iteration(world, terminal_value="reward").policy
     >>> demos = collect_demonstrations(world, expert, 3, rng=0)      # 3 x the same 8 steps
@@ -171,7 +171,7 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
 
     Per seed: the expert records demonstrations from ``mdp.start_dist`` with execution noise
     ``demo_epsilon`` (labels are its intended actions, see
-    :func:`companion.demos.collect_demonstrations` with ``labels="intended"``) on ``Generator([seed, 0])``. DAgger
+    :func:`companion.core.demos.collect_demonstrations` with ``labels="intended"``) on ``Generator([seed, 0])``. DAgger
     clones its first ``n_initial`` episodes (round 0) and then rolls its learner out from
     ``starts`` (on ``Generator([seed, 1])``). After every round, behavioural cloning is fitted
     on as many pairs of the expert's recording (continued as needed) as DAgger has labels
@@ -188,7 +188,7 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     seeds : sequence of int
     beta : DAgger's schedule, default "pure"
     n_initial, n_iter, episodes_per_iter, max_steps : int
-        As in :class:`companion.dagger.DAgger`.
+        As in :class:`companion.methods.dagger.DAgger`.
     demo_epsilon : float, default 0.15
         Execution noise of the demonstrations.
     starts : array of int, optional
@@ -206,8 +206,8 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
     --------
     >>> from sklearn.tree import DecisionTreeClassifier
     >>> from companion.worlds.gridworld import source_gridworld
-    >>> from companion.planning import value_iteration
-    >>> from companion.features import row_col_onehot
+    >>> from companion.core.planning import value_iteration
+    >>> from companion.worlds.features import row_col_onehot
     >>> world = source_gridworld()
     >>> expert = value_iteration(world, terminal_value="reward").policy
     >>> cmp = dagger_vs_cloning(world, expert, row_col_onehot(world),

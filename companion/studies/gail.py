@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, check_real
+from ..core.checks import as_float_array, check_real
 
 
 __all__ = ["OneStateSaddle", "one_state_saddle"]

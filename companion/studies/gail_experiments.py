@@ -10,12 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_float_array, as_index_array, check_int, check_real
-from ..demos import as_seeds, collect_demonstrations, epsilon_greedy
-from ..evaluation import episode_outcomes, evaluate_policy
-from ..gail import occupancy_distance
-from ..mdp import check_mdp
-from ..occupancy import absorbing_occupancy
+from ..core.checks import as_float_array, as_index_array, check_int, check_real
+from ..core.demos import as_seeds, collect_demonstrations, epsilon_greedy
+from ..core.evaluation import episode_outcomes, evaluate_policy
+from ..methods.gail import occupancy_distance
+from ..core.mdp import check_mdp
+from ..core.occupancy import absorbing_occupancy
 
 
 __all__ = ["ImitationStudy", "imitation_study", "TailBehaviour", "tail_behaviour"]
@@ -35,10 +35,10 @@ class ImitationStudy:
         protocol).
     start_success, other_terminal, length : ndarray
         From the start distribution: probability of reaching a goal, of ending in another
-        terminal state (the trap), and expected episode length (:func:`~companion.evaluation.episode_outcomes`).
+        terminal state (the trap), and expected episode length (:func:`~companion.core.evaluation.episode_outcomes`).
     tv : ndarray
         Total variation between the method's occupancy and the demonstrator's *exact*
-        occupancy (:func:`~companion.occupancy.absorbing_occupancy`, normalised), not the sample's.
+        occupancy (:func:`~companion.core.occupancy.absorbing_occupancy`, normalised), not the sample's.
     demonstrator : dict
         The same figures for the noisy demonstrator itself.
     """
@@ -69,7 +69,7 @@ def imitation_study(mdp, expert, methods, seeds, *, n_episodes=40, epsilon=0.15,
         ``methods[name](demos)`` returns a policy, (S,) or (S, A).
     seeds : sequence of int
     n_episodes, epsilon, max_steps :
-        As in :func:`companion.demos.collect_demonstrations`.
+        As in :func:`companion.core.demos.collect_demonstrations`.
 
     Returns
     -------

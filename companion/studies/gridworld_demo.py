@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import as_index_array, check_features, check_int, check_probability
-from ..cloning import BehaviouralCloning, PenalisedOneVsRest
-from ..demos import as_seeds, check_action_table, collect_demonstrations
-from ..evaluation import action_accuracy, evaluate_policy
-from ..mdp import check_mdp
+from ..core.checks import as_index_array, check_features, check_int, check_probability
+from ..methods.cloning import BehaviouralCloning, PenalisedOneVsRest
+from ..core.demos import as_seeds, check_action_table, collect_demonstrations
+from ..core.evaluation import action_accuracy, evaluate_policy
+from ..core.mdp import check_mdp
 
 __all__ = ["SWEEP_ALPHA", "sweep_classifier", "CloningSweep", "cloning_sweep"]
 
@@ -78,8 +78,8 @@ def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max
 
     For every size in ``n_episodes`` and every seed, demonstrations are drawn with numpy's
     ``Generator`` seeded by ``(seed, size)`` (independent streams), a
-    :class:`~companion.cloning.BehaviouralCloning` policy is fitted, and it is evaluated from
-    every non-terminal start with :func:`~companion.evaluation.evaluate_policy`.
+    :class:`~companion.methods.cloning.BehaviouralCloning` policy is fitted, and it is evaluated from
+    every non-terminal start with :func:`~companion.core.evaluation.evaluate_policy`.
 
     Parameters
     ----------
@@ -94,7 +94,7 @@ def cloning_sweep(mdp, expert, features, n_episodes, seeds, *, epsilon=0.15, max
     max_steps : int, default 50
         Step cap of demonstrations and of evaluation.
     classifier : optional
-        Passed to :class:`~companion.cloning.BehaviouralCloning` (cloned for every fit).
+        Passed to :class:`~companion.methods.cloning.BehaviouralCloning` (cloned for every fit).
         Default: :func:`sweep_classifier`, the page's one-vs-rest logistic model with a weak
         ridge penalty.
 

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import check_int, check_real
-from ..mdp import check_mdp
-from ..rewards import add_constant, is_policy_optimal, reward_spec
+from ..core.checks import check_int, check_real
+from ..core.mdp import check_mdp
+from ..methods.rewards import add_constant, is_policy_optimal, reward_spec
 
 __all__ = ["ConstantWindow", "constant_window", "loiter_constant", "exit_constant",
            "fixed_length_q"]
@@ -61,8 +61,8 @@ def _bisect(mdp, policy, inside, outside, tol, q_tol):
 def constant_window(mdp, policy, *, low=-50.0, high=50.0, tol=1e-9, q_tol=1e-9):
     """The interval of constants that leave ``policy`` optimal in the episodic form.
 
-    Adds ``c`` to every reward with :func:`companion.rewards.add_constant` (terminal values
-    unchanged) and asks :func:`companion.rewards.is_policy_optimal` whether ``policy`` is still
+    Adds ``c`` to every reward with :func:`companion.methods.rewards.add_constant` (terminal values
+    unchanged) and asks :func:`companion.methods.rewards.is_policy_optimal` whether ``policy`` is still
     optimal. The policy must be optimal at ``c = 0`` and not at ``low`` or ``high``; each end
     is then found by bisection to within ``tol``.
 
@@ -84,7 +84,7 @@ def constant_window(mdp, policy, *, low=-50.0, high=50.0, tol=1e-9, q_tol=1e-9):
     Examples
     --------
     >>> from companion.worlds.gridworld import source_gridworld
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world = source_gridworld()
     >>> expert = value_iteration(world, terminal_value="reward").policy
     >>> window = constant_window(world, expert)

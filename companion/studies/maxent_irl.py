@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.base import clone
 
-from .._checks import as_index_array, check_fitted, check_int
-from ..cloning import BehaviouralCloning
-from ..demos import as_seeds, collect_demonstrations
-from ..evaluation import evaluate_policy
-from ..maxent import MaxEntIRL
-from ..mdp import check_mdp
+from ..core.checks import as_index_array, check_fitted, check_int
+from ..methods.cloning import BehaviouralCloning
+from ..core.demos import as_seeds, collect_demonstrations
+from ..core.evaluation import evaluate_policy
+from ..methods.maxent import MaxEntIRL
+from ..core.mdp import check_mdp
 
 
 __all__ = ["CloningComparison", "compare_with_cloning"]
@@ -57,16 +57,16 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
 
     For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
     numpy's Generator seeded by ``(seed, n_episodes)``; clones
-    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`~companion.maxent.MaxEntIRL`) and of ``cloner`` (a
-    :class:`~companion.cloning.BehaviouralCloning`) are fitted to them, and both are
-    evaluated on ``mdp``'s true task with :func:`~companion.evaluation.evaluate_policy`.
+    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`~companion.methods.maxent.MaxEntIRL`) and of ``cloner`` (a
+    :class:`~companion.methods.cloning.BehaviouralCloning`) are fitted to them, and both are
+    evaluated on ``mdp``'s true task with :func:`~companion.core.evaluation.evaluate_policy`.
 
     Parameters
     ----------
     mdp : TabularMDP
     expert : array (S, A) or (S,)
         The demonstrator, e.g. a Boltzmann-rational policy from
-        :func:`companion.soft.softmax_policy`.
+        :func:`companion.core.soft.softmax_policy`.
     irl : MaxEntIRL
     cloner : BehaviouralCloning
     n_episodes : int
@@ -112,10 +112,10 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
 from scipy.optimize import minimize as _minimize
 from sklearn.base import BaseEstimator as _BaseEstimator
 
-from .._checks import as_float_array as _as_float_array, check_real as _check_real
-from .._threads import one_blas_thread as _one_blas_thread
-from ..occupancy import trajectory_states as _trajectory_states
-from ..planning import value_iteration as _value_iteration
+from ..core.checks import as_float_array as _as_float_array, check_real as _check_real
+from ..core.threads import one_blas_thread as _one_blas_thread
+from ..core.occupancy import trajectory_states as _trajectory_states
+from ..core.planning import value_iteration as _value_iteration
 
 
 def _logsumexp(x, axis):
@@ -132,7 +132,7 @@ def trajectory_soft_backward(mdp, reward, horizon):
     state (Ziebart et al. 2008 with the dynamics as base measure). Summing out the future gives
     ``Q_t(s, a) = r(s) + log E[exp V_{t+1}(s') | s, a]`` and ``V_t(s) = log sum_a exp Q_t(s, a)``:
     the expectation over the successor sits *inside* the exponential, unlike the causal backup
-    of :func:`companion.soft.soft_value_iteration`. Under this model the successor is not drawn
+    of :func:`companion.core.soft.soft_value_iteration`. Under this model the successor is not drawn
     from ``P`` but from the tilted ``P(s' | s, a) exp(V_{t+1}(s') - log E[exp V_{t+1}])``: the
     model lets the agent choose its luck.
 
@@ -155,7 +155,7 @@ def trajectory_soft_backward(mdp, reward, horizon):
     --------
     On deterministic moves the backup is the causal one:
 
-    >>> from companion.soft import soft_value_iteration
+    >>> from companion.core.soft import soft_value_iteration
     >>> from companion.worlds.gridworld import source_gridworld
     >>> world = source_gridworld()
     >>> v, pi, _ = trajectory_soft_backward(world, world.state_reward, 10)
@@ -197,7 +197,7 @@ class TrajectoryMaxEntIRL(_BaseEstimator):
     :func:`trajectory_soft_backward`, and its gradient is ``mu_hat - E_w[phi(tau)] - l2 w``, the
     model's expected counts coming from a forward pass through the soft policy *and* the tilted
     successors. On deterministic dynamics it coincides with
-    :class:`companion.maxent.MaxEntIRL` (``gamma=1``); on stochastic dynamics it is the
+    :class:`companion.methods.maxent.MaxEntIRL` (``gamma=1``); on stochastic dynamics it is the
     non-causal model the causal entropy of Ziebart (2010) replaces.
 
     Parameters
@@ -225,8 +225,8 @@ class TrajectoryMaxEntIRL(_BaseEstimator):
 
     Examples
     --------
-    >>> from companion.demos import collect_demonstrations
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.demos import collect_demonstrations
+    >>> from companion.core.planning import value_iteration
     >>> from companion.worlds.gridworld import GridWorld
     >>> world = GridWorld((3, 3), traps=[], slip=0.2)
     >>> demos = collect_demonstrations(world, value_iteration(world).policy, 10, rng=0, max_steps=12)

@@ -20,7 +20,7 @@ that page reuses the experiments of the earlier pages.
   (Ross, Gordon & Bagnell 2011) started from the confused clone.
 - **The clone's ceiling.** :func:`clone_ceiling_study` clones a systematically mediocre
   teacher at growing data sizes and compares the clones with planning on a reward: the true one,
-  and one recovered by maximum-entropy IRL (:class:`companion.maxent.MaxEntIRL`).
+  and one recovered by maximum-entropy IRL (:class:`companion.methods.maxent.MaxEntIRL`).
 
 References
 ----------
@@ -38,14 +38,14 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
-from .._checks import (as_float_array, as_index_array, check_classifier, check_features, check_int,
+from ..core.checks import (as_float_array, as_index_array, check_classifier, check_features, check_int,
                        check_probability)
-from ..cloning import BehaviouralCloning, TiedKNeighborsClassifier
-from ..dagger import DAgger
-from ..demos import as_seeds, check_action_table, collect_demonstrations, uniform_start
-from ..evaluation import evaluate_policy
-from ..maxent import MaxEntIRL
-from ..planning import value_iteration
+from ..methods.cloning import BehaviouralCloning, TiedKNeighborsClassifier
+from ..methods.dagger import DAgger
+from ..core.demos import as_seeds, check_action_table, collect_demonstrations, uniform_start
+from ..core.evaluation import evaluate_policy
+from ..methods.maxent import MaxEntIRL
+from ..core.planning import value_iteration
 from ..worlds.braking_road import BrakingRoad
 from ..worlds.cue_maze import CueMaze
 
@@ -117,7 +117,7 @@ def hidden_state_study(maze, feature_maps, sizes, seeds, *, classifier=None):
 
     For each size ``n`` and seed, ``n`` expert episodes are drawn with numpy's Generator seeded
     by ``(seed, n)`` (the same data for every feature map), a
-    :class:`~companion.cloning.BehaviouralCloning` policy is fitted per map and evaluated
+    :class:`~companion.methods.cloning.BehaviouralCloning` policy is fitted per map and evaluated
     exactly from both start states.
 
     Parameters
@@ -220,7 +220,7 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
 
     For each size ``n`` and seed, ``n`` expert episodes are drawn with numpy's Generator
     seeded by ``(seed, n)``. On the same data, clones are fitted on (stretch, light), on the
-    stretch alone and on (exact distance, light); DAgger (:class:`companion.dagger.DAgger`)
+    stretch alone and on (exact distance, light); DAgger (:class:`companion.methods.dagger.DAgger`)
     starts from the first clone's data and runs ``n_rounds`` rounds of
     ``episodes_per_round`` learner episodes, labelled by :meth:`~companion.worlds.braking_road.BrakingRoad.labeller` on
     ``Generator([seed, n, 1])``. Every policy is evaluated exactly from the start.
@@ -325,10 +325,10 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
 
     For each size ``n`` and seed, the teacher records ``n`` episodes from uniformly drawn
     non-terminal starts with execution noise ``noise``, each state labelled with the action the
-    teacher meant (:func:`companion.demos.collect_demonstrations` with ``labels="intended"``, on
-    ``Generator([seed, n])``). A :class:`~companion.cloning.BehaviouralCloning` policy is fitted
+    teacher meant (:func:`companion.core.demos.collect_demonstrations` with ``labels="intended"``, on
+    ``Generator([seed, n])``). A :class:`~companion.methods.cloning.BehaviouralCloning` policy is fitted
     and evaluated exactly from every non-terminal start. With ``irl_features``, a
-    :class:`companion.maxent.MaxEntIRL` reward with those features is fitted to the same
+    :class:`companion.methods.maxent.MaxEntIRL` reward with those features is fitted to the same
     episodes (horizon ``max_steps``, ridge ``irl_l2``) and its greedy plan on ``mdp`` is
     evaluated the same way.
 
@@ -356,7 +356,7 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     Examples
     --------
     >>> from companion.worlds.shortcut import shortcut_worlds
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> maze, believed = shortcut_worlds()
     >>> study = clone_ceiling_study(maze, value_iteration(believed).policy, [200], [0])
     >>> round(float(study.clone_returns[0, 0]), 3), round(study.teacher_return, 3)
@@ -438,8 +438,8 @@ def noisy_demonstrator_study(mdp, expert, n_episodes, seeds, *, epsilon=0.15, fe
     The demonstrator follows ``expert`` and, with probability ``epsilon`` at each step, acts
     uniformly at random instead. It records ``n_episodes`` episodes from uniformly drawn
     non-terminal starts, each state labelled with the action it *executed*, noise included
-    (:func:`companion.demos.collect_demonstrations` with ``labels="executed"``, on
-    ``Generator([seed, n_episodes])``). A greedy :class:`~companion.cloning.BehaviouralCloning`
+    (:func:`companion.core.demos.collect_demonstrations` with ``labels="executed"``, on
+    ``Generator([seed, n_episodes])``). A greedy :class:`~companion.methods.cloning.BehaviouralCloning`
     policy (the most likely label of each state) is fitted and evaluated exactly. Because the
     noise is unsystematic, the most likely label of a well-covered state is the expert's
     action, so the clone can beat the demonstrator it copies: the counterpart of
@@ -466,14 +466,14 @@ def noisy_demonstrator_study(mdp, expert, n_episodes, seeds, *, epsilon=0.15, fe
     Examples
     --------
     >>> from companion.worlds.gridworld import source_gridworld
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world = source_gridworld()
     >>> study = noisy_demonstrator_study(world, value_iteration(world).policy, 100, [0])
     >>> bool(study.clone_success[0] > study.demonstrator_success)
     True
     """
 
-    from ..demos import epsilon_greedy
+    from ..core.demos import epsilon_greedy
 
     expert = check_action_table(expert, mdp, "expert")
     n_episodes = check_int(n_episodes, "n_episodes", low=1)

@@ -1,6 +1,6 @@
 """Studies of the page *Relation to RL and RLHF* (``book/rl_and_rlhf.ipynb``).
 
-- :func:`learning_curves` -- Q-learning (:class:`companion.rl.QLearning`) from scratch or
+- :func:`learning_curves` -- Q-learning (:class:`companion.methods.rl.QLearning`) from scratch or
   warm-started, over seeds, evaluated exactly;
 - :func:`preference_sweep` -- Bradley-Terry reward learning over comparison budgets and seeds.
 """
@@ -11,14 +11,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_index_array, check_features, check_int
-from ..demos import as_seeds
-from ..evaluation import evaluate_policy
-from ..mdp import check_mdp
-from ..planning import TIE_TOL, plan, value_iteration
-from ..preferences import (PreferenceRewardModel, _check_temperature, _count_differences,
+from ..core.checks import as_index_array, check_features, check_int
+from ..core.demos import as_seeds
+from ..core.evaluation import evaluate_policy
+from ..core.mdp import check_mdp
+from ..core.planning import TIE_TOL, plan, value_iteration
+from ..methods.preferences import (PreferenceRewardModel, _check_temperature, _count_differences,
                            sample_trajectory_pairs, simulate_preferences)
-from ..rl import QLearning
+from ..methods.rl import QLearning
 
 
 __all__ = ["LearningCurves", "learning_curves", "PreferenceSweep", "preference_sweep"]
@@ -46,10 +46,10 @@ class LearningCurves:
 
 def learning_curves(mdp, n_steps, seeds, *, init_policies=None, eval_every=100, eval_starts=None,
                     eval_max_steps=50, **params):
-    """Run :class:`~companion.rl.QLearning` once per seed and evaluate its curves exactly.
+    """Run :class:`~companion.methods.rl.QLearning` once per seed and evaluate its curves exactly.
 
     Every ``eval_every`` steps of each run, the greedy policy of the table is evaluated with
-    :func:`companion.evaluation.evaluate_policy` (once per distinct policy).
+    :func:`companion.core.evaluation.evaluate_policy` (once per distinct policy).
 
     Parameters
     ----------
@@ -67,7 +67,7 @@ def learning_curves(mdp, n_steps, seeds, *, init_policies=None, eval_every=100, 
     eval_max_steps : int, default 50
         Step cap of the evaluation.
     **params
-        Hyper-parameters of :class:`~companion.rl.QLearning` (``alpha``, ``epsilon``,
+        Hyper-parameters of :class:`~companion.methods.rl.QLearning` (``alpha``, ``epsilon``,
         ``bonus``, ``starts``, ``max_episode_steps``, ...).
 
     Returns
@@ -118,7 +118,7 @@ def learning_curves(mdp, n_steps, seeds, *, init_policies=None, eval_every=100, 
 
 # ---------------------------------------------------------------------------- the pipeline
 def _tied_sign(x):
-    """``np.sign(x)``, with 0 for entries within :data:`~companion.planning.TIE_TOL` (relative to
+    """``np.sign(x)``, with 0 for entries within :data:`~companion.core.planning.TIE_TOL` (relative to
     ``max(1, max |x|)``) of zero: two returns equal in exact arithmetic (two trajectories that
     end alike, by different cells) are a tie, whatever their last bits say."""
     x = np.asarray(x, dtype=float)
@@ -140,7 +140,7 @@ class PreferenceSweep:
     agreement : ndarray
         Fraction of held-out pairs (drawn from the same mix, never labelled) that the learned
         reward orders like the true return. Pairs whose true returns tie (within
-        :data:`~companion.planning.TIE_TOL`) are skipped; a learned tie is not an ordering.
+        :data:`~companion.core.planning.TIE_TOL`) are skipped; a learned tie is not an ordering.
     rewards : ndarray (n_budgets, n_seeds, S)
         The learned rewards.
     optimal_success, optimal_return : float
@@ -168,24 +168,24 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, temperatu
     only, so two feature maps swept with the same seeds see exactly the same comparisons;
     passing several maps at once (a mapping) samples them once and fits every map on them,
     with the same results as one call per map. For each budget a
-    :class:`~companion.preferences.PreferenceRewardModel` is fitted (ridge penalty ``l2``), the
+    :class:`~companion.methods.preferences.PreferenceRewardModel` is fitted (ridge penalty ``l2``), the
     policy is the value-iteration policy of the learned reward
-    (:func:`companion.planning.plan`, terminal value 0), and it is evaluated with
-    :func:`companion.evaluation.evaluate_policy` under the true reward.
+    (:func:`companion.core.planning.plan`, terminal value 0), and it is evaluated with
+    :func:`companion.core.evaluation.evaluate_policy` under the true reward.
 
     Parameters
     ----------
     mdp : TabularMDP
         Must carry an entering-state reward (``mdp.state_reward``), which the annotator uses.
     policies, epsilon, starts, max_steps
-        As in :func:`~companion.preferences.sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
+        As in :func:`~companion.methods.preferences.sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
     features : array (S, k), or mapping of name to array (S, k)
         The reward model's state features; a mapping sweeps every feature map on the same
         comparisons.
     n_comparisons : sequence of int
     seeds : sequence of int
     temperature : float in [0, inf], default 1
-        The annotator's temperature (:func:`~companion.preferences.simulate_preferences`): 0
+        The annotator's temperature (:func:`~companion.methods.preferences.simulate_preferences`): 0
         always prefers the higher true return, larger values choose more nearly at random.
     l2 : float, default 0.1
         Ridge penalty of the reward model (the page's kappa).

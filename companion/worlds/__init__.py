@@ -6,7 +6,7 @@
 - :mod:`companion.worlds.braking_road` -- a car, an obstacle, and a tell-tale brake light;
 - :mod:`companion.worlds.shortcut` -- a world with a shortcut its demonstrator does not know.
 
-Every world is a :class:`companion.mdp.TabularMDP`.
+Every world is a :class:`companion.core.mdp.TabularMDP`.
 """
 
 from .braking_road import BRAKE, DRIVE, ROAD_ACTIONS, BrakingRoad

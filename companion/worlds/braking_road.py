@@ -12,9 +12,9 @@ de Haan, P., Jayaraman, D. & Levine, S. (2019). Causal confusion in imitation le
 """
 
 from __future__ import annotations
-from ..demos import Demonstrations
-from ..mdp import TabularMDP
-from .._checks import as_index_array, check_gamma, check_int, check_rng
+from ..core.demos import Demonstrations
+from ..core.mdp import TabularMDP
+from ..core.checks import as_index_array, check_gamma, check_int, check_rng
 import numpy as np
 
 

@@ -17,8 +17,8 @@ and one MDP serves every horizon ``T``.
 Costs. Entering a ground cell costs 1, entering the rope costs 0, so the per-step cost is
 ``c(s, a) = 1{s' off the rope}`` in [0, 1] and ``J(pi) = E[sum_{t<T} c(s_t, a_t)]`` counts the
 steps ended off the rope. The MDP stores rewards ``-c`` (entering-state convention), so
-``companion.evaluation.evaluate_policy(corridor, pi, gamma=1.0, max_steps=T)`` returns
-``-J`` exactly; :func:`companion.compounding.expected_cost` wraps this.
+``companion.core.evaluation.evaluate_policy(corridor, pi, gamma=1.0, max_steps=T)`` returns
+``-J`` exactly; :func:`companion.methods.compounding.expected_cost` wraps this.
 
 The expert walks forward on the rope and, on the ground, steps towards the rope: a
 recovery action exists everywhere, but an expert who never leaves the rope never shows it.
@@ -36,9 +36,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import check_gamma, check_int
-from ..demos import uniform_start
-from ..mdp import TabularMDP, start_distribution
+from ..core.checks import check_gamma, check_int
+from ..core.demos import uniform_start
+from ..core.mdp import TabularMDP, start_distribution
 
 __all__ = ["Corridor", "CORRIDOR_ACTIONS", "FORWARD", "LEFT", "RIGHT"]
 
@@ -64,7 +64,7 @@ class Corridor(TabularMDP):
         same at every time step); an int is a rope *position*; an array is a distribution
         over all states.
     gamma : float, default 0.99
-        Stored discount (required by :class:`~companion.mdp.TabularMDP`); the horizon-``T`` analyses use
+        Stored discount (required by :class:`~companion.core.mdp.TabularMDP`); the horizon-``T`` analyses use
         ``gamma = 1``.
 
     Attributes
@@ -197,7 +197,7 @@ class Corridor(TabularMDP):
 
         A partial observation (rope is the reference, 0): off the rope the walker cannot tell
         which way it fell, so no function of this feature alone recovers reliably (see the
-        history remedy in :mod:`companion.compounding`).
+        history remedy in :mod:`companion.methods.compounding`).
 
         >>> Corridor(length=1).contact_features().ravel().tolist()
         [1.0, 0.0, 1.0]

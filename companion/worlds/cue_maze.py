@@ -6,8 +6,8 @@ current cell cannot, and one given enough history can (:meth:`CueMaze.observatio
 """
 
 from __future__ import annotations
-from ..mdp import TabularMDP
-from .._checks import check_gamma, check_int
+from ..core.mdp import TabularMDP
+from ..core.checks import check_gamma, check_int
 import numpy as np
 
 

@@ -1,6 +1,6 @@
 """Gridworlds: the book's running example.
 
-A :class:`GridWorld` is a :class:`~companion.mdp.TabularMDP` laid out on a rectangle of
+A :class:`GridWorld` is a :class:`~companion.core.mdp.TabularMDP` laid out on a rectangle of
 cells, numbered row-major from the top-left (state ``s = row * n_cols + col``, zero-based).
 The four actions are up, down, left and right, in that order (the source chapter's order;
 its R code prints them as 1-4). A move into the border or into a wall leaves the agent where
@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import as_index_array, check_int, check_probability, check_real
-from ..mdp import TabularMDP
+from ..core.checks import as_index_array, check_int, check_probability, check_real
+from ..core.mdp import TabularMDP
 
 __all__ = ["GridWorld", "source_gridworld", "ACTIONS", "ACTION_DELTAS", "MAP_SYMBOLS"]
 
@@ -51,7 +51,7 @@ class GridWorld(TabularMDP):
         ``goals``, ``traps`` and ``walls`` are always *sequences* of cells, even of one:
         ``goals=[(4, 4)]``. A flat sequence of integers, ``goals=[4, 4]`` or ``(4, 4)``, is
         refused rather than read as one cell, since it could as well mean the state indices
-        4 and 4 (a :class:`~companion.mdp.TabularMDP` takes state indices).
+        4 and 4 (a :class:`~companion.core.mdp.TabularMDP` takes state indices).
     goal_reward, trap_reward, step_reward : float
         Rewards for entering a goal, a trap, or any other cell (defaults 10, -10, -0.1).
     gamma : float, default 0.95
@@ -248,7 +248,7 @@ def _cell_array(arg, name):
     """``arg``, a sequence of (row, col) cells, as an int array (n, 2); refused otherwise.
 
     A flat sequence of integers is refused, even one of length two: ``[4, 4]`` could mean the
-    cell (4, 4) or the state indices 4 and 4 (a :class:`~companion.mdp.TabularMDP` takes
+    cell (4, 4) or the state indices 4 and 4 (a :class:`~companion.core.mdp.TabularMDP` takes
     states), and reading it either way silently would be a guess.
     """
     try:

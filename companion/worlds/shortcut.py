@@ -32,7 +32,7 @@ def shortcut_worlds(**kwargs):
 
     Examples
     --------
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world, believed = shortcut_worlds()
     >>> world.render(value_iteration(believed).policy).splitlines()[:3]   # the detour
     ['vvvvvv', '>>>>>v', '#v###v']

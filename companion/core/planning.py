@@ -3,7 +3,7 @@
 These are the "RL with a model" solvers that the imitation and inverse-RL methods call: the
 expert of every experiment is a value-iteration policy, and IRL methods solve the forward
 problem for each candidate reward. All backups are vectorised over states and actions through
-:meth:`companion.mdp.TabularMDP.expect`; policy evaluation is one sparse linear solve.
+:meth:`companion.core.mdp.TabularMDP.expect`; policy evaluation is one sparse linear solve.
 
 Terminal states. An episode ends on entering a terminal state, so a planner needs the value of
 standing in one. ``terminal_value=0`` is the textbook convention. The source chapter's R code
@@ -20,7 +20,7 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
+from .checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
 from .mdp import _SuccessorValues, as_policy_matrix, check_mdp
 
 __all__ = [
@@ -237,7 +237,7 @@ def plan(mdp, reward, *, terminal_value=0.0, gamma=None, tol=1e-8, max_iter=10_0
     """Plan greedily on a (learned) reward: value iteration on ``mdp``'s dynamics with ``reward``.
 
     The last step of every reward-learning method: the reward is put on the MDP's dynamics
-    (:meth:`~companion.mdp.TabularMDP.replace`) and solved by :func:`value_iteration`.
+    (:meth:`~companion.core.mdp.TabularMDP.replace`) and solved by :func:`value_iteration`.
 
     Parameters
     ----------

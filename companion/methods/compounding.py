@@ -5,9 +5,9 @@ Ross & Bagnell (2010) bound the extra cost of a cloned policy over a horizon of 
 module measures every quantity in that statement without sampling episodes:
 
 - :func:`expected_cost` -- ``J_T(pi) = E[sum_{t=1}^T c(s_t, a_t)]`` with ``c = -reward``, by the
-  exact backward recursion of :func:`companion.evaluation.evaluate_policy` (``gamma = 1``);
+  exact backward recursion of :func:`companion.core.evaluation.evaluate_policy` (``gamma = 1``);
 - :func:`expert_error` -- ``eps_T = (1/T) sum_t E_{s ~ d_t^E}[pi(a != pi_E(s) | s)]``, from the
-  expert's exact per-step state distributions (:func:`companion.occupancy.state_visitation`),
+  expert's exact per-step state distributions (:func:`companion.core.occupancy.state_visitation`),
   and :func:`own_distribution_error`, the same on the learner's own distributions ``d_t^pi``;
 - :func:`cost_gap` -- ``J_T(pi) - J_T(pi_E)`` for a list of horizons and *any* policy, so a
   clone, a DAgger policy or a hand-made policy are measured the same way;
@@ -21,7 +21,7 @@ Time convention: steps are ``t = 1..T``; ``eps_t`` is the error at the state of 
 [0, 1] for the bounds to apply.
 
 The same error measured on the *learner's* own states, :func:`own_distribution_error`, is the
-``eps`` of DAgger's linear bound (:mod:`companion.dagger`); both come from one computation.
+``eps`` of DAgger's linear bound (:mod:`companion.methods.dagger`); both come from one computation.
 
 The rest of the module is the tightrope's cloning protocol
 (:class:`companion.worlds.corridor.Corridor`): demonstrations recorded under a
@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import (
+from ..core.checks import (
     as_float_array,
     as_index_array,
     check_int,
@@ -52,11 +52,11 @@ from ._checks import (
     check_real,
 )
 from .cloning import BehaviouralCloning, default_classifier
-from .demos import Demonstrations, check_action_table, collect_demonstrations, uniform_start
-from .evaluation import evaluate_policy
-from .mdp import TabularMDP, as_policy_matrix, check_mdp
-from .occupancy import _start, state_visitation   # _start: the start distribution, validated
-from .worlds.corridor import Corridor
+from ..core.demos import Demonstrations, check_action_table, collect_demonstrations, uniform_start
+from ..core.evaluation import evaluate_policy
+from ..core.mdp import TabularMDP, as_policy_matrix, check_mdp
+from ..core.occupancy import _start, state_visitation   # _start: the start distribution, validated
+from ..worlds.corridor import Corridor
 
 __all__ = [
     "expected_cost",
@@ -90,7 +90,7 @@ def expected_cost(mdp, policy, horizons, *, start=None):
     """Exact expected total cost ``J_T(pi) = E[sum_{t=1}^T c(s_t, a_t)]`` for each horizon.
 
     The cost is ``c = -mdp.reward``; each value is one call of
-    :func:`companion.evaluation.evaluate_policy` with ``gamma=1.0, max_steps=T`` (a backward
+    :func:`companion.core.evaluation.evaluate_policy` with ``gamma=1.0, max_steps=T`` (a backward
     recursion, no sampling), averaged over the start distribution.
 
     Parameters
@@ -467,7 +467,7 @@ def history_features(features, n_actions):
 
 # ---------------------------------------------------------------------------- the clone
 def clone_policy(demos, features, n_actions, classifier=None):
-    """Fit :class:`~companion.cloning.BehaviouralCloning` and return the clone as a stochastic policy (S, A).
+    """Fit :class:`~companion.methods.cloning.BehaviouralCloning` and return the clone as a stochastic policy (S, A).
 
     The clone acts by the classifier's predicted probabilities (``predict_proba``), so a
     classifier that puts probability ``eps`` on wrong actions errs at rate ``eps``; actions

@@ -19,7 +19,7 @@ import copy
 import numpy as np
 from scipy import sparse
 
-from ._checks import (
+from .checks import (
     as_float_array,
     as_index_array,
     check_distribution,
@@ -54,7 +54,7 @@ class TabularMDP:
         A start state, or a start distribution of shape (S,).
     goals : array_like, optional
         States that count as *success* when reached (boolean mask or indices); used by
-        :func:`companion.evaluation.evaluate_policy`. Defaults to none.
+        :func:`companion.core.evaluation.evaluate_policy`. Defaults to none.
     action_names : sequence of str, optional
         Names of the actions, for printing and plotting.
 
@@ -212,7 +212,7 @@ class TabularMDP:
         """Draw a successor of ``(state, action)``.
 
         A deterministic move draws no random number, so a seeded stream is consumed only by
-        genuine randomness (this keeps runs on :class:`companion.rstats.RRandom` in step with
+        genuine randomness (this keeps runs on :class:`companion.core.rstats.RRandom` in step with
         the source chapter's R code).
         """
         return self._sampler()(state, action, rng)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_float_array, as_index_array, check_distribution, check_int, check_real
+from .checks import as_float_array, as_index_array, check_distribution, check_int, check_real
 from .mdp import as_policy_matrix, check_mdp
 from .occupancy import _check_horizon, state_visitation
 
@@ -64,7 +64,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
         Start states; by default every non-terminal state (the source chapter's protocol,
         which exposes the states the demonstrations never covered).
     max_steps : int, default 50
-        Episode length cap, at most :data:`companion.occupancy.MAX_HORIZON` (``10**6``).
+        Episode length cap, at most :data:`companion.core.occupancy.MAX_HORIZON` (``10**6``).
     gamma : float in [0, 1], optional
         Discount of the return; defaults to ``mdp.gamma``. ``gamma=1`` gives the undiscounted
         finite-horizon total, as in the horizon-``T`` cost analyses of behavioural cloning.
@@ -76,7 +76,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     Raises
     ------
     ValueError
-        When ``max_steps`` exceeds :data:`~companion.occupancy.MAX_HORIZON` (one backward
+        When ``max_steps`` exceeds :data:`~companion.core.occupancy.MAX_HORIZON` (one backward
         sweep per step: the sweeps stop early, with the same result, once the values no
         longer change, but a policy that never ends an episode would sweep to the end), or
         ``starts`` is omitted and ``mdp`` has no non-terminal state to start from.
@@ -90,7 +90,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     Examples
     --------
     >>> from companion.worlds.gridworld import GridWorld
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world = GridWorld()
     >>> ev = evaluate_policy(world, value_iteration(world).policy)
     >>> ev.success_rate, round(ev.mean_return, 3)
@@ -121,7 +121,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
 
 
 #: What to use instead of a longer step cap (the cap's error message says it).
-_LONG_RUN = ("companion.planning.policy_evaluation, the infinite-horizon values (gamma < 1)")
+_LONG_RUN = ("companion.core.planning.policy_evaluation, the infinite-horizon values (gamma < 1)")
 
 
 def _csr_columns(mat):

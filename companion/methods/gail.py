@@ -9,10 +9,10 @@ generative adversarial net (Goodfellow et al. 2014),
 in which a discriminator ``D`` learns to tell expert state-action pairs from the learner's and
 the learner, through reinforcement learning, chases the pairs ``D`` takes for the expert's.
 
-On a :class:`~companion.mdp.TabularMDP` both players can be computed *exactly*, which removes the
+On a :class:`~companion.core.mdp.TabularMDP` both players can be computed *exactly*, which removes the
 sampling noise that usually obscures the method:
 
-- the learner's occupancy is :func:`companion.occupancy.state_action_occupancy` (no rollouts),
+- the learner's occupancy is :func:`companion.core.occupancy.state_action_occupancy` (no rollouts),
   extended by the time spent absorbed in terminal states (:func:`absorbing_occupancy`);
 - the expert's occupancy is either given exactly or counted from demonstrations
   (:func:`empirical_occupancy`), in the same convention;
@@ -20,7 +20,7 @@ sampling noise that usually obscures the method:
   weighted logistic loss on the two *normalised* occupancies (:class:`OccupancyDiscriminator`);
 - the policy step is soft (maximum-entropy) value iteration on the discriminator's reward,
   mixed conservatively with the previous policy
-  (:func:`~companion.soft.soft_value_iteration`, :class:`GAIL`).
+  (:func:`~companion.core.soft.soft_value_iteration`, :class:`GAIL`).
 
 Reward. With ``z(s, a)`` the discriminator's logit, ``D = sigmoid(z)``, the default reward is
 ``r = log D - log(1 - D) = z`` (the form of Fu et al. 2018). For the optimal discriminator
@@ -36,7 +36,7 @@ is what turns the sign of the reward into a bias. By default the time after the 
 time spent in an absorbing terminal state (Kostrikov et al. 2019): it gets a discriminator
 reward of its own, and every policy's occupancy has the same total mass.
 
-The policy step is the package's soft value iteration (:func:`companion.soft.soft_value_iteration`,
+The policy step is the package's soft value iteration (:func:`companion.core.soft.soft_value_iteration`,
 shared with maximum-entropy IRL) on the discriminator's (S, A) reward (:func:`policy_update`);
 one iteration of the game, policy update then discriminator update, is :func:`gail_step`, and
 :class:`GAIL` loops it. The page's comparison with cloning over seeds is
@@ -61,15 +61,15 @@ from scipy.special import expit
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
-from ._checks import (as_float_array, check_fitted, check_gamma, check_int, check_real,
+from ..core.checks import (as_float_array, check_fitted, check_gamma, check_int, check_real,
                       warn_not_converged)
 # epsilon_greedy, episode_outcomes and the two occupancy estimators live in the general
 # modules; they are re-exported here because the GAIL page introduced them.
-from .demos import Demonstrations, Trajectory, check_demonstrations, epsilon_greedy
-from .evaluation import episode_outcomes, evaluate_policy
-from .mdp import as_policy_matrix, check_mdp
-from .occupancy import absorbing_occupancy, empirical_occupancy, state_action_occupancy
-from .soft import soft_value_iteration
+from ..core.demos import Demonstrations, Trajectory, check_demonstrations, epsilon_greedy
+from ..core.evaluation import episode_outcomes, evaluate_policy
+from ..core.mdp import as_policy_matrix, check_mdp
+from ..core.occupancy import absorbing_occupancy, empirical_occupancy, state_action_occupancy
+from ..core.soft import soft_value_iteration
 
 __all__ = [
     "empirical_occupancy",
@@ -386,8 +386,8 @@ class OccupancyDiscriminator(BaseEstimator):
 def learner_occupancy(mdp, policy, *, horizon, absorbing=True):
     """The learner's exact occupancy over ``horizon`` steps, in GAIL's convention.
 
-    :func:`~companion.occupancy.absorbing_occupancy` (time absorbed in terminal states
-    counted) or, with ``absorbing=False``, :func:`~companion.occupancy.state_action_occupancy`.
+    :func:`~companion.core.occupancy.absorbing_occupancy` (time absorbed in terminal states
+    counted) or, with ``absorbing=False``, :func:`~companion.core.occupancy.state_action_occupancy`.
     """
     if absorbing:
         return absorbing_occupancy(mdp, policy, horizon=horizon)
@@ -399,7 +399,7 @@ def policy_update(mdp, policy, reward, *, eta, entropy, absorbing=True, values=N
 
     ``pi' = (1 - eta) pi + eta soft_opt(r)``, where ``soft_opt(r)`` is the soft-optimal
     policy of the (S, A) reward at temperature ``entropy``
-    (:func:`companion.soft.soft_value_iteration`). With ``absorbing`` ends, a terminal state
+    (:func:`companion.core.soft.soft_value_iteration`). With ``absorbing`` ends, a terminal state
     collects its (action-independent) reward at every later step, a value
     ``mean_a r(s, a) / (1 - gamma)``. ``values`` warm-starts the soft backup.
 
@@ -441,7 +441,7 @@ class GAIL(BaseEstimator):
     steps). Each iteration ``k`` is then one :func:`gail_step`:
 
     1. the discriminator's reward ``r_k`` (``reward``, default its logit) gets a soft-optimal
-       policy with entropy weight ``entropy`` (:func:`~companion.soft.soft_value_iteration`), and the learner
+       policy with entropy weight ``entropy`` (:func:`~companion.core.soft.soft_value_iteration`), and the learner
        moves part of the way to it, ``pi_{k+1} = (1 - eta_k) pi_k + eta_k * soft_opt(r_k)``, a
        conservative policy update (Kakade & Langford 2002) that damps the oscillations of the
        two-player game. With the default ``eta_k = 1 / (k + 2)`` the learner is the running
@@ -449,7 +449,7 @@ class GAIL(BaseEstimator):
        play; a constant ``eta`` keeps reacting to the latest discriminator and can cycle;
     2. the learner's occupancy ``rho_{k+1}`` is computed exactly, over the same step cap as
        the demonstrations (:func:`absorbing_occupancy`, or
-       :func:`~companion.occupancy.state_action_occupancy` when ``absorbing=False``), and the
+       :func:`~companion.core.occupancy.state_action_occupancy` when ``absorbing=False``), and the
        discriminator takes ``disc_steps`` Newton steps against it, warm-started.
 
     Parameters
@@ -514,7 +514,7 @@ class GAIL(BaseEstimator):
         ``"tv"`` and ``"js"`` (distance of its normalised occupancy to the expert's, see
         :func:`occupancy_distance`), ``"disc_loss"`` (loss of the discriminator fitted against
         it), ``"success"`` and ``"return"`` (exact task metrics over every non-terminal start,
-        :func:`~companion.evaluation.evaluate_policy`) and ``"start_success"`` (success from
+        :func:`~companion.core.evaluation.evaluate_policy`) and ``"start_success"`` (success from
         the MDP's start distribution, where the demonstrations begin); the last three only
         with ``record_task=True``.
     history_iterations_ : ndarray of int
@@ -536,7 +536,7 @@ class GAIL(BaseEstimator):
     Imitating an expert given by its exact occupancy on a 3 x 3 grid:
 
     >>> from companion.worlds.gridworld import GridWorld
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world = GridWorld((3, 3), traps=[])
     >>> expert = value_iteration(world).policy
     >>> rho_e = absorbing_occupancy(world, expert, horizon=20)
@@ -623,7 +623,7 @@ class GAIL(BaseEstimator):
     def fit(self, mdp, expert):
         """Run GAIL on ``mdp`` against ``expert``.
 
-        ``expert`` is a :class:`~companion.demos.Demonstrations` set (or a list of
+        ``expert`` is a :class:`~companion.core.demos.Demonstrations` set (or a list of
         trajectories) of ``mdp``, counted with :func:`empirical_occupancy`, or an exact expert
         occupancy of shape (S, A) in the same convention as the learner's
         (:func:`absorbing_occupancy` with ``horizon=max_steps``, or ``state_action_occupancy``
@@ -632,7 +632,7 @@ class GAIL(BaseEstimator):
         Raises
         ------
         ValueError
-            When ``expert`` does not fit ``mdp`` (:func:`~companion.demos.check_demonstrations`)
+            When ``expert`` does not fit ``mdp`` (:func:`~companion.core.demos.check_demonstrations`)
             or is longer than ``max_steps``, when every episode has zero steps (nothing to
             imitate), or when a given occupancy has no positive mass.
         """

@@ -2,7 +2,7 @@
 
 Inverse RL and adversarial imitation compare policies through *where they go*, not through the
 actions they pick. This module computes those quantities exactly on a
-:class:`~companion.mdp.TabularMDP`:
+:class:`~companion.core.mdp.TabularMDP`:
 
 - the discounted state visitation ``D(s) = sum_t gamma^t Pr(s_t = s)``, over a finite horizon
   by a forward pass, or over an infinite horizon by one sparse linear solve;
@@ -27,7 +27,7 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
-from ._checks import as_float_array, check_distribution, check_gamma, check_int
+from .checks import as_float_array, check_distribution, check_gamma, check_int
 from .demos import Demonstrations, Trajectory
 from .mdp import TabularMDP, as_policy_matrix, check_mdp, start_distribution
 
@@ -44,7 +44,7 @@ __all__ = [
 ]
 
 
-#: The longest finite horizon (and :func:`companion.evaluation.evaluate_policy`'s longest
+#: The longest finite horizon (and :func:`companion.core.evaluation.evaluate_policy`'s longest
 #: ``max_steps``) accepted: a pass costs one sweep per time step, so a horizon of ``10**9``
 #: would run for hours. A longer horizon is refused with a ``ValueError``; for long runs the
 #: infinite-horizon solve (``horizon=None``, ``gamma < 1``) is the tool.
@@ -284,7 +284,7 @@ def feature_expectations(mdp, policy, phi, *, horizon=None, gamma=None, start=No
 
 
 def trajectory_states(trajectory):
-    """States ``s_0..s_T`` of a :class:`~companion.demos.Trajectory`, final state included."""
+    """States ``s_0..s_T`` of a :class:`~companion.core.demos.Trajectory`, final state included."""
     return np.append(trajectory.states, trajectory.final_state).astype(np.int64)
 
 
@@ -312,7 +312,7 @@ def trajectory_feature_counts(trajectories, phi, gamma, *, include_start=True, n
 
     Examples
     --------
-    >>> from companion.demos import Trajectory
+    >>> from companion.core.demos import Trajectory
     >>> tau = Trajectory(np.array([0, 1]), np.array([1, 1]), np.array([0.0, 1.0]), 2, True)
     >>> trajectory_feature_counts([tau], np.eye(3), gamma=0.5).tolist()
     [[1.0, 0.5, 0.25]]
@@ -367,7 +367,7 @@ def empirical_feature_expectations(trajectories, phi, gamma, *, n_states=None):
 
     Examples
     --------
-    >>> from companion.demos import Trajectory
+    >>> from companion.core.demos import Trajectory
     >>> tau = Trajectory(np.array([0, 1]), np.array([1, 1]), np.zeros(2), 2, True)
     >>> empirical_feature_expectations([tau], np.eye(3), 0.5, n_states=3).tolist()
     [1.0, 0.5, 0.25]
@@ -378,7 +378,7 @@ def empirical_feature_expectations(trajectories, phi, gamma, *, n_states=None):
 def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=None):
     """Discounted state-action counts per episode, ``(1/m) sum_i sum_t gamma^t 1{s_t, a_t}``.
 
-    The Monte-Carlo estimate of :func:`~companion.occupancy.state_action_occupancy` with
+    The Monte-Carlo estimate of :func:`~companion.core.occupancy.state_action_occupancy` with
     ``horizon`` equal to the demonstrations' step cap (actions at steps ``0..H-1``). With
     ``absorbing_horizon=H``, an episode that ended in a terminal state after ``T`` actions also
     adds ``sum_{t=T}^{H-1} gamma^t`` of time *absorbed* there, spread evenly over that state's
@@ -387,7 +387,7 @@ def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=
     Parameters
     ----------
     demos : Demonstrations or sequence of Trajectory
-        Episodes; a :class:`~companion.demos.Demonstrations` set must keep its trajectories
+        Episodes; a :class:`~companion.core.demos.Demonstrations` set must keep its trajectories
         (the time index is needed for discounting).
     n_states, n_actions : int
     gamma : float in [0, 1]
@@ -400,7 +400,7 @@ def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=
 
     Examples
     --------
-    >>> from companion.demos import Trajectory
+    >>> from companion.core.demos import Trajectory
     >>> t = Trajectory(np.array([0, 1]), np.array([1, 0]), np.zeros(2), 2, True)
     >>> empirical_occupancy([t], 3, 2, gamma=0.5).tolist()
     [[0.0, 1.0], [0.5, 0.0], [0.0, 0.0]]
@@ -443,7 +443,7 @@ def empirical_occupancy(demos, n_states, n_actions, gamma, *, absorbing_horizon=
 def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     """State-action occupancy with the time spent absorbed in terminal states, (S, A).
 
-    Rows of non-terminal states are :func:`~companion.occupancy.state_action_occupancy` over
+    Rows of non-terminal states are :func:`~companion.core.occupancy.state_action_occupancy` over
     steps ``0..H-1``; the row of a terminal state holds ``sum_{t<H} gamma^t Pr(absorbed there by
     step t)``, spread evenly over its actions (which there all mean "stay"). Every step then
     counts once, whatever the policy, so the total is ``sum_{t<H} gamma^t`` for every policy:

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import check_fitted, check_int, check_n_features, perturb, warn_not_converged
+from .checks import check_fitted, check_int, check_n_features, perturb, warn_not_converged
 
 __all__ = ["RRandom", "GLMFit", "GLMWarning", "glm_binomial_fit", "OneVsRestGLM"]
 

@@ -248,5 +248,5 @@ def check_rng(rng, name="rng"):
         return rng
     raise TypeError(
         f"{name} must be None, an int seed, a numpy Generator or an object with "
-        f"random() and integers(n) (such as companion.rstats.RRandom), got {type(rng).__name__}"
+        f"random() and integers(n) (such as companion.core.rstats.RRandom), got {type(rng).__name__}"
     )

@@ -2,7 +2,7 @@
 
 With a linear reward ``R(s) = w . phi(s)`` the expected discounted return of a policy is
 ``w . mu(pi)``, where ``mu(pi) = E[sum_t gamma^t phi(s_t)]`` are its feature expectations
-(:func:`companion.occupancy.feature_expectations`). A policy whose ``mu`` is within ``eps`` of
+(:func:`companion.core.occupancy.feature_expectations`). A policy whose ``mu`` is within ``eps`` of
 the expert's is within ``eps`` of the expert's value for *every* ``w`` with ``||w||_2 <= 1``,
 so the learner never has to identify ``w``. Abbeel & Ng find such a policy by alternating two
 steps: pick the reward direction in which the expert looks best compared with the policies
@@ -13,7 +13,7 @@ found so far, then solve the RL problem for that reward. This module implements
   mixture that comes closest to ``mu_E`` (:func:`closest_mixture`, a QP over the simplex);
 - the **projection** variant, which needs no QP (:func:`projection_step`);
 - both loops in one estimator, :class:`Apprenticeship` (``method="max-margin"`` or
-  ``"projection"``), with :func:`best_response` (:func:`companion.planning.plan`) as the RL
+  ``"projection"``), with :func:`best_response` (:func:`companion.core.planning.plan`) as the RL
   step;
 - :class:`MixturePolicy`, what the algorithms actually learn: one of the policies
   ``pi_j`` is drawn at the start of each episode with probability ``omega_j`` and followed
@@ -22,7 +22,7 @@ found so far, then solve the RL problem for that reward. This module implements
   Hoeffding radius of the expert's empirical feature expectations (:func:`hoeffding_radius`).
 
 Conventions. ``mu`` counts ``s_0`` and the terminal state an episode ends in (the convention of
-:mod:`companion.occupancy`), and the RL step plans with the reward of *entering* a state and a
+:mod:`companion.core.occupancy`), and the RL step plans with the reward of *entering* a state and a
 terminal value of zero. Then ``w . mu(pi) = sum_s rho_0(s) R(s) + gamma sum_s rho_0(s) V_pi(s)``
 with ``V_pi`` the planner's value, and the first term does not depend on the policy: the
 value-iteration policy for ``R = w . phi`` maximises ``w . mu(pi)`` over all policies, from
@@ -44,13 +44,13 @@ import numpy as np
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator
 
-from ._checks import (as_float_array, check_distribution, check_features, check_gamma, check_int,
+from ..core.checks import (as_float_array, check_distribution, check_features, check_gamma, check_int,
                       check_real, warn_not_converged)
-from .demos import Demonstrations, as_stream, rollout
-from .evaluation import PolicyEvaluation, evaluate_policy
-from .mdp import as_policy_matrix, check_mdp, sample_index
-from .occupancy import feature_expectations
-from .planning import plan, value_iteration
+from ..core.demos import Demonstrations, as_stream, rollout
+from ..core.evaluation import PolicyEvaluation, evaluate_policy
+from ..core.mdp import as_policy_matrix, check_mdp, sample_index
+from ..core.occupancy import feature_expectations
+from ..core.planning import plan, value_iteration
 from .rewards import linear_reward
 
 __all__ = [
@@ -118,14 +118,14 @@ class MixturePolicy:
                 raise ValueError(f"policies[{j}] does not fit the MDP: {exc}") from None
 
     def feature_expectations(self, mdp, phi, *, horizon=None, gamma=None, start=None):
-        """Exact ``sum_j omega_j mu(pi_j)`` (see :func:`companion.occupancy.feature_expectations`)."""
+        """Exact ``sum_j omega_j mu(pi_j)`` (see :func:`companion.core.occupancy.feature_expectations`)."""
         self._check(mdp)
         keep = np.flatnonzero(self.weights > 0)
         return sum(self.weights[j] * feature_expectations(mdp, self.policies[j], phi, horizon=horizon,
                                                           gamma=gamma, start=start) for j in keep)
 
     def evaluate(self, mdp, **kwargs):
-        """Exact success probabilities and returns (mixture-weighted), as :func:`~companion.evaluation.evaluate_policy`."""
+        """Exact success probabilities and returns (mixture-weighted), as :func:`~companion.core.evaluation.evaluate_policy`."""
         self._check(mdp)
         evs = [evaluate_policy(mdp, p, **kwargs) for p in self.policies]
         return PolicyEvaluation(starts=evs[0].starts,
@@ -177,7 +177,7 @@ def _mus(mus, k=None, name="mus"):
 def best_response(mdp, phi, w, *, tol=1e-10):
     """The RL step: the greedy policy for the reward ``R(s) = w . phi(s)``, an int array (S,).
 
-    :func:`companion.planning.plan` with entering rewards and terminal value 0, which makes
+    :func:`companion.core.planning.plan` with entering rewards and terminal value 0, which makes
     it maximise ``w . mu(pi)`` (module notes).
     """
     check_mdp(mdp)
@@ -405,7 +405,7 @@ class Apprenticeship(BaseEstimator):
     expert walks to the end in half of its episodes and stays put in the others. Starting
     from "stay", one projection reaches it exactly:
 
-    >>> from companion.mdp import TabularMDP
+    >>> from companion.core.mdp import TabularMDP
     >>> chain = TabularMDP([[0, 1], [1, 2], [2, 2]], [0.0, 0.0, 1.0], 0.9, terminal=[2])
     >>> phi = np.array([[0.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
     >>> walk, stay = np.array([1, 1, 1]), np.array([0, 1, 1])
@@ -473,7 +473,7 @@ class Apprenticeship(BaseEstimator):
             Feature map (Abbeel & Ng assume values in [0, 1]).
         mu_expert : array (k,)
             The expert's feature expectations, exact or estimated
-            (:func:`companion.occupancy.empirical_feature_expectations`).
+            (:func:`companion.core.occupancy.empirical_feature_expectations`).
         """
         check_mdp(mdp)
         phi = check_features(phi, mdp.n_states, "phi")

@@ -8,7 +8,7 @@ policy, and this module records what that costs: the number of environment steps
 2018, Section 6.5) with an epsilon-greedy behaviour policy and a constant step size, and
 records the *greedy* policy of its table every ``record_every`` steps. The page's learning
 curves (:func:`companion.studies.rl_and_rlhf.learning_curves`) evaluate those policies exactly
-with :func:`companion.evaluation.evaluate_policy` (no Monte-Carlo noise), so a curve is a
+with :func:`companion.core.evaluation.evaluate_policy` (no Monte-Carlo noise), so a curve is a
 function of environment steps and nothing else.
 
 Warm start. Given ``init_policy`` (for instance a behavioural-cloning policy), the initial
@@ -26,10 +26,10 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import BaseEstimator
 
-from ._checks import as_float_array, as_index_array, check_int, check_probability, check_real
-from .demos import _check_starts, _draw, as_stream
-from .mdp import check_mdp
-from .planning import TIE_TOL, greedy_policy
+from ..core.checks import as_float_array, as_index_array, check_int, check_probability, check_real
+from ..core.demos import _check_starts, _draw, as_stream
+from ..core.mdp import check_mdp
+from ..core.planning import TIE_TOL, greedy_policy
 
 __all__ = [
     "warm_start_q",
@@ -84,8 +84,8 @@ def q_learning_update(q, s, a, r, s_next, terminal, alpha, gamma):
 def _behaviour_action(row, epsilon, rng):
     """Epsilon-greedy on one row of Q (a list of floats), greedy ties broken uniformly at random.
 
-    The greedy actions are those within :data:`~companion.planning.TIE_TOL` of the row's best
-    value (relative to ``max(1, |best|)``), as in :func:`~companion.planning.greedy_policy`:
+    The greedy actions are those within :data:`~companion.core.planning.TIE_TOL` of the row's best
+    value (relative to ``max(1, |best|)``), as in :func:`~companion.core.planning.greedy_policy`:
     two actions whose values are equal in exact arithmetic (two untried actions, or two
     updated from rewards that differ in their last bits only) stay tied, so a rounding error
     cannot decide which one is taken, and with it the rest of the run.
@@ -147,7 +147,7 @@ class QLearning(BaseEstimator):
 
     At each step in state ``s`` the agent takes a uniformly random action with probability
     ``epsilon`` and otherwise a greedy one (ties, values within
-    :data:`~companion.planning.TIE_TOL` of the best, broken uniformly at random), observes the
+    :data:`~companion.core.planning.TIE_TOL` of the best, broken uniformly at random), observes the
     reward ``r`` of entering ``s'`` and updates
 
     ``Q(s, a) <- Q(s, a) + alpha * (r + gamma * max_a' Q(s', a') - Q(s, a))``,
@@ -186,7 +186,7 @@ class QLearning(BaseEstimator):
         The final table.
     initial_q_ : ndarray (S, A)
     policy_ : ndarray of int (S,)
-        Greedy policy of ``q_`` (:func:`~companion.planning.greedy_policy`: ties to the lowest
+        Greedy policy of ``q_`` (:func:`~companion.core.planning.greedy_policy`: ties to the lowest
         action).
     steps_ : ndarray of int (n_records,)
         Environment steps at which the greedy policy was recorded.
@@ -206,7 +206,7 @@ class QLearning(BaseEstimator):
     --------
     A two-state chain: action 1 enters the rewarding terminal state.
 
-    >>> from companion.mdp import TabularMDP
+    >>> from companion.core.mdp import TabularMDP
     >>> chain = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1],
     ...                    goals=[1])
     >>> agent = QLearning(alpha=1.0, epsilon=1.0, record_every=100, random_state=0).fit(chain, 200)

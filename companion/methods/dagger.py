@@ -19,9 +19,9 @@ underscore (the rounds in ``rounds_``, the last policy in ``policy_``, the exper
 ``n_queries_``). Evaluation is separate: :func:`evaluate_rounds` measures every round's policy
 exactly and :func:`best_round` picks the best of the sequence. The error DAgger's bound is
 stated in, measured on the learner's own states, is
-:func:`companion.compounding.own_distribution_error`. :func:`tightrope_dagger` runs DAgger
+:func:`companion.methods.compounding.own_distribution_error`. :func:`tightrope_dagger` runs DAgger
 against the behavioural clone of the cloning page on the tightrope
-(:mod:`companion.worlds.corridor`), with the exact gap curves of :mod:`companion.compounding`;
+(:mod:`companion.worlds.corridor`), with the exact gap curves of :mod:`companion.methods.compounding`;
 the gridworld comparison over seeds with equal label budgets is in
 :mod:`companion.studies.dagger`.
 
@@ -40,17 +40,17 @@ from dataclasses import dataclass, replace
 import numpy as np
 from sklearn.base import BaseEstimator
 
-from ._checks import (as_index_array, check_classifier, check_features, check_int,
+from ..core.checks import (as_index_array, check_classifier, check_features, check_int,
                       check_probability)
 from .cloning import BehaviouralCloning, default_classifier
 from .compounding import (CloningProtocol, fit_loglog_slope, gap_curve, own_distribution_error,
                           run_protocol)
-from .demos import (Demonstrations, _action_table, _check_starts, _rollout, as_stream,
+from ..core.demos import (Demonstrations, _action_table, _check_starts, _rollout, as_stream,
                     check_demonstrations, make_actor)
-from .evaluation import action_accuracy, evaluate_policy
-from .mdp import check_mdp
-from .planning import TIE_TOL
-from .worlds.corridor import Corridor
+from ..core.evaluation import action_accuracy, evaluate_policy
+from ..core.mdp import check_mdp
+from ..core.planning import TIE_TOL
+from ..worlds.corridor import Corridor
 
 __all__ = [
     "as_expert",
@@ -232,7 +232,7 @@ class DAgger(BaseEstimator):
     ----------
     classifier : object with ``fit`` and ``predict``, optional
         Any classifier instance (cloned before every fit); default as in
-        :class:`~companion.cloning.BehaviouralCloning`.
+        :class:`~companion.methods.cloning.BehaviouralCloning`.
     n_iter : int >= 0, default 10
         DAgger rounds after the cloning round.
     episodes_per_iter : int >= 1, default 5
@@ -249,18 +249,18 @@ class DAgger(BaseEstimator):
         Exploration noise of the rollouts: a uniformly random action is executed with this
         probability (the label is still the expert's answer for the state).
     starts : array of int, optional
-        Start states of the rollouts, drawn by :func:`companion.demos.draw_start`'s rule (one
+        Start states of the rollouts, drawn by :func:`companion.core.demos.draw_start`'s rule (one
         ``rng.integers(len(starts))``); default ``mdp.start_dist``.
     stochastic : bool, default False
         Let the learner act by its classifier's predicted probabilities
-        (:meth:`~companion.cloning.BehaviouralCloning.policy_matrix`) instead of its most probable action; the
+        (:meth:`~companion.methods.cloning.BehaviouralCloning.policy_matrix`) instead of its most probable action; the
         policies are then (S, A).
     rng : None, int >= 0, numpy Generator or RRandom
         Random stream for start states, transitions, exploration and the mixture's coin flips.
         An int seeds numpy's Generator afresh at every ``fit``; a Generator or ``RRandom`` is
         consumed (as scikit-learn consumes a ``RandomState``), so a labeller may share it. A
         coin is flipped only when ``0 < beta_i < 1``, so rounds with ``beta_i = 1`` consume the
-        stream exactly as :func:`~companion.demos.collect_demonstrations` of the expert.
+        stream exactly as :func:`~companion.core.demos.collect_demonstrations` of the expert.
 
     Attributes
     ----------
@@ -287,8 +287,8 @@ class DAgger(BaseEstimator):
     --------
     >>> from sklearn.tree import DecisionTreeClassifier
     >>> from companion.worlds.gridworld import source_gridworld
-    >>> from companion.planning import value_iteration
-    >>> from companion.features import onehot_states
+    >>> from companion.core.planning import value_iteration
+    >>> from companion.worlds.features import onehot_states
     >>> world = source_gridworld()
     >>> expert = value_iteration(world, terminal_value="reward").policy
     >>> model = DAgger(DecisionTreeClassifier(random_state=0), n_iter=6, episodes_per_iter=4,
@@ -406,7 +406,7 @@ def mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng=None, *, max_st
     beta : float in [0, 1]
     n_episodes : int >= 1
     rng, max_steps, epsilon, starts
-        As in :func:`companion.demos.collect_demonstrations`.
+        As in :func:`companion.core.demos.collect_demonstrations`.
 
     Returns
     -------
@@ -454,9 +454,9 @@ def mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng=None, *, max_st
 def evaluate_rounds(model, mdp, *, starts=None, max_steps=None, gamma=None):
     """Exact task performance of every round's policy of a fitted :class:`DAgger`.
 
-    One :func:`companion.evaluation.evaluate_policy` per round, with the given ``starts``
+    One :func:`companion.core.evaluation.evaluate_policy` per round, with the given ``starts``
     (default every non-terminal state), ``max_steps`` (default the model's) and ``gamma``
-    (default ``mdp.gamma``). Returns a list of :class:`~companion.evaluation.PolicyEvaluation`.
+    (default ``mdp.gamma``). Returns a list of :class:`~companion.core.evaluation.PolicyEvaluation`.
     """
     if not isinstance(model, DAgger) or not hasattr(model, "rounds_"):
         raise TypeError(f"model must be a fitted DAgger, got {type(model).__name__}")
@@ -474,13 +474,13 @@ def best_round(evaluations, criterion="return"):
 
     ``criterion`` is ``"return"`` (largest mean return, ties by success), ``"success"``
     (largest success rate, ties by return) or a callable of a
-    :class:`~companion.evaluation.PolicyEvaluation` returning a number or a tuple of numbers,
-    compared in order. Scores within :data:`companion.planning.TIE_TOL` (relative to
+    :class:`~companion.core.evaluation.PolicyEvaluation` returning a number or a tuple of numbers,
+    compared in order. Scores within :data:`companion.core.planning.TIE_TOL` (relative to
     ``max(1, |best|)``) of the best count as tied, so that two rounds with the same policy tie
     whatever the rounding of their evaluations; remaining ties go to the earliest round, which
     cost fewer queries.
 
-    >>> from companion.evaluation import PolicyEvaluation
+    >>> from companion.core.evaluation import PolicyEvaluation
     >>> evs = [PolicyEvaluation(np.array([0]), np.array([s]), np.array([r]))
     ...        for s, r in [(0.5, 1.0), (1.0, 2.0), (1.0, 2.0 + 1e-13)]]
     >>> best_round(evs), best_round(evs, lambda ev: -ev.mean_return)
@@ -513,13 +513,13 @@ class TightropeDagger:
     ----------
     result : DAgger
         The fitted DAgger (its round 0 is the behavioural clone).
-    bc_curve, dagger_curve : companion.compounding.GapCurve
+    bc_curve, dagger_curve : companion.methods.compounding.GapCurve
         Exact cost gaps ``J_T(pi) - J_T(pi_E)`` of the clone and of DAgger's final policy, with
         the error on the expert's states and the bounds ``T eps``, ``T^2 eps``. The clone's
         log-log slope is fitted in its pre-saturation range (``T eps <= saturation``), and
         DAgger's on the same horizons.
     bc_own_error, dagger_own_error : ndarray
-        :func:`companion.compounding.own_distribution_error` of both policies at each horizon.
+        :func:`companion.methods.compounding.own_distribution_error` of both policies at each horizon.
     """
 
     result: DAgger
@@ -537,13 +537,13 @@ def tightrope_dagger(corridor, horizons, seed=0, *, protocol=None, n_iter=4,
                      episodes_per_iter=None, beta="pure", classifier=None, saturation=0.1):
     """DAgger on :class:`companion.worlds.corridor.Corridor`, started from the cloning page's clone.
 
-    Round 0 is the behavioural clone of :func:`companion.compounding.run_protocol` (same
+    Round 0 is the behavioural clone of :func:`companion.methods.compounding.run_protocol` (same
     protocol, seed and classifier, so the same clone as the cloning page). The DAgger rounds
     roll out the learner, which acts by its predicted probabilities, for episodes of the
     protocol's length, and put their questions to a labeller with the protocol's label noise
     (:func:`noisy_labeller`), so the expert is no better than the demonstrator was. Both
     the clone and DAgger's final policy are then measured with
-    :func:`companion.compounding.gap_curve` on the same horizons.
+    :func:`companion.methods.compounding.gap_curve` on the same horizons.
 
     Parameters
     ----------
@@ -561,9 +561,9 @@ def tightrope_dagger(corridor, horizons, seed=0, *, protocol=None, n_iter=4,
         Default: the protocol's number of demonstration takes.
     beta : float, "pure" or callable, default "pure"
     classifier : optional
-        Default: the cloning page's, :func:`companion.cloning.default_classifier`.
+        Default: the cloning page's, :func:`companion.methods.cloning.default_classifier`.
     saturation : float, default 0.1
-        Slope fit range, as in :func:`companion.compounding.gap_curve`.
+        Slope fit range, as in :func:`companion.methods.compounding.gap_curve`.
 
     Returns
     -------

@@ -13,12 +13,12 @@ every candidate trajectory, :func:`trajectory_log_likelihood` and :func:`traject
 evaluate the likelihood and its gradient exactly; :func:`finite_difference_gradient` is the
 oracle they are checked against.
 
-*Tabular MaxEnt / maximum-causal-entropy IRL* on a :class:`~companion.mdp.TabularMDP` with the
+*Tabular MaxEnt / maximum-causal-entropy IRL* on a :class:`~companion.core.mdp.TabularMDP` with the
 state reward ``R(s) = w . phi(s)``: the model expectation ``E_{p_w}[phi]`` is a backward pass
-(:func:`companion.soft.soft_value_iteration`) followed by a forward pass
-(:func:`companion.occupancy.state_visitation`), and :class:`MaxEntIRL` fits ``w``.
+(:func:`companion.core.soft.soft_value_iteration`) followed by a forward pass
+(:func:`companion.core.occupancy.state_visitation`), and :class:`MaxEntIRL` fits ``w``.
 
-Conventions (those of :mod:`companion.occupancy` and :mod:`companion.soft`): a trajectory
+Conventions (those of :mod:`companion.core.occupancy` and :mod:`companion.core.soft`): a trajectory
 occupies ``s_0..s_T``; every occupied state, a terminal one included once, earns ``r(s)``;
 feature counts are ``phi(tau) = sum_{t=0}^{T} gamma^t phi(s_t)``, with the same ``gamma`` in the
 backward pass, the forward pass and the empirical counts. The objective maximised is the
@@ -52,16 +52,16 @@ from scipy.optimize import minimize
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
-from ._threads import one_blas_thread
-from ._checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
+from ..core.threads import one_blas_thread
+from ..core.checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
                       check_real)
-from .demos import Demonstrations, Trajectory, check_demonstrations
-from .mdp import TabularMDP, check_mdp, start_distribution
-from .occupancy import _visitation, _visitation_infinite, state_visitation, trajectory_states
-from .planning import plan
-from .soft import SoftValueResult, soft_log_probs, soft_value_iteration
-from .soft import _finite_horizon as _soft_finite_horizon
-from .soft import _stationary as _soft_stationary
+from ..core.demos import Demonstrations, Trajectory, check_demonstrations
+from ..core.mdp import TabularMDP, check_mdp, start_distribution
+from ..core.occupancy import _visitation, _visitation_infinite, state_visitation, trajectory_states
+from ..core.planning import plan
+from ..core.soft import SoftValueResult, soft_log_probs, soft_value_iteration
+from ..core.soft import _finite_horizon as _soft_finite_horizon
+from ..core.soft import _stationary as _soft_stationary
 
 __all__ = [
     "trajectory_log_likelihood",
@@ -283,7 +283,7 @@ def demo_log_likelihood(mdp, soft, demos):
     ----------
     mdp : TabularMDP
     soft : SoftValueResult
-        A soft policy from :func:`companion.soft.soft_value_iteration` (time-varying or
+        A soft policy from :func:`companion.core.soft.soft_value_iteration` (time-varying or
         stationary); step ``t`` of a demonstration uses ``pi_t``.
     demos : Demonstrations or list of Trajectory
 
@@ -293,8 +293,8 @@ def demo_log_likelihood(mdp, soft, demos):
     of the 8 moves of a path has probability 1/4:
 
     >>> from companion.worlds.gridworld import GridWorld
-    >>> from companion.demos import rollout
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.demos import rollout
+    >>> from companion.core.planning import value_iteration
     >>> world = GridWorld()
     >>> path = rollout(world, value_iteration(world).policy, rng=0)
     >>> open_grid = TabularMDP(world.next_states, np.zeros(25), 0.95)   # no terminal states
@@ -334,7 +334,7 @@ class MaxEntIRL(BaseEstimator):
     pass), the expected state visitation of the soft policy (forward pass, from the
     demonstrations' start states) and the gradient ``(mu_hat - mu(pi_w)) / temperature - l2 * w``
     of the MCE dual objective (see the module notes); stochastic dynamics are handled through
-    :meth:`~companion.mdp.TabularMDP.expect`, which is the causal form of Ziebart (2010).
+    :meth:`~companion.core.mdp.TabularMDP.expect`, which is the causal form of Ziebart (2010).
 
     Parameters
     ----------
@@ -371,7 +371,7 @@ class MaxEntIRL(BaseEstimator):
         Stopping rule of the infinite-horizon soft value iteration.
     check_dynamics : bool, default True
         Refuse demonstrations with a step ``mdp`` cannot make (through a wall, or recorded in
-        another MDP; :func:`companion.demos.check_demonstrations`). ``False`` fits them
+        another MDP; :func:`companion.core.demos.check_demonstrations`). ``False`` fits them
         anyway, for experiments that fit a deliberately wrong model (a deterministic one to
         slippery data): the objective then sees only the states the demonstrations visit.
 
@@ -560,7 +560,7 @@ class MaxEntIRL(BaseEstimator):
         Raises
         ------
         ValueError
-            When the demonstrations do not fit ``mdp`` (:func:`companion.demos.check_demonstrations`),
+            When the demonstrations do not fit ``mdp`` (:func:`companion.core.demos.check_demonstrations`),
             act in a terminal state, are longer than ``horizon``, or take no step at all (every
             episode of zero steps: nothing to match).
 
@@ -652,9 +652,9 @@ class MaxEntIRL(BaseEstimator):
     def planned_policy(self, mdp, **kwargs):
         """Greedy policy of the learned reward on ``mdp``'s dynamics and discount.
 
-        :func:`companion.planning.plan` of ``reward_`` with ``terminal_value=0``, which under
+        :func:`companion.core.planning.plan` of ``reward_`` with ``terminal_value=0``, which under
         the occupancy reward convention is the hard limit of the soft backup (see
-        :mod:`companion.soft`). Keyword arguments go to :func:`~companion.planning.plan`.
+        :mod:`companion.core.soft`). Keyword arguments go to :func:`~companion.core.planning.plan`.
         """
         self._check_fitted()
         check_mdp(mdp)

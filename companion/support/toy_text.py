@@ -2,7 +2,7 @@
 
 *From Gymnasium.* :func:`from_gymnasium` reads a toy-text environment's transition table
 (``env.unwrapped.P``: for every state and action a list of ``(probability, next_state, reward,
-terminated)`` entries) into a :class:`GymnasiumMDP`, a :class:`~companion.mdp.TabularMDP` on
+terminated)`` entries) into a :class:`GymnasiumMDP`, a :class:`~companion.core.mdp.TabularMDP` on
 which every method of the book runs unchanged:
 
 >>> import gymnasium as gym
@@ -19,7 +19,7 @@ transition into ``s'`` to an absorbing *ended-in-s'* copy of ``s'`` (state ``nS 
 - a terminating transition into a state that is otherwise live is still terminal, and a
   non-terminating transition into a state Gymnasium treats as terminal elsewhere (Taxi has
   these, from states no episode starts in) still continues, as it does in Gymnasium;
-- values with ``terminal_value=0`` (the default of :mod:`companion.planning`) are Gymnasium's
+- values with ``terminal_value=0`` (the default of :mod:`companion.core.planning`) are Gymnasium's
   expected discounted returns ``E[sum_t gamma^t r_{t+1}]`` up to termination;
 - the copies keep *where* an episode ended, so a reward on states (what linear IRL learns)
   can tell FrozenLake's goal from its holes, and success means entering a goal copy.
@@ -56,10 +56,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ._checks import (as_float_array, as_index_array, check_gamma, check_int, check_probability,
+from ..core.checks import (as_float_array, as_index_array, check_gamma, check_int, check_probability,
                       check_seed)
-from .demos import Demonstrations, Trajectory, make_actor
-from .mdp import TabularMDP, check_mdp, sample_index, start_distribution
+from ..core.demos import Demonstrations, Trajectory, make_actor
+from ..core.mdp import TabularMDP, check_mdp, sample_index, start_distribution
 
 __all__ = ["GymnasiumMDP", "from_gymnasium", "record_episodes", "MDPEnv", "register_envs",
            "COMPANION_ENV_IDS", "make_gridworld", "make_corridor", "make_cue_maze",
@@ -71,7 +71,7 @@ _SUM_TOL = 1e-8
 
 
 class GymnasiumMDP(TabularMDP):
-    """A :class:`~companion.mdp.TabularMDP` read from a Gymnasium environment.
+    """A :class:`~companion.core.mdp.TabularMDP` read from a Gymnasium environment.
 
     Built by :func:`from_gymnasium`; see the module notes for the state layout. States
     ``0..nS-1`` are Gymnasium's states (live), states ``nS..`` the absorbing ended-in copies.
@@ -92,10 +92,10 @@ class GymnasiumMDP(TabularMDP):
     """
 
     def replace(self, *, rewards=None, **kwargs):
-        """:meth:`TabularMDP.replace <companion.mdp.TabularMDP.replace>`; with ``rewards``, the
+        """:meth:`TabularMDP.replace <companion.core.mdp.TabularMDP.replace>`; with ``rewards``, the
         per-successor rewards (``transition_reward``, what :class:`MDPEnv` pays) follow them.
 
-        :meth:`~companion.mdp.TabularMDP.with_rewards` calls this, so both pay the new reward.
+        :meth:`~companion.core.mdp.TabularMDP.with_rewards` calls this, so both pay the new reward.
         """
         new = super().replace(rewards=rewards, **kwargs)
         if rewards is not None:
@@ -214,7 +214,7 @@ def from_gymnasium(env, *, gamma=0.99, start=None, goals=None):
         ``Taxi-v4``, ...) or anything whose ``unwrapped`` has the table ``P[s][a] = [(p, s',
         r, terminated), ...]`` and ``nS``/``nA`` or Discrete spaces. Wrappers (``TimeLimit``
         from ``gym.make``) are looked through; the step cap is not part of the MDP (pass it as
-        ``max_steps`` to :func:`companion.evaluation.evaluate_policy`).
+        ``max_steps`` to :func:`companion.core.evaluation.evaluate_policy`).
     gamma : float in [0, 1), default 0.99
         Discount of the MDP (Gymnasium defines none).
     start : int or array (nS,), optional
@@ -235,13 +235,13 @@ def from_gymnasium(env, *, gamma=0.99, start=None, goals=None):
     when a slip and the intended move both hit a wall) are merged, their probabilities added
     and their rewards averaged by probability; zero-probability entries are dropped. Rewards
     are stored as expected rewards ``r(s, a) = sum_{s'} p(s'|s,a) r(s,a,s')``, shape (S, A)
-    (the companion's own :func:`~companion.demos.rollout` pays these), and per successor in
+    (the companion's own :func:`~companion.core.demos.rollout` pays these), and per successor in
     ``transition_reward`` (what :class:`MDPEnv` pays, as Gymnasium does).
 
     Examples
     --------
     >>> import gymnasium as gym
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> mdp = from_gymnasium(gym.make("Taxi-v4"))
     >>> mdp.n_states, mdp.n_actions, mdp.is_deterministic
     (504, 6, True)
@@ -322,7 +322,7 @@ def from_gymnasium(env, *, gamma=0.99, start=None, goals=None):
 
 def record_episodes(env, policy, n_episodes, *, mdp, seed=None, epsilon=0.0):
     """Play ``policy`` in the real Gymnasium environment and keep the episodes as
-    :class:`~companion.demos.Demonstrations` over ``mdp``'s states.
+    :class:`~companion.core.demos.Demonstrations` over ``mdp``'s states.
 
     This is how demonstrations come from a Gymnasium environment (and how a learned policy is
     checked there): observations are the live states, rewards are what ``env.step`` paid, and
@@ -352,7 +352,7 @@ def record_episodes(env, policy, n_episodes, *, mdp, seed=None, epsilon=0.0):
     Examples
     --------
     >>> import gymnasium as gym
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> env = gym.make("CliffWalking-v1", max_episode_steps=100)
     >>> mdp = from_gymnasium(env)
     >>> demos = record_episodes(env, value_iteration(mdp).policy, 2, mdp=mdp, seed=0)
@@ -410,7 +410,7 @@ def _action_names(u, n_a):
 
 # ============================================================================ to Gymnasium
 class MDPEnv(gym.Env):
-    """Any :class:`~companion.mdp.TabularMDP` as a :class:`gymnasium.Env`.
+    """Any :class:`~companion.core.mdp.TabularMDP` as a :class:`gymnasium.Env`.
 
     Observations are state indices (for a :class:`GymnasiumMDP`, Gymnasium's own states: an
     ended-in copy is observed as the state it copies). ``terminated`` is True on entering a
@@ -565,26 +565,26 @@ def make_gridworld(render_mode=None, desc=None, **kwargs):
     """``companion/GridWorld-v0``: :class:`~companion.worlds.gridworld.GridWorld` (the source's 5 x 5
     world by default); ``desc`` is an ASCII map for :meth:`~companion.worlds.gridworld.GridWorld.from_map`, the other
     keywords go to the world."""
-    from .worlds.gridworld import GridWorld
+    from ..worlds.gridworld import GridWorld
     world = GridWorld(**kwargs) if desc is None else GridWorld.from_map(desc, **kwargs)
     return MDPEnv(world, render_mode=render_mode)
 
 
 def make_corridor(render_mode=None, **kwargs):
     """``companion/Corridor-v0``: the tightrope :class:`~companion.worlds.corridor.Corridor`."""
-    from .worlds.corridor import Corridor
+    from ..worlds.corridor import Corridor
     return MDPEnv(Corridor(**kwargs), render_mode=render_mode)
 
 
 def make_cue_maze(render_mode=None, **kwargs):
     """``companion/CueMaze-v0``: the T-maze :class:`~companion.worlds.cue_maze.CueMaze`."""
-    from .worlds.cue_maze import CueMaze
+    from ..worlds.cue_maze import CueMaze
     return MDPEnv(CueMaze(**kwargs), render_mode=render_mode)
 
 
 def make_braking_road(render_mode=None, **kwargs):
     """``companion/BrakingRoad-v0``: :class:`~companion.worlds.braking_road.BrakingRoad`."""
-    from .worlds.braking_road import BrakingRoad
+    from ..worlds.braking_road import BrakingRoad
     return MDPEnv(BrakingRoad(**kwargs), render_mode=render_mode)
 
 

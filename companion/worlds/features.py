@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._checks import as_float_array, check_int
-from .worlds.gridworld import GridWorld
-from .mdp import TabularMDP
+from ..core.checks import as_float_array, check_int
+from .gridworld import GridWorld
+from ..core.mdp import TabularMDP
 
 __all__ = ["onehot_states", "row_col_onehot", "goal_distance", "hazard_indicator",
            "stack_features", "feature_names_row_col"]

@@ -3,7 +3,7 @@
 The demonstrations are a labelled data set (input ``phi(s)``, label ``a``) and the policy is a
 classifier fitted to it (Pomerleau 1989; the reduction analysed by Ross & Bagnell 2010). Any
 object with ``fit(X, y)`` and ``predict(X)`` is a valid policy class: scikit-learn estimators as
-they are, or :class:`companion.rstats.OneVsRestGLM`, the source chapter's one-vs-rest logistic
+they are, or :class:`companion.core.rstats.OneVsRestGLM`, the source chapter's one-vs-rest logistic
 regression reproduced the way R's ``glm`` fits it (the default of :class:`BehaviouralCloning`).
 :func:`default_classifier` is the lightly regularised logistic regression of the clones that act
 by their predicted probabilities (the tightrope, DAgger and comparison pages).
@@ -19,11 +19,11 @@ from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.linear_model import LogisticRegression
 
-from ._checks import (as_float_array, as_index_array, check_classifier, check_fitted, check_int,
+from ..core.checks import (as_float_array, as_index_array, check_classifier, check_fitted, check_int,
                       check_n_features, check_real, warn_not_converged)
-from .demos import Demonstrations, check_demonstrations
-from .mdp import check_mdp
-from .planning import TIE_TOL, greedy_policy
+from ..core.demos import Demonstrations, check_demonstrations
+from ..core.mdp import check_mdp
+from ..core.planning import TIE_TOL, greedy_policy
 
 __all__ = ["BehaviouralCloning", "default_classifier", "PenalisedOneVsRest", "first_best",
            "SCORE_TIE_TOL", "TieBreakingLogisticRegression", "TiedKNeighborsClassifier"]
@@ -48,7 +48,7 @@ def default_classifier():
 def first_best(scores, *, tie_tol=TIE_TOL):
     """Per row, the index of the first column within ``tie_tol`` of the row's best score.
 
-    The rule of :func:`companion.planning.greedy_policy` for a classifier's scores: entries
+    The rule of :func:`companion.core.planning.greedy_policy` for a classifier's scores: entries
     within ``tie_tol * max(1, |best|)`` of a row's maximum count as tied, and the lowest
     index wins, as R's ``which.max`` lets the first maximum win. Classes tied in exact
     arithmetic (two classes with the same data) then stay tied whatever the rounding.
@@ -78,7 +78,7 @@ def _distinct_rows(X):
 class PenalisedOneVsRest(BaseEstimator):
     """One-vs-rest logistic regression with a ridge penalty, fitted to its unique optimum.
 
-    The model of :class:`companion.rstats.OneVsRestGLM` (one logistic regression per class,
+    The model of :class:`companion.core.rstats.OneVsRestGLM` (one logistic regression per class,
     "this class versus the rest", predict the class with the largest linear score) with the
     coefficients, not the intercept, penalised. For each class ``c`` the fit minimises
 
@@ -220,7 +220,7 @@ class PenalisedOneVsRest(BaseEstimator):
 
     def predict_proba(self, X):
         """Each class's logistic probability, normalised per row (as
-        :meth:`companion.rstats.OneVsRestGLM.predict_proba`: not a multinomial model)."""
+        :meth:`companion.core.rstats.OneVsRestGLM.predict_proba`: not a multinomial model)."""
         logp = -np.logaddexp(0.0, -self.decision_function(X))
         logp -= logp.max(axis=1, keepdims=True)
         p = np.exp(logp)
@@ -235,7 +235,7 @@ SCORE_TIE_TOL = 1e-6
 
 class TieBreakingLogisticRegression(LogisticRegression):
     """scikit-learn's :class:`~sklearn.linear_model.LogisticRegression` whose ``predict`` gives
-    actions tied in score to the lowest class, as :func:`companion.planning.greedy_policy` does
+    actions tied in score to the lowest class, as :func:`companion.core.planning.greedy_policy` does
     for values.
 
     On one-hot cells a cell's scores are its intercept plus its own coefficients, and a cell no
@@ -245,7 +245,7 @@ class TieBreakingLogisticRegression(LogisticRegression):
     CPU's summation order pick the action of every unvisited cell. Here scores within
     ``SCORE_TIE_TOL * max(1, m)`` of a row's best count as tied, ``m`` the largest magnitude
     of a row's best score among the rows predicted (the rule of
-    :func:`~companion.planning.greedy_policy`), and the lowest class wins. The tolerance must
+    :func:`~companion.core.planning.greedy_policy`), and the lowest class wins. The tolerance must
     lie between the solve's error and the smallest difference the data make: the Gymnasium
     page's ``cloner`` (:mod:`companion.studies.beyond_gridworld`) solves by Newton steps to a gradient below ``1e-8``, which leaves
     tied intercepts within about ``1e-7`` of each other, while intercepts the data set apart
@@ -354,10 +354,10 @@ class BehaviouralCloning(BaseEstimator):
     Parameters
     ----------
     features : array (S, k)
-        Feature map, row ``s`` is ``phi(s)`` (see :mod:`companion.features`).
+        Feature map, row ``s`` is ``phi(s)`` (see :mod:`companion.worlds.features`).
     classifier : object with ``fit`` and ``predict``, optional
         Cloned (:func:`sklearn.base.clone`) before fitting, so one template can be reused.
-        Default: :class:`companion.rstats.OneVsRestGLM`.
+        Default: :class:`companion.core.rstats.OneVsRestGLM`.
 
     Attributes
     ----------
@@ -370,8 +370,8 @@ class BehaviouralCloning(BaseEstimator):
     Examples
     --------
     >>> from companion.worlds.gridworld import GridWorld
-    >>> from companion.features import row_col_onehot
-    >>> from companion.demos import Demonstrations
+    >>> from companion.worlds.features import row_col_onehot
+    >>> from companion.core.demos import Demonstrations
     >>> world = GridWorld()
     >>> demos = Demonstrations.from_pairs(states=[0, 5, 10, 0], actions=[1, 1, 3, 1])
     >>> bc = BehaviouralCloning(row_col_onehot(world)).fit(demos)
@@ -400,7 +400,7 @@ class BehaviouralCloning(BaseEstimator):
         actions : array of int (N,), only with an array of states
         mdp : TabularMDP, optional
             When given, ``demos`` is checked against it first
-            (:func:`companion.demos.check_demonstrations`: ranges and feasible steps; no
+            (:func:`companion.core.demos.check_demonstrations`: ranges and feasible steps; no
             action in a terminal state, a ``ValueError`` otherwise).
 
         Returns
@@ -426,7 +426,7 @@ class BehaviouralCloning(BaseEstimator):
 
     def _template(self):
         if self.classifier is None:
-            from .rstats import OneVsRestGLM
+            from ..core.rstats import OneVsRestGLM
             return OneVsRestGLM()
         return check_classifier(self.classifier)
 

@@ -11,12 +11,12 @@ scaled to the column instead shows F pt as ``F * 672 / (72 * W)`` px, which is w
 
 A page calls, once, in its set-up cell::
 
-    from companion.plotting import use_book_style
+    from companion.support.plotting import use_book_style
     use_book_style()
 
 and then makes every figure with the size helpers, for example::
 
-    from companion import plotting
+    from companion.support import plotting
     fig, ax = plotting.subplots()                      # one panel, 6.72 x 4.17 in
     fig, axes = plotting.subplots(2)                   # two side by side, 6.72 x 2.89 in
     fig, axes = plotting.subplots(3)                   # 2 x 2 minus one (line plots: <= 2 columns), 6.72 x 5.78 in
@@ -73,8 +73,8 @@ from io import BytesIO
 
 import numpy as np
 
-from ._checks import as_float_array, as_index_array, check_int, check_real
-from .worlds.gridworld import ACTION_DELTAS, GridWorld
+from ..core.checks import as_float_array, as_index_array, check_int, check_real
+from ..worlds.gridworld import ACTION_DELTAS, GridWorld
 
 __all__ = [
     "BOOK_RC", "TEXT_WIDTH_IN", "CSS_PX_PER_IN", "SAVE_DPI", "MIN_DISPLAY_PX",
@@ -493,7 +493,7 @@ def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start
     title : str, optional
     reference : array of int (S,), optional
         Another policy (e.g. the expert's); cells where ``policy`` differs are shaded and get
-        vermillion arrows (:data:`~companion.plotting.DISAGREE_COLOUR`), so the difference
+        vermillion arrows (:data:`~companion.support.plotting.DISAGREE_COLOUR`), so the difference
         does not rest on colour alone.
     show_start : bool, default True
         Mark the start cell with a blue ``S``.

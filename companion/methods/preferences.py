@@ -15,7 +15,7 @@ module does each step on a tabular MDP:
    fitted by maximum likelihood of the same model on the trajectories' discounted feature
    counts (:func:`fit_bradley_terry`: Newton's method on the strictly convex
    :func:`bradley_terry_loss` with a small L2 penalty, solved to rounding level).
-4. Planning on the learned reward is :func:`companion.planning.plan`; the page's sweep over
+4. Planning on the learned reward is :func:`companion.core.planning.plan`; the page's sweep over
    comparison budgets and seeds, which scores those plans under the *true* reward, is
    :func:`companion.studies.rl_and_rlhf.preference_sweep`.
 
@@ -42,13 +42,13 @@ from scipy.special import expit
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
-from ._threads import one_blas_thread
-from ._checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
+from ..core.threads import one_blas_thread
+from ..core.checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
                       check_probability, check_real, warn_not_converged)
-from .demos import _check_starts, _draw, _rollout, as_stream, make_actor
-from .mdp import check_mdp
-from .occupancy import trajectory_feature_counts
-from .planning import TIE_TOL
+from ..core.demos import _check_starts, _draw, _rollout, as_stream, make_actor
+from ..core.mdp import check_mdp
+from ..core.occupancy import trajectory_feature_counts
+from ..core.planning import TIE_TOL
 
 
 __all__ = [
@@ -108,7 +108,7 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     For each pair a start state is drawn (from ``starts`` uniformly, or from
     ``mdp.start_dist``), then two policies are drawn uniformly from ``policies`` (with
     replacement, so a pair may come from one policy twice) and each is rolled out from that
-    start with :func:`companion.demos.rollout`'s rules.
+    start with :func:`companion.core.demos.rollout`'s rules.
 
     Parameters
     ----------
@@ -132,7 +132,7 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     --------
     A two-state chain (action 1 ends the episode) and two policies, "go" and "dither":
 
-    >>> from companion.mdp import TabularMDP
+    >>> from companion.core.mdp import TabularMDP
     >>> chain = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, 1.0], gamma=0.9, terminal=[1])
     >>> pairs = sample_trajectory_pairs(chain, [[1, 1], [[0.5, 0.5], [0.5, 0.5]]], 4, rng=0)
     >>> len(pairs), pairs.starts.tolist(), [len(t) for t in pairs.first]
@@ -209,7 +209,7 @@ def bradley_terry_probability(g_first, g_second, temperature=1.0):
         The returns of the two members of each pair.
     temperature : float in [0, inf], default 1
         0 always picks the higher return, and is indifferent (1/2) on a tie: returns within
-        :data:`~companion.planning.TIE_TOL` of each other, relative to ``max(1, |G|)``, which
+        :data:`~companion.core.planning.TIE_TOL` of each other, relative to ``max(1, |G|)``, which
         two trajectories that end alike by different routes have in exact arithmetic.
         ``np.inf`` is a coin flip.
 
@@ -411,7 +411,7 @@ class PreferenceRewardModel(BaseEstimator):
 
     The model says ``P(first preferred) = sigma(w . (Phi(first) - Phi(second)))`` where
     ``Phi`` are the discounted feature counts of the states each trajectory enters
-    (:func:`companion.occupancy.trajectory_feature_counts` with ``include_start=False``);
+    (:func:`companion.core.occupancy.trajectory_feature_counts` with ``include_start=False``);
     ``w`` is :func:`fit_bradley_terry`'s minimiser of :func:`bradley_terry_loss` (a small L2
     penalty keeps it finite when the preferences are separable and sets unseen directions to
     zero).
@@ -419,7 +419,7 @@ class PreferenceRewardModel(BaseEstimator):
     Parameters
     ----------
     features : array (S, k)
-        Feature map (e.g. :func:`companion.features.onehot_states`).
+        Feature map (e.g. :func:`companion.worlds.features.onehot_states`).
     gamma : float in [0, 1]
         Discount of the feature counts; use the annotator's (the MDP's) discount.
     l2 : float, default 0.1

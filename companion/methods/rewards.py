@@ -4,7 +4,7 @@ Inverse RL looks for a reward that explains a behaviour. This module holds the p
 IRL method shares:
 
 - linear rewards ``R(s) = w . phi(s)`` built from a feature map (an ``(S, k)`` matrix, see
-  :mod:`companion.features`), user-defined feature maps from a function, and the least-squares
+  :mod:`companion.worlds.features`), user-defined feature maps from a function, and the least-squares
   question "can this reward be written as ``w . phi``?";
 - the transformations that leave optimal behaviour unchanged, and the conditions under which
   they do: positive scaling, adding a constant, and potential-based shaping
@@ -13,12 +13,12 @@ IRL method shares:
   policy's own actions fall short of the best action in every state.
 
 Terminal values. An episode ends on entering a terminal state, and the planners of
-:mod:`companion.planning` give a terminal state a fixed value (what standing in it is worth).
+:mod:`companion.core.planning` give a terminal state a fixed value (what standing in it is worth).
 A transformation changes rewards *and* may have to change those values, so every
 transformation here returns a :class:`RewardSpec` holding both: the expected reward ``(S, A)``
 of each state-action pair and the terminal values ``(S,)``. Shaping needs a reward on
 transitions ``(s, a, s')``; its expectation over ``s'`` is taken with
-:meth:`~companion.mdp.TabularMDP.expect`, which is all a planner needs.
+:meth:`~companion.core.mdp.TabularMDP.expect`, which is all a planner needs.
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_float_array, as_index_array, check_features, check_int, check_real, check_reward
-from .mdp import TabularMDP, as_policy_matrix, check_mdp
-from .planning import plan, terminal_values, value_iteration
+from ..core.checks import as_float_array, as_index_array, check_features, check_int, check_real, check_reward
+from ..core.mdp import TabularMDP, as_policy_matrix, check_mdp
+from ..core.planning import plan, terminal_values, value_iteration
 
 __all__ = [
     "RewardSpec",
@@ -181,7 +181,7 @@ def reward_spec(mdp, reward=None, *, terminal_value=0.0):
 
     ``reward`` is None (the MDP's own), a state reward (S,) received on entering a state, an
     (S, A) expected reward, or a RewardSpec (returned unchanged). ``terminal_value`` is a
-    number, an array (S,) or ``"reward"`` (see :func:`companion.planning.terminal_values`).
+    number, an array (S,) or ``"reward"`` (see :func:`companion.core.planning.terminal_values`).
     """
     check_mdp(mdp)
     if isinstance(reward, RewardSpec):

@@ -13,7 +13,7 @@ Random streams. ``rng`` is one of
 - an int or None: **numpy's** ``Generator``, ``numpy.random.default_rng(rng)`` (the streams of
   the multi-seed experiments);
 - a :class:`numpy.random.Generator`, used as it is (and consumed);
-- :class:`companion.rstats.RRandom`: **R's** Mersenne-Twister stream, ``RRandom(42)`` being R's
+- :class:`companion.core.rstats.RRandom`: **R's** Mersenne-Twister stream, ``RRandom(42)`` being R's
   ``set.seed(42)``, to reproduce the source chapter's figures digit for digit.
 
 An int never selects R's stream: pass ``RRandom(seed)`` for that. Only two calls are used,
@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import (as_float_array, as_index_array, check_int, check_probability, check_real,
+from .checks import (as_float_array, as_index_array, check_int, check_probability, check_real,
                       check_rng, check_seed)
 from .mdp import as_policy_matrix, check_mdp, sample_index, start_distribution
 
@@ -46,7 +46,7 @@ def as_stream(rng, name="rng"):
     """The random stream ``rng`` selects (see the module docstring).
 
     None or an int >= 0 gives numpy's ``Generator`` (``numpy.random.default_rng(rng)``); a
-    Generator, :class:`companion.rstats.RRandom`, or any object with ``random()`` and
+    Generator, :class:`companion.core.rstats.RRandom`, or any object with ``random()`` and
     ``integers(n)`` is returned as it is. A negative seed is refused here, with the
     argument's name, rather than inside numpy.
 
@@ -54,7 +54,7 @@ def as_stream(rng, name="rng"):
     --------
     >>> type(as_stream(3)).__name__
     'Generator'
-    >>> from companion.rstats import RRandom
+    >>> from companion.core.rstats import RRandom
     >>> type(as_stream(RRandom(42))).__name__
     'RRandom'
     """
@@ -394,7 +394,7 @@ def draw_start(mdp, rng=None, *, start=None, starts=None):
     - ``start`` a state: that state; no random number is drawn.
     - ``start`` a distribution (S,), or neither argument (``mdp.start_dist``): by inversion
       of one ``rng.random()``, none for a point mass
-      (:meth:`companion.mdp.TabularMDP.sample_start`).
+      (:meth:`companion.core.mdp.TabularMDP.sample_start`).
     - ``starts`` a set of states: one ``rng.integers(len(starts))`` picks an entry, in the
       order given (R's ``sample(starts, 1)``); a single entry draws nothing.
 
@@ -448,7 +448,7 @@ def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_
     Examples
     --------
     >>> from companion.worlds.gridworld import GridWorld
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world = GridWorld()
     >>> expert = value_iteration(world).policy
     >>> traj = rollout(world, expert, rng=0)
@@ -539,7 +539,7 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
     Examples
     --------
     >>> from companion.worlds.gridworld import GridWorld
-    >>> from companion.planning import value_iteration
+    >>> from companion.core.planning import value_iteration
     >>> world = GridWorld()
     >>> expert = value_iteration(world).policy
     >>> demos = collect_demonstrations(world, expert, 5, rng=1, epsilon=0.15)
@@ -571,7 +571,7 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
 def epsilon_greedy(policy, n_actions, epsilon):
     """The (S, A) policy of a demonstrator that follows ``policy`` but, with probability
     ``epsilon``, takes a uniformly random action instead (the noise of
-    :func:`companion.demos.collect_demonstrations`).
+    :func:`companion.core.demos.collect_demonstrations`).
 
     Examples
     --------

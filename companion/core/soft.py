@@ -7,7 +7,7 @@ stochastic policy in which an action's probability grows exponentially with its 
 
 Reward timing. The reward ``r(s)`` is received for every state a trajectory *occupies*,
 ``s_0`` through ``s_T``, the terminal state included once: this is the convention of
-:mod:`companion.occupancy`, so the discounted reward of a trajectory is ``w . phi(tau)`` with
+:mod:`companion.core.occupancy`, so the discounted reward of a trajectory is ``w . phi(tau)`` with
 ``phi(tau) = sum_{t=0}^{T} gamma^t phi(s_t)`` and the value of a policy is ``r . D`` for its
 state visitation ``D``. The backups are, with temperature ``tau`` and for a non-terminal ``s``,
 
@@ -20,11 +20,11 @@ step ``t = H``. The expectation over successors is *outside* the exponential: th
 causal correction of Ziebart (2010); the non-causal 2008 form ``log E[exp V(s')]`` lets the agent
 bet on lucky transitions. As ``tau -> 0`` the backups become the hard ones, and then
 ``Q(s, a) = r(s) + gamma * Q_plan(s, a)``, where ``Q_plan`` is what
-:func:`companion.planning.value_iteration` computes for the entering-state reward ``r`` with
+:func:`companion.core.planning.value_iteration` computes for the entering-state reward ``r`` with
 ``terminal_value=0``: the two conventions differ by the reward of the current state, which does
 not depend on the action, so they have the same greedy policies.
 
-Every backup is one gather over the successor table (:meth:`~companion.mdp.TabularMDP.expect`)
+Every backup is one gather over the successor table (:meth:`~companion.core.mdp.TabularMDP.expect`)
 and a max-shifted log-sum-exp, so nothing overflows for large rewards and memory grows with
 states x actions (times the horizon, for a time-varying policy).
 """
@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import (as_float_array, as_index_array, check_gamma, check_int, check_real,
+from .checks import (as_float_array, as_index_array, check_gamma, check_int, check_real,
                       check_reward, warn_not_converged)
 from .mdp import TabularMDP, _SuccessorValues, check_mdp
 
@@ -54,7 +54,7 @@ def softmax_policy(q, temperature=1.0):
     """The Boltzmann policy ``pi(a|s) proportional to exp(q(s, a) / temperature)``.
 
     Computed in log space (max-shifted), so large or negative values are safe; never
-    ``q / sum(q)``. With ``q`` the optimal Q-values of :func:`companion.planning.value_iteration`
+    ``q / sum(q)``. With ``q`` the optimal Q-values of :func:`companion.core.planning.value_iteration`
     this is the *Boltzmann-rational* expert, which takes better actions more often but every
     action sometimes.
 
@@ -190,7 +190,7 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
 
 
 class _SoftBackup:
-    """The soft backup on action-major tables (see :class:`companion.planning._Sweeper`).
+    """The soft backup on action-major tables (see :class:`companion.core.planning._Sweeper`).
 
     One call computes, from ``V_{t+1}``, ``Q_t = r + gamma E[V_{t+1}]`` as an (A, S) array,
     ``V_t = top + tau log sum_a exp((Q_t - top) / tau)`` with ``top = max_a Q_t`` (so no

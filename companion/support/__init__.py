@@ -1,0 +1,2 @@
+"""The fourth layer: plots, tables and the Gymnasium bridge, above the methods.
+"""
