@@ -46,6 +46,7 @@ Methods (:mod:`companion.methods`)
 - :mod:`companion.methods.rewards` -- linear rewards, reward transformations, optimality checks.
 - :mod:`companion.methods.apprenticeship` -- apprenticeship learning (max-margin, projection).
 - :mod:`companion.methods.maxent` -- maximum-entropy and maximum-causal-entropy IRL.
+- :mod:`companion.methods.trajectory_maxent` -- trajectory-entropy MaxEnt IRL under a stochastic model.
 - :mod:`companion.methods.gail` -- tabular generative adversarial imitation learning.
 - :mod:`companion.methods.preferences` -- reward learning from trajectory preferences (RLHF in miniature).
 - :mod:`companion.methods.rl` -- model-free Q-learning, from scratch or warm-started.

@@ -9,11 +9,11 @@ import pytest
 from companion import one_blas_thread
 
 from companion.methods.compounding import (
-    CloningProtocol, clone_policy, compounding_experiment, cost_gap, expected_cost,
-    expert_error, fit_loglog_slope, gap_curve, history_features, lift_to_history,
-    run_protocol, with_previous_action)
+    clone_policy, cost_gap, expected_cost, expert_error, fit_loglog_slope, gap_curve,
+    history_features, lift_to_history, with_previous_action)
 from companion.studies.behavioural_cloning import (
-    history_input, more_demonstrations, noise_injection, recovery_demonstrations)
+    CloningProtocol, compounding_experiment, history_input, more_demonstrations,
+    noise_injection, recovery_demonstrations, run_protocol)
 from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
 from companion.core.demos import Demonstrations
 from companion.worlds.gridworld import GridWorld

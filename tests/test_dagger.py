@@ -16,8 +16,8 @@ from companion.methods.compounding import cost_gap, expert_error, own_distributi
 from companion.worlds.corridor import Corridor
 from companion.methods.dagger import (
     DAgger, as_expert, best_round, beta_schedule, evaluate_rounds, mixture_rollouts,
-    noisy_labeller, tightrope_dagger)
-from companion.studies.dagger import cloning_baseline, dagger_vs_cloning
+    noisy_labeller)
+from companion.studies.dagger import cloning_baseline, dagger_vs_cloning, tightrope_dagger
 from companion.core.demos import Demonstrations, collect_demonstrations
 from companion.core.evaluation import evaluate_policy
 from companion.worlds.features import onehot_states, row_col_onehot

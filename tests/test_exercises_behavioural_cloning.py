@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.methods.compounding import (CloningProtocol, compounding_experiment, gap_curve,
-                                   run_protocol)
+from companion.methods.compounding import gap_curve
+from companion.studies.behavioural_cloning import (CloningProtocol, compounding_experiment,
+                                                   run_protocol)
 from companion.worlds.corridor import Corridor
 
 HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))

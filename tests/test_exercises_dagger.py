@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.methods.dagger import tightrope_dagger
+from companion.studies.dagger import tightrope_dagger
 from companion.core.demos import rollout
 from companion.worlds.features import row_col_onehot
 from companion.core.planning import value_iteration

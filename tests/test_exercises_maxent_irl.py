@@ -11,7 +11,7 @@ from companion.methods.maxent import (MaxEntIRL, finite_difference_gradient, tra
 from companion.core.occupancy import trajectory_states
 from companion.core.planning import value_iteration
 from companion.core.soft import soft_value_iteration, softmax_policy
-from companion.studies.maxent_irl import TrajectoryMaxEntIRL, trajectory_soft_backward
+from companion.methods.trajectory_maxent import TrajectoryMaxEntIRL, trajectory_soft_backward
 from companion.worlds.gridworld import GridWorld, source_gridworld
 
 

@@ -93,6 +93,14 @@ def test_the_imports_have_no_cycle():
     assert cycles == []
 
 
+def test_no_private_name_crosses_a_module_boundary():
+    crossings = [(me, f"{target}.{name}") for me, path in MODULES.items()
+                 for target, names in _import_froms(path) for name in names
+                 if target != me and (name.startswith("_") or any(
+                     part.startswith("_") and part != "__init__" for part in target.split(".")))]
+    assert crossings == []
+
+
 def _page_order():
     toc = (ROOT.parent / "_toc.yml").read_text()
     return re.findall(r"file: book/(\w+)$", toc, re.M)

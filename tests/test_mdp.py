@@ -382,12 +382,12 @@ def test_sample_next_draws_what_sample_index_draws_on_its_row():
 
 def test_successor_values_match_the_expectation_matrix_bit_for_bit():
     # The planners' fused gather-and-sum must add p_k v(s'_k) exactly as the CSR product does.
-    from companion.core.mdp import _SuccessorValues
+    from companion.core.mdp import SuccessorValues
     from companion.worlds.gridworld import GridWorld
     rng = np.random.default_rng(3)
     for slip in (0.0, 0.1, 0.3):
         world = GridWorld(slip=slip)
-        expect = _SuccessorValues(world)
+        expect = SuccessorValues(world)
         for _ in range(5):
             v = rng.normal(size=world.n_states) * 10.0
             ref = world.expect(v).T                        # (A, S)

@@ -313,10 +313,11 @@ def check_action_table(policy, mdp, name="expert"):
     (25,)
     """
     check_mdp(mdp)
-    return _action_table(policy, mdp.n_states, mdp.n_actions, name)
+    return as_action_table(policy, mdp.n_states, mdp.n_actions, name)
 
 
-def _action_table(policy, n_states, n_actions, name):
+def as_action_table(policy, n_states, n_actions, name):
+    """A deterministic policy (S,) as an int array, checked against the sizes alone (no MDP)."""
     if np.ndim(policy) != 1:
         raise ValueError(f"{name} must be a deterministic policy: one action per state, shape "
                          f"({n_states},), got shape {np.shape(policy)}")
@@ -368,7 +369,7 @@ def uniform_start(states, n_states, name="states"):
     return dist
 
 
-def _check_starts(mdp, start, starts):
+def check_starts(mdp, start, starts):
     """``start``/``starts`` checked once: None, an (S,) distribution, or an int array (a set)."""
     if start is not None and starts is not None:
         raise ValueError("give start (a state or a start distribution) or starts (a set of "
@@ -380,7 +381,8 @@ def _check_starts(mdp, start, starts):
     return None
 
 
-def _draw(mdp, rng, starts):
+def draw_checked_start(mdp, rng, starts):
+    """:func:`draw_start` on ``starts`` already checked by :func:`check_starts` (a rollout's loop)."""
     if starts is None:
         return mdp.sample_start(rng)
     if starts.dtype.kind == "f":                      # a start distribution
@@ -412,7 +414,7 @@ def draw_start(mdp, rng=None, *, start=None, starts=None):
     4
     """
     check_mdp(mdp)
-    return _draw(mdp, as_stream(rng), _check_starts(mdp, start, starts))
+    return draw_checked_start(mdp, as_stream(rng), check_starts(mdp, start, starts))
 
 
 def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_steps=50):
@@ -456,7 +458,7 @@ def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_
     (8, 24, True)
     """
     rng, epsilon, max_steps, act = _rollout_args(mdp, policy, rng, epsilon, max_steps)
-    return _rollout(mdp, act, rng, _check_starts(mdp, start, starts), epsilon, max_steps)
+    return rollout_loop(mdp, act, rng, check_starts(mdp, start, starts), epsilon, max_steps)
 
 
 def _rollout_args(mdp, policy, rng, epsilon, max_steps):
@@ -465,9 +467,9 @@ def _rollout_args(mdp, policy, rng, epsilon, max_steps):
             check_int(max_steps, "max_steps", low=0), make_actor(policy, mdp.n_states, mdp.n_actions))
 
 
-def _rollout(mdp, act, rng, starts, epsilon, max_steps):
+def rollout_loop(mdp, act, rng, starts, epsilon, max_steps):
     """The package's one environment step loop (``act(s, rng) -> a``; starts checked)."""
-    s = _draw(mdp, rng, starts)
+    s = draw_checked_start(mdp, rng, starts)
     states, actions = [], []
     # Looked up once, as Python lists: indexing a list is cheaper than a numpy scalar read.
     terminal, n_actions = mdp.terminal.tolist(), mdp.n_actions
@@ -555,8 +557,8 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
         raise ValueError(f"labels must be one of {_LABELS}, got {labels!r}")
     table = check_action_table(policy, mdp, "policy") if labels == "intended" else None
     label_noise = check_probability(label_noise, "label_noise")
-    starts = _check_starts(mdp, start, starts)
-    trajs = [_rollout(mdp, act, rng, starts, epsilon, max_steps) for _ in range(n_episodes)]
+    starts = check_starts(mdp, start, starts)
+    trajs = [rollout_loop(mdp, act, rng, starts, epsilon, max_steps) for _ in range(n_episodes)]
     demos = Demonstrations.from_trajectories(trajs)
     if table is None and label_noise == 0:
         return demos

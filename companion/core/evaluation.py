@@ -17,7 +17,7 @@ import numpy as np
 
 from .checks import as_float_array, as_index_array, check_distribution, check_int, check_real
 from .mdp import as_policy_matrix, check_mdp
-from .occupancy import _check_horizon, state_visitation
+from .occupancy import check_horizon, state_visitation
 
 __all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy", "episode_outcomes"]
 
@@ -97,7 +97,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
     (1.0, 8.246)
     """
     check_mdp(mdp)
-    max_steps = _check_horizon(max_steps, "max_steps", instead=_LONG_RUN)
+    max_steps = check_horizon(max_steps, "max_steps", instead=_LONG_RUN)
     g = mdp.gamma if gamma is None else check_real(gamma, "gamma", low=0.0, high=1.0)
     pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
     if starts is None:
@@ -260,7 +260,7 @@ def episode_outcomes(mdp, policy, *, max_steps=50):
     (0.0, 50.0)
     """
     check_mdp(mdp)
-    max_steps = _check_horizon(max_steps, "max_steps", low=1, instead=None)
+    max_steps = check_horizon(max_steps, "max_steps", low=1, instead=None)
     # With gamma = 1, Pr(s_t = s) for a terminal s is the probability of entering it at t.
     _, steps = state_visitation(mdp, policy, horizon=max_steps, gamma=1.0, per_step=True)
     entered = steps.sum(axis=0) * mdp.terminal

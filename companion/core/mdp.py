@@ -347,7 +347,7 @@ class _Sampler:
         return self.succ[state][action][k]
 
 
-class _SuccessorValues:
+class SuccessorValues:
     """``E[v(s') | s, a]`` as an action-major (A, S) array, for the planners' hot loops.
 
     Unit moves are one gather. Otherwise the K terms ``p_k v(s'_k)`` are gathered at once on

@@ -51,7 +51,7 @@ __all__ = [
 MAX_HORIZON = 10**6
 
 
-def _check_horizon(value, name, *, low=0, instead="horizon=None (the infinite-horizon solve, "
+def check_horizon(value, name, *, low=0, instead="horizon=None (the infinite-horizon solve, "
                                                    "gamma < 1)"):
     """A finite horizon: an int in ``[low, MAX_HORIZON]``, the cap's error saying what to use."""
     value = check_int(value, name, low=low)
@@ -69,7 +69,7 @@ def _gamma(mdp, gamma, horizon):
     return check_gamma(gamma, finite_horizon=horizon is not None)
 
 
-def _start(mdp, start):
+def resolve_start(mdp, start):
     """The start distribution to use: the MDP's own, or ``start`` checked."""
     return mdp.start_dist if start is None else start_distribution(start, mdp.n_states)
 
@@ -131,7 +131,7 @@ def _discounts(g, n):
     return disc
 
 
-def _visitation(mdp, pi_at, horizon, g, d0, per_step=False):
+def visitation_forward(mdp, pi_at, horizon, g, d0, per_step=False):
     """``sum_{t=0}^{H} g^t d_t`` by the forward flow (and the per-step ``d_t`` if asked).
 
     :func:`state_visitation` checks its arguments and calls this; a caller whose policy is
@@ -190,7 +190,7 @@ def _action_occupancy(mdp, pi_at, varying, steps, horizon, g):
     return rho
 
 
-def _visitation_infinite(mdp, pi, g, d0):
+def visitation_solve(mdp, pi, g, d0):
     """``D = rho0 + gamma P_pi^T D`` by one sparse solve (terminal rows of P_pi are zero)."""
     a = identity(mdp.n_states, format="csr") - g * mdp.policy_matrix(pi).T
     return np.asarray(spsolve(a.tocsc(), d0), dtype=float)
@@ -239,16 +239,16 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
     """
     check_mdp(mdp)
     if horizon is not None:
-        horizon = _check_horizon(horizon, "horizon")
+        horizon = check_horizon(horizon, "horizon")
     g = _gamma(mdp, gamma, horizon)
-    d0 = _start(mdp, start)
+    d0 = resolve_start(mdp, start)
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
 
     if horizon is None:
         if per_step:
             raise ValueError("per_step needs a finite horizon")
-        return _visitation_infinite(mdp, pi_at(0), g, d0)
-    return _visitation(mdp, pi_at, horizon, g, d0, per_step)
+        return visitation_solve(mdp, pi_at(0), g, d0)
+    return visitation_forward(mdp, pi_at, horizon, g, d0, per_step)
 
 
 def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None):
@@ -259,14 +259,14 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
     """
     check_mdp(mdp)
     if horizon is not None:
-        horizon = _check_horizon(horizon, "horizon")
+        horizon = check_horizon(horizon, "horizon")
     g = _gamma(mdp, gamma, horizon)
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
     if horizon is None:
         live = (~mdp.terminal)[:, None]
         d = state_visitation(mdp, pi_at(0), gamma=g, start=start)
         return d[:, None] * pi_at(0) * live
-    _, steps = _visitation(mdp, pi_at, max(horizon - 1, 0), g, _start(mdp, start), True)
+    _, steps = visitation_forward(mdp, pi_at, max(horizon - 1, 0), g, resolve_start(mdp, start), True)
     return _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
 
 
@@ -459,12 +459,12 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     True
     """
     check_mdp(mdp)
-    horizon = _check_horizon(horizon, "horizon", low=1, instead=None)
+    horizon = check_horizon(horizon, "horizon", low=1, instead=None)
     g = mdp.gamma if gamma is None else check_gamma(gamma, finite_horizon=True)
     pi_at, varying = _policy_sequence(mdp, policy, horizon)
     # One forward pass gives both parts: Pr(s_t = s) for t < H, and for a terminal s that is
     # the probability of entering it at step t.
-    _, steps = _visitation(mdp, pi_at, horizon - 1, g, mdp.start_dist, True)
+    _, steps = visitation_forward(mdp, pi_at, horizon - 1, g, mdp.start_dist, True)
     rho = _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
     absorbed = (g ** np.arange(horizon)) @ np.cumsum(steps[:horizon], axis=0)
     return np.where(mdp.terminal[:, None], (absorbed * mdp.terminal)[:, None] / mdp.n_actions, rho)

@@ -21,7 +21,7 @@ from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
 from .checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
-from .mdp import _SuccessorValues, as_policy_matrix, check_mdp
+from .mdp import SuccessorValues, as_policy_matrix, check_mdp
 
 __all__ = [
     "ValueIterationResult",
@@ -139,7 +139,7 @@ class _Sweeper:
     """
 
     def __init__(self, mdp, fixed):
-        self.expect = _SuccessorValues(mdp)
+        self.expect = SuccessorValues(mdp)
         self.gamma = mdp.gamma
         self.reward = np.ascontiguousarray(mdp.reward.T)           # (A, S)
         self.term = np.flatnonzero(mdp.terminal)

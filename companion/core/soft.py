@@ -37,7 +37,7 @@ import numpy as np
 
 from .checks import (as_float_array, as_index_array, check_gamma, check_int, check_real,
                       check_reward, warn_not_converged)
-from .mdp import TabularMDP, _SuccessorValues, check_mdp
+from .mdp import TabularMDP, SuccessorValues, check_mdp
 
 __all__ = ["SoftValueResult", "soft_value_iteration", "softmax_policy", "soft_log_probs"]
 
@@ -183,10 +183,10 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
     tol = check_real(tol, "tol", low=0.0, low_open=True)
     max_iter = check_int(max_iter, "max_iter", low=1)
     if horizon is not None:
-        return _finite_horizon(mdp, r, fixed, horizon, gamma, temperature)
+        return soft_backward_pass(mdp, r, fixed, horizon, gamma, temperature)
     if initial_values is not None:
         initial_values = as_float_array(initial_values, "initial_values", shape=(mdp.n_states,))
-    return _stationary(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values)
+    return soft_fixed_point(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values)
 
 
 class _SoftBackup:
@@ -201,7 +201,7 @@ class _SoftBackup:
     """
 
     def __init__(self, mdp, r, fixed, gamma, temperature):
-        self.expect = _SuccessorValues(mdp)
+        self.expect = SuccessorValues(mdp)
         self.gamma, self.temperature = gamma, temperature
         # The scalings as 0-d arrays (the same doubles; a ufunc converts a Python float on
         # every call), or None where the factor is exactly one and x * 1.0 == x.
@@ -249,7 +249,7 @@ class _SoftBackup:
         return q
 
 
-def _finite_horizon(mdp, r, fixed, horizon, gamma, temperature, keep=None):
+def soft_backward_pass(mdp, r, fixed, horizon, gamma, temperature, keep=None):
     """The finite-horizon backward pass on checked inputs.
 
     Returns a :class:`SoftValueResult`, or, with ``keep`` (a sequence of time steps), the pair
@@ -287,7 +287,7 @@ def _finite_horizon(mdp, r, fixed, horizon, gamma, temperature, keep=None):
     return store.transpose(0, 2, 1), kept
 
 
-def _stationary(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values):
+def soft_fixed_point(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values):
     """The discounted (infinite-horizon) fixed point on checked inputs."""
     term = mdp.terminal
     fixed = np.where(term, fixed, 0.0)

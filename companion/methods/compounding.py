@@ -23,12 +23,9 @@ Time convention: steps are ``t = 1..T``; ``eps_t`` is the error at the state of 
 The same error measured on the *learner's* own states, :func:`own_distribution_error`, is the
 ``eps`` of DAgger's linear bound (:mod:`companion.methods.dagger`); both come from one computation.
 
-The rest of the module is the tightrope's cloning protocol
-(:class:`companion.worlds.corridor.Corridor`): demonstrations recorded under a
-:class:`CloningProtocol` (label noise, execution noise injected as in DART, Laskey et al. 2017,
-recovery takes from perturbed starts, optional previous-action input; see
-:func:`with_previous_action`) and cloned by :func:`clone_policy`, which acts by its predicted
-probabilities. The page's remedies, measured over seeds, are in
+:func:`with_previous_action` gives a clone the previous action as an input, and
+:func:`clone_policy` fits a clone that acts by its predicted probabilities. The cloning page's
+protocol on the tightrope, and its remedies measured over seeds, are in
 :mod:`companion.studies.behavioural_cloning`.
 
 References
@@ -55,8 +52,7 @@ from .cloning import BehaviouralCloning, default_classifier
 from ..core.demos import Demonstrations, check_action_table, collect_demonstrations, uniform_start
 from ..core.evaluation import evaluate_policy
 from ..core.mdp import TabularMDP, as_policy_matrix, check_mdp
-from ..core.occupancy import _start, state_visitation   # _start: the start distribution, validated
-from ..worlds.corridor import Corridor
+from ..core.occupancy import resolve_start, state_visitation   # resolve_start: the start distribution, validated
 
 __all__ = [
     "expected_cost",
@@ -71,10 +67,6 @@ __all__ = [
     "history_features",
     "lift_to_history",
     "clone_policy",
-    "CloningProtocol",
-    "ProtocolRun",
-    "run_protocol",
-    "compounding_experiment",
 ]
 
 
@@ -116,7 +108,7 @@ def expected_cost(mdp, policy, horizons, *, start=None):
     """
     check_mdp(mdp)
     hs = _horizons(horizons)
-    dist = _start(mdp, start)
+    dist = resolve_start(mdp, start)
     pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
     starts = np.flatnonzero(dist)
     out = np.empty(hs.size)
@@ -145,7 +137,7 @@ def _error_rate(mdp, policy, expert, horizons, start, on_own):
     hs = _horizons(horizons, low=1)
     exp = check_action_table(expert, mdp)
     visitor = as_policy_matrix(policy, mdp.n_states, mdp.n_actions) if on_own else exp
-    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), _start(mdp, start), visitor)
+    eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), resolve_start(mdp, start), visitor)
     return np.cumsum(eps_t)[hs - 1] / hs
 
 
@@ -393,7 +385,7 @@ def gap_curve(mdp, policy, expert, horizons, *, start=None, saturation=0.1):
         raise ValueError("mdp must have costs -reward in [0, 1] for the compounding bound")
     hs = _horizons(horizons, low=1)
     exp = check_action_table(expert, mdp)
-    dist = _start(mdp, start)
+    dist = resolve_start(mdp, start)
     gaps = cost_gap(mdp, policy, exp, hs, start=dist)
     eps_t = _per_step_error(mdp, policy, exp, int(hs.max()), dist, exp)
     steps = np.arange(1, eps_t.size + 1)
@@ -493,144 +485,3 @@ def clone_policy(demos, features, n_actions, classifier=None):
     clf = default_classifier() if classifier is None else classifier
     bc = BehaviouralCloning(features, clf).fit(demos)
     return bc.policy_matrix(n_actions)
-
-
-# ---------------------------------------------------------------------------- experiments
-_OBSERVATIONS = ("lateral", "contact")
-
-
-@dataclass(frozen=True)
-class CloningProtocol:
-    """How the tightrope demonstrations are recorded and what the clone observes.
-
-    Attributes
-    ----------
-    n_episodes : int, default 50
-        Demonstration takes from the corridor's start distribution (uniform on the rope).
-    episode_length : int, default 100
-        Steps per take.
-    label_noise : float, default 0.003
-        Probability that a recorded label is a uniformly random action (the slightly noisy
-        demonstrator; two thirds of these are wrong, so the clone's error is about 0.002).
-    injected_noise : float, default 0.0
-        DART: probability that the demonstrator *executes* a random action (labels stay the
-        expert's intended action).
-    recovery_episodes : int, default 0
-        Extra takes started uniformly on the ground (perturbed start states).
-    recovery_length : int, default 5
-        Steps per recovery take.
-    observation : {"lateral", "contact"}, default "lateral"
-        The clone's features: the lateral offset (:meth:`~companion.worlds.corridor.Corridor.lateral_features`), or only
-        rope-versus-ground underfoot (:meth:`~companion.worlds.corridor.Corridor.contact_features`), which hides the side.
-    previous_action : bool, default False
-        Give the clone the previous action as well (the MDP of :func:`with_previous_action`).
-    """
-
-    n_episodes: int = 50
-    episode_length: int = 100
-    label_noise: float = 0.003
-    injected_noise: float = 0.0
-    recovery_episodes: int = 0
-    recovery_length: int = 5
-    observation: str = "lateral"
-    previous_action: bool = False
-
-    def __post_init__(self):
-        check_int(self.n_episodes, "n_episodes", low=1)
-        check_int(self.episode_length, "episode_length", low=1)
-        check_probability(self.label_noise, "label_noise")
-        check_probability(self.injected_noise, "injected_noise")
-        check_int(self.recovery_episodes, "recovery_episodes", low=0)
-        check_int(self.recovery_length, "recovery_length", low=1)
-        if self.observation not in _OBSERVATIONS:
-            raise ValueError(f"observation must be one of {_OBSERVATIONS}, got {self.observation!r}")
-        if not isinstance(self.previous_action, (bool, np.bool_)):
-            raise TypeError("previous_action must be a bool")
-        if self.previous_action and self.recovery_episodes:
-            raise ValueError("previous_action with recovery_episodes is not supported: a take "
-                             "started on the ground has no previous action to show")
-
-
-@dataclass(frozen=True)
-class ProtocolRun:
-    """One clone fitted under a :class:`CloningProtocol`, and where it lives.
-
-    Attributes
-    ----------
-    mdp : TabularMDP
-        The corridor, or its previous-action version when the clone sees history.
-    policy : ndarray (S, A)
-        The clone (acts by its predicted probabilities).
-    expert : ndarray of int (S,)
-    demos : Demonstrations
-    n_ground_pairs : int
-        Demonstrated pairs whose state is off the rope.
-    """
-
-    mdp: TabularMDP
-    policy: np.ndarray
-    expert: np.ndarray
-    demos: Demonstrations
-    n_ground_pairs: int
-
-
-def _check_corridor(corridor):
-    if not isinstance(corridor, Corridor):
-        raise TypeError(f"corridor must be a Corridor, got {type(corridor).__name__}")
-    return corridor
-
-
-def run_protocol(corridor, protocol=None, seed=0, *, classifier=None):
-    """Record demonstrations under ``protocol`` with numpy's Generator(``seed``) and clone.
-
-    Returns
-    -------
-    ProtocolRun
-
-    Examples
-    --------
-    >>> from companion.worlds.corridor import Corridor
-    >>> run = run_protocol(Corridor(), CloningProtocol(), seed=0)
-    >>> run.demos.n_pairs, run.n_ground_pairs
-    (5000, 0)
-    """
-    _check_corridor(corridor)
-    protocol = CloningProtocol() if protocol is None else protocol
-    if not isinstance(protocol, CloningProtocol):
-        raise TypeError(f"protocol must be a CloningProtocol, got {type(protocol).__name__}")
-    seed = check_int(seed, "seed", low=0)
-    rng = np.random.default_rng(seed)
-    phi = (corridor.lateral_features() if protocol.observation == "lateral"
-           else corridor.contact_features())
-    mdp, expert, on_rope = corridor, corridor.expert_policy(), corridor.on_rope
-    if protocol.previous_action:
-        A = corridor.n_actions
-        mdp, expert = with_previous_action(corridor), lift_to_history(expert, A)
-        phi, on_rope = history_features(phi, A), lift_to_history(on_rope, A)
-    demos = collect_demonstrations(mdp, expert, protocol.n_episodes, rng,
-                                   max_steps=protocol.episode_length, labels="intended",
-                                   label_noise=protocol.label_noise,
-                                   epsilon=protocol.injected_noise)
-    if protocol.recovery_episodes:
-        demos = demos + collect_demonstrations(mdp, expert, protocol.recovery_episodes, rng,
-                                               max_steps=protocol.recovery_length,
-                                               labels="intended", label_noise=protocol.label_noise,
-                                               start=uniform_start(corridor.ground_states,
-                                                                   corridor.n_states))
-    policy = clone_policy(demos, phi, corridor.n_actions, classifier)
-    return ProtocolRun(mdp, policy, expert, demos, int(np.sum(~on_rope[demos.states])))
-
-
-def compounding_experiment(corridor, horizons, seed=0, *, protocol=None, classifier=None,
-                           saturation=0.1):
-    """Clone under ``protocol`` and measure its :class:`GapCurve` over ``horizons``.
-
-    Examples
-    --------
-    >>> from companion.worlds.corridor import Corridor
-    >>> curve = compounding_experiment(Corridor(), [5, 10, 20, 40, 80], seed=3)
-    >>> 1.7 <= curve.slope <= 2.3, curve.under_bound
-    (True, True)
-    """
-    run = run_protocol(corridor, protocol, seed, classifier=classifier)
-    return gap_curve(run.mdp, run.policy, run.expert, horizons, saturation=saturation)

@@ -19,11 +19,9 @@ underscore (the rounds in ``rounds_``, the last policy in ``policy_``, the exper
 ``n_queries_``). Evaluation is separate: :func:`evaluate_rounds` measures every round's policy
 exactly and :func:`best_round` picks the best of the sequence. The error DAgger's bound is
 stated in, measured on the learner's own states, is
-:func:`companion.methods.compounding.own_distribution_error`. :func:`tightrope_dagger` runs DAgger
-against the behavioural clone of the cloning page on the tightrope
-(:mod:`companion.worlds.corridor`), with the exact gap curves of :mod:`companion.methods.compounding`;
-the gridworld comparison over seeds with equal label budgets is in
-:mod:`companion.studies.dagger`.
+:func:`companion.methods.compounding.own_distribution_error`. DAgger against the cloning
+page's clone on the tightrope, and the gridworld comparison over seeds with equal label
+budgets, are in :mod:`companion.studies.dagger`.
 
 References
 ----------
@@ -43,14 +41,11 @@ from sklearn.base import BaseEstimator
 from ..core.checks import (as_index_array, check_classifier, check_features, check_int,
                       check_probability)
 from .cloning import BehaviouralCloning, default_classifier
-from .compounding import (CloningProtocol, fit_loglog_slope, gap_curve, own_distribution_error,
-                          run_protocol)
-from ..core.demos import (Demonstrations, _action_table, _check_starts, _rollout, as_stream,
+from ..core.demos import (Demonstrations, as_action_table, check_starts, rollout_loop, as_stream,
                     check_demonstrations, make_actor)
 from ..core.evaluation import action_accuracy, evaluate_policy
 from ..core.mdp import check_mdp
 from ..core.planning import TIE_TOL
-from ..worlds.corridor import Corridor
 
 __all__ = [
     "as_expert",
@@ -61,8 +56,6 @@ __all__ = [
     "mixture_rollouts",
     "evaluate_rounds",
     "best_round",
-    "TightropeDagger",
-    "tightrope_dagger",
 ]
 
 
@@ -85,7 +78,7 @@ def as_expert(expert, n_states, n_actions):
         def ask(s):
             return check_int(expert(int(s)), "action returned by expert", low=0, high=n_actions - 1)
         return ask
-    table = _action_table(expert, n_states, n_actions, "expert")
+    table = as_action_table(expert, n_states, n_actions, "expert")
     return lambda s: int(table[s])
 
 
@@ -374,7 +367,7 @@ class DAgger(BaseEstimator):
         schedule = beta_schedule(self.beta)
         check_int(self.max_steps, "max_steps", low=1)
         check_probability(self.epsilon, "epsilon")
-        _check_starts(mdp, None, self.starts)
+        check_starts(mdp, None, self.starts)
         if not isinstance(self.stochastic, (bool, np.bool_)):
             raise TypeError(f"stochastic must be a bool, got {type(self.stochastic).__name__}")
         if initial_demos is not None:
@@ -427,7 +420,7 @@ def mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng=None, *, max_st
     if learner is None and beta < 1.0:
         raise ValueError("learner is required unless beta = 1")
     learner_act = None if learner is None else make_actor(learner, mdp.n_states, mdp.n_actions)
-    rng, starts = as_stream(rng), _check_starts(mdp, None, starts)
+    rng, starts = as_stream(rng), check_starts(mdp, None, starts)
     epsilon = check_probability(epsilon, "epsilon")
     max_steps = check_int(max_steps, "max_steps", low=0)
     trajectories, labels = [], []
@@ -441,7 +434,7 @@ def mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng=None, *, max_st
                 return a_expert
             return learner_act(s, rng)
 
-        traj = _rollout(mdp, act, rng, starts, epsilon, max_steps)
+        traj = rollout_loop(mdp, act, rng, starts, epsilon, max_steps)
         # act() saw a subsequence of the visited states, in order; each of its answers labels
         # the first visit of its state not yet labelled, the rest are asked now.
         for s in traj.states.tolist():
@@ -502,107 +495,3 @@ def best_round(evaluations, criterion="return"):
         top = values.max()
         candidates = candidates[values >= top - TIE_TOL * max(1.0, abs(top))]
     return int(candidates[0])
-
-
-# ---------------------------------------------------------------------------- the tightrope
-@dataclass(frozen=True)
-class TightropeDagger:
-    """DAgger against behavioural cloning on the tightrope, over a range of horizons.
-
-    Attributes
-    ----------
-    result : DAgger
-        The fitted DAgger (its round 0 is the behavioural clone).
-    bc_curve, dagger_curve : companion.methods.compounding.GapCurve
-        Exact cost gaps ``J_T(pi) - J_T(pi_E)`` of the clone and of DAgger's final policy, with
-        the error on the expert's states and the bounds ``T eps``, ``T^2 eps``. The clone's
-        log-log slope is fitted in its pre-saturation range (``T eps <= saturation``), and
-        DAgger's on the same horizons.
-    bc_own_error, dagger_own_error : ndarray
-        :func:`companion.methods.compounding.own_distribution_error` of both policies at each horizon.
-    """
-
-    result: DAgger
-    bc_curve: object
-    dagger_curve: object
-    bc_own_error: np.ndarray
-    dagger_own_error: np.ndarray
-
-    @property
-    def horizons(self):
-        return self.bc_curve.horizons
-
-
-def tightrope_dagger(corridor, horizons, seed=0, *, protocol=None, n_iter=4,
-                     episodes_per_iter=None, beta="pure", classifier=None, saturation=0.1):
-    """DAgger on :class:`companion.worlds.corridor.Corridor`, started from the cloning page's clone.
-
-    Round 0 is the behavioural clone of :func:`companion.methods.compounding.run_protocol` (same
-    protocol, seed and classifier, so the same clone as the cloning page). The DAgger rounds
-    roll out the learner, which acts by its predicted probabilities, for episodes of the
-    protocol's length, and put their questions to a labeller with the protocol's label noise
-    (:func:`noisy_labeller`), so the expert is no better than the demonstrator was. Both
-    the clone and DAgger's final policy are then measured with
-    :func:`companion.methods.compounding.gap_curve` on the same horizons.
-
-    Parameters
-    ----------
-    corridor : Corridor
-    horizons : sequence of int >= 1
-    seed : int, default 0
-        Seeds the demonstrations (as in ``run_protocol``) and, through
-        ``numpy.random.default_rng([seed, 1])``, the DAgger rounds and the labeller.
-    protocol : CloningProtocol, optional
-        The cloning page's protocol (default ``CloningProtocol()``). Only the plain protocol
-        (no history input) is supported.
-    n_iter : int, default 4
-        DAgger rounds after the cloning round.
-    episodes_per_iter : int, optional
-        Default: the protocol's number of demonstration takes.
-    beta : float, "pure" or callable, default "pure"
-    classifier : optional
-        Default: the cloning page's, :func:`companion.methods.cloning.default_classifier`.
-    saturation : float, default 0.1
-        Slope fit range, as in :func:`companion.methods.compounding.gap_curve`.
-
-    Returns
-    -------
-    TightropeDagger
-
-    Examples
-    --------
-    >>> from companion.worlds.corridor import Corridor
-    >>> run = tightrope_dagger(Corridor(), [5, 10, 20, 40], seed=2, n_iter=2)
-    >>> round(run.bc_curve.slope, 1), round(run.dagger_curve.slope, 1)
-    (1.9, 1.0)
-    """
-
-    if not isinstance(corridor, Corridor):
-        raise TypeError(f"corridor must be a Corridor, got {type(corridor).__name__}")
-    protocol = CloningProtocol() if protocol is None else protocol
-    if not isinstance(protocol, CloningProtocol):
-        raise TypeError(f"protocol must be a CloningProtocol, got {type(protocol).__name__}")
-    if protocol.previous_action:
-        raise ValueError("protocol must not use previous_action: DAgger here runs on the corridor itself")
-    seed = check_int(seed, "seed", low=0)
-    episodes_per_iter = (protocol.n_episodes if episodes_per_iter is None
-                         else check_int(episodes_per_iter, "episodes_per_iter", low=1))
-    clf = default_classifier() if classifier is None else classifier
-    run = run_protocol(corridor, protocol, seed, classifier=clf)
-    phi = (corridor.lateral_features() if protocol.observation == "lateral"
-           else corridor.contact_features())
-    rng = np.random.default_rng([seed, 1])
-    labeller = noisy_labeller(run.expert, protocol.label_noise, corridor.n_actions, rng)
-    res = DAgger(clf, n_iter=n_iter, episodes_per_iter=episodes_per_iter, beta=beta,
-                 max_steps=protocol.episode_length, stochastic=True, rng=rng).fit(
-        corridor, labeller, phi, initial_demos=run.demos)
-    bc_pi, dagger_pi = res.rounds_[0].policy, res.policy_
-    bc_curve = gap_curve(corridor, bc_pi, run.expert, horizons, saturation=saturation)
-    dagger_curve = gap_curve(corridor, dagger_pi, run.expert, horizons, saturation=saturation)
-    # Fit DAgger's slope on the clone's horizons, so that the two exponents are comparable.
-    lo, hi = bc_curve.fit.t_range
-    dagger_curve = replace(dagger_curve, fit=fit_loglog_slope(dagger_curve.horizons, dagger_curve.gaps,
-                                                              t_min=lo, t_max=hi))
-    return TightropeDagger(res, bc_curve, dagger_curve,
-                           own_distribution_error(corridor, bc_pi, run.expert, horizons),
-                           own_distribution_error(corridor, dagger_pi, run.expert, horizons))

@@ -57,11 +57,11 @@ from ..core.checks import (as_float_array, as_index_array, check_fitted, check_g
                       check_real)
 from ..core.demos import Demonstrations, Trajectory, check_demonstrations
 from ..core.mdp import TabularMDP, check_mdp, start_distribution
-from ..core.occupancy import _visitation, _visitation_infinite, state_visitation, trajectory_states
+from ..core.occupancy import visitation_forward, visitation_solve, state_visitation, trajectory_states
 from ..core.planning import plan
 from ..core.soft import SoftValueResult, soft_log_probs, soft_value_iteration
-from ..core.soft import _finite_horizon as _soft_finite_horizon
-from ..core.soft import _stationary as _soft_stationary
+from ..core.soft import soft_backward_pass as _soft_finite_horizon
+from ..core.soft import soft_fixed_point as _soft_stationary
 
 __all__ = [
     "trajectory_log_likelihood",
@@ -473,7 +473,7 @@ class MaxEntIRL(BaseEstimator):
             policy, values = soft.policy, soft.values
 
             def forward(start):
-                return _visitation_infinite(mdp, policy, gamma, start)
+                return visitation_solve(mdp, policy, gamma, start)
 
             value = float(w @ ev.mu_fixed - ev.start @ values)
         else:
@@ -482,7 +482,7 @@ class MaxEntIRL(BaseEstimator):
                                                   keep=keep)
 
             def forward(start, t0=0):
-                return _visitation(mdp, lambda t: policy[t0 + t], horizon - t0, gamma, start)
+                return visitation_forward(mdp, lambda t: policy[t0 + t], horizon - t0, gamma, start)
 
             value = float(w @ ev.mu_fixed - ev.start @ values[0])
         d_model = forward(ev.start)

@@ -45,7 +45,7 @@ from sklearn.exceptions import ConvergenceWarning
 from ..core.threads import one_blas_thread
 from ..core.checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
                       check_probability, check_real, warn_not_converged)
-from ..core.demos import _check_starts, _draw, _rollout, as_stream, make_actor
+from ..core.demos import check_starts, draw_checked_start, rollout_loop, as_stream, make_actor
 from ..core.mdp import check_mdp
 from ..core.occupancy import trajectory_feature_counts
 from ..core.planning import TIE_TOL
@@ -160,24 +160,24 @@ def sample_trajectory_pairs(mdp, policies, n_pairs, rng=None, *, epsilon=0.0, st
     max_steps = check_int(max_steps, "max_steps", low=1)
     if starts is not None:
         starts = as_index_array(starts, "starts", n=mdp.n_states, ndim=1, allow_empty=False)
-    checked = _check_starts(mdp, None, starts)   # draw_start's rule, its arguments checked once
+    checked = check_starts(mdp, None, starts)   # draw_start's rule, its arguments checked once
 
     first, second = [], []
     src = np.zeros((n_pairs, 2), dtype=np.int64)
     s0 = np.zeros(n_pairs, dtype=np.int64)
     for i in range(n_pairs):
-        s0[i] = _draw(mdp, rng, checked)
+        s0[i] = draw_checked_start(mdp, rng, checked)
         # the start s0[i] as a one-state set: like rollout(start=s0[i]), it draws nothing
         point = s0[i:i + 1]
         for j, bucket in enumerate((first, second)):
             k = int(rng.integers(len(policies)))
             src[i, j] = k
             # rollout's own step loop, without re-checking the arguments at every pair
-            bucket.append(_rollout(mdp, actors[k], rng, point, eps[k], max_steps))
+            bucket.append(rollout_loop(mdp, actors[k], rng, point, eps[k], max_steps))
     return TrajectoryPairs(first, second, src[:, 0], src[:, 1], s0)
 
 
-def _count_differences(pairs, phi, gamma):
+def count_differences(pairs, phi, gamma):
     """``Phi(first_i) - Phi(second_i)`` for every pair, shape (n, k), over the entered states.
 
     Rewards are received on entering a state, so ``w . Phi`` is a trajectory's return under
@@ -188,7 +188,7 @@ def _count_differences(pairs, phi, gamma):
 
 
 # ---------------------------------------------------------------------------- annotator
-def _check_temperature(temperature):
+def check_temperature(temperature):
     """The annotator's temperature as a float in ``[0, inf]``, or an error that names it."""
     if (isinstance(temperature, numbers.Real) and not isinstance(temperature, bool)
             and np.isposinf(temperature)):
@@ -227,7 +227,7 @@ def bradley_terry_probability(g_first, g_second, temperature=1.0):
     >>> bradley_terry_probability([1.0], [0.0], temperature=np.inf).tolist()
     [0.5]
     """
-    temperature = _check_temperature(temperature)
+    temperature = check_temperature(temperature)
     g1 = as_float_array(g_first, "g_first", ndim=1)
     g2 = as_float_array(g_second, "g_second", shape=g1.shape)
     diff = g1 - g2
@@ -462,7 +462,7 @@ class PreferenceRewardModel(BaseEstimator):
 
     def _diffs(self, pairs, phi, gamma):
         if isinstance(pairs, TrajectoryPairs):
-            return _count_differences(pairs, phi, gamma)
+            return count_differences(pairs, phi, gamma)
         d = as_float_array(pairs, "pairs", ndim=2)
         if d.shape[1] != phi.shape[1]:
             raise ValueError(f"pairs as feature-count differences must have {phi.shape[1]} "

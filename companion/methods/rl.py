@@ -27,7 +27,7 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from ..core.checks import as_float_array, as_index_array, check_int, check_probability, check_real
-from ..core.demos import _check_starts, _draw, as_stream
+from ..core.demos import check_starts, draw_checked_start, as_stream
 from ..core.mdp import check_mdp
 from ..core.planning import TIE_TOL, greedy_policy
 
@@ -253,10 +253,10 @@ class QLearning(BaseEstimator):
             if np.any(mdp.terminal[starts]):
                 raise ValueError("starts must not contain terminal states")
 
-        checked = _check_starts(mdp, None, starts)
+        checked = check_starts(mdp, None, starts)
 
         def new_start():
-            s0 = _draw(mdp, rng, checked)              # draw_start's rule, checked once
+            s0 = draw_checked_start(mdp, rng, checked)              # draw_start's rule, checked once
             if mdp.terminal[s0]:
                 raise ValueError("the start distribution puts mass on a terminal state; pass starts")
             return s0

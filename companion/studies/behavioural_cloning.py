@@ -1,5 +1,11 @@
 """Studies of the page *Behavioural cloning* (``book/behavioural_cloning.ipynb``).
 
+The tightrope's cloning protocol (:class:`companion.worlds.corridor.Corridor`): demonstrations
+recorded under a :class:`CloningProtocol` (label noise, execution noise injected as in DART,
+Laskey et al. 2017, recovery takes from perturbed starts, optional previous-action input) and
+cloned by :func:`companion.methods.compounding.clone_policy` (:func:`run_protocol`), with the
+clone's exact gap curve (:func:`compounding_experiment`).
+
 The remedies for compounding error on the tightrope corridor, each measured over seeds against
 the plain clone: more demonstrations, noise injection (DART), recovery demonstrations, and the
 previous action as an input.
@@ -12,13 +18,160 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.checks import check_int, check_probability
-from ..methods.compounding import CloningProtocol, _check_corridor, cost_gap, expert_error, run_protocol
+from ..core.demos import Demonstrations, collect_demonstrations, uniform_start
+from ..core.mdp import TabularMDP
+from ..methods.compounding import (clone_policy, cost_gap, expert_error, gap_curve,
+                                   history_features, lift_to_history, with_previous_action)
+from ..worlds.corridor import Corridor
 from ..core.demos import as_seeds
 
 
-__all__ = ["RemedyEffect", "more_demonstrations", "noise_injection", "recovery_demonstrations", "history_input", "compare_remedies"]
+__all__ = ["CloningProtocol", "ProtocolRun", "run_protocol", "compounding_experiment",
+           "RemedyEffect", "more_demonstrations", "noise_injection", "recovery_demonstrations", "history_input", "compare_remedies"]
 
 
+# ---------------------------------------------------------------------------- the protocol
+_OBSERVATIONS = ("lateral", "contact")
+
+
+@dataclass(frozen=True)
+class CloningProtocol:
+    """How the tightrope demonstrations are recorded and what the clone observes.
+
+    Attributes
+    ----------
+    n_episodes : int, default 50
+        Demonstration takes from the corridor's start distribution (uniform on the rope).
+    episode_length : int, default 100
+        Steps per take.
+    label_noise : float, default 0.003
+        Probability that a recorded label is a uniformly random action (the slightly noisy
+        demonstrator; two thirds of these are wrong, so the clone's error is about 0.002).
+    injected_noise : float, default 0.0
+        DART: probability that the demonstrator *executes* a random action (labels stay the
+        expert's intended action).
+    recovery_episodes : int, default 0
+        Extra takes started uniformly on the ground (perturbed start states).
+    recovery_length : int, default 5
+        Steps per recovery take.
+    observation : {"lateral", "contact"}, default "lateral"
+        The clone's features: the lateral offset (:meth:`~companion.worlds.corridor.Corridor.lateral_features`), or only
+        rope-versus-ground underfoot (:meth:`~companion.worlds.corridor.Corridor.contact_features`), which hides the side.
+    previous_action : bool, default False
+        Give the clone the previous action as well (the MDP of :func:`companion.methods.compounding.with_previous_action`).
+    """
+
+    n_episodes: int = 50
+    episode_length: int = 100
+    label_noise: float = 0.003
+    injected_noise: float = 0.0
+    recovery_episodes: int = 0
+    recovery_length: int = 5
+    observation: str = "lateral"
+    previous_action: bool = False
+
+    def __post_init__(self):
+        check_int(self.n_episodes, "n_episodes", low=1)
+        check_int(self.episode_length, "episode_length", low=1)
+        check_probability(self.label_noise, "label_noise")
+        check_probability(self.injected_noise, "injected_noise")
+        check_int(self.recovery_episodes, "recovery_episodes", low=0)
+        check_int(self.recovery_length, "recovery_length", low=1)
+        if self.observation not in _OBSERVATIONS:
+            raise ValueError(f"observation must be one of {_OBSERVATIONS}, got {self.observation!r}")
+        if not isinstance(self.previous_action, (bool, np.bool_)):
+            raise TypeError("previous_action must be a bool")
+        if self.previous_action and self.recovery_episodes:
+            raise ValueError("previous_action with recovery_episodes is not supported: a take "
+                             "started on the ground has no previous action to show")
+
+
+@dataclass(frozen=True)
+class ProtocolRun:
+    """One clone fitted under a :class:`CloningProtocol`, and where it lives.
+
+    Attributes
+    ----------
+    mdp : TabularMDP
+        The corridor, or its previous-action version when the clone sees history.
+    policy : ndarray (S, A)
+        The clone (acts by its predicted probabilities).
+    expert : ndarray of int (S,)
+    demos : Demonstrations
+    n_ground_pairs : int
+        Demonstrated pairs whose state is off the rope.
+    """
+
+    mdp: TabularMDP
+    policy: np.ndarray
+    expert: np.ndarray
+    demos: Demonstrations
+    n_ground_pairs: int
+
+
+def _check_corridor(corridor):
+    if not isinstance(corridor, Corridor):
+        raise TypeError(f"corridor must be a Corridor, got {type(corridor).__name__}")
+    return corridor
+
+
+def run_protocol(corridor, protocol=None, seed=0, *, classifier=None):
+    """Record demonstrations under ``protocol`` with numpy's Generator(``seed``) and clone.
+
+    Returns
+    -------
+    ProtocolRun
+
+    Examples
+    --------
+    >>> from companion.worlds.corridor import Corridor
+    >>> run = run_protocol(Corridor(), CloningProtocol(), seed=0)
+    >>> run.demos.n_pairs, run.n_ground_pairs
+    (5000, 0)
+    """
+    _check_corridor(corridor)
+    protocol = CloningProtocol() if protocol is None else protocol
+    if not isinstance(protocol, CloningProtocol):
+        raise TypeError(f"protocol must be a CloningProtocol, got {type(protocol).__name__}")
+    seed = check_int(seed, "seed", low=0)
+    rng = np.random.default_rng(seed)
+    phi = (corridor.lateral_features() if protocol.observation == "lateral"
+           else corridor.contact_features())
+    mdp, expert, on_rope = corridor, corridor.expert_policy(), corridor.on_rope
+    if protocol.previous_action:
+        A = corridor.n_actions
+        mdp, expert = with_previous_action(corridor), lift_to_history(expert, A)
+        phi, on_rope = history_features(phi, A), lift_to_history(on_rope, A)
+    demos = collect_demonstrations(mdp, expert, protocol.n_episodes, rng,
+                                   max_steps=protocol.episode_length, labels="intended",
+                                   label_noise=protocol.label_noise,
+                                   epsilon=protocol.injected_noise)
+    if protocol.recovery_episodes:
+        demos = demos + collect_demonstrations(mdp, expert, protocol.recovery_episodes, rng,
+                                               max_steps=protocol.recovery_length,
+                                               labels="intended", label_noise=protocol.label_noise,
+                                               start=uniform_start(corridor.ground_states,
+                                                                   corridor.n_states))
+    policy = clone_policy(demos, phi, corridor.n_actions, classifier)
+    return ProtocolRun(mdp, policy, expert, demos, int(np.sum(~on_rope[demos.states])))
+
+
+def compounding_experiment(corridor, horizons, seed=0, *, protocol=None, classifier=None,
+                           saturation=0.1):
+    """Clone under ``protocol`` and measure its :class:`companion.methods.compounding.GapCurve` over ``horizons``.
+
+    Examples
+    --------
+    >>> from companion.worlds.corridor import Corridor
+    >>> curve = compounding_experiment(Corridor(), [5, 10, 20, 40, 80], seed=3)
+    >>> 1.7 <= curve.slope <= 2.3, curve.under_bound
+    (True, True)
+    """
+    run = run_protocol(corridor, protocol, seed, classifier=classifier)
+    return gap_curve(run.mdp, run.policy, run.expert, horizons, saturation=saturation)
+
+
+# ---------------------------------------------------------------------------- the remedies
 @dataclass(frozen=True)
 class RemedyEffect:
     """The cost gap at one horizon without and with a remedy, over seeds.

@@ -7,7 +7,7 @@ the earlier pages, with every method taken from its own module (nothing is re-im
 
 - :func:`distribution_shift` -- the growth exponent of the cost gap against the horizon for
   behavioural cloning and for DAgger on the tightrope
-  (:func:`companion.methods.dagger.tightrope_dagger`, which measures with
+  (:func:`companion.studies.dagger.tightrope_dagger`, which measures with
   :mod:`companion.methods.compounding`);
 - :func:`fit_methods` -- every method fitted to *one* demonstration set on a gridworld, with
   what each fit cost (wall time, expert queries, environment steps, planner calls);
@@ -45,9 +45,11 @@ import numpy as np
 from ..core.checks import as_index_array, check_int, check_real
 from ..methods.apprenticeship import Apprenticeship, MixturePolicy, best_response
 from ..methods.cloning import BehaviouralCloning, default_classifier
-from ..methods.compounding import cost_gap, run_protocol
+from ..methods.compounding import cost_gap
 from ..worlds.corridor import Corridor
-from ..methods.dagger import DAgger, tightrope_dagger
+from ..methods.dagger import DAgger
+from .behavioural_cloning import run_protocol
+from .dagger import tightrope_dagger
 from ..core.demos import Demonstrations, as_seeds, as_stream, collect_demonstrations, make_actor
 from ..core.evaluation import evaluate_policy
 from ..worlds.features import onehot_states
@@ -108,7 +110,7 @@ class ShiftEvidence:
         Largest cost gap over ``horizons`` of the greedy plan on the reward MaxEnt IRL learns
         from the same demonstrations, and of the max-margin apprenticeship mixture, both on
         the corridor's lateral features (exact, :func:`companion.methods.compounding.cost_gap`).
-    runs : list of companion.methods.dagger.TightropeDagger
+    runs : list of companion.studies.dagger.TightropeDagger
     """
 
     seeds: np.ndarray
@@ -129,10 +131,10 @@ class ShiftEvidence:
 def distribution_shift(seeds, *, horizons=None, n_iter=2, corridor=None):
     """Behavioural cloning against DAgger on the tightrope, one run per seed.
 
-    Each seed is one :func:`companion.methods.dagger.tightrope_dagger` run: the cloning page's clone
+    Each seed is one :func:`companion.studies.dagger.tightrope_dagger` run: the cloning page's clone
     (round 0) and DAgger's policy after ``n_iter`` rounds, with their exact cost gaps over
     ``horizons`` and the fitted log-log slopes. The two inverse-RL methods learn from the same
-    demonstrations (:func:`companion.methods.compounding.run_protocol`, same seed) with the
+    demonstrations (:func:`companion.studies.behavioural_cloning.run_protocol`, same seed) with the
     corridor's lateral features: MaxEnt IRL (horizon = the takes' length, ``gamma = 1``,
     ridge ``1e-3``), then a greedy plan on its reward; max-margin apprenticeship learning on
     the empirical feature expectations, then its mixture. Their gaps are measured exactly too.

@@ -1,12 +1,14 @@
 """Studies of the page *DAgger* (``book/dagger.ipynb``).
 
+- :func:`tightrope_dagger` -- DAgger against the cloning page's clone on the tightrope, with exact
+  gap curves;
 - :func:`cloning_baseline` -- behavioural cloning given the same number of expert labels;
 - :func:`dagger_vs_cloning` -- DAgger against cloning on a gridworld, over seeds.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -17,11 +19,121 @@ from ..core.demos import (Demonstrations, as_seeds, check_action_table, check_de
                      collect_demonstrations, uniform_start)
 from ..core.evaluation import evaluate_policy
 from ..core.mdp import check_mdp
+from ..methods.cloning import default_classifier
+from ..methods.compounding import fit_loglog_slope, gap_curve, own_distribution_error
+from ..methods.dagger import noisy_labeller
+from ..worlds.corridor import Corridor
+from .behavioural_cloning import CloningProtocol, run_protocol
 
 
-__all__ = ["CloningBaseline", "cloning_baseline", "GridComparison", "dagger_vs_cloning"]
+__all__ = ["TightropeDagger", "tightrope_dagger", "CloningBaseline", "cloning_baseline", "GridComparison", "dagger_vs_cloning"]
 
 
+# ---------------------------------------------------------------------------- the tightrope
+@dataclass(frozen=True)
+class TightropeDagger:
+    """DAgger against behavioural cloning on the tightrope, over a range of horizons.
+
+    Attributes
+    ----------
+    result : DAgger
+        The fitted DAgger (its round 0 is the behavioural clone).
+    bc_curve, dagger_curve : companion.methods.compounding.GapCurve
+        Exact cost gaps ``J_T(pi) - J_T(pi_E)`` of the clone and of DAgger's final policy, with
+        the error on the expert's states and the bounds ``T eps``, ``T^2 eps``. The clone's
+        log-log slope is fitted in its pre-saturation range (``T eps <= saturation``), and
+        DAgger's on the same horizons.
+    bc_own_error, dagger_own_error : ndarray
+        :func:`companion.methods.compounding.own_distribution_error` of both policies at each horizon.
+    """
+
+    result: DAgger
+    bc_curve: object
+    dagger_curve: object
+    bc_own_error: np.ndarray
+    dagger_own_error: np.ndarray
+
+    @property
+    def horizons(self):
+        return self.bc_curve.horizons
+
+
+def tightrope_dagger(corridor, horizons, seed=0, *, protocol=None, n_iter=4,
+                     episodes_per_iter=None, beta="pure", classifier=None, saturation=0.1):
+    """DAgger on :class:`companion.worlds.corridor.Corridor`, started from the cloning page's clone.
+
+    Round 0 is the behavioural clone of :func:`companion.studies.behavioural_cloning.run_protocol` (same
+    protocol, seed and classifier, so the same clone as the cloning page). The DAgger rounds
+    roll out the learner, which acts by its predicted probabilities, for episodes of the
+    protocol's length, and put their questions to a labeller with the protocol's label noise
+    (:func:`companion.methods.dagger.noisy_labeller`), so the expert is no better than the demonstrator was. Both
+    the clone and DAgger's final policy are then measured with
+    :func:`companion.methods.compounding.gap_curve` on the same horizons.
+
+    Parameters
+    ----------
+    corridor : Corridor
+    horizons : sequence of int >= 1
+    seed : int, default 0
+        Seeds the demonstrations (as in ``run_protocol``) and, through
+        ``numpy.random.default_rng([seed, 1])``, the DAgger rounds and the labeller.
+    protocol : CloningProtocol, optional
+        The cloning page's protocol (default ``CloningProtocol()``). Only the plain protocol
+        (no history input) is supported.
+    n_iter : int, default 4
+        DAgger rounds after the cloning round.
+    episodes_per_iter : int, optional
+        Default: the protocol's number of demonstration takes.
+    beta : float, "pure" or callable, default "pure"
+    classifier : optional
+        Default: the cloning page's, :func:`companion.methods.cloning.default_classifier`.
+    saturation : float, default 0.1
+        Slope fit range, as in :func:`companion.methods.compounding.gap_curve`.
+
+    Returns
+    -------
+    TightropeDagger
+
+    Examples
+    --------
+    >>> from companion.worlds.corridor import Corridor
+    >>> run = tightrope_dagger(Corridor(), [5, 10, 20, 40], seed=2, n_iter=2)
+    >>> round(run.bc_curve.slope, 1), round(run.dagger_curve.slope, 1)
+    (1.9, 1.0)
+    """
+
+    if not isinstance(corridor, Corridor):
+        raise TypeError(f"corridor must be a Corridor, got {type(corridor).__name__}")
+    protocol = CloningProtocol() if protocol is None else protocol
+    if not isinstance(protocol, CloningProtocol):
+        raise TypeError(f"protocol must be a CloningProtocol, got {type(protocol).__name__}")
+    if protocol.previous_action:
+        raise ValueError("protocol must not use previous_action: DAgger here runs on the corridor itself")
+    seed = check_int(seed, "seed", low=0)
+    episodes_per_iter = (protocol.n_episodes if episodes_per_iter is None
+                         else check_int(episodes_per_iter, "episodes_per_iter", low=1))
+    clf = default_classifier() if classifier is None else classifier
+    run = run_protocol(corridor, protocol, seed, classifier=clf)
+    phi = (corridor.lateral_features() if protocol.observation == "lateral"
+           else corridor.contact_features())
+    rng = np.random.default_rng([seed, 1])
+    labeller = noisy_labeller(run.expert, protocol.label_noise, corridor.n_actions, rng)
+    res = DAgger(clf, n_iter=n_iter, episodes_per_iter=episodes_per_iter, beta=beta,
+                 max_steps=protocol.episode_length, stochastic=True, rng=rng).fit(
+        corridor, labeller, phi, initial_demos=run.demos)
+    bc_pi, dagger_pi = res.rounds_[0].policy, res.policy_
+    bc_curve = gap_curve(corridor, bc_pi, run.expert, horizons, saturation=saturation)
+    dagger_curve = gap_curve(corridor, dagger_pi, run.expert, horizons, saturation=saturation)
+    # Fit DAgger's slope on the clone's horizons, so that the two exponents are comparable.
+    lo, hi = bc_curve.fit.t_range
+    dagger_curve = replace(dagger_curve, fit=fit_loglog_slope(dagger_curve.horizons, dagger_curve.gaps,
+                                                              t_min=lo, t_max=hi))
+    return TightropeDagger(res, bc_curve, dagger_curve,
+                           own_distribution_error(corridor, bc_pi, run.expert, horizons),
+                           own_distribution_error(corridor, dagger_pi, run.expert, horizons))
+
+
+# ---------------------------------------------------------------------------- the gridworld
 @dataclass(frozen=True)
 class CloningBaseline:
     """Behavioural cloning fitted on the first ``n`` pairs of one demonstration stream.

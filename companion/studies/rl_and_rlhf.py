@@ -16,7 +16,7 @@ from ..core.demos import as_seeds
 from ..core.evaluation import evaluate_policy
 from ..core.mdp import check_mdp
 from ..core.planning import TIE_TOL, plan, value_iteration
-from ..methods.preferences import (PreferenceRewardModel, _check_temperature, _count_differences,
+from ..methods.preferences import (PreferenceRewardModel, check_temperature, count_differences,
                            sample_trajectory_pairs, simulate_preferences)
 from ..methods.rl import QLearning
 
@@ -234,7 +234,7 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, temperatu
     if budgets.min() < 1:
         raise ValueError("n_comparisons must hold positive numbers of comparisons")
     seeds = as_seeds(seeds)
-    temperature = _check_temperature(temperature)
+    temperature = check_temperature(temperature)
     max_steps = check_int(max_steps, "max_steps", low=1)
     n_test = check_int(n_test, "n_test", low=1)
 
@@ -256,8 +256,8 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, temperatu
         test_sign = true_sign[decided]
         for name, phi in maps.items():
             success, returns, agreement, rewards = out[name]
-            diffs = _count_differences(pairs, phi, mdp.gamma)
-            test_diffs = _count_differences(test, phi, mdp.gamma)[decided]
+            diffs = count_differences(pairs, phi, mdp.gamma)
+            test_diffs = count_differences(test, phi, mdp.gamma)[decided]
             for i, n in enumerate(budgets):
                 model = PreferenceRewardModel(phi, mdp.gamma, l2=l2).fit(diffs[:n], labels[:n])
                 planned = plan(mdp, model.reward_).policy
