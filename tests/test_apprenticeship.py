@@ -1,5 +1,6 @@
 """Apprenticeship learning: known answers, the theory checks, and the page's claims re-run."""
 
+
 import numpy as np
 import pytest
 
@@ -408,3 +409,22 @@ def test_max_margin_needs_fewer_steps_and_projection_decays_polynomially(make, e
     tail = j >= 10
     slope = np.polyfit(np.log(j[tail]), np.log(long.distances_[1:][tail]), 1)[0]
     assert slope < -0.45
+
+
+# --------------------------------------------------------------------------- the page's code
+def test_public_steps_check_then_solve():
+    # the public doors name the argument; on good input they return the shown function's answer
+    with pytest.raises(ValueError, match="mu_expert"):
+        max_margin_step(np.ones((2, 2)), np.ones((2, 2)))
+    with pytest.raises(ValueError, match="mus"):
+        max_margin_step(np.ones(2), np.ones((0, 2)))
+    with pytest.raises(ValueError, match="mu_bar"):
+        projection_step(np.ones(3), np.ones(2), np.ones(2))
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        mus, mu_e = rng.normal(size=(4, 3)), rng.normal(size=3) * 3
+        w, t = max_margin_step(mu_e, mus)
+        assert np.linalg.norm(w) <= 1.0 and t >= 0.0
+        assert t == max(float(np.min((mu_e - mus) @ w)), 0.0)          # t is w's margin
+        _, d = closest_mixture(mu_e, mus)
+        assert t == pytest.approx(d, rel=1e-6, abs=1e-8)                # minimax duality

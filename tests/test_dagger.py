@@ -4,6 +4,7 @@ DAgger page's claims on seeds the page does not use.
 The page (book/dagger) uses seeds 0-19 on the gridworld and 0-4 on the tightrope.
 """
 
+
 import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
@@ -389,6 +390,24 @@ def test_mixture_rollouts_label_every_visit_once(grid):
     np.testing.assert_array_equal(new.actions, expert[new.states])
     with pytest.raises(ValueError, match="learner"):
         mixture_rollouts(world, expert, None, 0.5, 1)
+
+
+@pytest.mark.parametrize("epsilon", [0.0, 0.3, 1.0])
+def test_mixture_rollouts_label_each_visit_with_its_own_answer(grid, epsilon):
+    """Each label is the answer to the question about that visit: asked at the step, or, where
+    exploration noise acted, once the episode has ended (in the order of the visits)."""
+    world, expert = grid
+    answers = []
+
+    def ask(s):                      # a labeller whose every answer differs from the last
+        answers.append((s, (int(expert[s]) + len(answers)) % 4))
+        return answers[-1][1]
+    new = mixture_rollouts(world, ask, np.full(25, 1), 0.5, 6, rng=4, epsilon=epsilon,
+                           starts=world.nonterminal_states)
+    pairs = list(zip(new.states.tolist(), new.actions.tolist()))
+    assert sorted(pairs) == sorted(answers) and len(answers) == new.n_pairs
+    if epsilon in (0.0, 1.0):        # all asked at the step, or all after each episode
+        assert pairs == answers
 
 
 def test_helpers_validate_arguments(grid):

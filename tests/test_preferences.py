@@ -427,14 +427,24 @@ def test_input_validation(world, policies, pairs):
         preference_sweep(world, pols, phi, [5], seeds=[0], temperature=-0.5)
     with pytest.raises(ValueError, match="g_second"):
         bradley_terry_probability([1.0, 2.0], [0.0], temperature=1.0)
+    # the fit's checks are at its doors (the loss and the Newton solver the page shows take
+    # checked arrays)
     with pytest.raises(ValueError, match="labels"):
-        bradley_terry_loss([0.0], [[1.0]], [2])
+        fit_bradley_terry([[1.0]], [2])
     with pytest.raises(ValueError, match="labels"):
-        bradley_terry_loss([0.0], [[1.0], [1.0]], [1])
-    with pytest.raises(ValueError, match="weights"):
-        bradley_terry_loss([0.0, 1.0], [[1.0]], [1])
+        fit_bradley_terry([[1.0], [1.0]], [1])
+    with pytest.raises(ValueError, match="diffs"):
+        fit_bradley_terry([1.0, 2.0], [1, 0])
+    with pytest.raises(ValueError, match="diffs must have at least one column"):
+        fit_bradley_terry(np.zeros((2, 0)), [1, 0])
     with pytest.raises(ValueError, match="l2"):
-        bradley_terry_loss([0.0], [[1.0]], [1], l2=-1.0)
+        fit_bradley_terry([[1.0]], [1], l2=-1.0)
+    with pytest.raises(ValueError, match="max_iter"):
+        fit_bradley_terry([[1.0]], [1], max_iter=0)
+    with pytest.raises(ValueError, match="tol"):
+        fit_bradley_terry([[1.0]], [1], tol=0.0)
+    with pytest.raises(ValueError, match="features must have at least one column"):
+        PreferenceRewardModel(np.zeros((25, 0)), 0.9).fit(pairs, np.ones(len(pairs), dtype=int))
     with pytest.raises(ValueError, match="l2"):
         PreferenceRewardModel(phi, 0.9, l2=-0.1).fit(pairs, np.ones(len(pairs), dtype=int))
     with pytest.raises(ValueError, match="gamma"):
@@ -487,6 +497,52 @@ def test_reward_model_warns_when_it_stops_at_max_iter(world, pairs):
     with pytest.warns(ConvergenceWarning, match="max_iter=1"):
         model = PreferenceRewardModel(phi, world.gamma, l2=0.01, max_iter=1).fit(pairs, labels)
     assert not model.converged_
+
+
+@pytest.mark.parametrize("features", ["three", "one-hot"])
+def test_converged_means_the_gradient_is_at_rounding_level(world, policies, features):
+    # Honest convergence: on the page's kind of data (its policies, annotator and penalty, on a
+    # seed the page does not use) every fit says converged_ without a warning, and the gradient
+    # of the penalised loss at its weights, recomputed here, is at rounding level: the fit's
+    # stopping rule (a full Newton step below 1e-10) is an optimality condition, not a tolerance
+    # on the loss's decrease (an L-BFGS run stopped by ftol reported convergence at a gradient
+    # of 1e-2).
+    import warnings
+    phi = three_features(world) if features == "three" else onehot_states(world)
+    pairs, labels = labelled_pairs(world, policies, 1000, np.random.default_rng(21),
+                                   temperature=1.0)
+    d = (trajectory_feature_counts(pairs.first, phi, world.gamma, include_start=False)
+         - trajectory_feature_counts(pairs.second, phi, world.gamma, include_start=False))
+    for n in (5, 20, 200, 1000):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            model = PreferenceRewardModel(phi, world.gamma, l2=0.1).fit(pairs[:n], labels[:n])
+        _, grad = bradley_terry_loss(model.weights_, d[:n], labels[:n], 0.1)
+        assert model.converged_ and model.n_iter_ < 30
+        assert np.max(np.abs(grad)) < 1e-9 * n
+        assert model.loss_ == pytest.approx(bradley_terry_loss(model.weights_, d[:n], labels[:n],
+                                                               0.1)[0], rel=1e-12)
+
+
+def test_a_fit_cut_short_warns_and_says_so(world, policies):
+    # The converse: a cap below what the fit needs leaves a gradient far from zero, and the
+    # model says converged_ False, with a ConvergenceWarning under its own name.
+    from sklearn.exceptions import ConvergenceWarning
+    phi = onehot_states(world)
+    pairs, labels = labelled_pairs(world, policies, 200, np.random.default_rng(21),
+                                   temperature=1.0)
+    d = (trajectory_feature_counts(pairs.first, phi, world.gamma, include_start=False)
+         - trajectory_feature_counts(pairs.second, phi, world.gamma, include_start=False))
+    for max_iter in (1, 2):
+        with pytest.warns(ConvergenceWarning,
+                          match=f"PreferenceRewardModel stopped at max_iter={max_iter}"):
+            model = PreferenceRewardModel(phi, world.gamma, max_iter=max_iter).fit(pairs, labels)
+        _, grad = bradley_terry_loss(model.weights_, d, labels, 0.1)
+        assert not model.converged_ and model.n_iter_ == max_iter
+        assert np.max(np.abs(grad)) > 1e-3
+    with pytest.warns(ConvergenceWarning, match="fit_bradley_terry stopped at max_iter=1"):
+        res = fit_bradley_terry(d, labels, max_iter=1)
+    assert not res.success and np.max(np.abs(res.jac)) > 1e-3
 
 
 def test_fit_bradley_terry_warns_when_it_stops_at_max_iter():

@@ -14,14 +14,15 @@ from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
 from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
-from companion.core.demos import collect_demonstrations
+from companion.core.demos import collect_demonstrations, draw_start
 from companion.core.evaluation import evaluate_policy
 from companion.worlds.features import onehot_states, row_col_onehot
 from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.core.mdp import TabularMDP
 from companion.core.planning import greedy_policy, value_iteration
 from companion.studies.rl_and_rlhf import learning_curves
-from companion.methods.rl import QLearning, _behaviour_action, q_learning_update, steps_to_reach, warm_start_q
+from companion.methods.rl import (QLearning, epsilon_greedy_action, q_learning_update, steps_to_reach,
+                                  warm_start_q)
 from companion.worlds.shortcut import shortcut_worlds
 from companion.core.rstats import RRandom
 
@@ -72,6 +73,39 @@ def test_one_update_is_watkins_rule():
     assert q[0, 1] == pytest.approx(1.0 + 0.5 * (4.1 - 1.0))
     q_learning_update(q, 0, 0, 0.5, 1, True, 1.0, 0.9)       # terminal: no bootstrap
     assert q[0, 0] == 0.5 and q[1].tolist() == [2.0, 4.0]
+
+
+@pytest.mark.parametrize("make", [source_gridworld, lambda: shortcut_worlds()[0]])
+def test_the_loop_is_the_pages_box_step_by_step(make):
+    # The page's box transcribed line by line on numpy arrays, with the MDP's public step and
+    # start draws, on the same stream: QLearning's table, episodes and random draws, bit for bit
+    # (what the page shows is what runs). The shortcut maze has slippery moves, so sample_next
+    # draws there; the warm start and the step cap are exercised as well.
+    world = make()
+    live = world.nonterminal_states
+    clone = np.zeros(world.n_states, dtype=int)                # a poor clone: always "up"
+    agent = QLearning(alpha=0.5, epsilon=0.2, init_policy=clone, starts=live, max_episode_steps=10,
+                      record_every=1000, random_state=np.random.default_rng(5)).fit(world, 3000)
+    rng = np.random.default_rng(5)
+    q = np.zeros((world.n_states, world.n_actions))
+    q[np.arange(world.n_states), clone] = 1.0                  # 1. the warm start, b = 1
+    n, lengths = 0, []
+    while n < 3000:
+        s, t = draw_start(world, rng, starts=live), 0          # 2. / 3.5 reset
+        while n < 3000:
+            a = epsilon_greedy_action(q[s].tolist(), 0.2, rng)  # 3.1
+            s_next = world.sample_next(s, a, rng)               # 3.2
+            r = world.state_reward[s_next]
+            y = r if world.terminal[s_next] else r + world.gamma * q[s_next].max()   # 3.3
+            q[s, a] += 0.5 * (y - q[s, a])                      # 3.4
+            n, t, s = n + 1, t + 1, s_next
+            if world.terminal[s_next] or t == 10:
+                break
+        lengths.append(t)
+    np.testing.assert_array_equal(agent.q_, q)
+    np.testing.assert_array_equal(agent.episode_lengths_, lengths)
+    assert agent.episode_lengths_.sum() == 3000 and 10 in lengths and min(lengths) < 10
+    assert rng.random() == agent.random_state.random()          # the same draws, no more
 
 
 def test_warm_start_makes_the_given_policy_greedy():
@@ -178,13 +212,13 @@ def test_greedy_ties_of_the_behaviour_policy_are_within_a_tolerance():
     # Values equal in exact arithmetic but a rounding error apart are tied (each is taken
     # about half of the time); a clear difference is not.
     rng = np.random.default_rng(0)
-    picks = [_behaviour_action([0.3, -0.05, -0.05 * (1 + 1e-15), -1.0], 0.0, rng)
+    picks = [epsilon_greedy_action([0.3, -0.05, -0.05 * (1 + 1e-15), -1.0], 0.0, rng)
              for _ in range(400)]
     assert 0 in set(picks) and len(set(picks)) == 1
-    picks = [_behaviour_action([-0.05, -0.05 * (1 + 1e-15), -1.0, -0.2], 0.0, rng)
+    picks = [epsilon_greedy_action([-0.05, -0.05 * (1 + 1e-15), -1.0, -0.2], 0.0, rng)
              for _ in range(400)]
     assert set(picks) == {0, 1} and 120 < picks.count(0) < 280
-    assert _behaviour_action([5.0, 5.0 - 1e-6, 0.0], 0.0, rng) == 0   # 1e-6: a real gap
+    assert epsilon_greedy_action([5.0, 5.0 - 1e-6, 0.0], 0.0, rng) == 0   # 1e-6: a real gap
 
 
 @pytest.mark.parametrize("make", [source_gridworld, lambda: shortcut_worlds()[0]])
@@ -252,8 +286,10 @@ def test_input_validation():
         run(world, 10, rng=-1)                               # refused here, not inside numpy
     with pytest.raises(ValueError, match="seeds"):
         learning_curves(world, 10, seeds=[-1])
-    with pytest.raises(ValueError, match="bonus"):
-        warm_start_q([0], np.zeros((1, 2)), bonus=-1.0)
+    with pytest.raises(ValueError, match="bonus"):         # checked at the door, QLearning.fit
+        run(world, 10, init_policy=np.zeros(25, dtype=int), bonus=-1.0)
+    with pytest.raises(ValueError, match="init_policy"):
+        run(world, 10, init_policy=np.full(25, 4))
     with pytest.raises(ValueError, match="curve"):
         steps_to_reach([0, 1], [1.0, 2.0, 3.0], 1.0)
     with pytest.raises(ValueError, match="init_policies"):

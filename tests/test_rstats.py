@@ -10,14 +10,28 @@ import math
 
 import numpy as np
 import pytest
-from sklearn.exceptions import NotFittedError
 from scipy.optimize import minimize
 from scipy.special import expit
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from companion.core.rstats import (GLMWarning, OneVsRestGLM, RRandom, glm_binomial_fit, _dqrdc2,
-                              _dqrls, _fixup, _logit_linkinv, _logit_mu_eta,
-                              _binomial_dev_resids, _temper_reference, _twist_numpy,
-                              _twist_reference)
+from companion.core import rstats
+from companion.core.rstats import (
+    GLMWarning,
+    OneVsRestGLM,
+    RRandom,
+    _binomial_dev_resids,
+    _dqrdc2,
+    _dqrls,
+    _fixup,
+    _logit_linkinv,
+    _logit_mu_eta,
+    _temper_reference,
+    _twist_numpy,
+    _twist_reference,
+    glm_binomial_fit,
+    irls_binomial,
+)
 
 EPS = np.finfo(float).eps
 
@@ -641,6 +655,7 @@ def test_glm_design_is_moved_under_the_robustness_check_and_its_decisions_hold(
 
 def test_ovr_warns_when_it_stops_at_max_iter_on_data_that_are_not_separated():
     import warnings
+
     from sklearn.exceptions import ConvergenceWarning
     X = np.arange(6.0)[:, None]
     y = [0, 0, 1, 0, 1, 1]                         # overlapping classes: the MLE exists
@@ -677,3 +692,223 @@ def test_separation_is_decided_exactly():
     rng = np.random.default_rng(0)
     assert not _separated(Za * (1 + 1e-12 * rng.uniform(-1, 1, Za.shape)),
                           np.array([0, 0, 1, 0, 1, 1]))
+
+
+# ------------------------------------------------------------------------------------------
+# irls_binomial: the loop that runs, and IRLS as the textbooks write it
+# ------------------------------------------------------------------------------------------
+
+def _textbook_irls(X, y, iterations):
+    """IRLS for logistic regression written from the formulas (plain numpy least squares):
+    z = eta + (y - mu) / mu', w = mu'^2 / V(mu), beta = argmin sum w (z - X b)^2."""
+    mu = (y + 0.5) / 2.0
+    eta = np.log(mu / (1 - mu))
+    devs = [_deviance_of(y, mu)]
+    for _ in range(iterations):
+        d_mu = mu * (1 - mu)
+        z = eta + (y - mu) / d_mu
+        sw = np.sqrt(d_mu ** 2 / (mu * (1 - mu)))
+        beta = np.linalg.lstsq(X * sw[:, None], z * sw, rcond=None)[0]
+        eta = X @ beta
+        mu = expit(eta)
+        devs.append(_deviance_of(y, mu))
+    return beta, devs
+
+
+def _deviance_of(y, mu):
+    return float(-2 * np.sum(y * np.log(mu) + (1 - y) * np.log(1 - mu)))
+
+
+def test_irls_binomial_is_the_textbook_iteration(logistic_data):
+    X, y = logistic_data
+    fit = irls_binomial(X, y)
+    beta, devs = _textbook_irls(X, y, fit.iterations)
+    np.testing.assert_allclose(fit.deviance_history, devs, rtol=1e-12)
+    np.testing.assert_allclose(fit.coefficients, beta, rtol=1e-10)
+    # ... and it stopped by R's deviance test, the iteration before it had not
+    crit = np.abs(np.diff(devs)) / (np.abs(devs[1:]) + 0.1)
+    assert fit.converged and crit[-1] < 1e-8 <= crit[-2]
+
+
+def test_glm_binomial_fit_is_irls_binomial_after_its_checks(monkeypatch, logistic_data):
+    monkeypatch.delenv("COMPANION_PERTURB", raising=False)      # the same X, bit for bit
+    X, y = logistic_data
+    for args in [(X, y), _separable()]:
+        a, b = glm_binomial_fit(*args, warn=False), irls_binomial(*args, warn=False)
+        for field in ("coefficients", "pivot", "linear_predictors", "fitted_values",
+                      "deviance_history"):
+            got, want = np.asarray(getattr(a, field)), np.asarray(getattr(b, field))
+            assert got.tobytes() == want.tobytes()
+        assert (a.rank, a.iterations, a.converged, a.deviance) == (b.rank, b.iterations,
+                                                                  b.converged, b.deviance)
+
+
+def _patched(monkeypatch, name, calls, bad):
+    """Make rstats.<name> return bad(result) on the given (1-based) calls."""
+    original = getattr(rstats, name)
+    count = [0]
+
+    def wrapper(*args):
+        count[0] += 1
+        out = original(*args)
+        return bad(out) if count[0] in calls else out
+
+    monkeypatch.setattr(rstats, name, wrapper)
+
+
+def test_step_halving_when_mu_leaves_the_unit_interval(monkeypatch, logistic_data):
+    X, y = logistic_data
+    ref = glm_binomial_fit(X, y)
+    # the second iterate is declared invalid, and R's loop re-tests it (call 3): one halving
+    # back towards the first, which is valid (call 4)
+    _patched(monkeypatch, "_binomial_validmu", {2, 3}, lambda ok: False)
+    with pytest.warns(GLMWarning, match="step size truncated: out of bounds") as record:
+        fit = glm_binomial_fit(X, y)
+    assert all(w.filename == __file__ for w in record)            # the caller's line
+    assert fit.converged and not fit.boundary                      # only the last one counts
+    assert fit.deviance_history[:2] == ref.deviance_history[:2]
+    assert fit.deviance_history[2] != ref.deviance_history[2]      # the halved iterate
+    np.testing.assert_allclose(fit.coefficients, ref.coefficients, rtol=1e-6)   # same MLE
+    # invalid at the first iteration: no previous coefficients to halve towards (R's error)
+    monkeypatch.undo()
+    _patched(monkeypatch, "_binomial_validmu", {1}, lambda ok: False)
+    with pytest.raises(FloatingPointError, match="no valid set of coefficients"):
+        glm_binomial_fit(X, y)
+    # never valid again: R's inner loop gives up
+    monkeypatch.undo()
+    _patched(monkeypatch, "_binomial_validmu", set(range(2, 100)), lambda ok: False)
+    with pytest.raises(FloatingPointError, match="inner loop 2; cannot correct step size"):
+        with pytest.warns(GLMWarning):
+            glm_binomial_fit(X, y)
+
+
+def test_step_halving_on_divergence_and_the_boundary_warning(monkeypatch, logistic_data):
+    X, y = logistic_data
+    n_iter = glm_binomial_fit(X, y).iterations
+    # deviance calls: the start, then one per iteration (+1 per halving), then the result's;
+    # an infinite deviance at the last iteration leaves the fit at the boundary
+    _patched(monkeypatch, "_binomial_dev_resids", {1 + n_iter}, lambda d: d + np.inf)
+    with pytest.warns(GLMWarning) as record:
+        fit = glm_binomial_fit(X, y)
+    messages = [str(w.message) for w in record]
+    assert messages[0] == "step size truncated due to divergence"
+    assert "glm.fit: algorithm stopped at boundary value" in messages
+    assert fit.boundary and all(w.filename == __file__ for w in record)
+
+
+def test_non_finite_coefficients_stop_at_the_previous_iterate(monkeypatch, logistic_data):
+    X, y = logistic_data
+    capped = glm_binomial_fit(X, y, max_iter=2, warn=False)
+    _patched(monkeypatch, "_dqrls", {3}, lambda out: (out[0] * np.nan, out[1], out[2]))
+    with pytest.warns(GLMWarning) as record:
+        fit = glm_binomial_fit(X, y)
+    assert [str(w.message) for w in record] == ["non-finite coefficients at iteration 3",
+                                                "glm.fit: algorithm did not converge"]
+    assert all(w.filename == __file__ for w in record)
+    assert not fit.converged and fit.iterations == 3
+    np.testing.assert_array_equal(fit.coefficients, capped.coefficients)
+    monkeypatch.undo()
+    _patched(monkeypatch, "_dqrls", {1}, lambda out: (out[0] * np.nan, out[1], out[2]))
+    with pytest.raises(FloatingPointError, match="before any valid coefficients"):
+        glm_binomial_fit(X, y, warn=False)
+
+
+def test_family_values_that_cannot_be_used_are_rs_errors(monkeypatch, logistic_data):
+    X, y = logistic_data
+    for name, bad, msg in [("_binomial_variance", lambda v: v * np.nan, "NAs in V"),
+                           ("_binomial_variance", lambda v: v * 0.0, "0s in V"),
+                           ("_logit_mu_eta", lambda d: d * np.nan, r"NAs in d\(mu\)")]:
+        with monkeypatch.context() as mp:
+            _patched(mp, name, {2}, bad)
+            with pytest.raises(FloatingPointError, match=msg):
+                glm_binomial_fit(X, y)
+
+
+# ------------------------------------------------------------------------------------------
+# OneVsRestGLM is a scikit-learn estimator
+# ------------------------------------------------------------------------------------------
+
+#: The checks of sklearn.utils.estimator_checks that OneVsRestGLM fails, and why. All the
+#: others pass (the test below runs them); these are run as strict xfails, so a check that
+#: starts to pass (say after a change of check_n_features' message) must leave the list.
+SKLEARN_CHECKS_FAILED = {
+    # R's semantics: one glm per class and which.max, also for two classes
+    "check_classifiers_train": "decision_function has one column per class also for two "
+                               "classes (R fits both 'a versus the rest' glms); scikit-learn's "
+                               "binary convention is one column",
+    "check_classifiers_classes": "the same: a binary decision_function of shape (n, 2)",
+    "check_estimators_empty_data_messages": "X without columns is R's intercept-only model "
+                                            "y ~ 1 (or R's empty model), which R fits",
+    # the package's conventions
+    "check_supervised_y_2d": "a y of shape (n, 1) is refused at the door, not flattened",
+    "check_n_features_in_after_fitting": "companion.core.checks.check_n_features words its "
+                                         "error 'X has 1 features, but the model was fitted "
+                                         "with 4', not scikit-learn's 'is expecting 4 features "
+                                         "as input'",
+}
+
+
+@parametrize_with_checks([OneVsRestGLM()], expected_failed_checks=lambda est: SKLEARN_CHECKS_FAILED,
+                         xfail_strict=True)
+def test_ovr_passes_scikit_learns_estimator_checks(estimator, check):
+    check(estimator)
+
+
+def test_ovr_get_params_set_params_clone_and_pickle(logistic_data):
+    import pickle
+
+    from sklearn.base import clone
+
+    X, yb = logistic_data
+    labels = np.where(yb == 1, 2, np.where(X[:, 1] > 0, 1, 0))
+    clf = OneVsRestGLM(fit_intercept=True, max_iter=np.int64(30), tol=1e-9)
+    assert clf.get_params() == {"fit_intercept": True, "max_iter": 30, "tol": 1e-9}
+    assert type(clf.max_iter) is np.int64                   # stored as given
+    assert clf.fit(X[:, 1:], labels) is clf                 # fit returns self
+    twin = clone(clf)
+    assert twin.get_params() == clf.get_params() and not hasattr(twin, "fits_")
+    assert twin.set_params(max_iter=5) is twin and twin.max_iter == 5 and clf.max_iter == 30
+    learned = sorted(k for k in vars(clf) if k not in clf.get_params())
+    assert learned and all(k.endswith("_") for k in learned)
+    again = pickle.loads(pickle.dumps(clf))
+    for method in ("decision_function", "predict", "predict_proba"):
+        np.testing.assert_array_equal(getattr(again, method)(X[:, 1:]),
+                                      getattr(clf, method)(X[:, 1:]))
+    assert clf.score(X[:, 1:], labels) == np.mean(clf.predict(X[:, 1:]) == labels)
+    for method in ("decision_function", "predict", "predict_proba"):
+        with pytest.raises(NotFittedError, match="OneVsRestGLM is not fitted"):
+            getattr(OneVsRestGLM(), method)(X[:, 1:])
+    with pytest.raises(NotFittedError):
+        OneVsRestGLM().score(X[:, 1:], labels)
+
+
+def test_ovr_refuses_what_is_not_a_dense_real_matrix_or_class_labels():
+    from scipy import sparse
+
+    X = np.arange(12.0).reshape(6, 2)
+    y = [0, 1, 0, 1, 1, 0]
+    with pytest.raises(TypeError, match="X must be a dense array.*sparse.*toarray"):
+        OneVsRestGLM().fit(sparse.csr_matrix(X), y)
+    with pytest.raises(ValueError, match="X must hold real numbers.*Complex data not supported"):
+        OneVsRestGLM().fit(X + 1j, y)
+    bad = X.astype(object)
+    bad[0, 0] = {"a": 1}
+    with pytest.raises(TypeError, match="X must be a numeric array"):
+        OneVsRestGLM().fit(bad, y)
+    with pytest.raises(ValueError, match=r"X must be 2-dimensional, got shape \(6,\). Reshape"):
+        OneVsRestGLM().fit(X[:, 0], y)
+    with pytest.raises(ValueError, match="X must contain only finite values, got NaN$"):
+        OneVsRestGLM().fit(np.where(X == 3, np.nan, X), y)
+    with pytest.raises(ValueError, match="got NaN and inf"):
+        OneVsRestGLM().fit(np.where(X == 3, np.nan, np.where(X == 4, -np.inf, X)), y)
+    with pytest.raises(ValueError, match="y must be given"):
+        OneVsRestGLM().fit(X, None)
+    with pytest.raises(ValueError, match="y must hold class labels, got continuous values such "
+                                         "as 0.5"):
+        OneVsRestGLM().fit(X, [0, 1, 0.5, 1, 1, 0])
+    with pytest.raises(ValueError, match="y must hold class labels, got complex"):
+        OneVsRestGLM().fit(X, np.array(y) + 1j)
+    # whole-number floats, strings and bools are class labels
+    assert OneVsRestGLM().fit(X, np.array(y, dtype=float)).classes_.tolist() == [0.0, 1.0]
+    assert OneVsRestGLM().fit(X, list("abaabb")).classes_.tolist() == ["a", "b"]
+    assert OneVsRestGLM().fit(X, np.array(y, dtype=bool)).classes_.tolist() == [False, True]

@@ -19,9 +19,10 @@ Fortran sources:
 - :func:`glm_binomial_fit` -- ``glm.fit`` for ``binomial()`` (logit link, unit weights),
   including the C family functions (``family.c``) and the LINPACK QR with R's limited
   column pivoting (``dqrdc2.f``, ``dqrsl.f``, ``dqrls.f``) that decides which columns are
-  aliased (``NA``).
+  aliased (``NA``). It checks its arguments; its loop, IRLS as the textbooks write it, is
+  ``irls_binomial``.
 - :class:`OneVsRestGLM` -- the chapter's one-vs-rest classifier with ``predict(type =
-  "link")`` scores and ``which.max`` tie-breaking, with a scikit-learn-style interface: one
+  "link")`` scores and ``which.max`` tie-breaking, a scikit-learn estimator: one
   :func:`glm_binomial_fit` per class.
 
 The port is plain numpy, written to be read beside R's sources, and it is checked against R
@@ -44,6 +45,8 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import sparse
+from sklearn.base import BaseEstimator, ClassifierMixin
 
 from .checks import check_fitted, check_int, check_n_features, perturb, warn_not_converged
 
@@ -546,17 +549,50 @@ class GLMFit:
 
 
 def _check_matrix(X, name, *, min_rows=1, ndim=2, exact=False):
+    if sparse.issparse(X):
+        raise TypeError(f"{name} must be a dense array, got a sparse {type(X).__name__}: sparse "
+                        f"input is not supported; pass {name}.toarray()")
     try:
-        X = np.asarray(X, dtype=float)
+        X = np.asarray(X)
+        is_complex = X.dtype.kind == "c"
+        X = X if is_complex else X.astype(float, copy=False)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a numeric array: {exc}") from None
+        raise TypeError(f"{name} must be a numeric array: {exc}") from None
+    if is_complex:
+        raise ValueError(f"{name} must hold real numbers, got complex values. Complex data not "
+                         "supported")
     if X.ndim != ndim:
-        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {X.shape}")
+        hint = (f". Reshape your data: {name}.reshape(-1, 1) if it holds one feature, "
+                f"{name}.reshape(1, -1) if it is one sample") if (ndim, X.ndim) == (2, 1) else ""
+        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {X.shape}{hint}")
     if X.shape[0] < min_rows:
         raise ValueError(f"{name} must have at least {min_rows} row(s), got {X.shape[0]}")
     if not np.all(np.isfinite(X)):
-        raise ValueError(f"{name} must contain only finite values")
+        bad = " and ".join(kind for kind, test in (("NaN", np.isnan), ("inf", np.isinf))
+                           if test(X).any())
+        raise ValueError(f"{name} must contain only finite values, got {bad}")
     return X if exact else perturb(X)
+
+
+def _check_labels(y, n_rows):
+    """Class labels for :class:`OneVsRestGLM`: one per row, of any kind ``np.unique`` sorts,
+    but not NaN, infinite, complex or continuous (floats that are not whole numbers)."""
+    if y is None:
+        raise ValueError("y must be given: OneVsRestGLM requires y to be passed, but the target "
+                         "y is None")
+    y = np.asarray(y)
+    if y.ndim != 1:
+        raise ValueError(f"y must be 1-dimensional, got shape {y.shape}")
+    if y.shape[0] != n_rows:
+        raise ValueError(f"y must have one label per row of X ({n_rows}), got {y.shape[0]}")
+    if y.dtype.kind == "c":
+        raise ValueError("y must hold class labels, got complex values")
+    if y.dtype.kind == "f" and not np.all(np.isfinite(y)):
+        raise ValueError("y must not contain NaN or infinite labels")
+    if y.dtype.kind == "f" and np.any(y != np.round(y)):
+        raise ValueError(f"y must hold class labels, got continuous values such as "
+                         f"{y[y != np.round(y)][0].item()!r}; OneVsRestGLM is a classifier")
+    return y
 
 
 def _check_control(max_iter, tol):
@@ -566,13 +602,62 @@ def _check_control(max_iter, tol):
     return max_iter, float(tol)
 
 
+# --------------------------------------------------------------------------------------
+# IRLS as R's glm.fit runs it for binomial(): the loop, and the small pieces it calls
+# --------------------------------------------------------------------------------------
+
+def _deviance(y, mu):
+    """The binomial deviance ``sum(binomial()$dev.resids(y, mu, 1))``."""
+    return float(np.sum(_binomial_dev_resids(y, mu)))
+
+
+def _r_warning(enabled, message, stacklevel=4):
+    """One of R's ``glm.fit`` warnings, as :class:`GLMWarning`, when ``enabled``.
+
+    The default ``stacklevel`` points at the caller of :func:`glm_binomial_fit` from
+    ``irls_binomial``; its helpers pass one more.
+    """
+    if enabled:
+        warnings.warn(message, GLMWarning, stacklevel=stacklevel)
+
+
+def _variance_and_slope(eta, mu):
+    """``V(mu) = mu (1 - mu)`` and ``mu' = d mu / d eta`` at the current fit.
+
+    With ``glm.fit``'s errors where they cannot be used (NaN, or a zero variance).
+    """
+    var_mu = _binomial_variance(mu)
+    if np.any(np.isnan(var_mu)):
+        raise FloatingPointError("NAs in V(mu)")
+    if np.any(var_mu == 0):
+        raise FloatingPointError("0s in V(mu)")
+    d_mu = _logit_mu_eta(eta)
+    if np.any(np.isnan(d_mu)):
+        raise FloatingPointError("NAs in d(mu)/d(eta)")
+    return var_mu, d_mu
+
+
+def _weighted_least_squares(X, z, w, tol):
+    """``argmin_b sum_i w_i (z_i - x_i . b)^2`` by R's pivoted QR (``Cdqrls``).
+
+    The QR is of ``sqrt(w) X`` (rows scaled), as ``glm.fit`` passes it. Returns
+    ``(b, rank, pivot)`` with ``b`` in the column order of ``X`` and 0 for the columns the
+    QR pivoted out (R's ``start[fit$pivot] <- fit$coefficients``).
+    """
+    sw = np.sqrt(w)
+    coef, rank, pivot = _dqrls(np.ascontiguousarray(X) * sw[:, None], z * sw, tol)
+    beta = np.empty_like(coef)
+    beta[pivot] = coef
+    return beta, rank, pivot
+
+
 def _halve_step(start, coefold, eta, mu, dev, X, y, max_iter, still_bad, warning, loop, warn):
     """R's glm.fit step halving: move ``start`` halfway back to ``coefold`` until the fit is
     no longer ``still_bad(mu, dev)`` (R's inner loops 1 and 2, with R's messages)."""
     if coefold is None:
         raise FloatingPointError("no valid set of coefficients has been found: "
                                  "please supply starting values")
-    warn(warning)
+    _r_warning(warn, warning, stacklevel=6)
     ii = 1
     while still_bad(mu, dev):
         if ii > max_iter:
@@ -581,8 +666,117 @@ def _halve_step(start, coefold, eta, mu, dev, X, y, max_iter, still_bad, warning
         start = (start + coefold) / 2.0
         eta = X @ start
         mu = _logit_linkinv(eta)
-        dev = float(np.sum(_binomial_dev_resids(y, mu)))
+        dev = _deviance(y, mu)
     return start, eta, mu, dev
+
+
+def _halve_if_invalid(beta, beta_old, eta, mu, dev, X, y, max_iter, warn):
+    """``glm.fit``'s two guards on a new iterate: halve the step towards ``beta_old`` while
+    the deviance is not finite (inner loop 1), then while ``mu`` is outside (0, 1) (inner
+    loop 2). Returns ``(beta, eta, mu, dev, boundary)``, ``boundary`` saying whether either
+    had to halve (R's ``boundary``)."""
+    boundary = False
+    if not math.isfinite(dev):                  # divergence
+        beta, eta, mu, dev = _halve_step(beta, beta_old, eta, mu, dev, X, y, max_iter,
+                                         lambda mu, dev: not math.isfinite(dev),
+                                         "step size truncated due to divergence", 1, warn)
+        boundary = True
+    if not _binomial_validmu(mu):               # fitted values outside (0, 1)
+        beta, eta, mu, dev = _halve_step(beta, beta_old, eta, mu, dev, X, y, max_iter,
+                                         lambda mu, dev: not _binomial_validmu(mu),
+                                         "step size truncated: out of bounds", 2, warn)
+        boundary = True
+    return beta, eta, mu, dev, boundary
+
+
+def _empty_fit(y):
+    """R's ``glm.fit`` for a model without columns (``EMPTY``): ``eta = 0``, no iterations."""
+    # binomial()$initialize with weights 1, then eta <- linkfun(mustart); mu <- linkinv(eta)
+    dev_start = _deviance(y, _logit_linkinv(_logit_link((y + 0.5) / 2.0)))
+    eta = np.zeros(y.shape[0])
+    mu = _logit_linkinv(eta)
+    dev = _deviance(y, mu)
+    return GLMFit(np.zeros(0), 0, np.zeros(0, dtype=np.int64), 0, True, False, dev,
+                  eta, mu, (dev_start, dev))
+
+
+def _glm_result(beta, rank, pivot, iterations, converged, boundary, eta, mu, y, history,
+                warn):
+    """The end of ``glm.fit``: its closing warnings, then the fit, ``nan`` (R's ``NA``) for
+    the coefficients of the columns the last QR pivoted out."""
+    if beta is None:                            # R would fail with "object 'coef' not found"
+        raise FloatingPointError("glm.fit stopped before any valid coefficients were found")
+    if not converged:
+        _r_warning(warn, "glm.fit: algorithm did not converge", stacklevel=5)
+    if boundary:
+        _r_warning(warn, "glm.fit: algorithm stopped at boundary value", stacklevel=5)
+    eps10 = 10 * _DBL_EPSILON
+    if np.any(mu > 1 - eps10) or np.any(mu < eps10):
+        _r_warning(warn, "glm.fit: fitted probabilities numerically 0 or 1 occurred",
+                   stacklevel=5)
+    coefficients = np.array(beta, dtype=float)
+    if rank < coefficients.size:
+        coefficients[pivot[rank:]] = np.nan
+    return GLMFit(coefficients, int(rank), np.asarray(pivot, dtype=np.int64), int(iterations),
+                  bool(converged), bool(boundary), _deviance(y, mu), eta, mu, tuple(history))
+
+
+def irls_binomial(X, y, *, max_iter=25, tol=1e-8, warn=True):
+    """Logistic regression by iteratively reweighted least squares, as R's ``glm.fit`` runs it.
+
+    The loop of :func:`glm_binomial_fit`, on the inputs that function has checked: ``X``
+    (n, p >= 1) finite, ``y`` (n,) of 0.0 and 1.0, ``max_iter >= 1``, ``tol > 0``; ``warn``
+    emits R's warnings as :class:`GLMWarning`. Returns a :class:`GLMFit`.
+
+    Fisher scoring for a generalised linear model (McCullagh & Nelder 1989, Sec. 2.5) with
+    the logit link ``eta = log(mu / (1 - mu))``. From R's start ``mu = (y + 1/2) / 2``, each
+    iteration linearises the link around the current fit and solves a weighted least-squares
+    problem for the new coefficients::
+
+        z    = eta + (y - mu) / mu'            working response   (mu' = d mu / d eta)
+        w    = mu'^2 / V(mu)                   working weights    (V(mu) = mu (1 - mu))
+        beta = argmin_b  sum_i w_i (z_i - x_i . b)^2,     eta = X beta
+
+    (for the logit link ``mu' = V(mu)``, so ``w = mu (1 - mu)``), until the deviance
+    ``D = -2 sum_i [y_i log mu_i + (1 - y_i) log(1 - mu_i)]`` moves by
+    ``|D - D_old| / (|D| + 0.1) < tol``, or for ``max_iter`` iterations.
+
+    The arithmetic is R's: ``mu``, ``mu'`` and ``V`` are ``family.c``'s (clamped for
+    ``|eta| > 30``, so ``mu'`` is never 0 and R's dropping of rows with ``mu' = 0`` never
+    happens), and the least squares are LINPACK's QR with R's limited pivoting, which drops
+    a column within ``min(1e-7, tol / 1000)`` of the columns before it (its coefficient is 0
+    in the iterations, ``nan`` in the result). ``_halve_if_invalid`` halves a step whose
+    deviance is not finite or whose ``mu`` leaves (0, 1); ``_glm_result`` gives R's closing
+    warnings.
+
+    >>> X = np.column_stack([np.ones(6), [0., 1, 2, 3, 4, 5]])
+    >>> fit = irls_binomial(X, np.array([0., 0, 1, 0, 1, 1]))
+    >>> fit.iterations, fit.coefficients.round(4).tolist()
+    (5, [-3.0351, 1.214])
+    """
+    qr_tol = min(1e-7, tol / 1000.0)                    # R's tolerance of the pivoting QR
+    eta = _logit_link((y + 0.5) / 2.0)                  # R's start: mu = (y + 1/2) / 2
+    mu = _logit_linkinv(eta)
+    dev_old = _deviance(y, mu)
+    beta, rank, pivot, boundary, history = None, None, None, False, [dev_old]
+    for it in range(1, max_iter + 1):
+        var_mu, d_mu = _variance_and_slope(eta, mu)     # V(mu) and mu' = d mu / d eta
+        z = eta + (y - mu) / d_mu                       # working response
+        w = d_mu ** 2 / var_mu                          # working weights
+        beta_new, rank, pivot = _weighted_least_squares(X, z, w, qr_tol)
+        if not np.all(np.isfinite(beta_new)):
+            _r_warning(warn, f"non-finite coefficients at iteration {it}")
+            break
+        eta = X @ beta_new
+        mu = _logit_linkinv(eta)
+        dev = _deviance(y, mu)
+        beta, eta, mu, dev, boundary = _halve_if_invalid(beta_new, beta, eta, mu, dev, X, y,
+                                                         max_iter, warn)
+        history.append(dev)
+        if abs(dev - dev_old) / (abs(dev) + 0.1) < tol:
+            return _glm_result(beta, rank, pivot, it, True, boundary, eta, mu, y, history, warn)
+        dev_old = dev
+    return _glm_result(beta, rank, pivot, it, False, boundary, eta, mu, y, history, warn)
 
 
 def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
@@ -611,13 +805,15 @@ def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
 
     Notes
     -----
-    Starting values are binomial's ``mustart = (y + 0.5) / 2``, ``eta = logit(mustart)``,
+    This function checks its arguments; the fit itself is ``irls_binomial``. Starting
+    values are binomial's ``mustart = (y + 0.5) / 2``, ``eta = logit(mustart)``,
     ``mu = linkinv(eta)``. Each iteration solves the weighted least-squares problem with
     working response ``z = eta + (y - mu) / mu.eta(eta)`` and weights
-    ``w = sqrt(mu.eta^2 / V(mu))`` by R's pivoting QR (``dqrdc2``); coefficients of
-    columns pivoted out are 0 during the iterations and ``nan`` in the result. A
+    ``w = mu.eta^2 / V(mu)`` by R's pivoting QR (``dqrdc2``) of ``sqrt(w) X``; coefficients
+    of columns pivoted out are 0 during the iterations and ``nan`` in the result. A
     non-finite deviance or invalid ``mu`` halves the step towards the previous
-    coefficients. Iteration stops when ``|dev - devold| / (|dev| + 0.1) < tol``.
+    coefficients. Iteration stops when ``|dev - devold| / (|dev| + 0.1) < tol``. With no
+    columns (``p = 0``) the fit is R's empty model, ``eta = 0``, without iterations.
 
     Examples
     --------
@@ -633,92 +829,9 @@ def glm_binomial_fit(X, y, *, max_iter=25, tol=1e-8, warn=True):
     if not np.all((y == 0.0) | (y == 1.0)):
         raise ValueError("y must contain only 0 and 1")
     max_iter, tol = _check_control(max_iter, tol)
-    n, p = X.shape
-
-    def _warn(msg):
-        if warn:
-            warnings.warn(msg, GLMWarning, stacklevel=3)
-
-    # binomial()$initialize with weights 1, then eta <- linkfun(mustart); mu <- linkinv(eta)
-    mustart = (y + 0.5) / 2.0
-    eta = _logit_link(mustart)
-    mu = _logit_linkinv(eta)
-    devold = float(np.sum(_binomial_dev_resids(y, mu)))
-
-    if p == 0:                                  # R's EMPTY model: eta = offset = 0
-        eta = np.zeros(n)
-        mu = _logit_linkinv(eta)
-        dev = float(np.sum(_binomial_dev_resids(y, mu)))
-        return GLMFit(np.zeros(0), 0, np.zeros(0, dtype=np.int64), 0, True, False, dev,
-                      eta, mu, (devold, dev))
-
-    qr_tol = min(1e-7, tol / 1000.0)
-    start = np.zeros(p)
-    coef = coefold = None
-    conv = boundary = False
-    rank, pivot = p, np.arange(p)
-    history = [devold]
-    it = 0
-    for it in range(1, max_iter + 1):
-        varmu = _binomial_variance(mu)
-        if np.any(np.isnan(varmu)):
-            raise FloatingPointError("NAs in V(mu)")
-        if np.any(varmu == 0):
-            raise FloatingPointError("0s in V(mu)")
-        mu_eta_val = _logit_mu_eta(eta)
-        if np.any(np.isnan(mu_eta_val)):
-            raise FloatingPointError("NAs in d(mu)/d(eta)")
-        good = mu_eta_val != 0                  # drop observations whose weight is zero
-        if not np.any(good):
-            conv = False
-            _warn(f"no observations informative at iteration {it}")
-            break
-        z = eta[good] + (y - mu)[good] / mu_eta_val[good]
-        w = np.sqrt(mu_eta_val[good] ** 2 / varmu[good])
-        fit_coef, rank, pivot = _dqrls(X[good] * w[:, None], z * w, qr_tol)
-        if not np.all(np.isfinite(fit_coef)):
-            conv = False
-            _warn(f"non-finite coefficients at iteration {it}")
-            break
-        start = start.copy()
-        start[pivot] = fit_coef
-        eta = X @ start
-        mu = _logit_linkinv(eta)
-        dev = float(np.sum(_binomial_dev_resids(y, mu)))
-        boundary = False
-        if not math.isfinite(dev):              # divergence: halve towards coefold
-            start, eta, mu, dev = _halve_step(start, coefold, eta, mu, dev, X, y, max_iter,
-                                              lambda mu, dev: not math.isfinite(dev),
-                                              "step size truncated due to divergence", 1, _warn)
-            boundary = True
-        if not _binomial_validmu(mu):           # fitted values outside (0, 1)
-            start, eta, mu, dev = _halve_step(start, coefold, eta, mu, dev, X, y, max_iter,
-                                              lambda mu, dev: not _binomial_validmu(mu),
-                                              "step size truncated: out of bounds", 2, _warn)
-            boundary = True
-        history.append(dev)
-        if abs(dev - devold) / (abs(dev) + 0.1) < tol:
-            conv = True
-            coef = start
-            break
-        devold = dev
-        coef = coefold = start
-
-    if coef is None:                            # R would fail with "object 'coef' not found"
-        raise FloatingPointError("glm.fit stopped before any valid coefficients were found")
-    if not conv:
-        _warn("glm.fit: algorithm did not converge")
-    if boundary:
-        _warn("glm.fit: algorithm stopped at boundary value")
-    eps10 = 10 * _DBL_EPSILON
-    if np.any(mu > 1 - eps10) or np.any(mu < eps10):
-        _warn("glm.fit: fitted probabilities numerically 0 or 1 occurred")
-    coefficients = np.array(coef, dtype=float)
-    if rank < p:
-        coefficients[pivot[rank:]] = np.nan
-    return GLMFit(coefficients, int(rank), np.asarray(pivot, dtype=np.int64), int(it),
-                  bool(conv), bool(boundary), float(np.sum(_binomial_dev_resids(y, mu))),
-                  eta, mu, tuple(history))
+    if X.shape[1] == 0:                         # R's EMPTY model: eta = offset = 0
+        return _empty_fit(y)
+    return irls_binomial(X, y, max_iter=max_iter, tol=tol, warn=warn)
 
 
 # --------------------------------------------------------------------------------------
@@ -745,7 +858,7 @@ def _separated(X, y):
     return bool(res.status == 0 and -res.fun > 1e-6 * max(1.0, float(np.abs(signed).sum())))
 
 
-class OneVsRestGLM:
+class OneVsRestGLM(ClassifierMixin, BaseEstimator):
     """One ``glm(y == a ~ ., family = binomial())`` per class; predict by the largest link.
 
     The source chapter's classifier::
@@ -762,6 +875,7 @@ class OneVsRestGLM:
         ``glm.control(maxit)``.
     tol : float, default 1e-8
         ``glm.control(epsilon)``.
+
     Attributes
     ----------
     classes_ : ndarray
@@ -791,6 +905,16 @@ class OneVsRestGLM:
     Konis 2007), the estimate does not exist, IRLS runs on towards infinity, and R's fit
     reports wherever ``max_iter`` stops it, as the source chapter's does. Inspect
     ``converged_`` for those classes.
+
+    Each class's fit is :func:`glm_binomial_fit`, whose loop is ``irls_binomial``.
+
+    A scikit-learn estimator (``get_params``, ``set_params``, :func:`sklearn.base.clone`,
+    ``score`` as accuracy, pickling), which departs from scikit-learn's conventions where R's
+    differ: ``decision_function`` has one column per class also for two classes (R fits both
+    "a versus the rest" models and takes ``which.max``; scikit-learn's binary convention is
+    one column, the second class's score); an ``X`` without columns is R's intercept-only
+    model ``y ~ 1`` (or, without the intercept, R's empty model), not an error. A ``y`` of
+    shape (n, 1) is refused rather than flattened.
 
     References
     ----------
@@ -822,16 +946,11 @@ class OneVsRestGLM:
     def fit(self, X, y):
         """Fit one binomial GLM per distinct label of ``y``; returns ``self``."""
         if not isinstance(self.fit_intercept, (bool, np.bool_)):
-            raise TypeError(f"fit_intercept must be a bool, got {type(self.fit_intercept).__name__}")
+            raise TypeError(f"fit_intercept must be a bool, "
+                            f"got {type(self.fit_intercept).__name__}")
         max_iter, tol = _check_control(self.max_iter, self.tol)
         X = _check_matrix(X, "X")
-        y = np.asarray(y)
-        if y.ndim != 1:
-            raise ValueError(f"y must be 1-dimensional, got shape {y.shape}")
-        if y.shape[0] != X.shape[0]:
-            raise ValueError(f"y must have one label per row of X ({X.shape[0]}), got {y.shape[0]}")
-        if y.dtype.kind in "fc" and not np.all(np.isfinite(y)):
-            raise ValueError("y must not contain NaN or infinite labels")
+        y = _check_labels(y, X.shape[0])
         design = self._design(X)
         classes = np.unique(y)
         fits = [glm_binomial_fit(design, (y == c).astype(float), max_iter=self.max_iter,

@@ -233,11 +233,10 @@ def closest_mixture(mu_expert, mus):
 def max_margin_step(mu_expert, mus):
     """Abbeel & Ng's max-margin step: ``max_{t, ||w||_2 <= 1} t`` s.t. ``w.mu_E >= w.mu_j + t``.
 
-    Solved with SLSQP over ``(w, t)``. By minimax duality the optimal margin equals the distance
-    from ``mu_E`` to the convex hull of the ``mu_j`` (zero when ``mu_E`` is inside it), and the
-    optimal ``w`` points from the closest hull point to ``mu_E``; that dual solution from
-    :func:`closest_mixture` is also evaluated and the better of the two feasible answers is
-    returned, so a poor SLSQP run cannot go unnoticed.
+    Checks its arguments and solves the programme with ``_max_margin_step`` (SLSQP over
+    ``(w, t)``, started from the dual answer). By minimax duality the optimal margin equals the
+    distance from ``mu_E`` to the convex hull of the ``mu_j`` (zero when ``mu_E`` is inside
+    it), and the optimal ``w`` points from the closest hull point to ``mu_E``.
 
     Parameters
     ----------
@@ -261,49 +260,47 @@ def max_margin_step(mu_expert, mus):
     ([0.6, 0.8], 5.0)
     """
     mu_e = as_float_array(mu_expert, "mu_expert", ndim=1)
-    m = _mus(mus, mu_e.size)
-    k = mu_e.size
-    g = mu_e - m                                             # (J, k): w . g_j >= t
-    scale = max(float(np.abs(g).max()), 1e-300)
-    gs = g / scale
+    return _max_margin_step(mu_e, _mus(mus, mu_e.size))
 
-    candidates = []
-    # Dual answer: direction from the closest hull point to the expert.
-    omega, dist = closest_mixture(mu_e, m)
-    if dist > 0:
-        candidates.append((mu_e - omega @ m) / dist)
-    # Primal answer by SLSQP on (w, t), started from the dual direction (or the mean gap).
-    w0 = candidates[0] if candidates else gs.mean(axis=0)
-    nrm = np.linalg.norm(w0)
-    w0 = w0 / nrm if nrm > 0 else np.eye(k)[0]
-    x0 = np.append(w0, float(np.min(gs @ w0)))
-    jac_obj = np.append(np.zeros(k), -1.0)
-    res = minimize(lambda x: -x[k], x0, jac=lambda x: jac_obj, method="SLSQP",
-                   constraints=[
-                       {"type": "ineq", "fun": lambda x: gs @ x[:k] - x[k],
-                        "jac": lambda x: np.hstack([gs, -np.ones((gs.shape[0], 1))])},
-                       {"type": "ineq", "fun": lambda x: np.array([1.0 - x[:k] @ x[:k]]),
-                        "jac": lambda x: np.append(-2.0 * x[:k], 0.0)[None, :]}],
-                   options={"ftol": 1e-14, "maxiter": 1000})
-    w_p = res.x[:k]
-    nrm = np.linalg.norm(w_p)
-    if nrm > 1.0:                                            # enforce feasibility exactly
-        w_p = w_p / nrm
-    candidates.append(w_p)
-    candidates.append(np.zeros(k))                           # w = 0 gives margin 0
-    margins = [float(np.min(g @ w)) for w in candidates]
+
+def _max_margin_step(mu_E, mus):
+    """``max_{t, w} t`` s.t. ``w . mu_E >= w . mu_j + t`` for every ``j`` and ``||w||_2 <= 1``.
+
+    The programme of Abbeel & Ng (2004, Sec. 3), solved by SLSQP over ``x = (w, t)`` on
+    arguments checked by :func:`max_margin_step`. SLSQP is a local method with a tolerance, so
+    it is started from the dual answer (minimax duality: the best ``w`` points from the point
+    ``sum_j omega_j mu_j`` of the hull closest to ``mu_E``, :func:`closest_mixture`), and the
+    best of three feasible answers is returned: the dual's ``w``, SLSQP's, or ``w = 0``.
+    """
+    k = mu_E.size
+    g = mu_E - mus                                           # row j: the constraint w . g_j >= t
+    gs = g / max(float(np.abs(g).max()), 1e-300)             # scaled, for SLSQP's tolerance
+    omega, distance = closest_mixture(mu_E, mus)             # the dual: the closest hull point
+    dual = [(mu_E - omega @ mus) / distance] if distance > 0 else []
+    w0 = dual[0] if dual else gs.mean(axis=0)                # start: the dual's w (or the mean gap)
+    w0 = w0 / np.linalg.norm(w0) if np.linalg.norm(w0) > 0 else np.eye(k)[0]
+    x0 = np.append(w0, float(np.min(gs @ w0)))               # x = (w, t), feasible
+    margin = {"type": "ineq", "fun": lambda x: gs @ x[:k] - x[k],           # w . g_j - t >= 0
+              "jac": lambda x: np.hstack([gs, -np.ones((gs.shape[0], 1))])}
+    ball = {"type": "ineq", "fun": lambda x: np.array([1.0 - x[:k] @ x[:k]]),  # 1 - ||w||^2 >= 0
+            "jac": lambda x: np.append(-2.0 * x[:k], 0.0)[None, :]}
+    minus_t_gradient = np.append(np.zeros(k), -1.0)
+    res = minimize(lambda x: -x[k], x0, jac=lambda x: minus_t_gradient, method="SLSQP",   # max t
+                   constraints=[margin, ball], options={"ftol": 1e-14, "maxiter": 1000})
+    w = res.x[:k] / max(1.0, np.linalg.norm(res.x[:k]))      # exactly feasible: ||w||_2 <= 1
+    feasible = [*dual, w, np.zeros(k)]                       # w = 0 is feasible with t = 0
+    margins = [float(np.min(g @ v)) for v in feasible]       # t of each: its tightest constraint
     best = int(np.argmax(margins))
-    return candidates[best], max(margins[best], 0.0)
+    return feasible[best], max(margins[best], 0.0)
 
 
 def projection_step(mu_bar, mu_new, mu_expert):
     """Project ``mu_E`` onto the segment from ``mu_bar`` to ``mu_new`` (Abbeel & Ng, Sec. 3).
 
+    Checks its arguments and returns ``_projection_step`` of them:
     ``mu_bar' = mu_bar + eta (mu_new - mu_bar)`` with
     ``eta = (mu_new - mu_bar) . (mu_E - mu_bar) / ||mu_new - mu_bar||^2``, clipped to
-    ``[0, 1]``. With exact quantities and ``mu_new`` a best response to ``w = mu_E - mu_bar``,
-    ``eta`` already lies in ``[0, 1]``; the clip keeps ``mu_bar'`` a mixture when ``mu_E`` is
-    only an estimate.
+    ``[0, 1]``.
 
     Returns
     -------
@@ -321,18 +318,25 @@ def projection_step(mu_bar, mu_new, mu_expert):
     mu_e = as_float_array(mu_expert, "mu_expert", ndim=1)
     mb = as_float_array(mu_bar, "mu_bar", shape=mu_e.shape)
     mn = as_float_array(mu_new, "mu_new", shape=mu_e.shape)
-    u = mn - mb
+    return _projection_step(mb, mn, mu_e)
+
+
+def _projection_step(mu_bar, mu_new, mu_E):
+    """``mu_bar' = mu_bar + eta (mu_new - mu_bar)``: ``mu_E`` projected onto the segment.
+
+    ``eta = (mu_new - mu_bar) . (mu_E - mu_bar) / ||mu_new - mu_bar||^2``, clipped to
+    ``[0, 1]`` (arguments checked by :func:`projection_step`). With exact quantities and
+    ``mu_new`` a best response to ``w = mu_E - mu_bar``, ``eta`` already lies in ``[0, 1]``; the
+    clip keeps ``mu_bar'`` a mixture when ``mu_E`` is only an estimate. ``eta = 0`` when the
+    segment is a point.
+    """
+    u = mu_new - mu_bar
     uu = float(u @ u)
-    eta = 0.0 if uu == 0.0 else float(np.clip(u @ (mu_e - mb) / uu, 0.0, 1.0))
-    return mb + eta * u, eta
+    eta = 0.0 if uu == 0.0 else float(np.clip(u @ (mu_E - mu_bar) / uu, 0.0, 1.0))
+    return mu_bar + eta * u, eta
 
 
 # --------------------------------------------------------------------------- the estimator
-def _unit(w):
-    n = np.linalg.norm(w)
-    return w / n if n > 0 else w
-
-
 class Apprenticeship(BaseEstimator):
     """Abbeel & Ng's apprenticeship learning: max-margin or projection.
 
@@ -421,44 +425,44 @@ class Apprenticeship(BaseEstimator):
         self.max_iter = max_iter
         self.initial_policy = initial_policy
 
-    def _fit_max_margin(self, mdp, phi, mu_e, pi0, epsilon, max_iter):
-        """The max-margin loop; returns its record as a dict."""
-        policies, mus = [pi0], [feature_expectations(mdp, pi0, phi)]
+    def _fit_max_margin(self, mdp, phi, mu_E, pi_0, epsilon, max_iter):
+        """The max-margin loop of Abbeel & Ng (2004); returns its record as a dict."""
+        policies, mus = [pi_0], [feature_expectations(mdp, pi_0, phi)]
         directions, margins, distances, mu_bars = [], [], [], []
         while True:
-            w, t = max_margin_step(mu_e, np.array(mus))
-            omega, dist = closest_mixture(mu_e, np.array(mus))
+            w, t = _max_margin_step(mu_E, np.array(mus))        # the margin t_i and direction w_i
+            omega, dist = closest_mixture(mu_E, np.array(mus))
             margins.append(t)
             distances.append(dist)
             mu_bars.append(omega @ np.array(mus))
             if t <= epsilon or len(policies) - 1 >= max_iter:
                 break
-            pi = best_response(mdp, phi, w)
-            directions.append(_unit(w))
+            pi = best_response(mdp, phi, w)                      # the RL step for R = w . phi
+            directions.append(w / np.linalg.norm(w))             # w != 0, as t > epsilon > 0
             policies.append(pi)
             mus.append(feature_expectations(mdp, pi, phi))
-        omega, _ = closest_mixture(mu_e, np.array(mus))
+        omega, _ = closest_mixture(mu_E, np.array(mus))         # the output mixture
         return dict(policies=policies, mus=mus, directions=directions, margins=margins,
                     distances=distances, mu_bars=mu_bars, weights=omega,
                     converged=margins[-1] <= epsilon)
 
-    def _fit_projection(self, mdp, phi, mu_e, pi0, epsilon, max_iter):
-        """The projection loop; returns its record as a dict."""
-        policies, mus = [pi0], [feature_expectations(mdp, pi0, phi)]
+    def _fit_projection(self, mdp, phi, mu_E, pi_0, epsilon, max_iter):
+        """The projection loop of Abbeel & Ng (2004); returns its record as a dict."""
+        policies, mus = [pi_0], [feature_expectations(mdp, pi_0, phi)]
         mu_bar, omega = mus[0].copy(), np.ones(1)
         directions, mu_bars = [], [mu_bar]
-        distances = [float(np.linalg.norm(mu_e - mu_bar))]
+        distances = [float(np.linalg.norm(mu_E - mu_bar))]      # t_i = ||w_i||_2
         while distances[-1] > epsilon and len(policies) - 1 < max_iter:
-            w = mu_e - mu_bar
-            pi = best_response(mdp, phi, w)
+            w = mu_E - mu_bar
+            pi = best_response(mdp, phi, w)                      # the RL step for R = w . phi
             mu = feature_expectations(mdp, pi, phi)
-            mu_bar, eta = projection_step(mu_bar, mu, mu_e)
-            omega = np.append((1.0 - eta) * omega, eta)     # the new point's mixture weights
-            directions.append(_unit(w))
+            mu_bar, eta = _projection_step(mu_bar, mu, mu_E)
+            omega = np.append((1.0 - eta) * omega, eta)          # the new point's mixture weights
+            directions.append(w / np.linalg.norm(w))             # w != 0, as ||w|| > epsilon > 0
             policies.append(pi)
             mus.append(mu)
             mu_bars.append(mu_bar)
-            distances.append(float(np.linalg.norm(mu_e - mu_bar)))
+            distances.append(float(np.linalg.norm(mu_E - mu_bar)))
         return dict(policies=policies, mus=mus, directions=directions, margins=None,
                     distances=distances, mu_bars=mu_bars, weights=omega,
                     converged=distances[-1] <= epsilon)

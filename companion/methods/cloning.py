@@ -14,7 +14,11 @@ multi-seed cloning sweeps, whose fits on separable data must not depend on round
 
 from __future__ import annotations
 
+from typing import Any, Self
+
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.linear_model import LogisticRegression
@@ -22,14 +26,14 @@ from sklearn.linear_model import LogisticRegression
 from ..core.checks import (as_float_array, as_index_array, check_classifier, check_fitted, check_int,
                       check_n_features, check_real, warn_not_converged)
 from ..core.demos import Demonstrations, check_demonstrations
-from ..core.mdp import check_mdp
+from ..core.mdp import TabularMDP, check_mdp
 from ..core.planning import TIE_TOL, greedy_policy
 
 __all__ = ["BehaviouralCloning", "default_classifier", "PenalisedOneVsRest", "first_best",
            "SCORE_TIE_TOL", "TieBreakingLogisticRegression", "TiedKNeighborsClassifier"]
 
 
-def default_classifier():
+def default_classifier() -> LogisticRegression:
     """``LogisticRegression(C=100.0, max_iter=1000)``: the classifier of clones that act by their
     predicted probabilities.
 
@@ -45,7 +49,7 @@ def default_classifier():
     return LogisticRegression(C=100.0, max_iter=1000)
 
 
-def first_best(scores, *, tie_tol=TIE_TOL):
+def first_best(scores: npt.ArrayLike, *, tie_tol: float = TIE_TOL) -> NDArray[np.int64]:
     """Per row, the index of the first column within ``tie_tol`` of the row's best score.
 
     The rule of :func:`companion.core.planning.greedy_policy` for a classifier's scores: entries
@@ -62,7 +66,7 @@ def first_best(scores, *, tie_tol=TIE_TOL):
     return np.argmax(s >= best - tie_tol * np.maximum(1.0, np.abs(best)), axis=1)
 
 
-def _distinct_rows(X):
+def _distinct_rows(X: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """The distinct rows of ``X`` (sorted) and, for each row of ``X``, the index of its own."""
     if X.shape[0] == 0:
         return X[:0], np.zeros(0, dtype=np.int64)
@@ -130,12 +134,12 @@ class PenalisedOneVsRest(BaseEstimator):
     ([2, 4, 9], [2, 2, 2, 2, 9, 9], True)
     """
 
-    def __init__(self, alpha=1.0, tol=1e-10, max_iter=100):
+    def __init__(self, alpha: float = 1.0, tol: float = 1e-10, max_iter: int = 100) -> None:
         self.alpha = alpha
         self.tol = tol
         self.max_iter = max_iter
 
-    def fit(self, X, y):
+    def fit(self, X: npt.ArrayLike, y: npt.ArrayLike) -> Self:
         """Fit one penalised logistic regression per distinct label of ``y``; returns ``self``."""
         alpha = check_real(self.alpha, "alpha", low=0.0, low_open=True)
         tol = check_real(self.tol, "tol", low=0.0, low_open=True)
@@ -161,7 +165,7 @@ class PenalisedOneVsRest(BaseEstimator):
         penalty = np.full(Z.shape[1], alpha)
         penalty[0] = 0.0
 
-        def objective(theta):
+        def objective(theta: NDArray[np.float64]) -> NDArray[np.float64]:
             eta = theta @ Z.T
             return (np.sum(total * np.logaddexp(0.0, eta) - hits * eta, axis=1)
                     + 0.5 * (theta ** 2) @ penalty)
@@ -204,21 +208,21 @@ class PenalisedOneVsRest(BaseEstimator):
         self.n_features_in_ = X.shape[1]
         return self
 
-    def _check_X(self, X):
+    def _check_X(self, X: npt.ArrayLike) -> NDArray[np.float64]:
         check_fitted(self, "coef_")
         return check_n_features(self, as_float_array(X, "X", ndim=2))
 
-    def decision_function(self, X):
+    def decision_function(self, X: npt.ArrayLike) -> NDArray[np.float64]:
         """The linear scores ``theta_0 + theta . x`` of every class, shape (n, n_classes)."""
         return self._check_X(X) @ self.coef_.T + self.intercept_
 
-    def predict(self, X):
+    def predict(self, X: npt.ArrayLike) -> NDArray[Any]:
         """The class with the largest score; ties within rounding go to the first
         (:func:`first_best`)."""
         best = first_best(self.decision_function(X))
         return self.classes_[best]
 
-    def predict_proba(self, X):
+    def predict_proba(self, X: npt.ArrayLike) -> NDArray[np.float64]:
         """Each class's logistic probability, normalised per row (as
         :meth:`companion.core.rstats.OneVsRestGLM.predict_proba`: not a multinomial model)."""
         logp = -np.logaddexp(0.0, -self.decision_function(X))
@@ -261,7 +265,10 @@ class TieBreakingLogisticRegression(LogisticRegression):
     [3, 2, 2]
     """
 
-    def fit(self, X, y, sample_weight=None):
+    coef_: NDArray[np.float64]
+    n_features_in_: int
+
+    def fit(self, X: npt.ArrayLike, y: npt.ArrayLike, sample_weight: npt.ArrayLike | None = None) -> Self:
         """Fit as scikit-learn does, leaving out the columns that are zero in every row.
 
         A column of zeros (the indicator of a cell no demonstration visited) adds nothing to
@@ -279,7 +286,7 @@ class TieBreakingLogisticRegression(LogisticRegression):
         self.coef_, self.n_features_in_ = coef, x.shape[1]
         return self
 
-    def predict(self, X):
+    def predict(self, X: npt.ArrayLike) -> NDArray[Any]:
         """The class of the highest score, ties within the tolerance to the lowest class."""
         scores = self.decision_function(as_float_array(X, "X", ndim=2))
         if scores.ndim == 1:                        # two classes: the score of the second
@@ -315,11 +322,11 @@ class TiedKNeighborsClassifier(ClassifierMixin, BaseEstimator):
     [0, 2]
     """
 
-    def __init__(self, n_neighbors=5, tol=1e-9):
+    def __init__(self, n_neighbors: int = 5, tol: float = 1e-9) -> None:
         self.n_neighbors = n_neighbors
         self.tol = tol
 
-    def fit(self, X, y):
+    def fit(self, X: npt.ArrayLike, y: npt.ArrayLike) -> Self:
         """Store the pairs; returns ``self``."""
         x = as_float_array(X, "X", ndim=2)
         y = np.asarray(y)
@@ -331,7 +338,7 @@ class TiedKNeighborsClassifier(ClassifierMixin, BaseEstimator):
         self.X_ = x
         return self
 
-    def predict_proba(self, X):
+    def predict_proba(self, X: npt.ArrayLike) -> NDArray[np.float64]:
         """Each class's share of the votes, shape (n, n_classes)."""
         check_fitted(self, "X_")
         d = cdist(as_float_array(X, "X", ndim=2), self.X_)
@@ -342,10 +349,24 @@ class TiedKNeighborsClassifier(ClassifierMixin, BaseEstimator):
                           for c in range(self.classes_.size)], axis=1)
         return votes / votes.sum(axis=1, keepdims=True)
 
-    def predict(self, X):
+    def predict(self, X: npt.ArrayLike) -> NDArray[Any]:
         """The class with the most votes, ties to the lowest class (the votes are integers)."""
         proba = self.predict_proba(X)
         return self.classes_[np.argmax(proba, axis=1)]
+
+
+def _fit_classifier(clf: Any, X: NDArray[np.float64], y: NDArray[np.int64]) -> None:
+    """``clf.fit(X, y)``, with a clear error where a one-class data set is what it refuses."""
+    try:
+        clf.fit(X, y)
+    except ValueError as exc:
+        classes = np.unique(y)
+        if classes.size > 1:
+            raise
+        raise ValueError(f"demos hold a single action ({int(classes[0])}), and "
+                         f"{type(clf).__name__} cannot be fitted on one class; record more "
+                         "episodes, add label noise, or use a classifier that accepts one "
+                         "class (a decision tree)") from exc
 
 
 class BehaviouralCloning(BaseEstimator):
@@ -379,11 +400,12 @@ class BehaviouralCloning(BaseEstimator):
     ([1, 3], 1)
     """
 
-    def __init__(self, features, classifier=None):
+    def __init__(self, features: npt.ArrayLike, classifier: Any = None) -> None:
         self.features = features
         self.classifier = classifier
 
-    def fit(self, demos, actions=None, *, mdp=None):
+    def fit(self, demos: Demonstrations | npt.ArrayLike, actions: npt.ArrayLike | None = None, *,
+            mdp: TabularMDP | None = None) -> Self:
         """Fit the classifier on the demonstrated pairs and tabulate its policy.
 
         Behavioural cloning is empirical risk minimisation over the policy class ``Pi``:
@@ -407,31 +429,30 @@ class BehaviouralCloning(BaseEstimator):
         -------
         self
         """
-        phi = as_float_array(self.features, "features", ndim=2)
-        states, acts = self._pairs(demos, actions, phi.shape[0], mdp)
+        phi, states, acts = self._validate(demos, actions, mdp)
         clf = clone(self._template(), safe=False)
         self.classes_ = np.unique(acts)
-        try:
-            clf.fit(phi[states], acts)
-        except ValueError as exc:
-            if self.classes_.size > 1:
-                raise
-            raise ValueError(f"demos hold a single action ({int(self.classes_[0])}), and "
-                             f"{type(clf).__name__} cannot be fitted on one class; record more "
-                             "episodes, add label noise, or use a classifier that accepts one "
-                             "class (a decision tree)") from exc
+        _fit_classifier(clf, phi[states], acts)          # pi_hat = argmin of the empirical risk
         self.classifier_ = clf
-        self.policy_ = np.asarray(clf.predict(phi)).astype(np.int64)
+        self.policy_ = np.asarray(clf.predict(phi)).astype(np.int64)   # pi_hat(phi(s)), every s
         return self
 
-    def _template(self):
+    def _validate(self, demos: Demonstrations | npt.ArrayLike, actions: npt.ArrayLike | None,
+                  mdp: TabularMDP | None) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+        """The checks at :meth:`fit`'s door: the feature map and the (state, action) pairs."""
+        phi = as_float_array(self.features, "features", ndim=2)
+        states, acts = self._pairs(demos, actions, phi.shape[0], mdp)
+        return phi, states, acts
+
+    def _template(self) -> Any:
         if self.classifier is None:
             from ..core.rstats import OneVsRestGLM
             return OneVsRestGLM()
         return check_classifier(self.classifier)
 
     @staticmethod
-    def _pairs(demos, actions, n_states, mdp):
+    def _pairs(demos: Demonstrations | npt.ArrayLike, actions: npt.ArrayLike | None, n_states: int,
+               mdp: TabularMDP | None) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """The (states, actions) arrays to fit on, checked; ``demos`` named as the user passed it."""
         if isinstance(demos, Demonstrations):
             if actions is not None:
@@ -456,13 +477,13 @@ class BehaviouralCloning(BaseEstimator):
             raise ValueError("actions must have one entry per state")
         return states, acts
 
-    def predict(self, states):
+    def predict(self, states: npt.ArrayLike) -> NDArray[np.int64]:
         """The clone's actions in the given states."""
         self._check_fitted()
         states = as_index_array(states, "states", n=self.policy_.size)
         return self.policy_[states]
 
-    def policy_matrix(self, n_actions):
+    def policy_matrix(self, n_actions: int) -> NDArray[np.float64]:
         """The clone as a stochastic (S, A) policy from the classifier's ``predict_proba``.
 
         Columns of actions never demonstrated are zero.
@@ -482,5 +503,5 @@ class BehaviouralCloning(BaseEstimator):
         out[:, classes] = proba(phi)
         return out
 
-    def _check_fitted(self):
+    def _check_fitted(self) -> None:
         check_fitted(self, "policy_")

@@ -330,23 +330,24 @@ class DAgger(BaseEstimator):
         -------
         self
         """
-        phi, ask, rng, schedule = self._validate(mdp, expert, features, initial_demos)
-        roll = dict(max_steps=self.max_steps, epsilon=self.epsilon, starts=self.starts)
+        phi, pi_E, rng, schedule, roll = self._validate(mdp, expert, features, initial_demos)
         if initial_demos is None:
-            data, beta0 = mixture_rollouts(mdp, ask, None, 1.0, self._n_initial(), rng, **roll), 1.0
+            D, beta_0 = _mixture_rollouts(mdp, pi_E, None, 1.0, self._n_initial(), rng, **roll), 1.0
         else:
-            data, beta0 = initial_demos, float("nan")
-        learner, policy = self._learn(mdp, phi, data)
-        rounds = [DaggerRound(0, beta0, policy, data.n_pairs, data.n_pairs, ask.calls, float("nan"))]
+            D, beta_0 = initial_demos, float("nan")
+        learner, pi_hat = self._learn(mdp, phi, D)
+        rounds = [DaggerRound(0, beta_0, pi_hat, D.n_pairs, D.n_pairs, pi_E.calls, float("nan"))]
         for i in range(1, self.n_iter + 1):
             beta = schedule(i)
-            new = mixture_rollouts(mdp, ask, policy, beta, self.episodes_per_iter, rng, **roll)
-            error = 1.0 - action_accuracy(policy, new.states, new.actions) if new.n_pairs else float("nan")
-            data = data + new
-            learner, policy = self._learn(mdp, phi, data)
-            rounds.append(DaggerRound(i, beta, policy, new.n_pairs, data.n_pairs, ask.calls, error))
-        self.rounds_, self.policy_, self.learner_, self.data_ = rounds, policy, learner, data
-        self.n_queries_ = ask.calls
+            acts = make_actor(pi_hat, mdp.n_states, mdp.n_actions)        # pi_hat(s, rng) -> a
+            D_i = _mixture_rollouts(mdp, pi_E, acts, beta, self.episodes_per_iter, rng, **roll)
+            error = (1.0 - action_accuracy(pi_hat, D_i.states, D_i.actions) if D_i.n_pairs
+                     else float("nan"))                   # the rolled-out learner's, on its states
+            D = D + D_i
+            learner, pi_hat = self._learn(mdp, phi, D)
+            rounds.append(DaggerRound(i, beta, pi_hat, D_i.n_pairs, D.n_pairs, pi_E.calls, error))
+        self.rounds_, self.policy_, self.learner_, self.data_ = rounds, pi_hat, learner, D
+        self.n_queries_ = pi_E.calls
         return self
 
     def _learn(self, mdp, phi, data):
@@ -357,7 +358,11 @@ class DAgger(BaseEstimator):
         return self.episodes_per_iter if self.n_initial is None else self.n_initial
 
     def _validate(self, mdp, expert, features, initial_demos):
-        """Check the hyper-parameters and ``fit``'s arguments, by the names the user gave."""
+        """Check the hyper-parameters and ``fit``'s arguments, by the names the user gave.
+
+        Returns the features, the counted expert, the random stream, the schedule and the
+        checked rollout settings (``max_steps``, ``epsilon``, ``starts``).
+        """
         check_mdp(mdp)
         phi = check_features(features, mdp.n_states)
         if self.classifier is not None:
@@ -365,9 +370,9 @@ class DAgger(BaseEstimator):
         check_int(self.n_iter, "n_iter", low=0)
         check_int(self.episodes_per_iter, "episodes_per_iter", low=1)
         schedule = beta_schedule(self.beta)
-        check_int(self.max_steps, "max_steps", low=1)
-        check_probability(self.epsilon, "epsilon")
-        check_starts(mdp, None, self.starts)
+        roll = dict(max_steps=check_int(self.max_steps, "max_steps", low=1),
+                    epsilon=check_probability(self.epsilon, "epsilon"),
+                    starts=check_starts(mdp, None, self.starts))
         if not isinstance(self.stochastic, (bool, np.bool_)):
             raise TypeError(f"stochastic must be a bool, got {type(self.stochastic).__name__}")
         if initial_demos is not None:
@@ -379,17 +384,18 @@ class DAgger(BaseEstimator):
         elif self.n_initial is not None:
             check_int(self.n_initial, "n_initial", low=1)
         rng = as_stream(self.rng)
-        return phi, _CountingExpert(as_expert(expert, mdp.n_states, mdp.n_actions)), rng, schedule
+        return phi, _CountingExpert(as_expert(expert, mdp.n_states, mdp.n_actions)), rng, schedule, roll
 
 
 def mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng=None, *, max_steps=50,
                      epsilon=0.0, starts=None):
     """Episodes of the mixture ``beta * expert + (1 - beta) * learner``, labelled by the expert.
 
-    At every step the actor asks the expert; that answer is the step's label and, with
-    probability ``beta``, its action (the learner acts otherwise; a coin is flipped only when
-    ``0 < beta < 1``). A step where exploration noise acted instead has not asked, so its state
-    is asked afterwards. Either way each visited state costs exactly one question.
+    Checks its arguments and runs ``_mixture_rollouts``, one DAgger round's data: at every
+    step the expert is asked; that answer is the step's label and, with probability ``beta``,
+    its action (the learner acts otherwise; a coin is flipped only when ``0 < beta < 1``). A
+    step where exploration noise acted has not asked, so its state is asked once the episode
+    has ended. Either way each visited state costs exactly one question.
 
     Parameters
     ----------
@@ -419,29 +425,43 @@ def mixture_rollouts(mdp, expert, learner, beta, n_episodes, rng=None, *, max_st
     beta = check_probability(beta, "beta")
     if learner is None and beta < 1.0:
         raise ValueError("learner is required unless beta = 1")
-    learner_act = None if learner is None else make_actor(learner, mdp.n_states, mdp.n_actions)
+    acts = None if learner is None else make_actor(learner, mdp.n_states, mdp.n_actions)
     rng, starts = as_stream(rng), check_starts(mdp, None, starts)
     epsilon = check_probability(epsilon, "epsilon")
     max_steps = check_int(max_steps, "max_steps", low=0)
-    trajectories, labels = [], []
-    for _ in range(check_int(n_episodes, "n_episodes", low=1)):
-        asked = {}
+    n_episodes = check_int(n_episodes, "n_episodes", low=1)
+    return _mixture_rollouts(mdp, ask, acts, beta, n_episodes, rng, max_steps, epsilon, starts)
 
-        def act(s, rng):
-            a_expert = ask(s)
-            asked.setdefault(s, []).append(a_expert)
+
+def _mixture_rollouts(mdp, pi_E, pi_hat, beta, m, rng, max_steps, epsilon, starts):
+    """``D_i = {(s, pi_E(s))}`` over ``m`` episodes of ``pi_i = beta pi_E + (1 - beta) pi_hat``.
+
+    Steps 2.1-2.3 of DAgger (Ross, Gordon & Bagnell 2011) on arguments checked by
+    :func:`mixture_rollouts` or :meth:`DAgger.fit`: ``pi_E(s)`` answers for the expert,
+    ``pi_hat(s, rng)`` acts for the learner. The mixture asks the expert first at every step;
+    the answer is the step's label and, with probability ``beta``, its action. Where
+    exploration noise acted instead (probability ``epsilon``, drawn as
+    :func:`~companion.core.demos.collect_demonstrations` draws it), the state is asked once the
+    episode has ended, so every visited state is asked exactly once.
+    """
+    episodes, labels = [], []
+    for _ in range(m):
+        answers = []                                     # pi_E(s) at each step (None: not asked)
+
+        def pi_i(s, rng):                                # the mixture, with exploration noise
+            if epsilon > 0 and rng.random() < epsilon:
+                answers.append(None)
+                return int(rng.integers(mdp.n_actions))
+            answers.append(pi_E(s))                      # the label, and the expert's action
             if beta >= 1.0 or (beta > 0.0 and rng.random() < beta):
-                return a_expert
-            return learner_act(s, rng)
+                return answers[-1]
+            return pi_hat(s, rng)
 
-        traj = rollout_loop(mdp, act, rng, starts, epsilon, max_steps)
-        # act() saw a subsequence of the visited states, in order; each of its answers labels
-        # the first visit of its state not yet labelled, the rest are asked now.
-        for s in traj.states.tolist():
-            pending = asked.get(s)
-            labels.append(pending.pop(0) if pending else ask(s))
-        trajectories.append(traj)
-    return Demonstrations.from_trajectories(trajectories).relabel(np.array(labels, dtype=np.int64))
+        episode = rollout_loop(mdp, pi_i, rng, starts, 0.0, max_steps)    # the noise is in pi_i
+        # Label every visited state: the answers given, and pi_E(s) asked now where noise acted.
+        labels += [pi_E(s) if a is None else a for s, a in zip(episode.states.tolist(), answers)]
+        episodes.append(episode)
+    return Demonstrations.from_trajectories(episodes).relabel(np.array(labels, dtype=np.int64))
 
 
 def evaluate_rounds(model, mdp, *, starts=None, max_steps=None, gamma=None):

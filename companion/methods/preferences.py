@@ -13,8 +13,9 @@ module does each step on a tabular MDP:
    ``P(first preferred) = sigma((G_first - G_second) / temperature)`` (Bradley & Terry 1952).
 3. :class:`PreferenceRewardModel` is a reward linear in state features, ``r(s) = w . phi(s)``,
    fitted by maximum likelihood of the same model on the trajectories' discounted feature
-   counts (:func:`fit_bradley_terry`: Newton's method on the strictly convex
-   :func:`bradley_terry_loss` with a small L2 penalty, solved to rounding level).
+   counts (:func:`bradley_terry_newton`: Newton's method on the strictly convex
+   :func:`bradley_terry_loss` with a small L2 penalty, solved to rounding level;
+   :func:`fit_bradley_terry` is its checked entry point for an array of differences).
 4. Planning on the learned reward is :func:`companion.core.planning.plan`; the page's sweep over
    comparison budgets and seeds, which scores those plans under the *true* reward, is
    :func:`companion.studies.rl_and_rlhf.preference_sweep`.
@@ -57,7 +58,9 @@ __all__ = [
     "bradley_terry_probability",
     "simulate_preferences",
     "bradley_terry_loss",
+    "STEP_TOL",
     "fit_bradley_terry",
+    "bradley_terry_newton",
     "PreferenceRewardModel",
 ]
 
@@ -272,11 +275,24 @@ def simulate_preferences(g_first, g_second, temperature=1.0, rng=None):
 def bradley_terry_loss(weights, diffs, labels, l2=0.0):
     """Penalised negative log-likelihood of preferences and its exact gradient.
 
-    With ``d_i = Phi(first_i) - Phi(second_i)`` and ``y_i = 1`` when the first member was
-    preferred, ``z_i = (2 y_i - 1) w . d_i`` and
+    With ``d_i = Phi(first_i) - Phi(second_i)``, ``y_i = 1`` when the first member was
+    preferred, ``z_i = 2 y_i - 1`` and ``u_i = z_i w . d_i`` (the page's notation),
 
-    ``L(w) = sum_i log(1 + exp(-z_i)) + (l2 / 2) ||w||^2``,
-    ``grad L(w) = -sum_i sigma(-z_i) (2 y_i - 1) d_i + l2 w``.
+    ``L(w) = sum_i log(1 + exp(-u_i)) + (l2 / 2) ||w||^2``,
+    ``grad L(w) = -sum_i sigma(-u_i) z_i d_i + l2 w``.
+
+    The arguments are taken as checked arrays, as :func:`bradley_terry_newton` passes them
+    (:func:`fit_bradley_terry` and :meth:`PreferenceRewardModel.fit` check them at the door).
+
+    Parameters
+    ----------
+    weights : ndarray (k,)
+    diffs : ndarray (n, k)
+        The differences ``d_i``.
+    labels : ndarray of int (n,)
+        The ``y_i``, each 0 or 1.
+    l2 : float >= 0, default 0
+        The penalty ``kappa``.
 
     Returns
     -------
@@ -285,41 +301,36 @@ def bradley_terry_loss(weights, diffs, labels, l2=0.0):
 
     Examples
     --------
-    >>> loss, grad = bradley_terry_loss([0.0], [[1.0], [1.0]], [1, 0])
+    >>> loss, grad = bradley_terry_loss(np.zeros(1), np.ones((2, 1)), np.array([1, 0]))
     >>> round(loss, 4), grad.tolist()
     (1.3863, [0.0])
     """
-    d = as_float_array(diffs, "diffs", ndim=2)
-    w = as_float_array(weights, "weights", shape=(d.shape[1],))
-    y = as_index_array(labels, "labels", n=2, ndim=1)
-    if y.shape != (d.shape[0],):
-        raise ValueError(f"labels must have one entry per row of diffs ({d.shape[0]}), got {y.size}")
-    l2 = check_real(l2, "l2", low=0.0)
-    sign = 2.0 * y - 1.0
-    z = sign * (d @ w)
-    loss = float(np.sum(np.logaddexp(0.0, -z)) + 0.5 * l2 * (w @ w))
-    grad = -(expit(-z) * sign) @ d + l2 * w
+    z = 2.0 * labels - 1.0                        # +1 where the first member was preferred, else -1
+    u = z * (diffs @ weights)
+    loss = float(np.sum(np.logaddexp(0.0, -u)) + 0.5 * l2 * (weights @ weights))
+    grad = -(expit(-u) * z) @ diffs + l2 * weights
     return loss, grad
 
 
-def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=100, tol=1e-10):
-    """The Bradley-Terry fit: ``w`` minimising :func:`bradley_terry_loss` by Newton's method.
+#: The Bradley-Terry fit's stopping rule: a full Newton step that moves no weight by more than
+#: ``STEP_TOL * max(1, max |w|)`` (quadratic convergence then leaves an error of rounding size).
+STEP_TOL = 1e-10
 
-    Maximum likelihood of ``P(y_i = 1) = sigma(w . d_i)`` with the penalty ``(l2 / 2) |w|^2``.
-    With ``z_i = (2 y_i - 1) w . d_i`` and ``s_i = sigma(z_i) (1 - sigma(z_i))`` the Hessian is
-    ``H = sum_i s_i d_i d_i^T + l2 I``, positive definite for ``l2 > 0``: the loss is strictly
-    convex and has one minimiser. Each iteration solves ``H p = -grad`` (Cholesky) and halves
-    the step until the loss decreases enough (Armijo); it stops after a full step smaller than
-    ``tol`` relative to ``max(1, max |w|)``. Newton's method converges quadratically near the
-    minimiser, so the last step takes the error from about ``tol`` to rounding level: the
-    answer is the minimiser's, a property of the data, not of where an optimiser happened to
-    stop. (Without the penalty the minimiser need not exist: on preferences that some ``w``
+
+def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=100, tol=STEP_TOL):
+    """The Bradley-Terry fit of feature-count differences: checks, then :func:`bradley_terry_newton`.
+
+    Maximum likelihood of ``P(y_i = 1) = sigma(w . d_i)`` with the penalty ``(l2 / 2) |w|^2``,
+    the minimiser of :func:`bradley_terry_loss`, by :func:`bradley_terry_newton` (the solver the
+    page shows; see it for the method and the stopping rule). This is its checked entry point:
+    the arguments are validated here, once, and a fit that stops short of the stopping rule
+    warns. (Without the penalty the minimiser need not exist: on preferences that some ``w``
     orders perfectly the weights run off, and the fit stops at ``max_iter`` and says so.)
 
     Parameters
     ----------
     diffs : array (n, k)
-        Feature-count differences ``Phi(first_i) - Phi(second_i)``.
+        Feature-count differences ``Phi(first_i) - Phi(second_i)``, ``k >= 1``.
     labels : array of {0, 1} (n,)
         1 where the first member was preferred.
     l2 : float >= 0, default 0.1
@@ -347,50 +358,73 @@ def fit_bradley_terry(diffs, labels, *, l2=0.1, max_iter=100, tol=1e-10):
     (1.386294361, 1.386294361, True)
     """
     d = as_float_array(diffs, "diffs", ndim=2)
+    if d.shape[1] == 0:
+        raise ValueError("diffs must have at least one column (one per feature), got none")
     y = as_index_array(labels, "labels", n=2, ndim=1)
     if y.shape != (d.shape[0],):
         raise ValueError(f"labels must have one entry per row of diffs ({d.shape[0]}), got {y.size}")
     l2 = check_real(l2, "l2", low=0.0)
     max_iter = check_int(max_iter, "max_iter", low=1)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
-    a = (2.0 * y - 1.0)[:, None] * d               # rows z_i = a_i . w
-    k = d.shape[1]
-    ridge = l2 * np.eye(k)
-
-    def loss_grad(w):
-        z = a @ w
-        return (float(np.sum(np.logaddexp(0.0, -z)) + 0.5 * l2 * (w @ w)),
-                -(expit(-z) @ a) + l2 * w, z)
-
-    w = np.zeros(k)
-    converged, message = False, "the step was still larger than tol at max_iter"
     with one_blas_thread():       # tiny dense products: one thread is the fastest
-        f, g, z = loss_grad(w)
-        for it in range(1, max_iter + 1):
-            weight = expit(z) * expit(-z)              # sigma (1 - sigma), without cancellation
-            hess = (a.T * weight) @ a + ridge
-            try:
-                step = cho_solve(cho_factor(hess), -g)
-            except np.linalg.LinAlgError:             # l2 = 0 and a flat direction
-                step = np.linalg.lstsq(hess, -g, rcond=1e-12)[0]
-            # Armijo backtracking; the slack lets a step through whose gain is below rounding
-            slope, slack = float(g @ step), 8 * np.finfo(float).eps * abs(f)
-            t, (f_new, g_new, z_new) = 1.0, loss_grad(w + step)
-            while f_new > f + 1e-4 * t * slope + slack and t >= 1e-10:
-                t *= 0.5
-                f_new, g_new, z_new = loss_grad(w + t * step)
-            if t < 1e-10:
-                message = "the line search found no decrease"
-                break
-            w, f, g, z = w + t * step, f_new, g_new, z_new
-            # a full Newton step below tol: the error left is rounding (quadratic convergence)
-            scale = max(1.0, float(np.max(np.abs(w), initial=0.0)))
-            if t == 1.0 and float(np.max(np.abs(step), initial=0.0)) <= tol * scale:
-                converged, message = True, "the Newton step fell below tol"
-                break
-    if not converged:
-        _warn_unconverged("fit_bradley_terry", max_iter, it, message, l2)
-    return OptimizeResult(x=w, fun=f, jac=g, nit=it, success=converged, message=message)
+        res = bradley_terry_newton(d, y, l2, max_iter, tol)
+    if not res.success:
+        _warn_unconverged("fit_bradley_terry", max_iter, res.nit, res.message, l2)
+    return res
+
+
+def bradley_terry_newton(diffs, labels, l2, max_iter, tol):
+    """Newton's method on :func:`bradley_terry_loss`, from ``w = 0`` (step 2 of the page's box).
+
+    With ``z_i = 2 y_i - 1`` and ``u_i = z_i w . d_i``, the loss is
+    ``sum_i log(1 + exp(-u_i)) + (l2 / 2) |w|^2``, its gradient
+    ``-sum_i sigma(-u_i) z_i d_i + l2 w`` and its Hessian
+    ``H = sum_i sigma(u_i) sigma(-u_i) d_i d_i^T + l2 I`` (``sigma(u) sigma(-u)`` is
+    ``sigma (1 - sigma)`` without cancellation), positive definite for ``l2 > 0``: the loss is
+    strictly convex and has one minimiser. Each iteration solves ``H p = -grad`` (Cholesky;
+    least squares when ``l2 = 0`` leaves a flat direction) and halves the step until the loss
+    decreases enough (Armijo; the slack lets through a step whose gain is below rounding). It
+    stops after a full step that moves no weight by more than ``tol * max(1, max |w|)``.
+    Newton's method converges quadratically near the minimiser, so that last step takes the
+    error from about ``tol`` to rounding level: the answer is the minimiser's (its gradient is
+    at rounding level), a property of the data, not of where an optimiser happened to stop.
+
+    The arguments are taken as checked (:func:`fit_bradley_terry` and
+    :meth:`PreferenceRewardModel.fit` check them, and warn when ``.success`` is False):
+    ``diffs`` a float array (n, k) with ``k >= 1``, ``labels`` an int array of 0/1 (n,),
+    ``l2 >= 0``, ``max_iter >= 1``, ``tol > 0``. Returns an ``OptimizeResult`` as
+    :func:`fit_bradley_terry` does.
+
+    References
+    ----------
+    Nocedal, J. & Wright, S. J. (2006). *Numerical Optimization*, 2nd ed., Sections 3.1
+    (backtracking line search, Armijo's condition) and 3.3 (Newton's method's quadratic
+    convergence).
+    """
+    z = 2.0 * labels - 1.0                              # +1 or -1: which member was preferred
+    w = np.zeros(diffs.shape[1])                        # from w = 0
+    f, g = bradley_terry_loss(w, diffs, labels, l2)
+    message = "the step was still larger than tol at max_iter"
+    for it in range(1, max_iter + 1):
+        u = z * (diffs @ w)                             # the Hessian's sigma_i = sigma(u_i)
+        hess = (diffs.T * (expit(u) * expit(-u))) @ diffs + l2 * np.eye(w.size)
+        try:
+            step = cho_solve(cho_factor(hess), -g)                 # H p = -grad
+        except np.linalg.LinAlgError:                             # l2 = 0 and a flat direction
+            step = np.linalg.lstsq(hess, -g, rcond=1e-12)[0]
+        t, slope, slack = 1.0, float(g @ step), 8 * np.finfo(float).eps * abs(f)
+        f_new, g_new = bradley_terry_loss(w + step, diffs, labels, l2)
+        while f_new > f + 1e-4 * t * slope + slack and t >= 1e-10:   # halve until it falls
+            t *= 0.5
+            f_new, g_new = bradley_terry_loss(w + t * step, diffs, labels, l2)
+        if t < 1e-10:
+            message = "the line search found no decrease"
+            break
+        w, f, g = w + t * step, f_new, g_new
+        if t == 1.0 and np.max(np.abs(step)) <= tol * max(1.0, np.max(np.abs(w))):
+            return OptimizeResult(x=w, fun=f, jac=g, nit=it, success=True,
+                                  message="the Newton step fell below tol")
+    return OptimizeResult(x=w, fun=f, jac=g, nit=it, success=False, message=message)
 
 
 def _warn_unconverged(what, max_iter, n_iter, message, l2, stacklevel=4):
@@ -412,9 +446,11 @@ class PreferenceRewardModel(BaseEstimator):
     The model says ``P(first preferred) = sigma(w . (Phi(first) - Phi(second)))`` where
     ``Phi`` are the discounted feature counts of the states each trajectory enters
     (:func:`companion.core.occupancy.trajectory_feature_counts` with ``include_start=False``);
-    ``w`` is :func:`fit_bradley_terry`'s minimiser of :func:`bradley_terry_loss` (a small L2
-    penalty keeps it finite when the preferences are separable and sets unseen directions to
-    zero).
+    ``w`` is the minimiser of :func:`bradley_terry_loss` found by :func:`bradley_terry_newton`
+    (a small L2 penalty keeps it finite when the preferences are separable and sets unseen
+    directions to zero). ``fit`` checks its arguments, computes the differences ``d_i`` and
+    calls the solver, which stops after a full Newton step that moves no weight by more than
+    :data:`STEP_TOL` ``* max(1, max |w|)``: the gradient there is at rounding level.
 
     Parameters
     ----------
@@ -435,6 +471,8 @@ class PreferenceRewardModel(BaseEstimator):
     loss_ : float
     n_iter_ : int
     converged_ : bool
+        True only when the fit met its stopping rule (a full Newton step below
+        :data:`STEP_TOL`, relative); otherwise False, with a ``ConvergenceWarning``.
 
     References
     ----------
@@ -473,6 +511,8 @@ class PreferenceRewardModel(BaseEstimator):
         """Fit on :class:`TrajectoryPairs` (or an (n, k) array of feature-count differences)
         and the labels of :func:`simulate_preferences`; returns ``self``."""
         phi = self._phi()
+        if phi.shape[1] == 0:
+            raise ValueError("features must have at least one column, got none")
         gamma = check_gamma(self.gamma, finite_horizon=True)
         l2 = check_real(self.l2, "l2", low=0.0)
         max_iter = check_int(self.max_iter, "max_iter", low=1)
@@ -482,9 +522,8 @@ class PreferenceRewardModel(BaseEstimator):
         y = as_index_array(labels, "labels", n=2, ndim=1)
         if y.shape != (d.shape[0],):
             raise ValueError(f"labels must have one entry per pair ({d.shape[0]}), got {y.size}")
-        with warnings.catch_warnings():         # warned below, under the model's name
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            res = fit_bradley_terry(d, y, l2=l2, max_iter=max_iter)
+        with one_blas_thread():       # tiny dense products: one thread is the fastest
+            res = bradley_terry_newton(d, y, l2, max_iter, STEP_TOL)
         if not res.success:
             _warn_unconverged("PreferenceRewardModel", max_iter, int(res.nit), str(res.message), l2)
         self.weights_ = res.x

@@ -23,9 +23,13 @@ transitions ``(s, a, s')``; its expectation over ``s'`` is taken with
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
 from ..core.checks import as_float_array, as_index_array, check_features, check_int, check_real, check_reward
 from ..core.mdp import TabularMDP, as_policy_matrix, check_mdp
@@ -57,11 +61,11 @@ class RewardSpec:
         Fixed value of each terminal state (entries of other states are ignored, kept 0).
     """
 
-    reward: np.ndarray
-    terminal_value: np.ndarray
+    reward: NDArray[np.float64]
+    terminal_value: NDArray[np.float64]
 
 
-def linear_reward(phi, w):
+def linear_reward(phi: npt.ArrayLike, w: npt.ArrayLike) -> NDArray[np.float64]:
     """The state reward ``R(s) = w . phi(s)`` for every state, shape (S,).
 
     Parameters
@@ -81,7 +85,8 @@ def linear_reward(phi, w):
     return phi @ w
 
 
-def features_from_function(n_states, fn, *, vectorized=False):
+def features_from_function(n_states: int | TabularMDP, fn: Callable[[Any], npt.ArrayLike], *,
+                           vectorized: bool = False) -> NDArray[np.float64]:
     """A user-defined feature map: ``phi[s] = fn(s)`` for every state, shape (S, k).
 
     Parameters
@@ -124,7 +129,8 @@ def features_from_function(n_states, fn, *, vectorized=False):
 RANK_TOL = 1e-10
 
 
-def fit_linear_reward(phi, reward, *, rank_tol=RANK_TOL):
+def fit_linear_reward(phi: npt.ArrayLike, reward: npt.ArrayLike, *,
+                      rank_tol: float = RANK_TOL) -> tuple[NDArray[np.floating[Any]], float]:
     """Least-squares weights ``w`` with ``phi @ w ~ reward``, and the largest residual.
 
     A residual of (numerically) zero means the reward lies in the linear class spanned by the
@@ -165,7 +171,7 @@ def fit_linear_reward(phi, reward, *, rank_tol=RANK_TOL):
     return w, float(np.max(np.abs(phi @ w - reward)))
 
 
-def _reward_sa(mdp, reward):
+def _reward_sa(mdp: TabularMDP, reward: npt.ArrayLike | RewardSpec | None) -> NDArray[np.float64]:
     """An (S, A) reward from None (the MDP's own), a state reward (S,) or an (S, A) array."""
     if reward is None:
         return mdp.reward.copy()
@@ -176,7 +182,8 @@ def _reward_sa(mdp, reward):
     return mdp.expect(r) if r.ndim == 1 else r.copy()
 
 
-def reward_spec(mdp, reward=None, *, terminal_value=0.0):
+def reward_spec(mdp: TabularMDP, reward: npt.ArrayLike | RewardSpec | None = None, *,
+                terminal_value: float | str | npt.ArrayLike = 0.0) -> RewardSpec:
     """Bundle a reward and terminal values into a :class:`RewardSpec`.
 
     ``reward`` is None (the MDP's own), a state reward (S,) received on entering a state, an
@@ -189,7 +196,8 @@ def reward_spec(mdp, reward=None, *, terminal_value=0.0):
     return RewardSpec(_reward_sa(mdp, reward), terminal_values(mdp, terminal_value))
 
 
-def scale_reward(mdp, factor, *, reward=None, terminal_value=0.0):
+def scale_reward(mdp: TabularMDP, factor: float, *, reward: npt.ArrayLike | RewardSpec | None = None,
+                 terminal_value: float | str | npt.ArrayLike = 0.0) -> RewardSpec:
     """Multiply rewards and terminal values by ``factor``.
 
     Every return is multiplied by ``factor``, so a positive factor keeps the optimal policies
@@ -208,7 +216,9 @@ def scale_reward(mdp, factor, *, reward=None, terminal_value=0.0):
     return RewardSpec(factor * base.reward, factor * base.terminal_value)
 
 
-def add_constant(mdp, constant, *, reward=None, terminal_value=0.0, absorbing=False):
+def add_constant(mdp: TabularMDP, constant: float, *, reward: npt.ArrayLike | RewardSpec | None = None,
+                 terminal_value: float | str | npt.ArrayLike = 0.0,
+                 absorbing: bool = False) -> RewardSpec:
     """Add ``constant`` to every reward.
 
     In an episodic MDP this is *not* harmless: an episode of ``T`` steps gains
@@ -236,7 +246,10 @@ def add_constant(mdp, constant, *, reward=None, terminal_value=0.0, absorbing=Fa
     return RewardSpec(base.reward + constant, tv)
 
 
-def potential_shaping(mdp, potential, *, reward=None, terminal_value=0.0, adjust_terminal=True):
+def potential_shaping(mdp: TabularMDP, potential: npt.ArrayLike, *,
+                      reward: npt.ArrayLike | RewardSpec | None = None,
+                      terminal_value: float | str | npt.ArrayLike = 0.0,
+                      adjust_terminal: bool = True) -> RewardSpec:
     """Add the potential-based shaping term ``F(s, a, s') = gamma Phi(s') - Phi(s)``.
 
     The shaped expected reward is ``r(s, a) + gamma E[Phi(s') | s, a] - Phi(s)``. Along any
@@ -307,16 +320,40 @@ class OptimalityCheck:
 
     optimal: bool
     max_gap: float
-    gaps: np.ndarray
-    n_optimal_actions: np.ndarray
-    q: np.ndarray
-    states: np.ndarray
+    gaps: NDArray[np.float64]
+    n_optimal_actions: NDArray[np.int64]
+    q: NDArray[np.float64]
+    states: NDArray[np.int64]
 
-    def __bool__(self):
+    def __bool__(self) -> bool:
         return self.optimal
 
 
-def is_policy_optimal(mdp, policy, *, reward=None, terminal_value=0.0, states=None, tol=1e-6):
+def _validate_optimality(mdp: TabularMDP, policy: npt.ArrayLike, reward: npt.ArrayLike | RewardSpec | None,
+                         terminal_value: float | str | npt.ArrayLike, states: npt.ArrayLike | None,
+                         tol: float) -> tuple[NDArray[np.float64], RewardSpec, NDArray[np.int64], float]:
+    """The checks at :func:`is_policy_optimal`'s door."""
+    check_mdp(mdp)
+    tol = check_real(tol, "tol", low=0.0, low_open=True)
+    pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
+    spec = reward_spec(mdp, reward, terminal_value=terminal_value)
+    if states is None:
+        states = mdp.nonterminal_states
+    return pi, spec, as_index_array(states, "states", n=mdp.n_states, ndim=1), tol
+
+
+def _planning_tol(mdp: TabularMDP, spec: RewardSpec, tol: float) -> float:
+    """A value-iteration tolerance that puts the Q error far below ``tol``, floored relative to
+    the size of the values (which floating point cannot beat)."""
+    scale = max(1.0, float(np.abs(spec.reward).max()) / (1.0 - mdp.gamma),
+                float(np.abs(spec.terminal_value).max()))
+    return max(min(1e-10, tol * (1.0 - mdp.gamma) / 10.0), 1e-13 * scale)
+
+
+def is_policy_optimal(mdp: TabularMDP, policy: npt.ArrayLike, *,
+                      reward: npt.ArrayLike | RewardSpec | None = None,
+                      terminal_value: float | str | npt.ArrayLike = 0.0,
+                      states: npt.ArrayLike | None = None, tol: float = 1e-6) -> OptimalityCheck:
     """Is ``policy`` optimal for a reward? Re-plan and compare Q-values.
 
     The optimal ``Q*`` under the reward is computed by value iteration; the policy is optimal
@@ -349,20 +386,9 @@ def is_policy_optimal(mdp, policy, *, reward=None, terminal_value=0.0, states=No
     >>> bool(is_policy_optimal(world, expert)), bool(is_policy_optimal(world, np.zeros(25, int)))
     (True, False)
     """
-    check_mdp(mdp)
-    tol = check_real(tol, "tol", low=0.0, low_open=True)
-    pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
-    spec = reward_spec(mdp, reward, terminal_value=terminal_value)
-    if states is None:
-        states = mdp.nonterminal_states
-    states = as_index_array(states, "states", n=mdp.n_states, ndim=1)
-    # Tight value-iteration tolerance so that the Q error is far below ``tol``.
-    # (floored relative to the size of the values, which floating point cannot beat).
-    scale = max(1.0, float(np.abs(spec.reward).max()) / (1.0 - mdp.gamma),
-                float(np.abs(spec.terminal_value).max()))
-    vi_tol = max(min(1e-10, tol * (1.0 - mdp.gamma) / 10.0), 1e-13 * scale)
-    q = plan(mdp, spec.reward, terminal_value=spec.terminal_value, tol=vi_tol,
-             max_iter=100_000).q
+    pi, spec, states, tol = _validate_optimality(mdp, policy, reward, terminal_value, states, tol)
+    q = plan(mdp, spec.reward, terminal_value=spec.terminal_value,
+             tol=_planning_tol(mdp, spec, tol), max_iter=100_000).q
     short = q.max(axis=1, keepdims=True) - q                     # (S, A), >= 0
     gaps = np.zeros(mdp.n_states)
     gaps[states] = np.max(np.where(pi[states] > 0, short[states], 0.0), axis=1)

@@ -34,6 +34,7 @@ from ..core.planning import TIE_TOL, greedy_policy
 __all__ = [
     "warm_start_q",
     "q_learning_update",
+    "epsilon_greedy_action",
     "run_q_learning",
     "QLearning",
     "steps_to_reach",
@@ -43,12 +44,16 @@ __all__ = [
 def warm_start_q(policy, base, *, bonus=1.0):
     """A Q table whose greedy policy is ``policy``: ``Q0(s, pi(s)) = max_a base(s, a) + bonus``.
 
+    Step 1 of the page's box: on a zero ``base`` this is the page's ``Q0(s, a) = b`` where
+    ``a = pi0(s)``, else 0; every other entry is ``base``'s. The arguments are taken as
+    checked: :meth:`QLearning.fit` checks ``init_policy`` and ``bonus`` before it calls this.
+
     Parameters
     ----------
     policy : array of int (S,)
-        The policy to start from (e.g. a clone's ``policy_``).
+        The policy to start from (e.g. a clone's ``policy_``), one action in ``[0, A)`` per state.
     base : array (S, A)
-        The table to start from otherwise (zeros for a plain start).
+        The table to start from otherwise (zeros for a plain start); not changed.
     bonus : float > 0, default 1
         How far the policy's action is raised above the best other action.
 
@@ -58,13 +63,8 @@ def warm_start_q(policy, base, *, bonus=1.0):
     >>> q0.tolist(), np.argmax(q0, axis=1).tolist()
     ([[0.0, 0.0, 0.5], [0.5, 0.0, 0.0]], [2, 0])
     """
-    base = as_float_array(base, "base", ndim=2)
-    pol = as_index_array(policy, "policy", n=base.shape[1], ndim=1)
-    if pol.shape != (base.shape[0],):
-        raise ValueError(f"policy must have one action per state ({base.shape[0]}), got {pol.size}")
-    bonus = check_real(bonus, "bonus", low=0.0, low_open=True)
-    q0 = base.copy()
-    q0[np.arange(pol.size), pol] = base.max(axis=1) + bonus
+    q0 = np.array(base, dtype=float)                     # a copy: base is left as it is
+    q0[np.arange(q0.shape[0]), policy] = q0.max(axis=1) + bonus
     return q0
 
 
@@ -81,20 +81,28 @@ def q_learning_update(q, s, a, r, s_next, terminal, alpha, gamma):
     row[a] += alpha * (target - row[a])
 
 
-def _behaviour_action(row, epsilon, rng):
-    """Epsilon-greedy on one row of Q (a list of floats), greedy ties broken uniformly at random.
+def epsilon_greedy_action(q_s, epsilon, rng):
+    """Epsilon-greedy on ``q_s``, the row ``Q(s, .)`` as a list of floats; ties broken at random.
 
-    The greedy actions are those within :data:`~companion.core.planning.TIE_TOL` of the row's best
-    value (relative to ``max(1, |best|)``), as in :func:`~companion.core.planning.greedy_policy`:
-    two actions whose values are equal in exact arithmetic (two untried actions, or two
-    updated from rewards that differ in their last bits only) stay tied, so a rounding error
-    cannot decide which one is taken, and with it the rest of the run.
+    With probability ``epsilon`` (one ``rng.random()``, none when ``epsilon`` is 0) a uniformly
+    random action (one ``rng.integers(A)``); otherwise a greedy one. The greedy actions are those
+    within :data:`~companion.core.planning.TIE_TOL` of the row's best value (relative to
+    ``max(1, |best|)``), as in :func:`~companion.core.planning.greedy_policy`: two actions whose
+    values are equal in exact arithmetic (two untried actions, or two updated from rewards that
+    differ in their last bits only) stay tied, so a rounding error cannot decide which one is
+    taken, and with it the rest of the run. A tie is broken by one ``rng.integers``; a single
+    greedy action draws nothing.
+
+    Examples
+    --------
+    >>> epsilon_greedy_action([0.0, 2.0, 1.0], 0.0, np.random.default_rng(0))
+    1
     """
     if epsilon > 0 and rng.random() < epsilon:
-        return int(rng.integers(len(row)))
-    top = max(row)
-    floor = top - TIE_TOL * (abs(top) if abs(top) > 1.0 else 1.0)
-    best = [a for a, value in enumerate(row) if value >= floor]
+        return int(rng.integers(len(q_s)))
+    best_value = max(q_s)
+    floor = best_value - TIE_TOL * max(1.0, abs(best_value))
+    best = [a for a, value in enumerate(q_s) if value >= floor]
     if len(best) == 1:                           # the usual case: one greedy action
         return best[0]
     return best[int(rng.integers(len(best)))]
@@ -102,43 +110,45 @@ def _behaviour_action(row, epsilon, rng):
 
 def run_q_learning(mdp, q, n_steps, rng, *, alpha, epsilon, new_start, max_episode_steps,
                    record_every):
-    """The Q-learning loop: ``n_steps`` transitions, each followed by :func:`q_learning_update`.
+    """The Q-learning loop of the page's box: ``n_steps`` steps ``n``, each one update.
 
-    The agent acts epsilon-greedily on ``q`` (updated in place), observes the reward ``r`` of
-    entering ``s'`` (the MDP's ``state_reward[s']``, else ``reward[s, a]``) and updates. An
-    episode ends on entering a terminal state or after ``max_episode_steps`` steps (a time
-    limit, after which the last update still bootstrapped); ``new_start()`` gives the next
-    start. Returns the steps at which the greedy policy was recorded (0, every
+    In state ``s`` the agent takes :func:`epsilon_greedy_action` ``a`` on ``q`` (updated in
+    place), steps the simulator (:meth:`~companion.core.mdp.TabularMDP.sample_next`, which
+    draws no random number for a deterministic move), observes the reward ``r`` of entering
+    ``s'`` (the MDP's ``state_reward[s']``, else ``reward[s, a]``) and applies
+    :func:`q_learning_update`. An episode ends on entering a terminal state or after
+    ``max_episode_steps`` steps (a time limit, after which the last update still
+    bootstrapped); ``new_start()`` resets to the next start state, drawn when the next step
+    begins (none after the last). The arguments are taken as checked (:meth:`QLearning.fit`
+    checks them). Returns the steps at which the greedy policy was recorded (0, every
     ``record_every`` steps and ``n_steps``), those greedy policies, and the episode lengths.
+
+    The table is kept as Python lists of floats while the loop runs (floats are doubles: the
+    same arithmetic, bit for bit, without a numpy call per step) and written back into ``q``
+    at the end; the terminal flags and rewards are read as lists too.
     """
-    # The loop runs on Python lists (floats are doubles: the same arithmetic, bit for bit)
-    # and writes the table back into ``q`` at the end.
-    sr = None if mdp.state_reward is None else mdp.state_reward.tolist()
-    reward, gamma = mdp.reward.tolist(), mdp.gamma
-    terminal = mdp.terminal.tolist()
-    sample_next = mdp._sampler()                 # sample_next's draw, built once
+    gamma, terminal, reward = mdp.gamma, mdp.terminal.tolist(), mdp.reward.tolist()
+    state_reward = None if mdp.state_reward is None else mdp.state_reward.tolist()
     table = q.tolist()
     steps, policies, lengths = [0], [greedy_policy(q)], []
-    s, t_ep = (new_start() if n_steps > 0 else None), 0
-    for t in range(1, n_steps + 1):
-        a = _behaviour_action(table[s], epsilon, rng)
-        s2 = sample_next(s, a, rng)              # no random number for a deterministic move
-        r = sr[s2] if sr is not None else reward[s][a]
-        end = terminal[s2]
-        q_learning_update(table, s, a, r, s2, end, alpha, gamma)
-        t_ep += 1
-        if end or t_ep >= max_episode_steps:
-            lengths.append(t_ep)
-            if t < n_steps:
-                s, t_ep = new_start(), 0
-        else:
-            s = s2
-        if t % record_every == 0 or t == n_steps:
-            steps.append(t)
+    t = 0                                                # steps into the current episode
+    for n in range(1, n_steps + 1):
+        if t == 0:
+            s = new_start()                              # reset to a start state
+        a = epsilon_greedy_action(table[s], epsilon, rng)
+        s_next = mdp.sample_next(s, a, rng)              # step the simulator: s' ...
+        r = reward[s][a] if state_reward is None else state_reward[s_next]      # ... and r
+        q_learning_update(table, s, a, r, s_next, terminal[s_next], alpha, gamma)
+        s, t = s_next, t + 1
+        if terminal[s_next] or t == max_episode_steps:   # the episode ends
+            lengths.append(t)
+            t = 0
+        if n % record_every == 0 or n == n_steps:
+            steps.append(n)
             policies.append(greedy_policy(table))
+    if t > 0:
+        lengths.append(t)                                # the unfinished last episode
     q[...] = table
-    if n_steps > 0 and sum(lengths) < n_steps:
-        lengths.append(t_ep)                     # the unfinished last episode
     return np.array(steps, dtype=np.int64), np.array(policies), np.array(lengths, dtype=np.int64)
 
 
@@ -231,7 +241,14 @@ class QLearning(BaseEstimator):
             q = np.full((n_s, n_a), check_real(self.init_q, "init_q"))
         else:
             q = as_float_array(self.init_q, "init_q", shape=(n_s, n_a)).copy()
-        return q if self.init_policy is None else warm_start_q(self.init_policy, q, bonus=self.bonus)
+        if self.init_policy is None:
+            return q
+        policy = as_index_array(self.init_policy, "init_policy", n=n_a, ndim=1)
+        if policy.shape != (n_s,):
+            raise ValueError(f"init_policy must have one action per state ({n_s}), "
+                             f"got {policy.size}")
+        bonus = check_real(self.bonus, "bonus", low=0.0, low_open=True)
+        return warm_start_q(policy, q, bonus=bonus)
 
     def fit(self, mdp, n_steps):
         """Run ``n_steps`` environment steps (transitions) on ``mdp``; returns ``self``.

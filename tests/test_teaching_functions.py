@@ -1,0 +1,70 @@
+"""The functions the pages show are short and read like their pseudocode.
+
+Every ``{literalinclude}`` of a page that shows one function (``:pyobject:``) must name code
+that exists, and that function's body (docstring not counted) has at most 25 non-blank lines
+and calls no argument check (``check_*``, ``as_float_array`` and the like): the checks stay at
+the public door, so what the reader sees is the algorithm itself. A shown ``fit`` may hand its
+checks to one validation call on its first line, as scikit-learn's own ``fit`` methods do.
+"""
+
+import ast
+import json
+import pathlib
+import re
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+MAX_LINES = 25
+CHECKS = re.compile(r"^(check_\w+|as_float_array|as_index_array|as_seeds|as_stream)$")
+
+
+def _shown():
+    for nb in sorted((ROOT / "book").glob("*.ipynb")):
+        for cell in json.loads(nb.read_text())["cells"]:
+            if cell["cell_type"] != "markdown":
+                continue
+            text = "".join(cell["source"])
+            for m in re.finditer(r"```\{literalinclude\} \.\./(\S+)\n((?::\w[\w-]*:.*\n)*)", text):
+                obj = re.search(r"^:pyobject: (\S+)$", m.group(2), re.M)
+                if obj:
+                    yield pytest.param(m.group(1), obj.group(1), id=f"{nb.stem}:{obj.group(1)}")
+
+
+def _function(path, dotted):
+    node = ast.parse((ROOT / path).read_text())
+    for part in dotted.split("."):
+        node = next((n for n in ast.iter_child_nodes(node) if getattr(n, "name", None) == part),
+                    None)
+        assert node is not None, f"{dotted} is not in {path}"
+    return node
+
+
+def _body_lines(path, fn):
+    body = fn.body
+    has_doc = (isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+               and isinstance(body[0].value.value, str))
+    first = body[0].end_lineno + 1 if has_doc else body[0].lineno
+    lines = (ROOT / path).read_text().split("\n")[first - 1:fn.end_lineno]
+    return [line for line in lines if line.strip()]
+
+
+SHOWN = list(_shown())
+
+
+def test_the_pages_show_functions():
+    assert len(SHOWN) >= 15
+
+
+@pytest.mark.parametrize("path, dotted", SHOWN)
+def test_a_shown_function_is_at_most_25_lines(path, dotted):
+    lines = _body_lines(path, _function(path, dotted))
+    assert len(lines) <= MAX_LINES, f"{dotted}: {len(lines)} lines"
+
+
+@pytest.mark.parametrize("path, dotted", SHOWN)
+def test_a_shown_function_holds_no_argument_check(path, dotted):
+    calls = {n.func.id if isinstance(n.func, ast.Name) else n.func.attr
+             for n in ast.walk(_function(path, dotted)) if isinstance(n, ast.Call)
+             and isinstance(n.func, (ast.Name, ast.Attribute))}
+    assert sorted(c for c in calls if CHECKS.match(c)) == []
