@@ -396,3 +396,141 @@ def test_successor_values_match_the_expectation_matrix_bit_for_bit():
             if slip:
                 sparse_ref = (world._expectation_matrix() @ v).reshape(got.shape)
                 assert got.tobytes() == sparse_ref.tobytes()
+
+
+# ---------------------------------------------------------------------- mutation-testing kills
+# (issue 21: each test below kills a mutant that the unit tests above let survive; see
+# notes/mutants.md)
+
+
+def test_successor_distribution_refuses_a_negative_index_by_name():
+    # numpy would read -1 as the last state or action: the check must refuse it first
+    mdp = stochastic_pair()
+    with pytest.raises(ValueError, match=r"^state must be >= 0, got -1$"):
+        mdp.successor_distribution(-1, 0)
+    with pytest.raises(ValueError, match=r"^action must be >= 0, got -1$"):
+        mdp.successor_distribution(0, -1)
+    with pytest.raises(ValueError, match=r"^state must be <= 1, got 2$"):
+        mdp.successor_distribution(2, 0)
+
+
+def test_replace_names_terminal_and_goals_in_its_errors():
+    with pytest.raises(ValueError, match=r"^terminal must hold indices in \[0, 3\)"):
+        chain().replace(terminal=[3])
+    with pytest.raises(ValueError, match=r"^goals must hold indices in \[0, 3\)"):
+        chain().replace(goals=[-1])
+
+
+class FixedUniforms:
+    """An rng stand-in whose ``random()`` returns the given uniforms in turn."""
+
+    def __init__(self, *uniforms):
+        self.uniforms = list(uniforms)
+
+    def random(self):
+        return self.uniforms.pop(0)
+
+
+def test_sampling_inverts_the_cumulative_sums_at_their_edges():
+    from companion.core.mdp import sample_index
+    # p = (0, 1/2, 1/2): the first k with cdf[k] > u * total, so u = 0 never picks the
+    # impossible outcome 0, and u = 1/2 falls in the last outcome
+    p = [0.0, 0.5, 0.5]
+    mdp = TabularMDP([[[0, 1, 2]], [[0, 1, 2]], [[0, 1, 2]]], [0.0, 0.0, 0.0], 0.9,
+                     probs=[[p]] * 3)
+    for u, k in [(0.0, 1), (0.25, 1), (0.5, 2), (0.75, 2)]:
+        assert sample_index(np.array(p), FixedUniforms(u)) == k
+        assert mdp.sample_next(0, 0, FixedUniforms(u)) == k
+    # probabilities that sum to one only within the check's tolerance: the uniform is
+    # scaled by their total, 1 - 1e-9
+    q = [0.5, 0.5 - 1e-9]
+    near = TabularMDP([[[0, 1]], [[0, 1]]], [0.0, 0.0], 0.9, probs=[[q]] * 2)
+    u = 0.5 - 1e-10                   # u * total < 1/2 <= u / total
+    assert sample_index(np.array(q), FixedUniforms(u)) == 0
+    assert near.sample_next(1, 0, FixedUniforms(u)) == 0
+
+
+def test_sample_next_of_a_single_possible_successor_not_listed_first():
+    # one non-zero probability, in the second column: that successor, and no draw
+    mdp = TabularMDP([[[0, 1]], [[0, 1]]], [0.0, 0.0], 0.9, probs=[[[0.0, 1.0]]] * 2)
+    assert mdp.sample_next(0, 0, FixedUniforms()) == 1
+
+
+def test_sample_next_with_zeros_between_and_after_the_possible_successors():
+    # K = 5, possible successors at columns 0 and 3 only
+    p = [0.5, 0.0, 0.0, 0.5, 0.0]
+    mdp = TabularMDP([[[0, 1, 2, 3, 4]]] * 5, np.zeros(5), 0.9, probs=[[p]] * 5)
+    draws = {mdp.sample_next(0, 0, FixedUniforms(u)) for u in np.linspace(0.0, 0.999, 50)}
+    assert draws == {0, 3}
+
+
+def test_the_sampler_is_built_once_and_follows_replaced_tables():
+    mdp = stochastic_pair()
+    sampler = mdp._sampler()
+    assert mdp._sampler() is sampler                      # cached
+    # the cache is keyed on the arrays: a replaced table (either one) rebuilds it
+    mdp.next_states = np.array([[[1, 1], [0, 0]], [[1, 1], [1, 1]]])
+    assert mdp.sample_next(0, 0, FixedUniforms(0.1)) == 1
+    assert mdp._sampler() is not sampler
+    sampler = mdp._sampler()
+    mdp.probs = np.array([[[1.0, 0.0], [0.5, 0.5]], [[0.5, 0.5], [0.5, 0.5]]])
+    assert mdp._sampler() is not sampler
+    assert mdp.sample_next(0, 0, FixedUniforms()) == 1       # one possible successor: no draw
+
+
+@pytest.mark.parametrize("override, message", [
+    (dict(next_states=np.zeros((3, 2, 0), int)),
+     r"^next_states must be non-empty in every dimension, got \(3, 2, 0\)$"),
+    (dict(next_states=[[0, 3], [0, 2], [1, 2]]), r"^next_states must hold indices in \[0, 3\)"),
+    (dict(next_states=np.zeros((3, 2, 2), int)),
+     r"^probs is required when next_states lists more than one successor$"),
+    (dict(next_states=np.zeros((3, 2, 2), int), probs=np.full((3, 1, 2), 0.5)),
+     r"^probs must have shape \(3, 2, 2\), got \(3, 1, 2\)$"),
+    (dict(next_states=np.zeros((3, 2, 2), int), probs=np.full((3, 2, 2), 0.4)),
+     r"^probs must sum to one along axis -1"),
+    (dict(terminal=[3]), r"^terminal must hold indices in \[0, 3\)"),
+    (dict(goals=[3]), r"^goals must hold indices in \[0, 3\)"),
+    (dict(rewards=[0.0, 1.0]), r"^rewards must have shape \(S,\) = \(3,\)"),
+    (dict(start=3), r"^start must be <= 2, got 3$"),
+    (dict(start=[0.5, 0.5]), r"^start must have shape \(3,\), got \(2,\)$"),
+    (dict(start=[0.5, 0.4, 0.0]), r"^start must sum to one along axis -1"),
+])
+def test_construction_errors_say_which_argument_and_what(override, message):
+    kwargs = {**OK, **override}
+    with pytest.raises((ValueError, TypeError), match=message):
+        TabularMDP(**kwargs)
+
+
+def test_a_zero_dimensional_array_is_a_start_state():
+    mdp = TabularMDP(**{**OK, "start": np.array(2)})
+    np.testing.assert_array_equal(mdp.start_dist, [0.0, 0.0, 1.0])
+
+
+def test_the_definition_of_the_problem_is_exempt_from_the_robustness_perturbation(monkeypatch):
+    from companion.core import checks
+    monkeypatch.setenv(checks.PERTURB_ENV, "1e-6")
+    probs = np.array([[[0.3, 0.7]], [[0.6, 0.4]]])
+    mdp = TabularMDP([[[0, 1]], [[1, 0]]], [0.0, 1.0], 0.9, probs=probs, start=[0.3, 0.7])
+    np.testing.assert_array_equal(mdp.probs, probs)                    # bit for bit
+    np.testing.assert_array_equal(mdp.start_dist, [0.3, 0.7])
+
+
+def test_as_policy_matrix_and_check_mdp_name_what_is_wrong():
+    from companion.core.mdp import check_mdp
+    with pytest.raises(ValueError, match=r"^policy must hold indices in \[0, 2\)"):
+        as_policy_matrix([0, 2], 2, 2)
+    with pytest.raises(ValueError, match=r"^policy must have shape \(2, 2\), got \(2, 3\)$"):
+        as_policy_matrix(np.full((2, 3), 1 / 3), 2, 2)
+    with pytest.raises(ValueError, match=r"^policy must sum to one along axis 1"):
+        as_policy_matrix(np.full((2, 2), 0.4), 2, 2)
+    with pytest.raises(TypeError, match=r"^mdp must be a TabularMDP, got str$"):
+        check_mdp("world")
+
+
+@pytest.mark.parametrize("k", [3, 8, 9])
+def test_expect_is_numpys_sum_bit_for_bit(k):
+    rng = np.random.default_rng(k)
+    nxt = rng.integers(0, 5, size=(5, 2, k))
+    mdp = TabularMDP(nxt, np.zeros(5), 0.9, probs=rng.dirichlet(np.ones(k), size=(5, 2)))
+    v = rng.normal(size=5)
+    np.testing.assert_array_equal(mdp.expect(v), np.sum(mdp.probs * v[nxt], axis=-1))

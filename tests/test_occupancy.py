@@ -294,3 +294,247 @@ def test_the_pass_stops_once_every_episode_has_ended_with_the_same_bits(slip):
     if slip == 0.0:                                     # every episode ends within 8 steps,
         assert not steps[9:].any()                      # so a horizon of 10**6 costs nothing
         assert np.array_equal(state_visitation(world, expert, horizon=10**6, gamma=1.0), total)
+
+
+# ---------------------------------------------------------------------- mutation-testing kills
+# (issue 21: each test below kills a mutant that the unit tests above let survive; see
+# notes/mutants.md)
+
+
+def test_absorbing_occupancy_needs_at_least_one_step_and_has_no_solve_to_point_to():
+    world = GridWorld()
+    expert = np.zeros(25, dtype=int)
+    with pytest.raises(ValueError, match=r"^horizon must be >= 1, got 0$"):
+        absorbing_occupancy(world, expert, horizon=0)
+    # no infinite-horizon solve exists for it, so its cap's error offers none
+    with pytest.raises(ValueError, match=r"^horizon must be <= 1_000_000 \(one sweep per time "
+                                         r"step\), got 1_000_001$"):
+        absorbing_occupancy(world, expert, horizon=10**6 + 1)
+
+
+def two_episodes():
+    """An episode that enters the terminal state 2 after two actions, and one cut after one."""
+    from companion.core.demos import Trajectory
+    ended = Trajectory([0, 1], [1, 0], [0.0, 0.0], 2, True)
+    cut = Trajectory([1], [1], [0.0], 0, False)
+    return [ended, cut]
+
+
+def test_empirical_occupancy_by_hand():
+    from companion.core.demos import Demonstrations
+    from companion.core.occupancy import empirical_occupancy
+    episodes = two_episodes()
+    # (0, 1) at t = 0 and (1, 0) at t = 1 in the first, (1, 1) at t = 0 in the second; the
+    # last state (2) is never left, so its row is zero
+    expected = np.array([[0.0, 1.0], [0.5, 1.0], [0.0, 0.0]]) / 2
+    rho = empirical_occupancy(episodes, 3, 2, gamma=0.5)
+    assert rho.shape == (3, 2)
+    np.testing.assert_array_equal(rho, expected)
+    np.testing.assert_array_equal(
+        empirical_occupancy(Demonstrations.from_trajectories(episodes), 3, 2, gamma=0.5), expected)
+    # gamma = 1 is allowed (episodes are finite): plain counts per episode
+    np.testing.assert_array_equal(empirical_occupancy(episodes, 3, 2, gamma=1.0),
+                                  np.array([[0.0, 1.0], [1.0, 1.0], [0.0, 0.0]]) / 2)
+
+
+def test_empirical_occupancy_counts_the_time_absorbed_after_a_terminal_state():
+    from companion.core.occupancy import empirical_occupancy
+    episodes = two_episodes()
+    # H = 3: the first episode entered state 2 at step 2 and stays there for t = 2 (weight
+    # 0.25), spread over the 2 actions; the cut episode absorbs nothing
+    rho = empirical_occupancy(episodes, 3, 2, gamma=0.5, absorbing_horizon=3)
+    np.testing.assert_array_equal(rho[:2], empirical_occupancy(episodes, 3, 2, gamma=0.5)[:2])
+    np.testing.assert_array_equal(rho[2], [0.0625, 0.0625])
+    # H = 4: t = 2 and t = 3 (0.25 + 0.125)
+    rho = empirical_occupancy(episodes, 3, 2, gamma=0.5, absorbing_horizon=4)
+    np.testing.assert_array_equal(rho[2], [0.09375, 0.09375])
+    # every step counts once: the total is sum_{t<H} gamma^t for an episode that ended
+    single = empirical_occupancy(episodes[:1], 3, 2, gamma=0.5, absorbing_horizon=4)
+    assert single.sum() == 1.0 + 0.5 + 0.25 + 0.125
+    # an episode that ended exactly at H absorbs nothing
+    at_cap = empirical_occupancy(episodes[:1], 3, 2, gamma=0.5, absorbing_horizon=2)
+    np.testing.assert_array_equal(at_cap, empirical_occupancy(episodes[:1], 3, 2, gamma=0.5))
+
+
+def test_empirical_occupancy_matches_the_exact_absorbing_occupancy_of_a_sure_path():
+    from companion.core.occupancy import empirical_occupancy
+    world = GridWorld()
+    expert = value_iteration(world).policy
+    demos = collect_demonstrations(world, expert, 1, np.random.default_rng(0), max_steps=20)
+    np.testing.assert_allclose(empirical_occupancy(demos, 25, 4, 0.9, absorbing_horizon=20),
+                               absorbing_occupancy(world, expert, horizon=20, gamma=0.9),
+                               rtol=1e-12, atol=1e-15)
+
+
+def test_empirical_occupancy_of_empty_episodes_is_zero():
+    from companion.core.demos import Trajectory
+    from companion.core.occupancy import empirical_occupancy
+    empty = Trajectory([], [], [], 1, False)
+    np.testing.assert_array_equal(empirical_occupancy([empty], 2, 2, 0.9), np.zeros((2, 2)))
+
+
+def test_empirical_occupancy_refuses_bad_input_with_a_clear_message():
+    from companion.core.demos import Demonstrations, Trajectory
+    from companion.core.occupancy import empirical_occupancy
+    episodes = two_episodes()
+    outside = r"^demos mention a state or action outside n_states=2, n_actions=2$"
+    with pytest.raises(ValueError, match=outside):                        # final state 2
+        empirical_occupancy([episodes[0]], 2, 2, 0.5)
+    with pytest.raises(ValueError, match=outside):                        # a visited state 2
+        empirical_occupancy([Trajectory([2], [0], [0.0], 0, False)], 2, 2, 0.5)
+    with pytest.raises(ValueError, match=r"^demos mention a state or action outside n_states=3, "
+                                         r"n_actions=1$"):                 # action 1
+        empirical_occupancy(episodes, 3, 1, 0.5)
+    with pytest.raises(ValueError, match=r"^demos must contain at least one trajectory \(a "
+                                         r"Demonstrations set built from bare pairs has none\)$"):
+        empirical_occupancy(Demonstrations.from_pairs([0, 1], [1, 0]), 3, 2, 0.5)
+    with pytest.raises(ValueError, match=r"^demos must contain at least one trajectory"):
+        empirical_occupancy([], 3, 2, 0.5)
+    with pytest.raises(TypeError, match=r"^demos must be a Demonstrations set or a sequence of "
+                                        r"Trajectory$"):
+        empirical_occupancy([episodes[0], (0, 1)], 3, 2, 0.5)
+    with pytest.raises(ValueError, match=r"^n_states must be >= 1, got 0$"):
+        empirical_occupancy(episodes, 0, 2, 0.5)
+    with pytest.raises(ValueError, match=r"^n_actions must be >= 1, got 0$"):
+        empirical_occupancy(episodes, 3, 0, 0.5)
+    with pytest.raises(ValueError, match=r"^gamma must be <= 1.0, got 1.5$"):
+        empirical_occupancy(episodes, 3, 2, 1.5)
+    with pytest.raises(ValueError, match=r"^absorbing_horizon must be >= 1, got 0$"):
+        empirical_occupancy(episodes, 3, 2, 0.5, absorbing_horizon=0)
+    with pytest.raises(ValueError, match=r"^absorbing_horizon=1 is shorter than an episode "
+                                         r"\(2 steps\)$"):
+        empirical_occupancy(episodes, 3, 2, 0.5, absorbing_horizon=1)
+
+
+def textbook_occupancy(mdp, policies, horizon, gamma, start):
+    """rho(s, a) = sum_{t<H} gamma^t Pr(s_t = s) [s live] pi_t(a|s), by a plain loop."""
+    live = ~mdp.terminal
+    d, rho = np.array(start, dtype=float), np.zeros((mdp.n_states, mdp.n_actions))
+    for t in range(horizon):
+        rho += gamma ** t * (d * live)[:, None] * policies[t]
+        w = (d * live)[:, None, None] * policies[t][:, :, None] * mdp.probs
+        d = np.bincount(mdp.next_states.ravel(), weights=w.ravel(), minlength=mdp.n_states)
+    return rho
+
+
+def test_state_action_occupancy_uses_its_gamma_start_and_time_varying_policy():
+    mdp = random_mdp(9, n_terminal=2)                         # gamma 0.9, its own start
+    rng = np.random.default_rng(9)
+    pis = rng.dirichlet(np.ones(3), size=(8, 6))              # a different policy each step
+    start = np.array([0.0, 0.0, 0.5, 0.5, 0.0, 0.0])
+    for g in (0.5, 1.0):                                      # gamma = 1: finite horizons only
+        np.testing.assert_allclose(
+            state_action_occupancy(mdp, pis, horizon=8, gamma=g, start=start),
+            textbook_occupancy(mdp, pis, 8, g, start), rtol=1e-13, atol=1e-15)
+    # infinite horizon: the limit, with the same gamma and start, terminal rows zero
+    pi = pis[0]
+    rho = state_action_occupancy(mdp, pi, gamma=0.5, start=start)
+    assert np.all(np.isfinite(rho)) and not rho[mdp.terminal].any()
+    np.testing.assert_allclose(rho, textbook_occupancy(mdp, [pi] * 80, 80, 0.5, start),
+                               rtol=1e-12, atol=1e-15)
+
+
+def test_absorbing_occupancy_uses_its_gamma_and_time_varying_policy():
+    import warnings
+    mdp = random_mdp(10, n_terminal=2)
+    pis = np.random.default_rng(10).dirichlet(np.ones(3), size=(6, 6))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                       # no 0/0 on the live rows either
+        for g in (0.5, 1.0):
+            rho = absorbing_occupancy(mdp, pis, horizon=6, gamma=g)
+            assert rho.sum() == pytest.approx(sum(g ** t for t in range(6)), abs=1e-12)
+            live = ~mdp.terminal
+            np.testing.assert_array_equal(
+                rho[live], state_action_occupancy(mdp, pis, horizon=6, gamma=g)[live])
+
+
+def test_trajectory_feature_counts_names_what_is_wrong():
+    from companion.core.demos import Trajectory
+    from companion.core.occupancy import trajectory_feature_counts
+    tau = Trajectory([0, 1], [1, 1], [0.0, 1.0], 2, True)
+    with pytest.raises(ValueError, match=r"^trajectories must not be empty$"):
+        trajectory_feature_counts([], np.eye(3), 0.5)
+    with pytest.raises(TypeError, match=r"^trajectories must be a sequence of Trajectory "
+                                        r"objects$"):
+        trajectory_feature_counts([tau, "tau"], np.eye(3), 0.5)
+    with pytest.raises(ValueError, match=r"^phi must be 2-dimensional, got shape \(3,\)$"):
+        trajectory_feature_counts([tau], np.ones(3), 0.5)
+    with pytest.raises(ValueError, match=r"^n_states must be >= 1, got 0$"):
+        trajectory_feature_counts([tau], np.eye(3), 0.5, n_states=0)
+
+
+def test_time_varying_policies_are_checked_with_clear_messages():
+    mdp = random_mdp(0)
+    pis = np.full((5, 6, 3), 1 / 3)
+    with pytest.raises(ValueError, match=r"^a time-varying policy must have shape \(H, 6, 3\), "
+                                         r"got \(5, 6, 2\)$"):
+        state_visitation(mdp, np.full((5, 6, 2), 0.5), horizon=5)
+    with pytest.raises(ValueError, match=r"^a time-varying policy \(H, S, A\) needs a finite "
+                                         r"horizon$"):
+        state_visitation(mdp, pis)
+    with pytest.raises(ValueError, match=r"^policy covers 5 steps, fewer than horizon=7$"):
+        state_visitation(mdp, pis, horizon=7)
+    with pytest.raises(ValueError, match=r"^policy must sum to one along axis 2"):
+        state_visitation(mdp, np.full((5, 6, 3), 0.5), horizon=5)
+    with pytest.raises(ValueError, match=r"^policy must contain only finite values$"):
+        state_visitation(mdp, np.full((5, 6, 3), np.nan), horizon=5)
+    with pytest.raises(ValueError, match=r"^per_step needs a finite horizon$"):
+        state_visitation(mdp, pis[0], per_step=True)
+    with pytest.raises(ValueError, match=r"use horizon=None \(the infinite-horizon solve, "
+                                         r"gamma < 1\)$"):
+        state_visitation(mdp, pis[0], horizon=10**6 + 1)
+
+
+def test_feature_expectations_pass_horizon_gamma_and_start_on():
+    mdp = random_mdp(11, n_terminal=1)
+    pi = random_policy(11, 6, 3)
+    phi = np.random.default_rng(11).normal(size=(6, 2))
+    start = np.eye(6)[2]
+    for horizon in (4, None):
+        np.testing.assert_array_equal(
+            feature_expectations(mdp, pi, phi, horizon=horizon, gamma=0.5, start=2),
+            state_visitation(mdp.replace(start=start), pi, horizon=horizon, gamma=0.5) @ phi)
+    assert not np.allclose(state_visitation(mdp, pi, horizon=4, start=2),
+                           state_visitation(mdp, pi, horizon=4))
+    with pytest.raises(ValueError, match=r"^phi must be 2-dimensional, got shape \(6,\)$"):
+        feature_expectations(mdp, pi, np.ones(6))
+    with pytest.raises(ValueError, match=r"^phi must have one row per state \(6\), got 5$"):
+        feature_expectations(mdp, pi, np.ones((5, 2)))
+
+
+def test_visitation_of_a_world_whose_last_state_is_never_entered():
+    # state 1 is the start and leads to 0; nothing leads to 1
+    mdp = TabularMDP([[0], [0]], [0.0, 0.0], 0.9, start=1)
+    np.testing.assert_array_equal(state_visitation(mdp, [0, 0], horizon=2, gamma=1.0), [2.0, 1.0])
+
+
+def test_trajectory_feature_counts_with_more_features_than_states():
+    from companion.core.demos import Trajectory
+    from companion.core.occupancy import trajectory_feature_counts
+    tau = Trajectory([0, 1], [1, 1], [0.0, 1.0], 2, True)
+    phi = np.arange(12.0).reshape(3, 4)                      # 3 states, 4 features
+    np.testing.assert_array_equal(trajectory_feature_counts([tau], phi, 1.0),
+                                  [phi.sum(axis=0)])          # gamma = 1: plain sums
+    np.testing.assert_array_equal(trajectory_feature_counts([tau], phi, 0.5, include_start=False,
+                                                            n_states=3),
+                                  [phi[1] + 0.5 * phi[2]])
+    with pytest.raises(ValueError, match=r"^phi must have one row per state of the trajectories' "
+                                         r"MDP, got 2 rows, but a trajectory visits state 2"):
+        trajectory_feature_counts([tau], phi[:2], 0.5)
+    with pytest.raises(ValueError, match=r"^phi must have one row per state \(n_states=4\), got 3 "
+                                         r"rows$"):
+        trajectory_feature_counts([tau], phi, 0.5, n_states=4)
+
+
+def test_empirical_occupancy_absorbs_into_a_terminal_state_that_is_not_the_last():
+    from companion.core.demos import Trajectory
+    from companion.core.occupancy import empirical_occupancy
+    into_1 = Trajectory([0], [1], [0.0], 1, True)
+    rho = empirical_occupancy([into_1], 3, 2, gamma=0.5, absorbing_horizon=3)
+    np.testing.assert_array_equal(rho, [[0.0, 1.0], [0.375, 0.375], [0.0, 0.0]])
+
+
+def test_a_horizon_of_zero_counts_the_start_only():
+    mdp = random_mdp(12)
+    np.testing.assert_array_equal(state_visitation(mdp, random_policy(12, 6, 3), horizon=0),
+                                  mdp.start_dist)

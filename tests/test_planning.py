@@ -508,3 +508,120 @@ def test_the_experts_policy_does_not_move_when_the_rewards_move_in_their_last_bi
     q = value_iteration(world, terminal_value="reward").q
     np.testing.assert_array_equal(greedy_policy(q * (1.0 + 1e-12 * rng.uniform(-1, 1, q.shape))),
                                   greedy_policy(q))
+
+
+# ---------------------------------------------------------------------- mutation-testing kills
+# (issue 21: each test below kills a mutant that the unit tests above let survive; see
+# notes/mutants.md)
+
+
+def test_q_values_uses_the_terminal_value_it_is_given():
+    world = GridWorld()
+    q = q_values(world, np.zeros(25), terminal_value=3.0)
+    assert q[19, 1] == 10.0 + 0.95 * 3.0                     # into the goal, worth 3 there
+    q = q_values(world, np.zeros(25), terminal_value="reward")
+    assert q[19, 1] == 10.0 + 0.95 * 10.0
+    with pytest.raises(ValueError, match=r"^values must have shape \(25,\)"):
+        q_values(world, np.zeros(3))
+
+
+def test_plan_passes_max_iter_and_initial_values_on():
+    world = GridWorld()
+    learned = np.linspace(-1.0, 1.0, 25)
+    with pytest.warns(ConvergenceWarning, match="value_iteration stopped at max_iter=2 "):
+        capped = plan(world, learned, max_iter=2)
+    assert capped.n_iter == 2 and not capped.converged
+    full = plan(world, learned)
+    # started at its own fixed point, the first sweep already moves less than tol
+    again = plan(world, learned, initial_values=full.values)
+    assert again.n_iter == 1 and full.n_iter > 1
+    np.testing.assert_array_equal(again.policy, full.policy)
+
+
+def one_step_mdp(r0, r1, gamma=0.9):
+    """State 0 with two actions, both into the terminal state 1; r(0, a) = (r0, r1)."""
+    rewards = np.array([[r0, r1], [0.0, 0.0]])
+    return TabularMDP([[1, 1], [1, 1]], rewards, gamma, terminal=[1])
+
+
+def test_policy_iteration_starts_from_the_greedy_policy_of_its_terminal_value():
+    # entering the terminal state costs 1 but is worth 100 there: with the terminal value the
+    # immediate greedy policy already goes (one evaluation); without it, it would stay
+    stay_or_go = TabularMDP([[0, 1], [1, 1]], rewards=[0.0, -1.0], gamma=0.9, terminal=[1])
+    res = policy_iteration(stay_or_go, terminal_value=100.0)
+    assert res.policy[0] == 1 and res.n_iter == 1 and res.converged
+
+
+def test_policy_iteration_changes_an_action_only_beyond_the_relative_slack(monkeypatch):
+    from companion.core import checks
+    monkeypatch.delenv(checks.PERTURB_ENV, raising=False)      # exact rewards below
+    # values of size 1000: a gain of 1e-8 is within TIE_TOL * 1000 = 1e-6, so no change
+    res = policy_iteration(one_step_mdp(1000.0 + 1e-8, 1000.0), initial_policy=[1, 0])
+    assert res.converged and res.n_iter == 1 and res.policy[0] == 0      # tie: first action
+    # values below 1: the slack is TIE_TOL itself; a gain of 1.5e-9 is a change
+    res = policy_iteration(one_step_mdp(1.5e-9, 0.0), initial_policy=[1, 0])
+    assert res.converged and res.n_iter == 2
+    # a gain of exactly the slack is not a change (the comparison is strict)
+    res = policy_iteration(one_step_mdp(1e-9, 0.0), initial_policy=[1, 0])
+    assert res.converged and res.n_iter == 1
+
+
+def test_policy_iteration_results_at_its_cap():
+    world = GridWorld(slip=0.1)
+    stay_up = np.zeros(25, dtype=int)
+    with pytest.warns(ConvergenceWarning, match=r"^policy_iteration stopped at max_iter=1 without "
+                                                r"converging: the policy still changed$"):
+        capped = policy_iteration(world, initial_policy=stay_up, max_iter=1)
+    assert capped.converged is False
+    np.testing.assert_array_equal(capped.q, q_values(world, capped.values))
+    np.testing.assert_array_equal(capped.policy, greedy_policy(capped.q))
+
+
+def test_policy_iteration_names_its_arguments_in_errors():
+    with pytest.raises(ValueError, match=r"^max_iter must be >= 1, got 0$"):
+        policy_iteration(GridWorld(), max_iter=0)
+    with pytest.raises(ValueError, match=r"^initial_policy must be 1-dimensional"):
+        policy_iteration(GridWorld(), initial_policy=np.zeros((25, 1), int))
+    with pytest.raises(ValueError, match=r"^initial_policy must hold indices in \[0, 4\)"):
+        policy_iteration(GridWorld(), initial_policy=np.full(25, 4))
+
+
+def test_greedy_policy_counts_ties_relative_to_the_largest_value():
+    # values near 1000: 1e-7 apart is within TIE_TOL * 1000 = 1e-6, a tie (first action)
+    assert greedy_policy([[1000.0 - 1e-7, 1000.0]]).tolist() == [0]
+    # values below 1: the slack is TIE_TOL itself, so 1.5e-9 apart is not a tie
+    assert greedy_policy([[1.0 - 1.5e-9, 1.0]]).tolist() == [1]
+    assert greedy_policy(np.zeros((0, 3))).shape == (0,)       # no states, no policy
+    with pytest.raises(ValueError, match=r"^tie_tol must be >= 0.0, got -1.0$"):
+        greedy_policy([[0.0]], tie_tol=-1.0)
+    with pytest.raises(ValueError, match=r"^q must be 2-dimensional, got shape \(2,\)$"):
+        greedy_policy([0.0, 1.0])
+
+
+def test_planning_errors_say_which_argument_and_what():
+    world = GridWorld()
+    with pytest.raises(ValueError, match=r"^terminal_value must be finite, got inf$"):
+        terminal_values(world, np.inf)
+    with pytest.raises(ValueError, match=r"^terminal_value must have shape \(25,\), got \(3,\)$"):
+        terminal_values(world, np.zeros(3))
+    plain = TabularMDP([[0, 1], [1, 1]], rewards=np.zeros((2, 2)), gamma=0.5, terminal=[1])
+    with pytest.raises(ValueError, match=r"^terminal_value='reward' needs an MDP built from state "
+                                         r"rewards of shape \(S,\)$"):
+        terminal_values(plain, "reward")
+    with pytest.raises(ValueError, match=r"^tol must be > 0.0, got 0.0$"):
+        value_iteration(world, tol=0.0)
+    with pytest.raises(ValueError, match=r"^max_iter must be >= 1, got 0$"):
+        value_iteration(world, max_iter=0)
+    with pytest.raises(ValueError, match=r"^initial_values must have shape \(25,\), got \(3,\)$"):
+        value_iteration(world, initial_values=np.zeros(3))
+
+
+def test_value_iteration_at_its_cap_reports_false():
+    with pytest.warns(ConvergenceWarning):
+        res = value_iteration(GridWorld(), max_iter=1)
+    assert res.converged is False and res.n_iter == 1
+
+
+def test_terminal_values_default_to_zero():
+    world = GridWorld()
+    np.testing.assert_array_equal(terminal_values(world), np.zeros(25))
