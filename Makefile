@@ -6,6 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 CHECK_STAMP := $(VENV)/.installed-check
+LINT_STAMP  := $(VENV)/.installed-lint
 NBVAL  := --nbval --nbval-current-env --nbval-sanitize-with book/nbval_sanitize.cfg
 # The pins in requirements*.txt were resolved for this Python; the installers are pinned too.
 PY_WANT   := 3.11
@@ -16,7 +17,7 @@ PY_IS_WANTED := import sys; sys.exit(sys.version_info[:2] != tuple(map(int, "$(P
 # A venv whose interpreter is gone (Python removed or upgraded underneath it) or is not
 # $(PY_WANT) is not set up, whatever its stamp says: forget the stamps so it is rebuilt.
 ifneq ($(shell $(BIN)/python -c '$(PY_IS_WANTED)' >/dev/null 2>&1 && echo ok),ok)
-  $(shell rm -f $(STAMP) $(CHECK_STAMP))
+  $(shell rm -f $(STAMP) $(CHECK_STAMP) $(LINT_STAMP))
 endif
 
 # One BLAS thread: small problems run faster without thread contention, and runs on one machine
@@ -26,7 +27,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup check-python check-setup check-html book test robustness notebooks lab bench r-golden clean
+.PHONY: setup check-python check-setup check-html lint book test robustness notebooks lab bench r-golden clean
 
 setup: $(STAMP)
 
@@ -74,6 +75,16 @@ notebooks: $(STAMP)
 lab: $(STAMP)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-lab.txt
 	$(BIN)/jupyter lab book $(if $(filter 0,$(shell id -u)),--allow-root,)
+
+# Ruff (lint and import order) and mypy (the type hints), both pinned in requirements-lint.txt
+# and configured in pyproject.toml. CI runs this before the tests.
+lint: $(LINT_STAMP)
+	$(BIN)/ruff check companion tests tools benchmarks
+	$(BIN)/mypy
+
+$(LINT_STAMP): requirements-lint.txt $(STAMP)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-lint.txt
+	touch $(LINT_STAMP)
 
 # The browser check's own packages (Playwright, pinned), on top of the book's.
 check-setup: $(CHECK_STAMP)

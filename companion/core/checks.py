@@ -10,8 +10,12 @@ from __future__ import annotations
 import numbers
 import os
 import warnings
+from collections.abc import Sequence
+from typing import Any, Protocol, TypeAlias, TypeVar, cast, overload
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 from sklearn.exceptions import ConvergenceWarning, NotFittedError
 
 #: The environment variable of the robustness check (``make robustness``). When it holds a
@@ -22,10 +26,29 @@ from sklearn.exceptions import ConvergenceWarning, NotFittedError
 #: what another CPU's BLAS kernels would move too.
 PERTURB_ENV = "COMPANION_PERTURB"
 _PERTURB_SEED = 20261223
-_perturb_rng = None
+_perturb_rng: np.random.Generator | None = None
 
 
-def perturbation_scale():
+class RandomStream(Protocol):
+    """What the package draws from: numpy's ``Generator``, :class:`companion.core.rstats.RRandom`
+    (R's stream), or any object with these two methods (see :func:`check_rng`)."""
+
+    @overload
+    def random(self) -> float: ...
+    @overload
+    def random(self, size: int) -> NDArray[np.float64]: ...
+    def integers(self, high: int, /) -> int | np.integer[Any]:
+        """A uniform integer in ``[0, high)``."""
+        ...
+
+
+#: What an ``rng`` argument may be: None or an int seed (numpy's Generator), or a stream.
+RandomLike: TypeAlias = "RandomStream | int | np.integer[Any] | None"
+
+_T = TypeVar("_T")
+
+
+def perturbation_scale() -> float:
     """The relative size of the robustness check's perturbation: 0.0 when it is off."""
     value = os.environ.get(PERTURB_ENV, "")
     if not value:
@@ -39,7 +62,7 @@ def perturbation_scale():
     return eps
 
 
-def perturb(arr):
+def perturb(arr: NDArray[np.float64]) -> NDArray[np.float64]:
     """``arr`` itself, or, under the robustness check, a copy moved in its last bits.
 
     Multiplicative, so zeros, signs and exact one-hot patterns' supports are kept; only the
@@ -55,7 +78,7 @@ def perturb(arr):
     return arr * (1.0 + eps * u)
 
 
-def check_int(value, name, *, low=None, high=None):
+def check_int(value: object, name: str, *, low: int | None = None, high: int | None = None) -> int:
     """Return ``value`` as a Python int, checking ``low <= value <= high``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
@@ -67,7 +90,8 @@ def check_int(value, name, *, low=None, high=None):
     return value
 
 
-def check_real(value, name, *, low=None, high=None, low_open=False, high_open=False):
+def check_real(value: object, name: str, *, low: float | None = None, high: float | None = None,
+               low_open: bool = False, high_open: bool = False) -> float:
     """Return ``value`` as a float in the given (closed or open) interval."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
@@ -81,7 +105,7 @@ def check_real(value, name, *, low=None, high=None, low_open=False, high_open=Fa
     return value
 
 
-def check_gamma(gamma, name="gamma", *, finite_horizon=False):
+def check_gamma(gamma: object, name: str = "gamma", *, finite_horizon: bool = False) -> float:
     """The package's one rule for a discount factor: a real number in [0, 1).
 
     ``gamma = 1`` is accepted only with ``finite_horizon=True``, where the discounted sums
@@ -91,14 +115,14 @@ def check_gamma(gamma, name="gamma", *, finite_horizon=False):
     return check_real(gamma, name, low=0.0, high=1.0, high_open=not finite_horizon)
 
 
-def check_seed(seed, name="seed"):
+def check_seed(seed: object, name: str = "seed") -> int | None:
     """A seed for numpy's Generator: ``None`` or a non-negative integer; returned as such."""
     if seed is None:
         return None
     return check_int(seed, name, low=0)
 
 
-def check_features(features, n_states, name="features"):
+def check_features(features: npt.ArrayLike, n_states: int, name: str = "features") -> NDArray[np.float64]:
     """A finite feature matrix with one row per state, returned as a float array (S, k).
 
     A 1-D array of length S is read as one feature per state (k = 1).
@@ -115,7 +139,8 @@ def check_features(features, n_states, name="features"):
     return phi
 
 
-def check_reward(reward, n_states, n_actions, name="reward"):
+def check_reward(reward: npt.ArrayLike, n_states: int, n_actions: int,
+                 name: str = "reward") -> NDArray[np.float64]:
     """A finite reward of shape (S,) or (S, A), returned as a float array of that shape.
 
     The one shape parser for rewards. The shape is kept because its meaning depends on the
@@ -130,7 +155,7 @@ def check_reward(reward, n_states, n_actions, name="reward"):
     return r
 
 
-def check_classifier(classifier, name="classifier", *, proba=False):
+def check_classifier(classifier: _T, name: str = "classifier", *, proba: bool = False) -> _T:
     """A scikit-learn-style classifier *instance* with ``fit`` and ``predict``.
 
     With ``proba=True`` it must also have ``predict_proba`` (scikit-learn hides that method
@@ -148,7 +173,7 @@ def check_classifier(classifier, name="classifier", *, proba=False):
     return classifier
 
 
-def check_fitted(estimator, attribute):
+def check_fitted(estimator: object, attribute: str) -> None:
     """Raise scikit-learn's ``NotFittedError`` unless ``estimator`` has ``attribute``.
 
     The package's one not-fitted check, for every learner and classifier (scikit-learn's own
@@ -165,7 +190,7 @@ def check_fitted(estimator, attribute):
         raise NotFittedError(f"this {type(estimator).__name__} is not fitted yet; call fit() first")
 
 
-def check_n_features(estimator, X):
+def check_n_features(estimator: Any, X: NDArray[np.float64]) -> NDArray[np.float64]:
     """Refuse an ``X`` whose column count differs from the one ``estimator`` was fitted on."""
     if X.shape[1] != estimator.n_features_in_:
         raise ValueError(f"X has {X.shape[1]} features, but the model was fitted with "
@@ -173,7 +198,7 @@ def check_n_features(estimator, X):
     return X
 
 
-def warn_not_converged(what, max_iter, detail="", *, stacklevel=3):
+def warn_not_converged(what: str, max_iter: int, detail: str = "", *, stacklevel: int = 3) -> None:
     """Warn with scikit-learn's ``ConvergenceWarning`` that an iteration cap was hit.
 
     ``what`` names the algorithm, ``detail`` says what did not fall below its tolerance and
@@ -183,12 +208,14 @@ def warn_not_converged(what, max_iter, detail="", *, stacklevel=3):
     warnings.warn(f"{msg}: {detail}" if detail else msg, ConvergenceWarning, stacklevel=stacklevel)
 
 
-def check_probability(p, name):
+def check_probability(p: object, name: str) -> float:
     """A probability in [0, 1]."""
     return check_real(p, name, low=0.0, high=1.0)
 
 
-def as_float_array(x, name, *, ndim=None, shape=None, finite=True, exact=False):
+def as_float_array(x: npt.ArrayLike, name: str, *, ndim: int | None = None,
+                   shape: Sequence[int] | None = None, finite: bool = True,
+                   exact: bool = False) -> NDArray[np.float64]:
     """Convert to a float array, checking dimension, shape and finiteness.
 
     Under the robustness check (:data:`PERTURB_ENV`) the array returned is moved in its last
@@ -210,7 +237,8 @@ def as_float_array(x, name, *, ndim=None, shape=None, finite=True, exact=False):
     return arr if exact else perturb(arr)
 
 
-def as_index_array(x, name, *, n=None, ndim=None, allow_empty=True):
+def as_index_array(x: npt.ArrayLike, name: str, *, n: int | None = None, ndim: int | None = None,
+                   allow_empty: bool = True) -> NDArray[np.int64]:
     """Convert to an int64 array of indices in ``[0, n)``."""
     arr = np.asarray(x)
     if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or arr.size == 0):
@@ -228,7 +256,8 @@ def as_index_array(x, name, *, n=None, ndim=None, allow_empty=True):
     return arr
 
 
-def check_distribution(p, name, *, axis=-1, atol=1e-8):
+def check_distribution(p: npt.ArrayLike, name: str, *, axis: int = -1,
+                       atol: float = 1e-8) -> NDArray[np.float64]:
     """Check non-negative entries that sum to one along ``axis``."""
     arr = as_float_array(p, name, exact=True)   # a check: the caller converts
     if np.any(arr < 0):
@@ -240,12 +269,13 @@ def check_distribution(p, name, *, axis=-1, atol=1e-8):
     return arr
 
 
-def check_rng(rng, name="rng"):
+def check_rng(rng: RandomLike, name: str = "rng") -> RandomStream:
     """Accept anything with ``random()`` and ``integers(n)``; ints seed numpy's Generator."""
     if rng is None or isinstance(rng, numbers.Integral) and not isinstance(rng, bool):
-        return np.random.default_rng(rng)
+        # (mypy does not see int and numpy's integers registered as numbers.Integral)
+        return np.random.default_rng(rng)  # type: ignore[arg-type]
     if callable(getattr(rng, "random", None)) and callable(getattr(rng, "integers", None)):
-        return rng
+        return cast(RandomStream, rng)
     raise TypeError(
         f"{name} must be None, an int seed, a numpy Generator or an object with "
         f"random() and integers(n) (such as companion.core.rstats.RRandom), got {type(rng).__name__}"

@@ -30,19 +30,38 @@ drawn from ``mdp.start_dist`` by inversion of one ``rng.random()`` (none for a p
 from __future__ import annotations
 
 import numbers
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
-from .checks import (as_float_array, as_index_array, check_int, check_probability, check_real,
-                      check_rng, check_seed)
-from .mdp import as_policy_matrix, check_mdp, sample_index, start_distribution
+from .checks import (
+    RandomLike,
+    RandomStream,
+    as_float_array,
+    as_index_array,
+    check_int,
+    check_probability,
+    check_real,
+    check_rng,
+    check_seed,
+)
+from .mdp import TabularMDP, as_policy_matrix, check_mdp, sample_index, start_distribution
 
 __all__ = ["Trajectory", "Demonstrations", "check_demonstrations", "check_action_table",
            "as_stream", "as_seeds", "draw_start", "uniform_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
 
+#: A policy as the rollouts take it: an action per state (S,), a stochastic matrix (S, A), or a
+#: callable ``state -> action`` (:func:`make_actor`).
+Policy: TypeAlias = "npt.ArrayLike | Callable[[int], int | np.integer[Any]]"
+#: A policy made ready to act: ``act(state, rng) -> action``.
+Actor: TypeAlias = "Callable[[int, RandomStream], int]"
 
-def as_stream(rng, name="rng"):
+
+def as_stream(rng: RandomLike, name: str = "rng") -> RandomStream:
     """The random stream ``rng`` selects (see the module docstring).
 
     None or an int >= 0 gives numpy's ``Generator`` (``numpy.random.default_rng(rng)``); a
@@ -63,7 +82,7 @@ def as_stream(rng, name="rng"):
     return check_rng(rng, name)
 
 
-def as_seeds(seeds, name="seeds"):
+def as_seeds(seeds: npt.ArrayLike, name: str = "seeds") -> NDArray[np.int64]:
     """A non-empty 1-D array of seeds for numpy's Generator (ints >= 0), one per repetition.
 
     >>> as_seeds(range(3)).tolist()
@@ -76,7 +95,7 @@ def as_seeds(seeds, name="seeds"):
     return arr
 
 
-def _non_negative(arr, name):
+def _non_negative(arr: NDArray[np.int64], name: str) -> NDArray[np.int64]:
     if arr.size and arr.min() < 0:
         raise ValueError(f"{name} must hold non-negative indices, got {int(arr.min())} "
                          "(a negative index would silently count from the end)")
@@ -112,13 +131,17 @@ class Trajectory:
     TypeError: states must hold integer indices, got dtype float64
     """
 
-    states: np.ndarray
-    actions: np.ndarray
-    rewards: np.ndarray
+    states: NDArray[np.int64]
+    actions: NDArray[np.int64]
+    rewards: NDArray[np.float64]
     final_state: int
     terminated: bool
 
-    def __post_init__(self):
+    if TYPE_CHECKING:    # what the constructor accepts (the fields hold it converted)
+        def __init__(self, states: npt.ArrayLike, actions: npt.ArrayLike, rewards: npt.ArrayLike,
+                     final_state: int | np.integer[Any], terminated: bool | np.bool_) -> None: ...
+
+    def __post_init__(self) -> None:
         states = _non_negative(as_index_array(self.states, "states", ndim=1), "states")
         actions = _non_negative(as_index_array(self.actions, "actions", ndim=1), "actions")
         # A record, not a problem's input: kept bit for bit (no robustness perturbation).
@@ -135,7 +158,8 @@ class Trajectory:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def _unchecked(cls, states, actions, rewards, final_state, terminated):
+    def _unchecked(cls, states: NDArray[np.int64], actions: NDArray[np.int64],
+                   rewards: NDArray[np.float64], final_state: int, terminated: bool) -> Trajectory:
         """A trajectory from fields valid by construction (the package's step loop)."""
         traj = object.__new__(cls)
         for name, value in (("states", states), ("actions", actions), ("rewards", rewards),
@@ -143,10 +167,10 @@ class Trajectory:
             object.__setattr__(traj, name, value)
         return traj
 
-    def __len__(self):
+    def __len__(self) -> int:
         return int(self.states.size)
 
-    def discounted_return(self, gamma):
+    def discounted_return(self, gamma: float) -> float:
         """``sum_t gamma^t r_{t+1}``."""
         return float(np.sum(self.rewards * gamma ** np.arange(self.rewards.size)))
 
@@ -169,12 +193,16 @@ class Demonstrations:
         differ from ``actions`` where the labels are the expert's intended actions.
     """
 
-    states: np.ndarray
-    actions: np.ndarray
-    episode: np.ndarray
-    trajectories: list = field(default_factory=list, repr=False)
+    states: NDArray[np.int64]
+    actions: NDArray[np.int64]
+    episode: NDArray[np.int64]
+    trajectories: list[Trajectory] = field(default_factory=list, repr=False)
 
-    def __post_init__(self):
+    if TYPE_CHECKING:    # what the constructor accepts (the fields hold it converted)
+        def __init__(self, states: npt.ArrayLike, actions: npt.ArrayLike, episode: npt.ArrayLike,
+                     trajectories: list[Trajectory] = ...) -> None: ...
+
+    def __post_init__(self) -> None:
         for name in ("states", "actions", "episode"):
             arr = _non_negative(as_index_array(getattr(self, name), name, ndim=1), name)
             object.__setattr__(self, name, arr)
@@ -183,7 +211,7 @@ class Demonstrations:
                              f"({self.states.size}), got {self.actions.size} and {self.episode.size}")
 
     @classmethod
-    def from_trajectories(cls, trajectories):
+    def from_trajectories(cls, trajectories: Iterable[Trajectory]) -> Demonstrations:
         """Stack a list of :class:`Trajectory` into one data set."""
         trajectories = list(trajectories)
         if not trajectories:
@@ -196,7 +224,7 @@ class Demonstrations:
         return cls(states, actions, episode, trajectories)
 
     @classmethod
-    def from_pairs(cls, states, actions):
+    def from_pairs(cls, states: npt.ArrayLike, actions: npt.ArrayLike) -> Demonstrations:
         """A data set from bare state and action arrays (one episode, no trajectories)."""
         states = as_index_array(states, "states", ndim=1, allow_empty=False)
         actions = as_index_array(actions, "actions", ndim=1)
@@ -205,29 +233,29 @@ class Demonstrations:
         return cls(states, actions, np.zeros(states.size, dtype=np.int64), [])
 
     @property
-    def n_pairs(self):
+    def n_pairs(self) -> int:
         return int(self.states.size)
 
     @property
-    def n_episodes(self):
+    def n_episodes(self) -> int:
         return max(len(self.trajectories), int(np.unique(self.episode).size))
 
-    def distinct_states(self):
+    def distinct_states(self) -> NDArray[np.int64]:
         """Sorted array of the states that appear at least once."""
         return np.unique(self.states)
 
-    def visit_counts(self, n_states):
+    def visit_counts(self, n_states: int) -> NDArray[np.int64]:
         """How often each state appears, as an array of length ``n_states``."""
         n_states = check_int(n_states, "n_states", low=1)
         if self.states.size and self.states.max() >= n_states:
             raise ValueError(f"n_states={n_states} is smaller than the largest state {self.states.max()}")
         return np.bincount(self.states, minlength=n_states)
 
-    def relabel(self, actions):
+    def relabel(self, actions: npt.ArrayLike) -> Demonstrations:
         """The same visits with other labels (the trajectories keep the executed actions)."""
         return Demonstrations(self.states, actions, self.episode, self.trajectories)
 
-    def __add__(self, other):
+    def __add__(self, other: object) -> Demonstrations:
         """Aggregate two data sets (DAgger's union), keeping episode ids distinct."""
         if not isinstance(other, Demonstrations):
             return NotImplemented
@@ -239,7 +267,7 @@ class Demonstrations:
                               list(self.trajectories) + list(other.trajectories))
 
 
-def check_demonstrations(demos, mdp, name="demos"):
+def check_demonstrations(demos: Demonstrations, mdp: TabularMDP, name: str = "demos") -> Demonstrations:
     """Check that ``demos`` can have come from ``mdp``; return ``demos``.
 
     Every learner calls this at the door. It raises ``ValueError`` when a state or an action
@@ -303,7 +331,7 @@ def check_demonstrations(demos, mdp, name="demos"):
     return demos
 
 
-def check_action_table(policy, mdp, name="expert"):
+def check_action_table(policy: npt.ArrayLike, mdp: TabularMDP, name: str = "expert") -> NDArray[np.int64]:
     """A deterministic policy: one action index per state of ``mdp``, as an int array (S,).
 
     Examples
@@ -316,7 +344,7 @@ def check_action_table(policy, mdp, name="expert"):
     return as_action_table(policy, mdp.n_states, mdp.n_actions, name)
 
 
-def as_action_table(policy, n_states, n_actions, name):
+def as_action_table(policy: npt.ArrayLike, n_states: int, n_actions: int, name: str) -> NDArray[np.int64]:
     """A deterministic policy (S,) as an int array, checked against the sizes alone (no MDP)."""
     if np.ndim(policy) != 1:
         raise ValueError(f"{name} must be a deterministic policy: one action per state, shape "
@@ -327,7 +355,7 @@ def as_action_table(policy, n_states, n_actions, name):
     return table
 
 
-def make_actor(policy, n_states, n_actions):
+def make_actor(policy: Policy, n_states: int, n_actions: int) -> Actor:
     """Turn a policy into a function ``act(state, rng) -> action``.
 
     ``policy`` may be an action per state (S,), a stochastic matrix (S, A), or any callable
@@ -335,10 +363,10 @@ def make_actor(policy, n_states, n_actions):
     A deterministic policy draws no random numbers.
     """
     if callable(policy):
-        def act(s, rng):
+        def call_policy(s: int, rng: RandomStream) -> int:
             a = policy(s)
             return check_int(a, "action returned by policy", low=0, high=n_actions - 1)
-        return act
+        return call_policy
     if np.ndim(policy) == 1:
         table = as_index_array(policy, "policy", n=n_actions, ndim=1)
         if table.size != n_states:
@@ -347,13 +375,13 @@ def make_actor(policy, n_states, n_actions):
         return lambda s, rng: table[s]
     cdf = np.cumsum(as_policy_matrix(policy, n_states, n_actions), axis=1)
 
-    def act(s, rng):
+    def act(s: int, rng: RandomStream) -> int:
         row = cdf[s]
         return int(min(row.searchsorted(rng.random() * row[-1], side="right"), n_actions - 1))
     return act
 
 
-def uniform_start(states, n_states, name="states"):
+def uniform_start(states: npt.ArrayLike, n_states: int, name: str = "states") -> NDArray[np.float64]:
     """The start distribution (S,) uniform over a set of states (repeats count once).
 
     Pass it as ``start=`` to draw by inversion, as a start distribution is drawn, rather than
@@ -369,7 +397,8 @@ def uniform_start(states, n_states, name="states"):
     return dist
 
 
-def check_starts(mdp, start, starts):
+def check_starts(mdp: TabularMDP, start: int | npt.ArrayLike | None,
+                 starts: npt.ArrayLike | None) -> NDArray[np.float64] | NDArray[np.int64] | None:
     """``start``/``starts`` checked once: None, an (S,) distribution, or an int array (a set)."""
     if start is not None and starts is not None:
         raise ValueError("give start (a state or a start distribution) or starts (a set of "
@@ -381,7 +410,8 @@ def check_starts(mdp, start, starts):
     return None
 
 
-def draw_checked_start(mdp, rng, starts):
+def draw_checked_start(mdp: TabularMDP, rng: RandomStream,
+                       starts: NDArray[np.float64] | NDArray[np.int64] | None) -> int:
     """:func:`draw_start` on ``starts`` already checked by :func:`check_starts` (a rollout's loop)."""
     if starts is None:
         return mdp.sample_start(rng)
@@ -390,7 +420,8 @@ def draw_checked_start(mdp, rng, starts):
     return int(starts[0]) if starts.size == 1 else int(starts[rng.integers(starts.size)])
 
 
-def draw_start(mdp, rng=None, *, start=None, starts=None):
+def draw_start(mdp: TabularMDP, rng: RandomLike = None, *, start: int | npt.ArrayLike | None = None,
+               starts: npt.ArrayLike | None = None) -> int:
     """Draw a start state by the package's one rule.
 
     - ``start`` a state: that state; no random number is drawn.
@@ -417,7 +448,9 @@ def draw_start(mdp, rng=None, *, start=None, starts=None):
     return draw_checked_start(mdp, as_stream(rng), check_starts(mdp, start, starts))
 
 
-def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_steps=50):
+def rollout(mdp: TabularMDP, policy: Policy, rng: RandomLike = None, *,
+            start: int | npt.ArrayLike | None = None, starts: npt.ArrayLike | None = None,
+            epsilon: float = 0.0, max_steps: int = 50) -> Trajectory:
     """Run one episode of ``policy`` in ``mdp``.
 
     At each step, if the current state is terminal the episode ends; otherwise, with
@@ -461,16 +494,20 @@ def rollout(mdp, policy, rng=None, *, start=None, starts=None, epsilon=0.0, max_
     return rollout_loop(mdp, act, rng, check_starts(mdp, start, starts), epsilon, max_steps)
 
 
-def _rollout_args(mdp, policy, rng, epsilon, max_steps):
+def _rollout_args(mdp: TabularMDP, policy: Policy, rng: RandomLike, epsilon: float,
+                  max_steps: int) -> tuple[RandomStream, float, int, Actor]:
     check_mdp(mdp)
     return (as_stream(rng), check_probability(epsilon, "epsilon"),
             check_int(max_steps, "max_steps", low=0), make_actor(policy, mdp.n_states, mdp.n_actions))
 
 
-def rollout_loop(mdp, act, rng, starts, epsilon, max_steps):
+def rollout_loop(mdp: TabularMDP, act: Actor, rng: RandomStream,
+                 starts: NDArray[np.float64] | NDArray[np.int64] | None, epsilon: float,
+                 max_steps: int) -> Trajectory:
     """The package's one environment step loop (``act(s, rng) -> a``; starts checked)."""
     s = draw_checked_start(mdp, rng, starts)
-    states, actions = [], []
+    states: Any = []                              # lists while stepping, int64 arrays after
+    actions: Any = []
     # Looked up once, as Python lists: indexing a list is cheaper than a numpy scalar read.
     terminal, n_actions = mdp.terminal.tolist(), mdp.n_actions
     sample_next = mdp._sampler()                  # sample_next's draw, built once
@@ -501,8 +538,11 @@ def rollout_loop(mdp, act, rng, starts, epsilon, max_steps):
 _LABELS = ("executed", "intended")
 
 
-def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, max_steps=50,
-                           start=None, starts=None, labels="executed", label_noise=0.0):
+def collect_demonstrations(mdp: TabularMDP, policy: Policy, n_episodes: int, rng: RandomLike = None, *,
+                           epsilon: float = 0.0, max_steps: int = 50,
+                           start: int | npt.ArrayLike | None = None,
+                           starts: npt.ArrayLike | None = None, labels: str = "executed",
+                           label_noise: float = 0.0) -> Demonstrations:
     """Run ``n_episodes`` rollouts of ``policy`` and stack them into :class:`Demonstrations`.
 
     The episodes share one random stream and run one after another, as the source chapter's
@@ -555,7 +595,9 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
     rng, epsilon, max_steps, act = _rollout_args(mdp, policy, rng, epsilon, max_steps)
     if labels not in _LABELS:
         raise ValueError(f"labels must be one of {_LABELS}, got {labels!r}")
-    table = check_action_table(policy, mdp, "policy") if labels == "intended" else None
+    # (a callable policy is refused there with a clear error: "intended" labels need a table)
+    table = (check_action_table(policy, mdp, "policy")  # type: ignore[arg-type]
+             if labels == "intended" else None)
     label_noise = check_probability(label_noise, "label_noise")
     starts = check_starts(mdp, start, starts)
     trajs = [rollout_loop(mdp, act, rng, starts, epsilon, max_steps) for _ in range(n_episodes)]
@@ -570,7 +612,7 @@ def collect_demonstrations(mdp, policy, n_episodes, rng=None, *, epsilon=0.0, ma
     return demos.relabel(y)
 
 
-def epsilon_greedy(policy, n_actions, epsilon):
+def epsilon_greedy(policy: npt.ArrayLike, n_actions: int, epsilon: float) -> NDArray[np.float64]:
     """The (S, A) policy of a demonstrator that follows ``policy`` but, with probability
     ``epsilon``, takes a uniformly random action instead (the noise of
     :func:`companion.core.demos.collect_demonstrations`).

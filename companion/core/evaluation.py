@@ -12,11 +12,14 @@ the expectation that Monte-Carlo episodes would only estimate.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
 from .checks import as_float_array, as_index_array, check_distribution, check_int, check_real
-from .mdp import as_policy_matrix, check_mdp
+from .mdp import TabularMDP, as_policy_matrix, check_mdp
 from .occupancy import check_horizon, state_visitation
 
 __all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy", "episode_outcomes"]
@@ -36,22 +39,23 @@ class PolicyEvaluation:
         Expected discounted return ``sum_t gamma^t r_{t+1}`` within the cap, per start.
     """
 
-    starts: np.ndarray
-    success: np.ndarray
-    returns: np.ndarray
+    starts: NDArray[np.int64]
+    success: NDArray[np.float64]
+    returns: NDArray[np.float64]
 
     @property
-    def success_rate(self):
+    def success_rate(self) -> float:
         """Mean success probability over the start states."""
         return float(np.mean(self.success))
 
     @property
-    def mean_return(self):
+    def mean_return(self) -> float:
         """Mean discounted return over the start states."""
         return float(np.mean(self.returns))
 
 
-def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
+def evaluate_policy(mdp: TabularMDP, policy: npt.ArrayLike, *, starts: npt.ArrayLike | None = None,
+                    max_steps: int = 50, gamma: float | None = None) -> PolicyEvaluation:
     """Success rate and discounted return of ``policy`` from each start state, exactly.
 
     Parameters
@@ -124,7 +128,7 @@ def evaluate_policy(mdp, policy, *, starts=None, max_steps=50, gamma=None):
 _LONG_RUN = ("companion.core.planning.policy_evaluation, the infinite-horizon values (gamma < 1)")
 
 
-def _csr_columns(mat):
+def _csr_columns(mat: Any) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
     """The rows of a CSR matrix as (K, S) tables of columns and weights, K its widest row.
 
     Entry ``k`` of row ``i`` is the row's ``k``-th stored entry, in storage order; shorter
@@ -143,7 +147,8 @@ def _csr_columns(mat):
     return cols, weights
 
 
-def _backward_sweeps(p_pi, r_pi, goal, g, max_steps):
+def _backward_sweeps(p_pi: Any, r_pi: NDArray[np.float64], goal: NDArray[np.float64], g: float,
+                     max_steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``R_h = r_pi + g P_pi R_{h-1}`` and ``G_h = goal + (1 - goal) P_pi G_{h-1}``, h = 1..max_steps.
 
     Both recursions advance together, and ``P_pi x`` is formed as the CSR product does it:
@@ -193,12 +198,13 @@ def _backward_sweeps(p_pi, r_pi, goal, g, max_steps):
     return x[0].copy(), x[1].copy()
 
 
-def _same_bits(a, b):
+def _same_bits(a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
     """True when two float arrays hold the same bits (so -0.0 differs from 0.0)."""
     return np.array_equal(a.view(np.uint64), b.view(np.uint64))
 
 
-def action_accuracy(policy, states, actions, *, n_actions=None):
+def action_accuracy(policy: npt.ArrayLike, states: npt.ArrayLike, actions: npt.ArrayLike, *,
+                    n_actions: int | None = None) -> float:
     """Mean probability that ``policy`` takes the labelled action, over ``(state, action)`` pairs.
 
     For a deterministic policy (S,) this is the fraction of pairs on which it agrees with the
@@ -245,7 +251,7 @@ def action_accuracy(policy, states, actions, *, n_actions=None):
     return float(np.mean(pi[states] == actions))
 
 
-def episode_outcomes(mdp, policy, *, max_steps=50):
+def episode_outcomes(mdp: TabularMDP, policy: npt.ArrayLike, *, max_steps: int = 50) -> dict[str, float]:
     """How an episode from the start distribution ends, exactly: a dict with ``"goal"`` (the
     probability of entering a goal), ``"other_terminal"`` (of entering a terminal state that
     is not a goal, e.g. a trap) and ``"length"`` (the expected number of actions, at most

@@ -15,11 +15,16 @@ state (``rewards`` of shape ``(S,)``), and a general ``(S, A)`` reward is accept
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
+from typing import Any, Self
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 from scipy import sparse
 
 from .checks import (
+    RandomStream,
     as_float_array,
     as_index_array,
     check_distribution,
@@ -80,8 +85,23 @@ class TabularMDP:
            [1., 1.]])
     """
 
-    def __init__(self, next_states, rewards, gamma, *, probs=None, terminal=None, start=0,
-                 goals=None, action_names=None):
+    n_states: int
+    n_actions: int
+    n_successors: int
+    next_states: NDArray[np.int64]
+    probs: NDArray[np.float64]
+    gamma: float
+    reward: NDArray[np.float64]
+    state_reward: NDArray[np.float64] | None
+    terminal: NDArray[np.bool_]
+    goals: NDArray[np.bool_]
+    start_dist: NDArray[np.float64]
+    action_names: tuple[str, ...]
+
+    def __init__(self, next_states: npt.ArrayLike, rewards: npt.ArrayLike, gamma: float, *,
+                 probs: npt.ArrayLike | None = None, terminal: npt.ArrayLike | None = None,
+                 start: int | npt.ArrayLike = 0, goals: npt.ArrayLike | None = None,
+                 action_names: Sequence[str] | None = None) -> None:
         nxt = np.asarray(next_states)
         if nxt.ndim == 2:
             nxt = nxt[:, :, None]
@@ -116,22 +136,22 @@ class TabularMDP:
 
     # ------------------------------------------------------------------ basic queries
     @property
-    def is_deterministic(self):
+    def is_deterministic(self) -> bool:
         """True when every state-action pair has a single successor with probability one."""
         return bool(np.all(self.probs.max(axis=-1) == 1.0))
 
     @property
-    def start_state(self):
+    def start_state(self) -> int | None:
         """The start state when the start distribution is a point mass, else None."""
         nz = np.flatnonzero(self.start_dist)
         return int(nz[0]) if nz.size == 1 else None
 
     @property
-    def nonterminal_states(self):
+    def nonterminal_states(self) -> NDArray[np.int64]:
         """Indices of the states that are not terminal."""
         return np.flatnonzero(~self.terminal)
 
-    def expect(self, values):
+    def expect(self, values: npt.ArrayLike) -> NDArray[np.float64]:
         """Expected value of ``values[s']`` after each state-action pair.
 
         ``values`` has shape (S,) and the result (S, A); with a leading batch dimension,
@@ -153,11 +173,11 @@ class TabularMDP:
         return out
 
     @property
-    def _unit_probs(self):
+    def _unit_probs(self) -> bool:
         """True when every pair has one successor of probability exactly one."""
         return self._tables()[1] is None
 
-    def _tables(self):
+    def _tables(self) -> tuple[NDArray[np.intp], NDArray[np.float64] | None]:
         """Action-major successor tables for the planners' hot loops, built once and cached.
 
         Returns ``(succ, prob)``: ``succ[k, a, s]`` is ``next_states[s, a, k]`` as a contiguous
@@ -171,7 +191,7 @@ class TabularMDP:
         cache = self._table_cache()
         return cache[2], cache[3]
 
-    def _expectation_matrix(self):
+    def _expectation_matrix(self) -> sparse.csr_matrix | None:
         """``E[v(s') | s, a]`` as a sparse (A * S, S) matrix, rows in (a, s) order, or None.
 
         Row ``a * S + s`` holds the K successors of ``(s, a)`` in their table order, duplicates
@@ -181,7 +201,7 @@ class TabularMDP:
         """
         return self._table_cache()[4]
 
-    def _table_cache(self):
+    def _table_cache(self) -> tuple[Any, ...]:
         cache = self.__dict__.get("_tables_cache")
         if cache is None or cache[0] is not self.next_states or cache[1] is not self.probs:
             succ = np.ascontiguousarray(self.next_states.transpose(2, 1, 0), dtype=np.intp)
@@ -200,7 +220,7 @@ class TabularMDP:
             self.__dict__["_tables_cache"] = cache
         return cache
 
-    def successor_distribution(self, state, action):
+    def successor_distribution(self, state: int, action: int) -> NDArray[np.float64]:
         """The next-state distribution of one state-action pair as a dense vector (S,)."""
         s = check_int(state, "state", low=0, high=self.n_states - 1)
         a = check_int(action, "action", low=0, high=self.n_actions - 1)
@@ -208,7 +228,7 @@ class TabularMDP:
         np.add.at(out, self.next_states[s, a], self.probs[s, a])
         return out
 
-    def sample_next(self, state, action, rng):
+    def sample_next(self, state: int, action: int, rng: RandomStream) -> int:
         """Draw a successor of ``(state, action)``.
 
         A deterministic move draws no random number, so a seeded stream is consumed only by
@@ -217,7 +237,7 @@ class TabularMDP:
         """
         return self._sampler()(state, action, rng)
 
-    def _sampler(self):
+    def _sampler(self) -> _Sampler:
         """:meth:`sample_next` as a function of ``(state, action, rng)``, built once and cached.
 
         Step loops call it directly: it reads Python lists made once from the sampling
@@ -240,16 +260,18 @@ class TabularMDP:
             self.__dict__["_sampler_cache"] = cache
         return cache[2]
 
-    def sample_start(self, rng):
+    def sample_start(self, rng: RandomStream) -> int:
         """Draw a start state (no random number is used for a point-mass start)."""
         return sample_index(self.start_dist, rng)
 
     # ------------------------------------------------------------------ derived objects
     #: Names of a subclass's attributes that describe its rewards (e.g. a gridworld's goal
     #: reward); :meth:`replace` sets them to None when it replaces the rewards.
-    _reward_attributes = ()
+    _reward_attributes: tuple[str, ...] = ()
 
-    def replace(self, *, rewards=None, gamma=None, start=None, terminal=None, goals=None):
+    def replace(self, *, rewards: npt.ArrayLike | None = None, gamma: float | None = None,
+                start: int | npt.ArrayLike | None = None, terminal: npt.ArrayLike | None = None,
+                goals: npt.ArrayLike | None = None) -> Self:
         """A checked copy of this MDP with some parts replaced; the dynamics are shared.
 
         Every argument left at None keeps this MDP's value. The copy has this MDP's own type
@@ -291,11 +313,11 @@ class TabularMDP:
                 setattr(new, attr, None)
         return new
 
-    def with_rewards(self, rewards):
+    def with_rewards(self, rewards: npt.ArrayLike) -> Self:
         """A copy of this MDP with other rewards (same dynamics): ``replace(rewards=rewards)``."""
         return self.replace(rewards=rewards)
 
-    def _set_rewards(self, rewards):
+    def _set_rewards(self, rewards: npt.ArrayLike) -> None:
         """Parse ``rewards`` (S,) or (S, A) into ``reward`` (S, A) and ``state_reward``."""
         r = check_reward(rewards, self.n_states, self.n_actions, "rewards")
         if r.ndim == 1:
@@ -304,7 +326,7 @@ class TabularMDP:
         else:
             self.state_reward, self.reward = None, r.copy()
 
-    def policy_matrix(self, policy):
+    def policy_matrix(self, policy: npt.ArrayLike) -> sparse.csr_matrix:
         """The state-to-state transition matrix under ``policy`` as a sparse CSR matrix.
 
         Rows of terminal states are zero: nothing follows the end of an episode.
@@ -318,14 +340,14 @@ class TabularMDP:
                                 shape=(self.n_states, self.n_states))
         return mat.tocsr()
 
-    def to_dense(self):
+    def to_dense(self) -> NDArray[np.float64]:
         """Dense transition array ``P[s, a, s']``: for tests and tiny MDPs only."""
         dense = np.zeros((self.n_states, self.n_actions, self.n_states))
         s_idx, a_idx, _ = np.indices(self.next_states.shape)
         np.add.at(dense, (s_idx, a_idx, self.next_states), self.probs)
         return dense
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         kind = "deterministic" if self.is_deterministic else f"stochastic, K={self.n_successors}"
         return (f"{type(self).__name__}(n_states={self.n_states}, n_actions={self.n_actions}, "
                 f"{kind}, gamma={self.gamma}, n_terminal={int(self.terminal.sum())})")
@@ -334,11 +356,12 @@ class TabularMDP:
 class _Sampler:
     """The draw of :meth:`TabularMDP.sample_next` on Python lists of its cached tables."""
 
-    def __init__(self, next_states, single, cdf, last):
+    def __init__(self, next_states: NDArray[np.int64], single: NDArray[np.int64],
+                 cdf: NDArray[np.float64], last: NDArray[np.int64]) -> None:
         self.single, self.last = single.tolist(), last.tolist()
         self.succ, self.cdf = next_states.tolist(), cdf
 
-    def __call__(self, state, action, rng):
+    def __call__(self, state: int, action: int, rng: RandomStream) -> int:
         k = self.single[state][action]
         if k < 0:                     # sample_index's inversion, on the cached cumulative sums
             row = self.cdf[state, action]
@@ -359,10 +382,10 @@ class SuccessorValues:
     that the next call overwrites; the caller may change it in place.
     """
 
-    def __init__(self, mdp):
+    def __init__(self, mdp: TabularMDP) -> None:
         self.succ, self.prob = mdp._tables()
-        self.matrix = None
-        self.gathered = None
+        self.matrix: sparse.csr_matrix | None = None
+        self.gathered: Any = None                  # the gather's (K, A, S) buffer; None if sparse
         # the gather wins only on small tables (measured: below a few thousand entries);
         # on larger ones, or with many successors, the sparse product is faster
         if self.prob is not None and (self.succ.shape[0] >= 8 or self.succ.size > 4096):
@@ -371,7 +394,7 @@ class SuccessorValues:
         self.gathered = np.empty(self.succ.shape)
         self.out = self.gathered[0] if self.prob is None else np.empty(self.succ.shape[1:])
 
-    def __call__(self, v):
+    def __call__(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
         if self.matrix is not None:
             return (self.matrix @ v).reshape(self.succ.shape[1:])
         v.take(self.succ, out=self.gathered, mode="clip")   # indices checked at build
@@ -381,7 +404,7 @@ class SuccessorValues:
         return np.add.reduce(self.gathered, axis=0, out=self.out, initial=0.0)
 
 
-def sample_index(p, rng):
+def sample_index(p: npt.ArrayLike, rng: RandomStream) -> int:
     """An index drawn from probabilities ``p`` by inversion; no random number for a point mass.
 
     The uniform is scaled by the total (probabilities may sum to 1 within rounding) and the
@@ -395,7 +418,7 @@ def sample_index(p, rng):
     return int(min(k, nz[-1]))
 
 
-def _as_mask(x, n, name):
+def _as_mask(x: npt.ArrayLike | None, n: int, name: str) -> NDArray[np.bool_]:
     if x is None:
         return np.zeros(n, dtype=bool)
     arr = np.asarray(x)
@@ -409,12 +432,12 @@ def _as_mask(x, n, name):
     return mask
 
 
-def is_deterministic_policy(policy):
+def is_deterministic_policy(policy: npt.ArrayLike) -> bool:
     """True for a 1-D array of action indices (one action per state)."""
     return np.ndim(policy) == 1
 
 
-def as_policy_matrix(policy, n_states, n_actions):
+def as_policy_matrix(policy: npt.ArrayLike, n_states: int, n_actions: int) -> NDArray[np.float64]:
     """Return ``policy`` as an (S, A) matrix of action probabilities.
 
     Parameters
@@ -442,14 +465,14 @@ def as_policy_matrix(policy, n_states, n_actions):
     return check_distribution(mat, "policy", axis=1)
 
 
-def check_mdp(mdp, name="mdp"):
+def check_mdp(mdp: object, name: str = "mdp") -> TabularMDP:
     """Raise TypeError unless ``mdp`` is a :class:`TabularMDP`; return it."""
     if not isinstance(mdp, TabularMDP):
         raise TypeError(f"{name} must be a TabularMDP, got {type(mdp).__name__}")
     return mdp
 
 
-def start_distribution(start, n_states):
+def start_distribution(start: int | npt.ArrayLike, n_states: int) -> NDArray[np.float64]:
     """A start state (int) or a start distribution (array of shape (S,)) as a checked (S,) vector.
 
     Examples

@@ -17,11 +17,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 from scipy.sparse import identity
 from scipy.sparse.linalg import spsolve
 
 from .checks import as_float_array, as_index_array, check_int, check_real, warn_not_converged
-from .mdp import SuccessorValues, as_policy_matrix, check_mdp
+from .mdp import SuccessorValues, TabularMDP, as_policy_matrix, check_mdp
 
 __all__ = [
     "ValueIterationResult",
@@ -38,7 +40,8 @@ __all__ = [
 
 
 
-def terminal_values(mdp, terminal_value=0.0):
+def terminal_values(mdp: TabularMDP,
+                    terminal_value: float | str | npt.ArrayLike = 0.0) -> NDArray[np.float64]:
     """The fixed values of terminal states as a vector (S,), zero elsewhere.
 
     ``terminal_value`` is a number, an array of shape (S,), or ``"reward"`` (each terminal
@@ -58,7 +61,8 @@ def terminal_values(mdp, terminal_value=0.0):
     return np.where(mdp.terminal, vals, 0.0)
 
 
-def q_values(mdp, values, terminal_value=0.0):
+def q_values(mdp: TabularMDP, values: npt.ArrayLike,
+             terminal_value: float | str | npt.ArrayLike = 0.0) -> NDArray[np.float64]:
     """One Bellman backup: ``Q(s, a) = r(s, a) + gamma * E[V(s') | s, a]``.
 
     ``values`` holds V for every state; the entries of terminal states are replaced by their
@@ -69,7 +73,7 @@ def q_values(mdp, values, terminal_value=0.0):
     return _q(mdp, np.where(mdp.terminal, terminal_values(mdp, terminal_value), v))
 
 
-def _q(mdp, v):
+def _q(mdp: TabularMDP, v: NDArray[np.float64]) -> NDArray[np.float64]:
     """The backup of :func:`q_values` on checked values (terminal entries already fixed)."""
     return mdp.reward + mdp.gamma * mdp.expect(v)
 
@@ -79,7 +83,7 @@ def _q(mdp, v):
 TIE_TOL = 1e-9
 
 
-def greedy_policy(q, *, tie_tol=TIE_TOL):
+def greedy_policy(q: npt.ArrayLike, *, tie_tol: float = TIE_TOL) -> NDArray[np.int64]:
     """The greedy policy of a Q table (S, A): in each state, the lowest-index action whose
     value is within ``tie_tol`` of the best.
 
@@ -121,9 +125,9 @@ class ValueIterationResult:
         Whether the largest change of a sweep fell below ``tol``.
     """
 
-    values: np.ndarray
-    q: np.ndarray
-    policy: np.ndarray
+    values: NDArray[np.float64]
+    q: NDArray[np.float64]
+    policy: NDArray[np.int64]
     n_iter: int
     converged: bool
 
@@ -138,7 +142,7 @@ class _Sweeper:
     passes over S, instead of as a short-axis reduction per state. Buffers are allocated once.
     """
 
-    def __init__(self, mdp, fixed):
+    def __init__(self, mdp: TabularMDP, fixed: NDArray[np.float64]) -> None:
         self.expect = SuccessorValues(mdp)
         self.gamma = mdp.gamma
         self.reward = np.ascontiguousarray(mdp.reward.T)           # (A, S)
@@ -146,7 +150,7 @@ class _Sweeper:
         self.fixed = fixed[self.term]
         self.diff = np.empty(mdp.n_states)
 
-    def __call__(self, v, out):
+    def __call__(self, v: NDArray[np.float64], out: NDArray[np.float64]) -> float:
         """Write the swept values into ``out``; return the sup-norm change ``max |out - v|``."""
         q = self.expect(v)                                         # k = 0, 1, ... in order
         q *= self.gamma
@@ -158,7 +162,9 @@ class _Sweeper:
         return float(self.diff.max())
 
 
-def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initial_values=None):
+def value_iteration(mdp: TabularMDP, *, tol: float = 1e-8, max_iter: int = 10_000,
+                    terminal_value: float | str | npt.ArrayLike = 0.0,
+                    initial_values: npt.ArrayLike | None = None) -> ValueIterationResult:
     """Solve the Bellman optimality equation by synchronous value iteration.
 
     Each sweep computes ``V_{k+1}(s) = max_a Q_{V_k}(s, a)`` for all states at once, with
@@ -232,8 +238,9 @@ def value_iteration(mdp, *, tol=1e-8, max_iter=10_000, terminal_value=0.0, initi
                                 converged=converged)
 
 
-def plan(mdp, reward, *, terminal_value=0.0, gamma=None, tol=1e-8, max_iter=10_000,
-         initial_values=None):
+def plan(mdp: TabularMDP, reward: npt.ArrayLike, *, terminal_value: float | str | npt.ArrayLike = 0.0,
+         gamma: float | None = None, tol: float = 1e-8, max_iter: int = 10_000,
+         initial_values: npt.ArrayLike | None = None) -> ValueIterationResult:
     """Plan greedily on a (learned) reward: value iteration on ``mdp``'s dynamics with ``reward``.
 
     The last step of every reward-learning method: the reward is put on the MDP's dynamics
@@ -275,7 +282,8 @@ def plan(mdp, reward, *, terminal_value=0.0, gamma=None, tol=1e-8, max_iter=10_0
                            initial_values=initial_values)
 
 
-def policy_evaluation(mdp, policy, *, terminal_value=0.0):
+def policy_evaluation(mdp: TabularMDP, policy: npt.ArrayLike, *,
+                      terminal_value: float | str | npt.ArrayLike = 0.0) -> NDArray[np.float64]:
     """Exact infinite-horizon value of a policy by one sparse linear solve.
 
     Solves ``V = r_pi + gamma * P_pi V`` on the non-terminal states with terminal states fixed
@@ -320,14 +328,16 @@ class PolicyIterationResult:
         Whether an improvement step left the policy unchanged before ``max_iter``.
     """
 
-    values: np.ndarray
-    q: np.ndarray
-    policy: np.ndarray
+    values: NDArray[np.float64]
+    q: NDArray[np.float64]
+    policy: NDArray[np.int64]
     n_iter: int
     converged: bool
 
 
-def policy_iteration(mdp, *, terminal_value=0.0, max_iter=1_000, initial_policy=None):
+def policy_iteration(mdp: TabularMDP, *, terminal_value: float | str | npt.ArrayLike = 0.0,
+                     max_iter: int = 1_000,
+                     initial_policy: npt.ArrayLike | None = None) -> PolicyIterationResult:
     """Solve the Bellman optimality equation by policy iteration (Howard 1960).
 
     Alternates an exact evaluation of the current policy (:func:`policy_evaluation`, one sparse

@@ -9,6 +9,7 @@ order of floating-point sums. Optimiser loops therefore run under :func:`one_bla
 from __future__ import annotations
 
 import contextlib
+from typing import Any
 
 import numpy  # noqa: F401 -- numpy's and scipy's BLAS loaded before the controller looks
 import scipy.linalg  # noqa: F401
@@ -20,10 +21,10 @@ except ImportError:  # pragma: no cover
 
 __all__ = ["one_blas_thread"]
 
-_controller = None
+_controller: Any = None        # a threadpoolctl.ThreadpoolController, made on first use
 
 
-def one_blas_thread():
+def one_blas_thread() -> contextlib.AbstractContextManager[Any]:
     """Limit BLAS to one thread: the package's one mechanism for it (a no-op without threadpoolctl).
 
     Used as a context manager (``with one_blas_thread(): ...``) the limit is lifted on exit.

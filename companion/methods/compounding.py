@@ -38,8 +38,11 @@ robust imitation learning. *CoRL*.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
 from ..core.checks import (
     as_float_array,
@@ -71,14 +74,15 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------------- exact measures
-def _horizons(horizons, low=0):
+def _horizons(horizons: int | npt.ArrayLike, low: int = 0) -> NDArray[np.int64]:
     arr = as_index_array(np.atleast_1d(horizons), "horizons", ndim=1, allow_empty=False)
     if arr.min() < low:
         raise ValueError(f"horizons must be >= {low}, got {int(arr.min())}")
     return arr
 
 
-def expected_cost(mdp, policy, horizons, *, start=None):
+def expected_cost(mdp: TabularMDP, policy: npt.ArrayLike, horizons: int | npt.ArrayLike, *,
+                  start: int | npt.ArrayLike | None = None) -> NDArray[np.float64]:
     """Exact expected total cost ``J_T(pi) = E[sum_{t=1}^T c(s_t, a_t)]`` for each horizon.
 
     The cost is ``c = -mdp.reward``; each value is one call of
@@ -118,7 +122,8 @@ def expected_cost(mdp, policy, horizons, *, start=None):
     return out + 0.0          # normalise -0.0
 
 
-def _per_step_error(mdp, policy, expert, n_steps, dist, visitor):
+def _per_step_error(mdp: TabularMDP, policy: npt.ArrayLike, expert: NDArray[np.int64], n_steps: int,
+                    dist: NDArray[np.float64], visitor: npt.ArrayLike) -> NDArray[np.float64]:
     """``eps_t`` for ``t = 1..n_steps``: ``policy``'s error at the step-``t`` states of ``visitor``.
 
     ``visitor`` is the expert (the cloning bound's ``eps``) or the policy itself (DAgger's).
@@ -132,7 +137,9 @@ def _per_step_error(mdp, policy, expert, n_steps, dist, visitor):
     return per_step @ err
 
 
-def _error_rate(mdp, policy, expert, horizons, start, on_own):
+def _error_rate(mdp: TabularMDP, policy: npt.ArrayLike, expert: npt.ArrayLike,
+                horizons: int | npt.ArrayLike, start: int | npt.ArrayLike | None,
+                on_own: bool) -> NDArray[np.float64]:
     check_mdp(mdp)
     hs = _horizons(horizons, low=1)
     exp = check_action_table(expert, mdp)
@@ -141,7 +148,9 @@ def _error_rate(mdp, policy, expert, horizons, start, on_own):
     return np.cumsum(eps_t)[hs - 1] / hs
 
 
-def expert_error(mdp, policy, expert, horizons, *, start=None):
+def expert_error(mdp: TabularMDP, policy: npt.ArrayLike, expert: npt.ArrayLike,
+                 horizons: int | npt.ArrayLike, *,
+                 start: int | npt.ArrayLike | None = None) -> NDArray[np.float64]:
     """The supervised error on the expert's states, ``eps_T``, for each horizon ``T >= 1``.
 
     ``eps_T = (1/T) sum_{t=1}^T E_{s ~ d_t^E}[pi(a != pi_E(s) | s)]``, where ``d_t^E`` is the
@@ -174,7 +183,9 @@ def expert_error(mdp, policy, expert, horizons, *, start=None):
     return _error_rate(mdp, policy, expert, horizons, start, on_own=False)
 
 
-def own_distribution_error(mdp, policy, expert, horizons, *, start=None):
+def own_distribution_error(mdp: TabularMDP, policy: npt.ArrayLike, expert: npt.ArrayLike,
+                           horizons: int | npt.ArrayLike, *,
+                           start: int | npt.ArrayLike | None = None) -> NDArray[np.float64]:
     """The learner's error on its *own* states, ``eps_T``, for each horizon ``T >= 1``.
 
     ``eps_T = (1/T) sum_{t=1}^T E_{s ~ d_t^pi}[pi(a != pi_E(s) | s)]``, where ``d_t^pi`` is the
@@ -208,7 +219,9 @@ def own_distribution_error(mdp, policy, expert, horizons, *, start=None):
     return _error_rate(mdp, policy, expert, horizons, start, on_own=True)
 
 
-def cost_gap(mdp, policy, expert, horizons, *, start=None):
+def cost_gap(mdp: TabularMDP, policy: npt.ArrayLike, expert: npt.ArrayLike,
+             horizons: int | npt.ArrayLike, *,
+             start: int | npt.ArrayLike | None = None) -> NDArray[np.float64]:
     """``J_T(policy) - J_T(expert)`` for each horizon, exactly.
 
     Works for any policy on ``mdp``: a behavioural clone, a DAgger policy, a mixture. The
@@ -240,19 +253,21 @@ class LogLogFit:
 
     slope: float
     intercept: float
-    mask: np.ndarray
-    t_range: tuple
+    mask: NDArray[np.bool_]
+    t_range: tuple[int, int]
 
     @property
-    def n_points(self):
+    def n_points(self) -> int:
         return int(self.mask.sum())
 
-    def predict(self, horizons):
+    def predict(self, horizons: npt.ArrayLike) -> NDArray[np.float64]:
         """The fitted power law ``exp(intercept) * T^slope``."""
         return np.exp(self.intercept) * np.asarray(horizons, dtype=float) ** self.slope
 
 
-def fit_loglog_slope(horizons, gaps, *, epsilon=None, saturation=0.1, t_min=None, t_max=None):
+def fit_loglog_slope(horizons: npt.ArrayLike, gaps: npt.ArrayLike, *, epsilon: npt.ArrayLike | None = None,
+                     saturation: float = 0.1, t_min: int | None = None,
+                     t_max: int | None = None) -> LogLogFit:
     """Fit the growth exponent of ``gaps`` against ``horizons`` on log-log axes.
 
     Only positive gaps are used, and only horizons in the *pre-saturation* regime: with
@@ -329,26 +344,27 @@ class GapCurve:
         Slope in the pre-saturation regime ``T eps_T <= saturation``.
     """
 
-    horizons: np.ndarray
-    gaps: np.ndarray
-    epsilons: np.ndarray
+    horizons: NDArray[np.int64]
+    gaps: NDArray[np.float64]
+    epsilons: NDArray[np.float64]
     epsilon: float
-    linear_bound: np.ndarray
-    quadratic_bound: np.ndarray
-    sharp_bound: np.ndarray
+    linear_bound: NDArray[np.float64]
+    quadratic_bound: NDArray[np.float64]
+    sharp_bound: NDArray[np.float64]
     fit: LogLogFit
 
     @property
-    def slope(self):
+    def slope(self) -> float:
         return self.fit.slope
 
     @property
-    def under_bound(self):
+    def under_bound(self) -> bool:
         """True when the gap respects ``T^2 eps_T`` at every horizon (up to rounding)."""
         return bool(np.all(self.gaps <= self.quadratic_bound + 1e-9))
 
 
-def gap_curve(mdp, policy, expert, horizons, *, start=None, saturation=0.1):
+def gap_curve(mdp: TabularMDP, policy: npt.ArrayLike, expert: npt.ArrayLike, horizons: npt.ArrayLike, *,
+              start: int | npt.ArrayLike | None = None, saturation: float = 0.1) -> GapCurve:
     """Measure gap, error rate, bounds and log-log slope of ``policy`` against ``expert``.
 
     Parameters
@@ -398,7 +414,7 @@ def gap_curve(mdp, policy, expert, horizons, *, start=None, saturation=0.1):
 
 
 # ---------------------------------------------------------------------------- history input
-def with_previous_action(mdp):
+def with_previous_action(mdp: TabularMDP) -> TabularMDP:
     """The MDP whose state is ``(s, previous action)``: a history input made Markov.
 
     State ``(s, p)`` has index ``s * (A + 1) + p``; ``p = A`` means "no action yet" (the start).
@@ -429,7 +445,7 @@ def with_previous_action(mdp):
                       goals=np.repeat(mdp.goals, H), start=start, action_names=mdp.action_names)
 
 
-def lift_to_history(values, n_actions):
+def lift_to_history(values: npt.ArrayLike, n_actions: int) -> NDArray[Any]:
     """Repeat per-state rows for every previous action: (S, ...) -> (S * (A + 1), ...).
 
     Lifts a policy, an expert or a feature map that ignores the history.
@@ -441,7 +457,7 @@ def lift_to_history(values, n_actions):
     return np.repeat(np.asarray(values), n_actions + 1, axis=0)
 
 
-def history_features(features, n_actions):
+def history_features(features: npt.ArrayLike, n_actions: int) -> NDArray[np.float64]:
     """Features of ``(s, p)``: ``phi(s)`` crossed with a one-hot of the previous action ``p``.
 
     With one-hot ``phi`` this is a one-hot of the pair (observation, previous action), so a
@@ -458,7 +474,8 @@ def history_features(features, n_actions):
 
 
 # ---------------------------------------------------------------------------- the clone
-def clone_policy(demos, features, n_actions, classifier=None):
+def clone_policy(demos: Demonstrations, features: npt.ArrayLike, n_actions: int,
+                 classifier: Any = None) -> NDArray[np.float64]:
     """Fit :class:`~companion.methods.cloning.BehaviouralCloning` and return the clone as a stochastic policy (S, A).
 
     The clone acts by the classifier's predicted probabilities (``predict_proba``), so a

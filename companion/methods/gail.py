@@ -55,8 +55,12 @@ reward bias in adversarial imitation learning. ICLR.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
+from typing import Any, Self
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 from scipy.special import expit
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
@@ -67,7 +71,7 @@ from ..core.checks import (as_float_array, check_fitted, check_gamma, check_int,
 # modules; they are re-exported here because the GAIL page introduced them.
 from ..core.demos import Demonstrations, Trajectory, check_demonstrations, epsilon_greedy
 from ..core.evaluation import episode_outcomes, evaluate_policy
-from ..core.mdp import as_policy_matrix, check_mdp
+from ..core.mdp import TabularMDP, as_policy_matrix, check_mdp
 from ..core.occupancy import absorbing_occupancy, empirical_occupancy, state_action_occupancy
 from ..core.soft import soft_value_iteration
 
@@ -92,13 +96,13 @@ __all__ = [
 REWARD_KINDS = ("logit", "gail", "log_d")
 
 
-def _log_sigmoid(z):
+def _log_sigmoid(z: NDArray[np.float64]) -> NDArray[np.float64]:
     """``log sigmoid(z) = -log(1 + exp(-z))`` without overflow."""
     return -np.logaddexp(0.0, -z)
 
 
 # ---------------------------------------------------------------------------- occupancies
-def normalise_occupancy(rho, name="rho"):
+def normalise_occupancy(rho: npt.ArrayLike, name: str = "rho") -> NDArray[np.float64]:
     """An occupancy measure scaled to a probability distribution over state-action pairs."""
     rho = as_float_array(rho, name, ndim=2)
     if np.any(rho < 0):
@@ -109,7 +113,7 @@ def normalise_occupancy(rho, name="rho"):
     return rho / total
 
 
-def occupancy_distance(rho_a, rho_b, kind="tv"):
+def occupancy_distance(rho_a: npt.ArrayLike, rho_b: npt.ArrayLike, kind: str = "tv") -> float:
     """Distance between two normalised occupancies: total variation or Jensen-Shannon.
 
     ``"tv"`` is ``0.5 sum |p - q|`` in [0, 1]; ``"js"`` is the Jensen-Shannon divergence in
@@ -137,7 +141,7 @@ def occupancy_distance(rho_a, rho_b, kind="tv"):
     raise ValueError(f"kind must be 'tv' or 'js', got {kind!r}")
 
 
-def optimal_discriminator(rho_expert, rho_learner):
+def optimal_discriminator(rho_expert: npt.ArrayLike, rho_learner: npt.ArrayLike) -> NDArray[np.float64]:
     """The best discriminator for fixed occupancies, ``rho_E / (rho_E + rho_pi)`` (normalised).
 
     Pairs neither occupancy visits get ``1/2``. Goodfellow et al. (2014), Proposition 1.
@@ -156,12 +160,15 @@ def optimal_discriminator(rho_expert, rho_learner):
 
 
 # ---------------------------------------------------------------------------- the discriminator
-def _logistic_loss(x, p, q, w, b, l2):
+def _logistic_loss(x: NDArray[np.float64] | None, p: NDArray[np.float64], q: NDArray[np.float64],
+                   w: NDArray[np.float64], b: float, l2: float) -> float:
     z = (w if x is None else x @ w) + b
     return float(-(p @ _log_sigmoid(z) + q @ _log_sigmoid(-z)) + 0.5 * l2 * w @ w)
 
 
-def _newton_direction(x, curv, grad_w, grad_b, l2, fit_intercept):
+def _newton_direction(x: NDArray[np.float64] | None, curv: NDArray[np.float64], grad_w: NDArray[np.float64],
+                      grad_b: float, l2: float,
+                      fit_intercept: bool) -> tuple[NDArray[np.floating[Any]], float]:
     """Solve ``H step = grad`` for the Newton step of the logistic loss."""
     ridge = max(l2, 1e-12)                   # keeps the system solvable where curv = 0
     if x is None and not fit_intercept:
@@ -176,7 +183,9 @@ def _newton_direction(x, curv, grad_w, grad_b, l2, fit_intercept):
     return sol[:-1], float(sol[-1])
 
 
-def newton_discriminator(x, p, q, w, b, *, l2, n_steps, tol, fit_intercept=False):
+def newton_discriminator(x: NDArray[np.float64] | None, p: NDArray[np.float64], q: NDArray[np.float64],
+                         w: NDArray[np.float64], b: float, *, l2: float, n_steps: int, tol: float,
+                         fit_intercept: bool = False) -> tuple[NDArray[np.float64], float, float, int]:
     """Newton (IRLS) steps on the discriminator's loss, from ``(w, b)``.
 
     ``L(w, b) = -sum [p log D + q log(1 - D)] + (l2 / 2) |w|^2`` with ``D = sigmoid(z)``,
@@ -264,14 +273,22 @@ class OccupancyDiscriminator(BaseEstimator):
     [[0.75, 0.5], [0.5, 0.0]]
     """
 
-    def __init__(self, features=None, *, l2=1e-3, max_iter=50, tol=1e-10, fit_intercept=False):
+    coef_: NDArray[np.float64]
+    intercept_: float
+    loss_: float
+    n_iter_: int
+    converged_: bool | None
+    _shape: tuple[int, int]
+
+    def __init__(self, features: npt.ArrayLike | None = None, *, l2: float = 1e-3, max_iter: int = 50,
+                 tol: float = 1e-10, fit_intercept: bool = False) -> None:
         self.features = features
         self.l2 = l2
         self.max_iter = max_iter
         self.tol = tol
         self.fit_intercept = fit_intercept
 
-    def _design(self, shape):
+    def _design(self, shape: tuple[int, int]) -> NDArray[np.float64] | None:
         n_states, n_actions = shape
         n = n_states * n_actions
         if self.features is None:
@@ -286,10 +303,10 @@ class OccupancyDiscriminator(BaseEstimator):
                              f"got {f.shape}")
         return f
 
-    def _logits(self, x, w, b):
+    def _logits(self, x: NDArray[np.float64] | None, w: NDArray[np.float64], b: float) -> NDArray[np.float64]:
         return (w if x is None else x @ w) + b
 
-    def _run(self, rho_expert, rho_learner, n_steps, warm):
+    def _run(self, rho_expert: npt.ArrayLike, rho_learner: npt.ArrayLike, n_steps: int, warm: bool) -> Self:
         p = normalise_occupancy(rho_expert, "rho_expert")
         q = normalise_occupancy(rho_learner, "rho_learner")
         if p.shape != q.shape:
@@ -333,7 +350,7 @@ class OccupancyDiscriminator(BaseEstimator):
                                   ConvergenceWarning, stacklevel=3)
         return self
 
-    def fit(self, rho_expert, rho_learner):
+    def fit(self, rho_expert: npt.ArrayLike, rho_learner: npt.ArrayLike) -> Self:
         """Fit to two occupancy measures of shape (S, A), from zero, to convergence; returns
         ``self``.
 
@@ -347,7 +364,7 @@ class OccupancyDiscriminator(BaseEstimator):
         return self._run(rho_expert, rho_learner, check_int(self.max_iter, "max_iter", low=1),
                          warm=False)
 
-    def partial_fit(self, rho_expert, rho_learner, *, n_steps):
+    def partial_fit(self, rho_expert: npt.ArrayLike, rho_learner: npt.ArrayLike, *, n_steps: int) -> Self:
         """``n_steps`` more Newton steps from the current coefficients (GAIL's alternating
         updates); from zero when not fitted yet. Returns ``self``.
 
@@ -356,20 +373,20 @@ class OccupancyDiscriminator(BaseEstimator):
         """
         return self._run(rho_expert, rho_learner, check_int(n_steps, "n_steps", low=1), warm=True)
 
-    def _check_fitted(self):
+    def _check_fitted(self) -> None:
         check_fitted(self, "coef_")
 
-    def decision_function(self):
+    def decision_function(self) -> NDArray[np.float64]:
         """The logit ``z(s, a)`` as an (S, A) array."""
         self._check_fitted()
         x = self._design(self._shape)
         return self._logits(x, self.coef_, self.intercept_).reshape(self._shape)
 
-    def predict_proba(self):
+    def predict_proba(self) -> NDArray[np.float64]:
         """``D(s, a)``, the probability that a pair is the expert's, as an (S, A) array."""
         return expit(self.decision_function())
 
-    def reward(self, kind="logit"):
+    def reward(self, kind: str = "logit") -> NDArray[np.float64]:
         """The learner's reward from ``D``: ``"logit"`` ``log D - log(1 - D)``, ``"gail"``
         ``-log(1 - D)``, or ``"log_d"`` ``log D``, computed from the logit stably."""
         z = self.decision_function()
@@ -383,7 +400,8 @@ class OccupancyDiscriminator(BaseEstimator):
 
 
 # ---------------------------------------------------------------------------- the GAIL step
-def learner_occupancy(mdp, policy, *, horizon, absorbing=True):
+def learner_occupancy(mdp: TabularMDP, policy: npt.ArrayLike, *, horizon: int,
+                      absorbing: bool = True) -> NDArray[np.float64]:
     """The learner's exact occupancy over ``horizon`` steps, in GAIL's convention.
 
     :func:`~companion.core.occupancy.absorbing_occupancy` (time absorbed in terminal states
@@ -394,7 +412,9 @@ def learner_occupancy(mdp, policy, *, horizon, absorbing=True):
     return state_action_occupancy(mdp, policy, horizon=horizon)
 
 
-def policy_update(mdp, policy, reward, *, eta, entropy, absorbing=True, values=None):
+def policy_update(mdp: TabularMDP, policy: NDArray[np.float64], reward: NDArray[np.float64], *, eta: float,
+                  entropy: float, absorbing: bool = True, values: NDArray[np.float64] | None = None
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The learner's step: mix a soft best response to ``reward`` into ``policy``.
 
     ``pi' = (1 - eta) pi + eta soft_opt(r)``, where ``soft_opt(r)`` is the soft-optimal
@@ -413,8 +433,11 @@ def policy_update(mdp, policy, reward, *, eta, entropy, absorbing=True, values=N
     return (1.0 - eta) * policy + eta * best.policy, best.values
 
 
-def gail_step(mdp, policy, discriminator, rho_expert, *, eta, entropy, reward="logit",
-              horizon, absorbing=True, disc_steps=5, values=None):
+def gail_step(mdp: TabularMDP, policy: NDArray[np.float64], discriminator: OccupancyDiscriminator,
+              rho_expert: NDArray[np.float64], *, eta: float, entropy: float, reward: str = "logit",
+              horizon: int, absorbing: bool = True, disc_steps: int = 5,
+              values: NDArray[np.float64] | None = None
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """One iteration of the GAIL game: the policy update, then the discriminator update.
 
     The learner moves towards the soft best response to the discriminator's reward
@@ -552,9 +575,11 @@ class GAIL(BaseEstimator):
     ([0, 15, 30, 40], True)
     """
 
-    def __init__(self, features=None, *, n_iter=100, entropy=0.05, step_size="harmonic",
-                 reward="logit", l2=1e-3, disc_steps=5, max_steps=50, absorbing=True,
-                 gamma=None, init_policy=None, record_every=1, record_task=True):
+    def __init__(self, features: npt.ArrayLike | None = None, *, n_iter: int = 100, entropy: float = 0.05,
+                 step_size: str | float = "harmonic", reward: str = "logit", l2: float = 1e-3,
+                 disc_steps: int = 5, max_steps: int = 50, absorbing: bool = True,
+                 gamma: float | None = None, init_policy: npt.ArrayLike | None = None,
+                 record_every: int = 1, record_task: bool = True) -> None:
         self.features = features
         self.n_iter = n_iter
         self.entropy = entropy
@@ -569,7 +594,7 @@ class GAIL(BaseEstimator):
         self.record_every = record_every
         self.record_task = record_task
 
-    def _expert_occupancy(self, mdp, expert, max_steps):
+    def _expert_occupancy(self, mdp: TabularMDP, expert: Any, max_steps: int) -> NDArray[np.float64]:
         is_trajs = isinstance(expert, (list, tuple)) and len(expert) > 0 and all(
             isinstance(t, Trajectory) for t in expert)
         if isinstance(expert, Demonstrations) or is_trajs:
@@ -601,7 +626,7 @@ class GAIL(BaseEstimator):
                              "absorbing=False (no action is taken there)")
         return rho
 
-    def _check_params(self):
+    def _check_params(self) -> None:
         check_int(self.n_iter, "n_iter", low=1)
         check_real(self.entropy, "entropy", low=0.0, low_open=True)
         if isinstance(self.step_size, str):
@@ -620,7 +645,7 @@ class GAIL(BaseEstimator):
         if not isinstance(self.record_task, (bool, np.bool_)):
             raise TypeError(f"record_task must be a bool, got {type(self.record_task).__name__}")
 
-    def fit(self, mdp, expert):
+    def fit(self, mdp: TabularMDP, expert: Demonstrations | Sequence[Trajectory] | npt.ArrayLike) -> Self:
         """Run GAIL on ``mdp`` against ``expert``.
 
         ``expert`` is a :class:`~companion.core.demos.Demonstrations` set (or a list of
@@ -670,7 +695,9 @@ class GAIL(BaseEstimator):
         self.history_iterations_ = np.array(recorded, dtype=np.int64)
         return self
 
-    def _record(self, mdp, rho_e, rho, disc, pi, hist):
+    def _record(self, mdp: TabularMDP, rho_e: NDArray[np.float64], rho: NDArray[np.float64],
+                disc: OccupancyDiscriminator, pi: NDArray[np.float64],
+                hist: dict[str, list[Any]] | None) -> dict[str, list[Any]]:
         """Append the game's distances and the learner's exact task metrics to ``hist``."""
         task = bool(self.record_task)
         hist = hist or {key: [] for key in ("tv", "js", "disc_loss")

@@ -17,12 +17,18 @@ causal entropy*. PhD thesis, Carnegie Mellon University.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Any, Self
+
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator
 
 from ..core.checks import as_float_array, as_index_array, check_fitted, check_int, check_real
-from ..core.mdp import check_mdp
+from ..core.demos import Demonstrations, Trajectory
+from ..core.mdp import TabularMDP, check_mdp
 from ..core.occupancy import trajectory_states
 from ..core.planning import value_iteration
 from ..core.threads import one_blas_thread
@@ -30,13 +36,14 @@ from ..core.threads import one_blas_thread
 __all__ = ["trajectory_soft_backward", "TrajectoryMaxEntIRL"]
 
 
-def _logsumexp(x, axis):
+def _logsumexp(x: NDArray[np.float64], axis: int) -> NDArray[np.float64]:
     # The reductions that ndarray.max and ndarray.sum call, without their Python wrappers.
     top = np.maximum.reduce(x, axis=axis, keepdims=True)
     return top.squeeze(axis) + np.log(np.add.reduce(np.exp(x - top), axis=axis))
 
 
-def trajectory_soft_backward(mdp, reward, horizon):
+def trajectory_soft_backward(mdp: TabularMDP, reward: npt.ArrayLike, horizon: int
+                             ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Backward pass of trajectory-entropy MaxEnt under stochastic dynamics (``gamma = 1``).
 
     The model is the distribution over ``H``-step trajectories
@@ -147,14 +154,16 @@ class TrajectoryMaxEntIRL(BaseEstimator):
     (True, (12, 9, 4))
     """
 
-    def __init__(self, features, *, horizon=50, l2=1e-3, n_iter=500, tol=1e-6):
+    def __init__(self, features: npt.ArrayLike, *, horizon: int = 50, l2: float = 1e-3, n_iter: int = 500,
+                 tol: float = 1e-6) -> None:
         self.features = features
         self.horizon = horizon
         self.l2 = l2
         self.n_iter = n_iter
         self.tol = tol
 
-    def _check(self, mdp, demos):
+    def _check(self, mdp: TabularMDP, demos: Any
+               ) -> tuple[NDArray[np.float64], int, float, NDArray[np.float64], NDArray[np.float64]]:
         check_mdp(mdp)
         phi = as_float_array(self.features, "features", ndim=2)
         if phi.shape[0] != mdp.n_states:
@@ -178,7 +187,9 @@ class TrajectoryMaxEntIRL(BaseEstimator):
         return phi, horizon, l2, phi.T @ counts / len(trajs), start / len(trajs)
 
     @staticmethod
-    def _evaluate(mdp, phi, w, horizon, l2, mu_hat, start):
+    def _evaluate(mdp: TabularMDP, phi: NDArray[np.float64], w: NDArray[np.float64], horizon: int, l2: float,
+                  mu_hat: NDArray[np.float64], start: NDArray[np.float64]
+                  ) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         reward = phi @ w
         values, policy, tilt = trajectory_soft_backward(mdp, reward, horizon)
         live = (~mdp.terminal).astype(float)
@@ -193,20 +204,21 @@ class TrajectoryMaxEntIRL(BaseEstimator):
         objective = float(w @ mu_hat - start @ values[0] - 0.5 * l2 * w @ w)
         return objective, mu_hat - mu_model - l2 * w, policy, mu_model
 
-    def objective(self, mdp, weights, demos):
+    def objective(self, mdp: TabularMDP, weights: npt.ArrayLike, demos: Demonstrations | Iterable[Trajectory]
+                  ) -> tuple[float, NDArray[np.float64]]:
         """The objective and its gradient at ``weights`` (no fitting)."""
         phi, horizon, l2, mu_hat, start = self._check(mdp, demos)
         w = as_float_array(weights, "weights", shape=(phi.shape[1],))
         obj, grad, _, _ = self._evaluate(mdp, phi, w, horizon, l2, mu_hat, start)
         return obj, grad
 
-    def fit(self, mdp, demos):
+    def fit(self, mdp: TabularMDP, demos: Demonstrations | Iterable[Trajectory]) -> Self:
         """Fit the weights by L-BFGS on the exact gradient; returns self."""
         phi, horizon, l2, mu_hat, start = self._check(mdp, demos)
         n_iter = check_int(self.n_iter, "n_iter", low=1)
         tol = check_real(self.tol, "tol", low=0.0, low_open=True)
 
-        def neg(w):
+        def neg(w: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
             obj, grad, _, _ = self._evaluate(mdp, phi, w, horizon, l2, mu_hat, start)
             return -obj, -grad
 
@@ -224,7 +236,7 @@ class TrajectoryMaxEntIRL(BaseEstimator):
         self.converged_ = bool(np.max(np.abs(grad)) < tol)
         return self
 
-    def planned_policy(self, mdp):
+    def planned_policy(self, mdp: TabularMDP) -> NDArray[np.int64]:
         """Greedy policy of the learned reward on ``mdp`` (terminal value 0), as MaxEntIRL's."""
         check_fitted(self, "weights_")
         check_mdp(mdp)

@@ -69,12 +69,22 @@ import contextlib
 import math
 import struct
 import zlib
+from collections.abc import Iterator
 from io import BytesIO
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..core.checks import as_float_array, as_index_array, check_int, check_real
 from ..worlds.gridworld import ACTION_DELTAS, GridWorld
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.colors import Colormap
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+    from matplotlib.typing import RcKeyType
 
 __all__ = [
     "BOOK_RC", "TEXT_WIDTH_IN", "CSS_PX_PER_IN", "SAVE_DPI", "MIN_DISPLAY_PX",
@@ -128,7 +138,7 @@ PNG_KEY_FONT = "companion.min_font_pt"
 PNG_KEY_DPI = "companion.dpi"
 
 #: The rcParams of the book's matplotlib style (applied by :func:`use_book_style`).
-BOOK_RC = {
+BOOK_RC: dict[RcKeyType, Any] = {
     "figure.figsize": (TEXT_WIDTH_IN, 4.2),
     "figure.dpi": CSS_PX_PER_IN,
     "savefig.dpi": SAVE_DPI,
@@ -162,7 +172,7 @@ _MAX_COLS = {"plot": 2, "grid": 3}
 _PANEL_ASPECT = {"plot": 0.62, "grid": 1.0}
 
 
-def use_book_style():
+def use_book_style() -> None:
     """Apply the book's figure style (call once, in a page's set-up cell).
 
     Sets the rcParams in :data:`BOOK_RC` and, when running inside IPython, registers
@@ -192,14 +202,14 @@ def use_book_style():
 
 
 @contextlib.contextmanager
-def book_style():
+def book_style() -> Iterator[None]:
     """The book's rcParams for the duration of a ``with`` block (no formatter is registered)."""
     import matplotlib
     with matplotlib.rc_context(BOOK_RC):
         yield
 
 
-def _layout(n_panels, kind, cols):
+def _layout(n_panels: int, kind: str, cols: int | None) -> tuple[int, int, int]:
     n_panels = check_int(n_panels, "n_panels", low=1)
     if kind not in _MAX_COLS:
         raise ValueError(f"kind must be 'plot' or 'grid', got {kind!r}")
@@ -210,7 +220,8 @@ def _layout(n_panels, kind, cols):
     return n_panels, math.ceil(n_panels / cols), cols
 
 
-def figsize(n_panels=1, *, kind="plot", cols=None, panel_aspect=None):
+def figsize(n_panels: int = 1, *, kind: str = "plot", cols: int | None = None,
+            panel_aspect: float | None = None) -> tuple[float, float]:
     """Width and height (inches) of a figure of ``n_panels`` panels for the text column.
 
     Parameters
@@ -263,7 +274,8 @@ def figsize(n_panels=1, *, kind="plot", cols=None, panel_aspect=None):
     return (round(width, 2), round(height, 2))
 
 
-def subplots(n_panels=1, *, kind="plot", cols=None, panel_aspect=None, **kwargs):
+def subplots(n_panels: int = 1, *, kind: str = "plot", cols: int | None = None,
+             panel_aspect: float | None = None, **kwargs: Any) -> tuple[Figure, Any]:
     """A figure of ``n_panels`` axes sized by :func:`figsize`.
 
     Returns ``(fig, ax)`` for one panel and ``(fig, axes)`` with a flat array of exactly
@@ -284,7 +296,7 @@ def subplots(n_panels=1, *, kind="plot", cols=None, panel_aspect=None, **kwargs)
     return (fig, axes[0]) if n_panels == 1 else (fig, axes)
 
 
-def displayed_px(font_pt, fig_width_in, *, column_px=TEXT_COLUMN_PX):
+def displayed_px(font_pt: float, fig_width_in: float, *, column_px: float = TEXT_COLUMN_PX) -> float:
     """CSS px height of a ``font_pt`` font in a figure ``fig_width_in`` wide, as shown in the book.
 
     The book shows a figure at 100 CSS px per inch, shrunk to the column if wider.
@@ -302,33 +314,35 @@ def displayed_px(font_pt, fig_width_in, *, column_px=TEXT_COLUMN_PX):
 class _TextRecorder:
     """Collects the font size of every non-empty text a renderer draws."""
 
-    def __init__(self):
-        self.sizes = []
+    def __init__(self) -> None:
+        self.sizes: list[float] = []
 
     @contextlib.contextmanager
-    def recording(self):
+    def recording(self) -> Iterator[_TextRecorder]:
         from matplotlib.backends.backend_agg import RendererAgg
         draw_text, draw_tex = RendererAgg.draw_text, RendererAgg.draw_tex
         sizes = self.sizes
 
-        def text(renderer, gc, x, y, s, prop, angle, ismath=False, mtext=None):
+        def text(renderer: Any, gc: Any, x: float, y: float, s: str, prop: Any, angle: float,
+                 ismath: bool | str = False, mtext: Any = None) -> None:
             if str(s).strip():
                 sizes.append(prop.get_size_in_points())
             return draw_text(renderer, gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
 
-        def tex(renderer, gc, x, y, s, prop, angle, *, mtext=None):
+        def tex(renderer: Any, gc: Any, x: float, y: float, s: str, prop: Any, angle: float, *,
+                mtext: Any = None) -> None:
             if str(s).strip():
                 sizes.append(prop.get_size_in_points())
             return draw_tex(renderer, gc, x, y, s, prop, angle, mtext=mtext)
 
-        RendererAgg.draw_text, RendererAgg.draw_tex = text, tex
+        RendererAgg.draw_text, RendererAgg.draw_tex = text, tex  # type: ignore[method-assign]
         try:
             yield self
         finally:
-            RendererAgg.draw_text, RendererAgg.draw_tex = draw_text, draw_tex
+            RendererAgg.draw_text, RendererAgg.draw_tex = draw_text, draw_tex  # type: ignore[method-assign]
 
 
-def _render(fig, dpi, bbox_inches):
+def _render(fig: Figure, dpi: float, bbox_inches: Any) -> tuple[bytes, float | None]:
     from matplotlib.figure import Figure
     if not isinstance(fig, Figure):
         raise TypeError(f"fig must be a matplotlib Figure, got {type(fig).__name__}")
@@ -342,7 +356,7 @@ def _render(fig, dpi, bbox_inches):
     return buf.getvalue(), smallest
 
 
-def smallest_font_pt(fig):
+def smallest_font_pt(fig: Figure) -> float | None:
     """The smallest font size (points) of any non-empty text drawn in ``fig`` (None if none).
 
     Only text that is actually drawn counts (tick labels of hidden ticks do not).
@@ -350,7 +364,8 @@ def smallest_font_pt(fig):
     return _render(fig, 72, "tight")[1]
 
 
-def figure_png(fig, *, dpi=SAVE_DPI, bbox_inches="tight"):
+def figure_png(fig: Figure, *, dpi: float = SAVE_DPI,
+               bbox_inches: Any = "tight") -> tuple[bytes, dict[str, Any]]:
     """PNG bytes of ``fig`` with its smallest font size and dpi in ``tEXt`` chunks.
 
     Returns
@@ -368,7 +383,7 @@ def figure_png(fig, *, dpi=SAVE_DPI, bbox_inches="tight"):
     return png, {"min_font_pt": smallest, "dpi": float(dpi), "width_px": width, "height_px": height}
 
 
-def _ipython_png(fig):
+def _ipython_png(fig: Figure) -> tuple[str, dict[str, int]] | None:
     if not fig.axes and not fig.lines:                 # as IPython does: no image for an empty figure
         return None
     png, info = figure_png(fig)
@@ -377,7 +392,7 @@ def _ipython_png(fig):
     return base64.b64encode(png).decode("ascii"), {"width": width}
 
 
-def _add_png_text(png, text):
+def _add_png_text(png: bytes, text: dict[str, str]) -> bytes:
     """Insert ``tEXt`` chunks just before IEND."""
     if png[:8] != b"\x89PNG\r\n\x1a\n":
         raise ValueError("png is not a PNG image")
@@ -390,7 +405,7 @@ def _add_png_text(png, text):
     return png[:iend] + chunks + png[iend:]
 
 
-def read_png_text(png):
+def read_png_text(png: bytes | bytearray) -> dict[str, str]:
     """The ``tEXt`` chunks of PNG bytes, as a dict of str."""
     if png[:8] != b"\x89PNG\r\n\x1a\n":
         raise ValueError("png is not a PNG image")
@@ -406,7 +421,7 @@ def read_png_text(png):
     return out
 
 
-def readable_width(png, min_px=MIN_DISPLAY_PX):
+def readable_width(png: bytes | bytearray, min_px: float = MIN_DISPLAY_PX) -> float | None:
     """The narrowest display width, in CSS px, at which a figure's smallest text is shown at
     ``min_px`` CSS px, from the record :func:`figure_png` writes; ``None`` without one.
 
@@ -438,22 +453,22 @@ def readable_width(png, min_px=MIN_DISPLAY_PX):
 
 # --------------------------------------------------------------------------- grid pictures
 
-def _axes(ax, grid):
+def _axes(ax: Axes | None, grid: GridWorld) -> Axes:
     if ax is None:
         import matplotlib.pyplot as plt
         _, ax = plt.subplots(figsize=figsize(1, kind="grid"))
     return ax
 
 
-def _cell_pt(ax, grid):
+def _cell_pt(ax: Axes, grid: GridWorld) -> float:
     """Approximate side of one cell in points (before the layout engine trims the axes)."""
     box = ax.get_position()
-    w_in, h_in = ax.figure.get_size_inches()
+    w_in, h_in = ax.figure.get_size_inches()  # type: ignore[union-attr]  # (a SubFigure has none)
     side = min(box.width * w_in / grid.n_cols, box.height * h_in / grid.n_rows) * 72
     return side
 
 
-def _frame(ax, grid, title):
+def _frame(ax: Axes, grid: GridWorld, title: str | None) -> None:
     ax.set_xlim(-0.5, grid.n_cols - 0.5)
     ax.set_ylim(grid.n_rows - 0.5, -0.5)          # row 0 at the top, as in the printed matrix
     ax.set_aspect("equal")
@@ -469,19 +484,21 @@ def _frame(ax, grid, title):
         ax.set_title(title)
 
 
-def _rect(c, r, colour, alpha=1.0, **kwargs):
+def _rect(c: float | np.integer[Any], r: float | np.integer[Any], colour: str, alpha: float = 1.0,
+          **kwargs: Any) -> Rectangle:
     from matplotlib.patches import Rectangle
-    kw = dict(facecolor=colour, edgecolor="0.75", alpha=alpha, zorder=0)
+    kw: dict[str, Any] = dict(facecolor=colour, edgecolor="0.75", alpha=alpha, zorder=0)
     kw.update(kwargs)
     return Rectangle((c - 0.5, r - 0.5), 1, 1, **kw)
 
 
-def _check_grid(grid):
+def _check_grid(grid: object) -> None:
     if not isinstance(grid, GridWorld):
         raise TypeError(f"grid must be a GridWorld, got {type(grid).__name__}")
 
 
-def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start=True):
+def plot_policy(grid: GridWorld, policy: npt.ArrayLike, *, ax: Axes | None = None, title: str | None = None,
+                reference: npt.ArrayLike | None = None, show_start: bool = True) -> Axes:
     """Draw a deterministic policy as arrows on the grid.
 
     Parameters
@@ -545,9 +562,11 @@ def plot_policy(grid, policy, *, ax=None, title=None, reference=None, show_start
     return ax
 
 
-def plot_grid_values(grid, values, *, ax=None, title=None, cmap="Blues", fmt="{:g}",
-                     annotate=True, vmin=None, vmax=None, colorbar=None, colorbar_label=None,
-                     markers=True, fontsize=None):
+def plot_grid_values(grid: GridWorld, values: npt.ArrayLike, *, ax: Axes | None = None,
+                     title: str | None = None, cmap: str | Colormap = "Blues", fmt: str = "{:g}",
+                     annotate: bool = True, vmin: float | None = None, vmax: float | None = None,
+                     colorbar: bool | None = None, colorbar_label: str | None = None,
+                     markers: bool = True, fontsize: float | None = None) -> Axes:
     """Shade each cell by ``values[s]``, write the numbers in, mark the goal and trap cells.
 
     Parameters
@@ -600,7 +619,7 @@ def plot_grid_values(grid, values, *, ax=None, title=None, cmap="Blues", fmt="{:
             fontsize = float(np.clip(0.9 * cell / (0.6 * max(widest, 1)), *CELL_FONT_RANGE))
         # White text on dark cells, black on light ones, judged by the cell colour's luminance,
         # so that sequential and diverging colour maps both stay readable.
-        rgba = im.cmap(im.norm(values))
+        rgba: Any = im.cmap(im.norm(values))          # (n, 4): a colour per value
         luminance = rgba[:, :3] @ np.array([0.299, 0.587, 0.114])
         for s in range(grid.n_states):
             if grid.walls[s]:
@@ -632,7 +651,8 @@ def plot_grid_values(grid, values, *, ax=None, title=None, cmap="Blues", fmt="{:
     return ax
 
 
-def plot_visit_counts(grid, counts, *, ax=None, title="Demonstration visit counts", **kwargs):
+def plot_visit_counts(grid: GridWorld, counts: npt.ArrayLike, *, ax: Axes | None = None,
+                      title: str | None = "Demonstration visit counts", **kwargs: Any) -> Axes:
     """How often each cell appears in a data set, as a shaded, annotated grid.
 
     Other keyword arguments go to :func:`plot_grid_values`.

@@ -8,13 +8,16 @@ and in Jupyter alike.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = ["markdown_table", "text_table", "r_matrix", "about"]
 
 
-def _cell(value, digits):
+def _cell(value: object, digits: int) -> str:
     if isinstance(value, (bool, np.bool_)):
         return str(bool(value))
     if isinstance(value, numbers.Integral):
@@ -24,7 +27,8 @@ def _cell(value, digits):
     return str(value)
 
 
-def _rows(headers, rows, digits):
+def _rows(headers: Sequence[Any], rows: Iterable[Iterable[object]],
+          digits: int) -> tuple[list[str], list[list[str]]]:
     headers = [str(h) for h in headers]
     if not headers:
         raise ValueError("headers must not be empty")
@@ -37,7 +41,7 @@ def _rows(headers, rows, digits):
     return headers, body
 
 
-def markdown_table(headers, rows, *, digits=3):
+def markdown_table(headers: Sequence[object], rows: Iterable[Iterable[object]], *, digits: int = 3) -> str:
     """A GitHub/MyST markdown table; numbers rounded to ``digits`` decimals.
 
     Examples
@@ -54,16 +58,16 @@ def markdown_table(headers, rows, *, digits=3):
     return "\n".join(lines)
 
 
-def text_table(headers, rows, *, digits=3):
+def text_table(headers: Sequence[object], rows: Iterable[Iterable[object]], *, digits: int = 3) -> str:
     """A plain-text table with aligned columns (for ``print``)."""
     headers, body = _rows(headers, rows, digits)
     widths = [max(len(h), *(len(r[j]) for r in body)) if body else len(h) for j, h in enumerate(headers)]
-    def fmt(cells):
+    def fmt(cells: list[str]) -> str:
         return "  ".join(c.rjust(w) if _is_number(c) else c.ljust(w) for c, w in zip(cells, widths)).rstrip()
     return "\n".join([fmt(headers)] + [fmt(r) for r in body])
 
 
-def r_matrix(matrix):
+def r_matrix(matrix: npt.ArrayLike) -> str:
     """Format an integer matrix the way R's ``print(matrix)`` does.
 
     Examples
@@ -87,7 +91,7 @@ def r_matrix(matrix):
     return "\n".join(lines)
 
 
-def about(value, *, margin=0.05):
+def about(value: float, *, margin: float = 0.05) -> int | float:
     """A round figure for a count that the last bits of the arithmetic can move a little.
 
     An optimiser's iteration count stops where a gradient first falls below a tolerance, and a
@@ -126,7 +130,7 @@ def about(value, *, margin=0.05):
     return int(round(best)) if best >= 1 else best
 
 
-def _is_number(text):
+def _is_number(text: str) -> bool:
     try:
         float(text)
     except ValueError:

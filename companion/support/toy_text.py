@@ -51,14 +51,23 @@ from __future__ import annotations
 
 import numbers
 from collections.abc import Mapping, Sequence
+from typing import Any, Self
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
+from numpy.typing import NDArray
 
-from ..core.checks import (as_float_array, as_index_array, check_gamma, check_int, check_probability,
-                      check_seed)
-from ..core.demos import Demonstrations, Trajectory, make_actor
+from ..core.checks import (
+    as_float_array,
+    as_index_array,
+    check_gamma,
+    check_int,
+    check_probability,
+    check_seed,
+)
+from ..core.demos import Demonstrations, Policy, Trajectory, make_actor
 from ..core.mdp import TabularMDP, check_mdp, sample_index, start_distribution
 
 __all__ = ["GymnasiumMDP", "from_gymnasium", "record_episodes", "MDPEnv", "register_envs",
@@ -91,7 +100,13 @@ class GymnasiumMDP(TabularMDP):
         The registered id of the environment read, when it has one.
     """
 
-    def replace(self, *, rewards=None, **kwargs):
+    n_observations: int
+    observation: NDArray[np.int64]
+    terminal_copy: NDArray[np.int64]
+    transition_reward: NDArray[np.float64]
+    env_id: str | None
+
+    def replace(self, *, rewards: npt.ArrayLike | None = None, **kwargs: Any) -> Self:
         """:meth:`TabularMDP.replace <companion.core.mdp.TabularMDP.replace>`; with ``rewards``, the
         per-successor rewards (``transition_reward``, what :class:`MDPEnv` pays) follow them.
 
@@ -102,13 +117,13 @@ class GymnasiumMDP(TabularMDP):
             new.transition_reward = _successor_rewards(new)
         return new
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (f"GymnasiumMDP(env_id={self.env_id!r}, n_observations={self.n_observations}, "
                 f"n_states={self.n_states}, n_actions={self.n_actions}, "
                 f"K={self.n_successors}, gamma={self.gamma})")
 
 
-def _successor_rewards(mdp):
+def _successor_rewards(mdp: TabularMDP) -> NDArray[np.float64]:
     """Reward paid on moving to each listed successor, (S, A, K)."""
     if mdp.state_reward is not None:
         return mdp.state_reward[mdp.next_states]
@@ -116,7 +131,7 @@ def _successor_rewards(mdp):
 
 
 # ============================================================================ from Gymnasium
-def _space_size(space, what):
+def _space_size(space: object, what: str) -> int | None:
     if space is None:
         return None
     if not isinstance(space, spaces.Discrete):
@@ -127,7 +142,7 @@ def _space_size(space, what):
     return int(space.n)
 
 
-def _table_size(u, attr, space_attr):
+def _table_size(u: object, attr: str, space_attr: str) -> int:
     """``nS``/``nA`` from the attribute or the space, checked to agree."""
     from_space = _space_size(getattr(u, space_attr, None), space_attr)
     n = getattr(u, attr, None)
@@ -143,7 +158,7 @@ def _table_size(u, attr, space_attr):
     return int(n)
 
 
-def _flatten(table, n_s, n_a):
+def _flatten(table: object, n_s: int, n_a: int) -> tuple[NDArray[Any], ...]:
     """Gymnasium's P as flat arrays (state, action, p, next, reward, terminated)."""
     if not isinstance(table, (Mapping, Sequence)) or isinstance(table, (str, bytes)):
         raise ValueError(f"env.P must map states to actions to transition lists, got "
@@ -189,7 +204,7 @@ def _flatten(table, n_s, n_a):
     return state[keep], action[keep], prob[keep], nxt[keep], reward[keep], term[keep]
 
 
-def _start_from_env(u, start, n_s):
+def _start_from_env(u: object, start: int | npt.ArrayLike | None, n_s: int) -> NDArray[np.float64]:
     if start is not None:
         return start_distribution(start, n_s)
     for attr in ("initial_state_distrib", "isd"):
@@ -204,7 +219,8 @@ def _start_from_env(u, start, n_s):
                      "pass start= (a state index or a distribution over the nS states)")
 
 
-def from_gymnasium(env, *, gamma=0.99, start=None, goals=None):
+def from_gymnasium(env: object, *, gamma: float = 0.99, start: int | npt.ArrayLike | None = None,
+                   goals: npt.ArrayLike | None = None) -> GymnasiumMDP:
     """Read a tabular Gymnasium environment into a :class:`GymnasiumMDP`, exactly.
 
     Parameters
@@ -297,7 +313,8 @@ def from_gymnasium(env, *, gamma=0.99, start=None, goals=None):
     start_dist[:n_s] = _start_from_env(u, start, n_s)
 
     if goals is None:
-        goal_states = np.unique(nxt[term & (reward == reward[term].max())]) if term.any() else []
+        goal_states: npt.ArrayLike = (np.unique(nxt[term & (reward == reward[term].max())])
+                                      if term.any() else [])
     else:
         goal_states = as_index_array(goals, "goals", n=n_s, ndim=1)
         never = goal_states[copy_of[goal_states] < 0]
@@ -320,7 +337,8 @@ def from_gymnasium(env, *, gamma=0.99, start=None, goals=None):
     return mdp
 
 
-def record_episodes(env, policy, n_episodes, *, mdp, seed=None, epsilon=0.0):
+def record_episodes(env: gym.Env[Any, Any], policy: Policy, n_episodes: int, *, mdp: GymnasiumMDP,
+                    seed: int | np.integer[Any] | None = None, epsilon: float = 0.0) -> Demonstrations:
     """Play ``policy`` in the real Gymnasium environment and keep the episodes as
     :class:`~companion.core.demos.Demonstrations` over ``mdp``'s states.
 
@@ -403,7 +421,7 @@ _TOY_TEXT_ACTIONS = {
 }
 
 
-def _action_names(u, n_a):
+def _action_names(u: object, n_a: int) -> tuple[str, ...] | None:
     names = _TOY_TEXT_ACTIONS.get(type(u).__name__)
     return names if names is not None and len(names) == n_a else None
 
@@ -449,7 +467,15 @@ class MDPEnv(gym.Env):
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
 
-    def __init__(self, mdp, *, render_mode=None):
+    mdp: TabularMDP
+    observation_space: spaces.Discrete
+    action_space: spaces.Discrete
+    initial_state_distrib: NDArray[np.float64]
+    state: int | None
+    lastaction: int | None
+    _table: dict[int, dict[int, list[tuple[float, int, float, bool]]]] | None
+
+    def __init__(self, mdp: TabularMDP, *, render_mode: str | None = None) -> None:
         check_mdp(mdp)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'ansi', got {render_mode!r}")
@@ -464,18 +490,20 @@ class MDPEnv(gym.Env):
         else:
             self._reward = _successor_rewards(mdp)
         self._cdf = np.cumsum(mdp.probs, axis=-1)
-        self.initial_state_distrib = np.bincount(self._obs, weights=mdp.start_dist, minlength=n_obs)
+        # (numpy's stubs type bincount as ints; with weights it counts in floats)
+        self.initial_state_distrib = np.bincount(  # type: ignore[assignment]
+            self._obs, weights=mdp.start_dist, minlength=n_obs)
         self.state = None
         self.lastaction = None
         self._table = None
 
     @property
-    def P(self):
+    def P(self) -> dict[int, dict[int, list[tuple[float, int, float, bool]]]]:
         if self._table is None:
             self._table = self._build_table()
         return self._table
 
-    def _build_table(self):
+    def _build_table(self) -> dict[int, dict[int, list[tuple[float, int, float, bool]]]]:
         mdp, obs = self.mdp, self._obs
         n_obs = self.observation_space.n
         # One companion state per observation: the live one where there is one.
@@ -494,7 +522,8 @@ class MDPEnv(gym.Env):
                 for a in range(mdp.n_actions)}
         return table
 
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[int, dict[str, Any]]:
         """Start an episode; ``options={"state": s}`` starts it in companion state ``s``.
 
         ``s`` must be a non-terminal state: a Gymnasium episode starts live (``reset``
@@ -522,7 +551,7 @@ class MDPEnv(gym.Env):
         self.lastaction = None
         return int(self._obs[self.state]), {"state": int(self.state)}
 
-    def step(self, action):
+    def step(self, action: int | np.integer[Any]) -> tuple[int, float, bool, bool, dict[str, Any]]:
         if self.state is None:
             raise RuntimeError("call reset() before step()")
         if self.mdp.terminal[self.state]:
@@ -538,7 +567,7 @@ class MDPEnv(gym.Env):
         return (int(self._obs[s2]), float(self._reward[s, a, k]), bool(self.mdp.terminal[s2]),
                 False, {"state": s2, "prob": float(self.mdp.probs[s, a, k])})
 
-    def render(self):
+    def render(self) -> str | None:
         if self.render_mode is None:
             gym.logger.warn("render() was called without a render_mode; create the environment "
                             "with render_mode='ansi'")
@@ -556,12 +585,13 @@ class MDPEnv(gym.Env):
             where += f" (after {mdp.action_names[self.lastaction]})"
         return where
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"MDPEnv({self.mdp!r})"
 
 
 # ============================================================================ registration
-def make_gridworld(render_mode=None, desc=None, **kwargs):
+def make_gridworld(render_mode: str | None = None, desc: str | Sequence[str] | None = None,
+                   **kwargs: Any) -> MDPEnv:
     """``companion/GridWorld-v0``: :class:`~companion.worlds.gridworld.GridWorld` (the source's 5 x 5
     world by default); ``desc`` is an ASCII map for :meth:`~companion.worlds.gridworld.GridWorld.from_map`, the other
     keywords go to the world."""
@@ -570,19 +600,19 @@ def make_gridworld(render_mode=None, desc=None, **kwargs):
     return MDPEnv(world, render_mode=render_mode)
 
 
-def make_corridor(render_mode=None, **kwargs):
+def make_corridor(render_mode: str | None = None, **kwargs: Any) -> MDPEnv:
     """``companion/Corridor-v0``: the tightrope :class:`~companion.worlds.corridor.Corridor`."""
     from ..worlds.corridor import Corridor
     return MDPEnv(Corridor(**kwargs), render_mode=render_mode)
 
 
-def make_cue_maze(render_mode=None, **kwargs):
+def make_cue_maze(render_mode: str | None = None, **kwargs: Any) -> MDPEnv:
     """``companion/CueMaze-v0``: the T-maze :class:`~companion.worlds.cue_maze.CueMaze`."""
     from ..worlds.cue_maze import CueMaze
     return MDPEnv(CueMaze(**kwargs), render_mode=render_mode)
 
 
-def make_braking_road(render_mode=None, **kwargs):
+def make_braking_road(render_mode: str | None = None, **kwargs: Any) -> MDPEnv:
     """``companion/BrakingRoad-v0``: :class:`~companion.worlds.braking_road.BrakingRoad`."""
     from ..worlds.braking_road import BrakingRoad
     return MDPEnv(BrakingRoad(**kwargs), render_mode=render_mode)
@@ -597,7 +627,7 @@ COMPANION_ENV_IDS = {
 }
 
 
-def register_envs():
+def register_envs() -> list[str]:
     """Register the companion's worlds with Gymnasium; returns the list of ids.
 
     An explicit call (importing the module registers nothing), safe to repeat: ids already in

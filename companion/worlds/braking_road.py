@@ -12,11 +12,16 @@ de Haan, P., Jayaraman, D. & Levine, S. (2019). Causal confusion in imitation le
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from ..core.checks import RandomLike, as_index_array, check_gamma, check_int, check_rng
 from ..core.demos import Demonstrations
 from ..core.mdp import TabularMDP
-from ..core.checks import as_index_array, check_gamma, check_int, check_rng
-import numpy as np
-
 
 __all__ = ["ROAD_ACTIONS", "DRIVE", "BRAKE", "BrakingRoad"]
 
@@ -73,7 +78,18 @@ class BrakingRoad(TabularMDP):
     [[6, 6], [6, 7], [0, 1], [0, 7], [2, 3], [2, 7]]
     """
 
-    def __init__(self, length=16, brake_steps=4, reaction=(9, 12), *, stretch=4, gamma=0.99):
+    length: int
+    brake_steps: int
+    reaction: tuple[int, int]
+    stretch: int
+    distance: NDArray[np.int64]
+    progress: NDArray[np.int64]
+    light: NDArray[np.bool_]
+    CRASH: int
+    HALT: int
+
+    def __init__(self, length: int = 16, brake_steps: int = 4, reaction: Sequence[int] = (9, 12), *,
+                 stretch: int = 4, gamma: float = 0.99) -> None:
         length = check_int(length, "length", low=1)
         brake_steps = check_int(brake_steps, "brake_steps", low=1)
         if np.ndim(reaction) != 1 or len(reaction) != 2:
@@ -101,11 +117,11 @@ class BrakingRoad(TabularMDP):
                          start=(length - 1) * B, action_names=ROAD_ACTIONS)
 
     @property
-    def n_stretches(self):
+    def n_stretches(self) -> int:
         """Number of stretches of road in :meth:`features` (the nearest one is stretch 0)."""
         return -(-self.length // self.stretch)
 
-    def to_state(self, distance, progress):
+    def to_state(self, distance: int, progress: int) -> int:
         """Index of the state ``(distance, progress)``.
 
         >>> BrakingRoad(length=3, brake_steps=2, reaction=(2, 3)).to_state(2, 1)
@@ -115,7 +131,7 @@ class BrakingRoad(TabularMDP):
         k = check_int(progress, "progress", low=0, high=self.brake_steps - 1)
         return (d - 1) * self.brake_steps + k
 
-    def brake_probability(self):
+    def brake_probability(self) -> NDArray[np.float64]:
         """The expert's probability of braking in every state, (S,).
 
         >>> road = BrakingRoad(length=5, brake_steps=2, reaction=(2, 4))
@@ -129,12 +145,12 @@ class BrakingRoad(TabularMDP):
         p = np.where(d > high, 0.0, p)                 # far away: drive, even after a brake
         return np.where(self.terminal, 0.0, p)
 
-    def expert_policy(self):
+    def expert_policy(self) -> NDArray[np.float64]:
         """The expert as a stochastic policy (S, 2): columns drive, brake."""
         p = self.brake_probability()
         return np.c_[1.0 - p, p]
 
-    def labeller(self, rng=None):
+    def labeller(self, rng: RandomLike = None) -> Callable[[int], int]:
         """The expert on call, for DAgger: ``state -> action`` drawn from its policy.
 
         One ``rng.random()`` per question.
@@ -147,11 +163,11 @@ class BrakingRoad(TabularMDP):
         rng = check_rng(rng)
         p = self.brake_probability()
 
-        def ask(s):
+        def ask(s: int) -> int:
             return int(rng.random() < p[int(s)])
         return ask
 
-    def features(self, *, light=True, stretch=None):
+    def features(self, *, light: bool = True, stretch: int | None = None) -> NDArray[np.float64]:
         """One-hot stretch of road (nearest first), then the brake light; terminal rows zero.
 
         Parameters
@@ -174,7 +190,7 @@ class BrakingRoad(TabularMDP):
             out = np.hstack([out, (self.light & live).astype(float)[:, None]])
         return out
 
-    def feature_names(self, *, light=True, stretch=None):
+    def feature_names(self, *, light: bool = True, stretch: int | None = None) -> list[str]:
         """Names of the columns of :meth:`features`, e.g. ``"distance 1-4"`` and ``"light"``."""
         width = self.stretch if stretch is None else check_int(stretch, "stretch", low=1)
         n = -(-self.length // width)
@@ -184,7 +200,8 @@ class BrakingRoad(TabularMDP):
             names.append(f"distance {lo}" if lo == hi else f"distance {lo}-{hi}")
         return names + (["light"] if light else [])
 
-    def stretch_table(self, policy=None, demos=None):
+    def stretch_table(self, policy: npt.ArrayLike | None = None, demos: Demonstrations | None = None
+                      ) -> NDArray[np.int64] | tuple[NDArray[np.int64], NDArray[np.float64]]:
         """Action or data summary per (stretch, light) cell of the clone's input.
 
         With ``policy`` (an action per state, (S,)): the action in each cell, -1 where no
@@ -225,6 +242,6 @@ class BrakingRoad(TabularMDP):
             share = np.where(counts > 0, brakes / np.maximum(counts, 1), np.nan)
         return counts.reshape(-1, 2), share.reshape(-1, 2)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (f"BrakingRoad(length={self.length}, brake_steps={self.brake_steps}, "
                 f"reaction={self.reaction}, stretch={self.stretch})")

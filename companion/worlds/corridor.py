@@ -33,8 +33,9 @@ The expert's cost is 0 at every horizon; a policy that always errs pays 1 at eve
 
 from __future__ import annotations
 
-
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
 from ..core.checks import check_gamma, check_int
 from ..core.demos import uniform_start
@@ -90,7 +91,15 @@ class Corridor(TabularMDP):
     True
     """
 
-    def __init__(self, length=10, width=1, *, start=None, gamma=0.99):
+    length: int
+    width: int
+    n_lateral: int
+    position: NDArray[np.int64]
+    offset: NDArray[np.int64]
+    on_rope: NDArray[np.bool_]
+
+    def __init__(self, length: int = 10, width: int = 1, *, start: int | npt.ArrayLike | None = None,
+                 gamma: float = 0.99) -> None:
         length = check_int(length, "length", low=1)
         width = check_int(width, "width", low=1)
         gamma = check_gamma(gamma)
@@ -111,7 +120,7 @@ class Corridor(TabularMDP):
         super().__init__(next_states, -entering_cost, gamma, start=start_dist,
                          action_names=CORRIDOR_ACTIONS)
 
-    def _start_distribution(self, start, n_states):
+    def _start_distribution(self, start: int | npt.ArrayLike | None, n_states: int) -> NDArray[np.float64]:
         if start is None:
             return self.on_rope / self.on_rope.sum()
         if np.ndim(start) == 0:
@@ -124,21 +133,21 @@ class Corridor(TabularMDP):
 
     # ------------------------------------------------------------------ geometry
     @property
-    def cost(self):
+    def cost(self) -> NDArray[np.float64]:
         """Per-step cost ``c(s, a) = -reward`` in {0, 1}, shape (S, A)."""
         return 0.0 - self.reward          # "0.0 -" avoids printing -0.0
 
     @property
-    def rope_states(self):
+    def rope_states(self) -> NDArray[np.int64]:
         """Indices of the rope states (offset 0), the only states the expert ever visits."""
         return np.flatnonzero(self.on_rope)
 
     @property
-    def ground_states(self):
+    def ground_states(self) -> NDArray[np.int64]:
         """Indices of the off-rope states, where no expert demonstration ever goes."""
         return np.flatnonzero(~self.on_rope)
 
-    def to_state(self, position, offset):
+    def to_state(self, position: int, offset: int) -> int:
         """State index of rope ``position`` and lateral ``offset`` (0 is the rope).
 
         >>> Corridor(length=5, width=2).to_state(1, -2)
@@ -148,7 +157,7 @@ class Corridor(TabularMDP):
         off = check_int(offset, "offset", low=-self.width, high=self.width)
         return pos * self.n_lateral + off + self.width
 
-    def with_start(self, start):
+    def with_start(self, start: int | npt.ArrayLike | None) -> Corridor:
         """A copy with another start: as the ``start`` parameter, or a list of state indices.
 
         An integer array of state indices means "uniformly among these states"; a float array
@@ -168,7 +177,7 @@ class Corridor(TabularMDP):
         return self.replace(start=self._start_distribution(start, self.n_states))
 
     # ------------------------------------------------------------------ policies and features
-    def expert_policy(self):
+    def expert_policy(self) -> NDArray[np.int64]:
         """The expert: ``forward`` on the rope, a step towards the rope on the ground, (S,).
 
         It is optimal at every horizon (its cost is 0 from every rope state) and it recovers
@@ -176,7 +185,7 @@ class Corridor(TabularMDP):
         """
         return np.where(self.offset < 0, RIGHT, np.where(self.offset > 0, LEFT, FORWARD)).astype(np.int64)
 
-    def lateral_features(self):
+    def lateral_features(self) -> NDArray[np.float64]:
         """Indicators of the off-rope offsets, shape (S, 2 * width): where the walker stands.
 
         The rope is the reference category (a row of zeros), as in R's treatment coding, so a
@@ -192,7 +201,7 @@ class Corridor(TabularMDP):
         onehot = np.eye(self.n_lateral)[self.offset + self.width]
         return np.delete(onehot, self.width, axis=1)
 
-    def contact_features(self):
+    def contact_features(self) -> NDArray[np.float64]:
         """Indicator of *ground underfoot*, shape (S, 1): the side of a fall is hidden.
 
         A partial observation (rope is the reference, 0): off the rope the walker cannot tell
@@ -204,6 +213,6 @@ class Corridor(TabularMDP):
         """
         return (~self.on_rope).astype(float)[:, None]
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (f"Corridor(length={self.length}, width={self.width}, n_states={self.n_states}, "
                 f"n_actions={self.n_actions})")

@@ -6,10 +6,12 @@ current cell cannot, and one given enough history can (:meth:`CueMaze.observatio
 """
 
 from __future__ import annotations
-from ..core.mdp import TabularMDP
-from ..core.checks import check_gamma, check_int
-import numpy as np
 
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.checks import check_gamma, check_int
+from ..core.mdp import TabularMDP
 
 __all__ = ["CUE_ACTIONS", "CueMaze"]
 
@@ -59,7 +61,16 @@ class CueMaze(TabularMDP):
     [6, 4, 5]
     """
 
-    def __init__(self, length=4, *, gamma=0.95):
+    length: int
+    cue: NDArray[np.int64]
+    cell: NDArray[np.int64]
+    CORRECT: int
+    WRONG: int
+    DEAD_END: int
+    start_states: NDArray[np.int64]
+    junction_states: NDArray[np.int64]
+
+    def __init__(self, length: int = 4, *, gamma: float = 0.95) -> None:
         length = check_int(length, "length", low=1)
         gamma = check_gamma(gamma)
         n_cells = length + 1
@@ -88,7 +99,7 @@ class CueMaze(TabularMDP):
         super().__init__(nxt, rewards, gamma, terminal=[self.CORRECT, self.WRONG, self.DEAD_END],
                          goals=[self.CORRECT], start=start, action_names=CUE_ACTIONS)
 
-    def to_state(self, cue, cell):
+    def to_state(self, cue: int, cell: int) -> int:
         """Index of the state with ``cue`` (0 left, 1 right) in ``cell``.
 
         >>> CueMaze(length=2).to_state(1, 0)
@@ -98,7 +109,7 @@ class CueMaze(TabularMDP):
         cell = check_int(cell, "cell", low=0, high=self.length)
         return cue * (self.length + 1) + cell
 
-    def expert_policy(self):
+    def expert_policy(self) -> NDArray[np.int64]:
         """Walk on, then turn to the cued side: an action per state, (S,).
 
         >>> CueMaze(length=1).expert_policy().tolist()
@@ -107,7 +118,7 @@ class CueMaze(TabularMDP):
         at_junction = self.cell == self.length
         return np.where(at_junction, 1 + self.cue, 0).astype(np.int64)
 
-    def observation_features(self):
+    def observation_features(self) -> NDArray[np.float64]:
         """What the learner sees now: one-hot cell, then "cue left"/"cue right" shown in cell 0.
 
         Shape (S, length + 3); terminal rows are zero. Two states that differ only in the
@@ -123,7 +134,7 @@ class CueMaze(TabularMDP):
         out[shown, self.length + 1 + self.cue[shown]] = 1.0
         return out
 
-    def window_features(self, lags):
+    def window_features(self, lags: int) -> NDArray[np.float64]:
         """The current observation and the ``lags`` previous ones, side by side (frame stacking).
 
         Shape (S, (lags + 1) (length + 3)); block ``j`` is the observation ``j`` steps ago,
@@ -146,7 +157,7 @@ class CueMaze(TabularMDP):
             blocks.append(block)
         return np.hstack(blocks)
 
-    def memory_features(self):
+    def memory_features(self) -> NDArray[np.float64]:
         """The current observation plus the cue remembered from cell 0, (S, length + 5).
 
         >>> maze = CueMaze(length=1)
@@ -158,5 +169,5 @@ class CueMaze(TabularMDP):
         memory[live, self.cue[live]] = 1.0
         return np.hstack([self.observation_features(), memory])
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"CueMaze(length={self.length}, n_states={self.n_states})"

@@ -7,30 +7,34 @@ map as a matrix makes "features of every state" one indexing operation (``phi[st
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
 from ..core.checks import as_float_array, check_int
-from .gridworld import GridWorld
 from ..core.mdp import TabularMDP
+from .gridworld import GridWorld
 
 __all__ = ["onehot_states", "row_col_onehot", "goal_distance", "hazard_indicator",
            "stack_features", "feature_names_row_col"]
 
 
-def _check_grid(grid):
+def _check_grid(grid: object) -> GridWorld:
     if not isinstance(grid, GridWorld):
         raise TypeError(f"grid must be a GridWorld, got {type(grid).__name__}")
     return grid
 
 
-def onehot_states(n_states):
+def onehot_states(n_states: int | np.integer[Any] | TabularMDP) -> NDArray[np.float64]:
     """The identity feature map: one indicator per state, shape (S, S)."""
     if isinstance(n_states, TabularMDP):
         n_states = n_states.n_states
     return np.eye(check_int(n_states, "n_states", low=1))
 
 
-def row_col_onehot(grid):
+def row_col_onehot(grid: GridWorld) -> NDArray[np.float64]:
     """One-hot row followed by one-hot column: shape (S, n_rows + n_cols).
 
     The source chapter's cloning features. With an intercept in the model, the last row
@@ -48,13 +52,13 @@ def row_col_onehot(grid):
     return np.hstack([np.eye(grid.n_rows)[rows], np.eye(grid.n_cols)[cols]])
 
 
-def feature_names_row_col(grid):
+def feature_names_row_col(grid: GridWorld) -> list[str]:
     """Names ``r1..rN, c1..cM`` of :func:`row_col_onehot`'s columns (R's 1-based names)."""
     grid = _check_grid(grid)
     return [f"r{i + 1}" for i in range(grid.n_rows)] + [f"c{j + 1}" for j in range(grid.n_cols)]
 
 
-def goal_distance(grid, *, normalise=True):
+def goal_distance(grid: GridWorld, *, normalise: bool = True) -> NDArray[np.float64]:
     """Manhattan distance to the nearest goal, shape (S, 1); scaled to [0, 1] by default."""
     grid = _check_grid(grid)
     rows, cols = np.divmod(np.arange(grid.n_states), grid.n_cols)
@@ -65,13 +69,13 @@ def goal_distance(grid, *, normalise=True):
     return dist[:, None]
 
 
-def hazard_indicator(grid):
+def hazard_indicator(grid: GridWorld) -> NDArray[np.float64]:
     """Indicator of trap cells, shape (S, 1)."""
     grid = _check_grid(grid)
     return grid.traps.astype(float)[:, None]
 
 
-def stack_features(*maps):
+def stack_features(*maps: npt.ArrayLike) -> NDArray[np.float64]:
     """Concatenate feature maps with the same number of rows."""
     if not maps:
         raise ValueError("maps must contain at least one feature matrix")

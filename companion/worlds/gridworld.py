@@ -13,7 +13,12 @@ discount 0.95. :meth:`GridWorld.from_map` builds one from an ASCII picture.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any, Self
+
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
 from ..core.checks import as_index_array, check_int, check_probability, check_real
 from ..core.mdp import TabularMDP
@@ -81,15 +86,28 @@ class GridWorld(TabularMDP):
     # Cleared by replace(rewards=...): they no longer describe the copy's rewards.
     _reward_attributes = ("goal_reward", "trap_reward", "step_reward")
 
-    def __init__(self, shape=(5, 5), *, start=(0, 0), goals=None, traps=None,
-                 walls=(), goal_reward=10.0, trap_reward=-10.0, step_reward=-0.1,
-                 gamma=0.95, slip=0.0):
+    n_rows: int
+    n_cols: int
+    walls: NDArray[np.bool_]
+    traps: NDArray[np.bool_]
+    slip: float
+    goal_reward: float | None          # None on a copy with other rewards (replace)
+    trap_reward: float | None
+    step_reward: float | None
+
+    def __init__(self, shape: int | Sequence[int] = (5, 5), *, start: Sequence[int] = (0, 0),
+                 goals: Sequence[Sequence[int]] | None = None,
+                 traps: Sequence[Sequence[int]] | None = None,
+                 walls: Sequence[Sequence[int]] = (), goal_reward: float = 10.0,
+                 trap_reward: float = -10.0, step_reward: float = -0.1, gamma: float = 0.95,
+                 slip: float = 0.0) -> None:
         if np.ndim(shape) == 0:
             shape = (shape, shape)
-        if len(shape) != 2:
+        # (a pair from here on, which mypy cannot tell from np.ndim)
+        if len(shape) != 2:  # type: ignore[arg-type]
             raise ValueError(f"shape must be an int or a pair (n_rows, n_cols), got {shape!r}")
-        n_rows = check_int(shape[0], "shape[0]", low=1)
-        n_cols = check_int(shape[1], "shape[1]", low=1)
+        n_rows = check_int(shape[0], "shape[0]", low=1)  # type: ignore[index]
+        n_cols = check_int(shape[1], "shape[1]", low=1)  # type: ignore[index]
         self.n_rows, self.n_cols = n_rows, n_cols
         n = n_rows * n_cols
         if goals is None:
@@ -97,7 +115,7 @@ class GridWorld(TabularMDP):
         if traps is None:
             traps = [(n_rows // 2, n_cols // 2)] if min(n_rows, n_cols) >= 3 else []
 
-        def cells(arg, name):
+        def cells(arg: Sequence[Sequence[int]], name: str) -> NDArray[np.int64]:
             arr = _cell_array(arg, name)
             if arr.size and (arr[:, 0].min() < 0 or arr[:, 0].max() >= n_rows
                              or arr[:, 1].min() < 0 or arr[:, 1].max() >= n_cols):
@@ -152,7 +170,7 @@ class GridWorld(TabularMDP):
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_map(cls, rows, **kwargs):
+    def from_map(cls, rows: str | Sequence[str], **kwargs: Any) -> Self:
         """Build a gridworld from an ASCII map, one string per row.
 
         Symbols: ``.`` free, ``S`` start (exactly one), ``G`` goal, ``X`` trap, ``#`` wall.
@@ -173,7 +191,7 @@ class GridWorld(TabularMDP):
             raise ValueError("rows must be a non-empty list of non-empty strings")
         if len({len(r) for r in rows}) != 1:
             raise ValueError(f"rows must all have the same length, got lengths {[len(r) for r in rows]}")
-        found = {k: [] for k in MAP_SYMBOLS}
+        found: dict[str, list[tuple[int, int]]] = {k: [] for k in MAP_SYMBOLS}
         for i, line in enumerate(rows):
             for j, ch in enumerate(line):
                 if ch not in MAP_SYMBOLS:
@@ -186,31 +204,31 @@ class GridWorld(TabularMDP):
                    traps=found["X"], walls=found["#"], **kwargs)
 
     # ------------------------------------------------------------------ geometry
-    def to_rc(self, state):
+    def to_rc(self, state: npt.ArrayLike) -> tuple[int, int] | tuple[NDArray[np.int64], NDArray[np.int64]]:
         """(row, column) of a state index (vectorised over arrays)."""
         s = as_index_array(state, "state", n=self.n_states)
         r, c = np.divmod(s, self.n_cols)
         return (int(r), int(c)) if s.ndim == 0 else (r, c)
 
-    def to_state(self, row, col):
+    def to_state(self, row: int, col: int) -> int:
         """State index of a (row, column) cell."""
         row = check_int(row, "row", low=0, high=self.n_rows - 1)
         col = check_int(col, "col", low=0, high=self.n_cols - 1)
         return row * self.n_cols + col
 
     @property
-    def nonterminal_states(self):
+    def nonterminal_states(self) -> NDArray[np.int64]:
         """The cells an episode can start in (neither terminal nor a wall), as state indices."""
         return np.flatnonzero(~self.terminal & ~self.walls)
 
-    def as_grid(self, values):
+    def as_grid(self, values: npt.ArrayLike) -> NDArray[Any]:
         """Reshape a per-state vector (S,) into an (n_rows, n_cols) array."""
         values = np.asarray(values)
         if values.shape[:1] != (self.n_states,):
             raise ValueError(f"values must have length {self.n_states}, got shape {values.shape}")
         return values.reshape(self.n_rows, self.n_cols, *values.shape[1:])
 
-    def render(self, policy=None):
+    def render(self, policy: npt.ArrayLike | None = None) -> str:
         """An ASCII picture of the grid; with ``policy``, arrows on the open cells."""
         arrows = "^v<>"
         if policy is not None:
@@ -238,13 +256,13 @@ class GridWorld(TabularMDP):
             out.append("".join(line))
         return "\n".join(out)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (f"GridWorld(shape=({self.n_rows}, {self.n_cols}), n_goals={int(self.goals.sum())}, "
                 f"n_traps={int(self.traps.sum())}, n_walls={int(self.walls.sum())}, "
                 f"slip={self.slip}, gamma={self.gamma})")
 
 
-def _cell_array(arg, name):
+def _cell_array(arg: object, name: str) -> NDArray[np.int64]:
     """``arg``, a sequence of (row, col) cells, as an int array (n, 2); refused otherwise.
 
     A flat sequence of integers is refused, even one of length two: ``[4, 4]`` could mean the
@@ -270,7 +288,7 @@ def _cell_array(arg, name):
     return as_index_array(arr, name)
 
 
-def source_gridworld():
+def source_gridworld() -> GridWorld:
     """The source chapter's 5 x 5 world (start top-left, goal bottom-right, trap at the centre).
 
     Rewards +10 for the goal, -10 for the trap, -0.1 per step; discount 0.95; moves that bump

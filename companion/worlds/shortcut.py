@@ -5,8 +5,10 @@ demonstrator's optimal policy on its belief is a systematically mediocre teacher
 """
 
 from __future__ import annotations
-from .gridworld import GridWorld
 
+from typing import Any
+
+from .gridworld import GridWorld
 
 __all__ = ["SHORTCUT_MAP", "shortcut_worlds"]
 
@@ -20,7 +22,7 @@ SHORTCUT_MAP = ("S.....",
 """The 6 x 6 world of :func:`shortcut_worlds`: a wall across the third row with two gaps."""
 
 
-def shortcut_worlds(**kwargs):
+def shortcut_worlds(**kwargs: Any) -> tuple[GridWorld, GridWorld]:
     """A world with a shortcut its demonstrator does not know about.
 
     Returns ``(world, believed)``: ``world`` is :data:`SHORTCUT_MAP` (start top-left, goal
