@@ -312,7 +312,7 @@ def bradley_terry_loss(weights, diffs, labels, l2=0.0):
     return loss, grad
 
 
-#: The Bradley-Terry fit's stopping rule: a full Newton step that moves no weight by more than
+#: The Bradley-Terry fit stops after a full Newton step that moves no weight by more than
 #: ``STEP_TOL * max(1, max |w|)`` (quadratic convergence then leaves an error of rounding size).
 STEP_TOL = 1e-10
 
