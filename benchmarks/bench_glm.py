@@ -27,10 +27,10 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import LogisticRegression
 
 from companion.core.demos import collect_demonstrations
-from companion.worlds.features import row_col_onehot
 from companion.core.planning import value_iteration
 from companion.core.rstats import OneVsRestGLM
 from companion.worlds import source_gridworld
+from companion.worlds.features import row_col_onehot
 
 
 def _cpu_time(fn, repeats):
@@ -76,8 +76,10 @@ def glm_rows(budgets=(5, 10, 20, 40, 80, 160), seeds=range(5), repeats=3):
         port = [OneVsRestGLM().fit(X, y) for X, y in problems]
         ref = [SklearnOneVsRest().fit(X, y) for X, y in problems]
         n = len(problems)
-        port_t = _cpu_time(lambda: [OneVsRestGLM().fit(X, y) for X, y in problems], repeats) / n
-        ref_t = _cpu_time(lambda: [SklearnOneVsRest().fit(X, y) for X, y in problems], repeats) / n
+        port_t = _cpu_time(lambda problems=problems: [OneVsRestGLM().fit(X, y) for X, y in problems],
+                           repeats) / n
+        ref_t = _cpu_time(lambda problems=problems: [SklearnOneVsRest().fit(X, y) for X, y in problems],
+                          repeats) / n
         same = [np.array_equal(a.predict(phi), b.predict(phi)) for a, b in zip(port, ref)]
         rows.append(dict(episodes=n_eps, rows=int(np.mean([len(X) for X, _ in problems])),
                          iterations=int(np.mean([f.n_iter_.sum() for f in port])),

@@ -22,13 +22,12 @@ The last table shows the time per sweep against S x A x K (it should be linear).
 import warnings
 
 import numpy as np
+from _timing import fmt, median_time
 from scipy import sparse
 
-from companion.worlds import GridWorld
 from companion.core.mdp import TabularMDP
 from companion.core.planning import value_iteration
-
-from _timing import fmt, median_time
+from companion.worlds import GridWorld
 
 try:  # a benchmark-only dependency
     from quantecon.markov import DiscreteDP
@@ -54,7 +53,7 @@ def random_sparse_mdp(n_states=20_000, n_actions=4, n_succ=3, seed=0, gamma=0.95
 def numpy_value_iteration(mdp, tol=TOL, max_iter=10_000):
     """The plain numpy loop: the textbook sweep on the (S, A, K) table."""
     v = np.zeros(mdp.n_states)
-    for n_iter in range(1, max_iter + 1):
+    for n_iter in range(1, max_iter + 1):  # noqa: B007  (n_iter is returned after the loop)
         q = mdp.reward + mdp.gamma * (mdp.probs * v[mdp.next_states]).sum(axis=2)
         v_new = np.where(mdp.terminal, 0.0, q.max(axis=1))
         delta = np.max(np.abs(v_new - v))
@@ -88,23 +87,26 @@ def quantecon_solve(ddp):
 
 def value_iteration_rows(problems, repeats, use_quantecon=True):
     """One row per (name, mdp): times (s), ratios and the sweep counts of the three solvers."""
-    rows = []
-    for name, mdp in problems:
-        reps = repeats(mdp) if callable(repeats) else repeats
-        t_comp, res = median_time(lambda: value_iteration(mdp, tol=TOL), reps)
-        t_np, (v_np, n_np) = median_time(lambda: numpy_value_iteration(mdp), reps)
-        row = dict(name=name, states=mdp.n_states, sa_k=mdp.next_states.size, repeats=reps,
-                   sweeps=res.n_iter, sweeps_numpy=n_np, companion=t_comp, numpy=t_np,
-                   numpy_equal=bool(np.array_equal(res.values, v_np)),
-                   qe_first=None, qe_warm=None, sweeps_qe=None, qe_max_diff=None)
-        if use_quantecon and DiscreteDP is not None:
-            t_first, _ = median_time(lambda: quantecon_solve(quantecon_model(mdp)), 1)
-            ddp = quantecon_model(mdp)
-            t_warm, out = median_time(lambda: quantecon_solve(ddp), reps)
-            row.update(qe_first=t_first, qe_warm=t_warm, sweeps_qe=int(out.num_iter),
-                       qe_max_diff=float(np.max(np.abs(out.v - res.values))))
-        rows.append(row)
-    return rows
+    return [value_iteration_row(name, mdp, repeats(mdp) if callable(repeats) else repeats,
+                                use_quantecon)
+            for name, mdp in problems]
+
+
+def value_iteration_row(name, mdp, reps, use_quantecon=True):
+    """The row of one mdp, each solver timed ``reps`` times (QuantEcon's first call once)."""
+    t_comp, res = median_time(lambda: value_iteration(mdp, tol=TOL), reps)
+    t_np, (v_np, n_np) = median_time(lambda: numpy_value_iteration(mdp), reps)
+    row = dict(name=name, states=mdp.n_states, sa_k=mdp.next_states.size, repeats=reps,
+               sweeps=res.n_iter, sweeps_numpy=n_np, companion=t_comp, numpy=t_np,
+               numpy_equal=bool(np.array_equal(res.values, v_np)),
+               qe_first=None, qe_warm=None, sweeps_qe=None, qe_max_diff=None)
+    if use_quantecon and DiscreteDP is not None:
+        t_first, _ = median_time(lambda: quantecon_solve(quantecon_model(mdp)), 1)
+        ddp = quantecon_model(mdp)
+        t_warm, out = median_time(lambda: quantecon_solve(ddp), reps)
+        row.update(qe_first=t_first, qe_warm=t_warm, sweeps_qe=int(out.num_iter),
+                   qe_max_diff=float(np.max(np.abs(out.v - res.values))))
+    return row
 
 
 def sweep_rows(problems, n_sweeps=40, repeats=5):
@@ -113,7 +115,7 @@ def sweep_rows(problems, n_sweeps=40, repeats=5):
     for name, mdp in problems:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")            # the cap is hit on purpose
-            t, _ = median_time(lambda: value_iteration(mdp, tol=1e-300, max_iter=n_sweeps),
+            t, _ = median_time(lambda mdp=mdp: value_iteration(mdp, tol=1e-300, max_iter=n_sweeps),
                                repeats)
         size = mdp.next_states.size
         rows.append(dict(name=name, sa_k=size, per_sweep=t / n_sweeps,

@@ -62,7 +62,8 @@ Support (:mod:`companion.support`)
 Studies (:mod:`companion.studies`), one per page
 
 - :mod:`companion.studies.gridworld_demo` -- the data-size sweep of the demo page.
-- :mod:`companion.studies.behavioural_cloning` -- cloning protocols on the corridor, the remedies for compounding error.
+- :mod:`companion.studies.behavioural_cloning` -- cloning protocols on the corridor, the remedies for
+  compounding error.
 - :mod:`companion.studies.dagger` -- DAgger on the corridor, and against cloning over seeds.
 - :mod:`companion.studies.irl_ambiguity` -- the exact window of harmless constant offsets.
 - :mod:`companion.studies.apprenticeship` -- the Hoeffding rate of feature expectations.

@@ -3,21 +3,28 @@
 
 import numpy as np
 import pytest
-
 from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
-from companion.methods.apprenticeship import (
-    Apprenticeship, MixturePolicy, best_response, closest_mixture, distance_envelope, hoeffding_radius, max_margin_step,
-    projection_iteration_bound, projection_step)
-from companion.studies.apprenticeship import feature_expectation_errors
 from companion.core.demos import collect_demonstrations
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import row_col_onehot
-from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.core.mdp import TabularMDP
 from companion.core.occupancy import empirical_feature_expectations, feature_expectations
 from companion.core.planning import policy_evaluation, value_iteration
+from companion.methods.apprenticeship import (
+    Apprenticeship,
+    MixturePolicy,
+    best_response,
+    closest_mixture,
+    distance_envelope,
+    hoeffding_radius,
+    max_margin_step,
+    projection_iteration_bound,
+    projection_step,
+)
+from companion.studies.apprenticeship import feature_expectation_errors
+from companion.worlds.features import row_col_onehot
+from companion.worlds.gridworld import GridWorld, source_gridworld
 
 
 def gts(world):

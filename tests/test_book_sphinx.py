@@ -14,9 +14,12 @@ spec.loader.exec_module(book_sphinx)
 
 BIB = r"""
 @article{one, author = {Pomerleau, Dean A.}, title = {ALVINN}, journal = {NIPS}, year = {1989}}
-@inproceedings{two, author = {Abbeel, Pieter and Ng, Andrew Y.}, title = {A}, booktitle = {ICML}, year = {2004}}
-@inproceedings{three, author = {Ross, St{\'e}phane and Gordon, Geoffrey and Bagnell, J. Andrew}, title = {B}, year = {2011}}
-@inproceedings{threeb, author = {Ross, St{\'e}phane and Gordon, Geoffrey and Bagnell, J. Andrew}, title = {C}, year = {2011}}
+@inproceedings{two, author = {Abbeel, Pieter and Ng, Andrew Y.}, title = {A}, booktitle = {ICML},
+               year = {2004}}
+@inproceedings{three, author = {Ross, St{\'e}phane and Gordon, Geoffrey and Bagnell, J. Andrew},
+               title = {B}, year = {2011}}
+@inproceedings{threeb, author = {Ross, St{\'e}phane and Gordon, Geoffrey and Bagnell, J. Andrew},
+               title = {C}, year = {2011}}
 @book{edited, editor = {{van der Berg}, Jan}, title = {D}, year = {2000}}
 @misc{noyear, author = {Ng, Andrew Y.}, title = {E}}
 """

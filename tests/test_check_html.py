@@ -208,8 +208,10 @@ DEFECTS = {
         figure("good.png", 5, "good.png"),
         figure("not_there.png", 6, "A figure that is not there."),
     ])),
-    "inline_code.html": page("code", "<p>See <code class=\"docutils literal notranslate\"><span class=\"pre\">"
-                             "companion.methods.apprenticeship.projection_iteration_bound_and_more_words</span></code>.</p>",
+    "inline_code.html": page("code", "<p>See <code class=\"docutils literal notranslate\">"
+                             "<span class=\"pre\">"
+                             "companion.methods.apprenticeship.projection_iteration_bound_and_more_words"
+                             "</span></code>.</p>",
                              css="<style>span.pre { white-space: nowrap; }</style>"),
     "console_error.html": page("console", "<script>const THEBE_JS_URL = 1;</script>"
                                "<script>const THEBE_JS_URL = 2;</script><p>Twice.</p>"),
@@ -226,7 +228,8 @@ DEFECTS = {
     "untitled_link.html": page("untitled", '<table><tr><td><p><a class="reference internal" '
                                'href="maxent_irl.html#ex-maxent_irl-3"><span class="std std-numref">'
                                "Exercise 27</span></a></p></td></tr></table>"),
-    "network.html": page("network", '<p>A font from a CDN.</p><img src="https://cdn.example.invalid/x.png" alt="remote">'),
+    "network.html": page("network", '<p>A font from a CDN.</p>'
+                         '<img src="https://cdn.example.invalid/x.png" alt="remote">'),
 }
 
 

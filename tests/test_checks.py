@@ -17,7 +17,6 @@ from companion.core.checks import (
     warn_not_converged,
 )
 
-
 # ---------------------------------------------------------------------- gamma
 
 

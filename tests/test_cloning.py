@@ -7,8 +7,8 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.utils.validation import check_is_fitted
 
-from companion.methods.cloning import BehaviouralCloning
 from companion.core.demos import Demonstrations, collect_demonstrations, rollout
+from companion.methods.cloning import BehaviouralCloning
 from companion.worlds.features import onehot_states, row_col_onehot
 
 UP, DOWN, LEFT, RIGHT = range(4)

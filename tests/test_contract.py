@@ -30,8 +30,12 @@ from companion.core.occupancy import empirical_feature_expectations, state_actio
 from companion.core.planning import value_iteration
 from companion.core.rstats import OneVsRestGLM
 from companion.methods.apprenticeship import Apprenticeship
-from companion.methods.cloning import (BehaviouralCloning, PenalisedOneVsRest,
-                                       TiedKNeighborsClassifier, TieBreakingLogisticRegression)
+from companion.methods.cloning import (
+    BehaviouralCloning,
+    PenalisedOneVsRest,
+    TieBreakingLogisticRegression,
+    TiedKNeighborsClassifier,
+)
 from companion.methods.dagger import DAgger
 from companion.methods.gail import GAIL, OccupancyDiscriminator
 from companion.methods.maxent import MaxEntIRL

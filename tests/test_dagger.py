@@ -7,24 +7,29 @@ The page (book/dagger) uses seeds 0-19 on the gridworld and 0-4 on the tightrope
 
 import numpy as np
 import pytest
-from sklearn.tree import DecisionTreeClassifier
-from companion import one_blas_thread
-
 from sklearn.base import clone
+from sklearn.tree import DecisionTreeClassifier
 
-from companion.methods.cloning import BehaviouralCloning
-from companion.methods.compounding import cost_gap, expert_error, own_distribution_error
-from companion.worlds.corridor import Corridor
-from companion.methods.dagger import (
-    DAgger, as_expert, best_round, beta_schedule, evaluate_rounds, mixture_rollouts,
-    noisy_labeller)
-from companion.studies.dagger import cloning_baseline, dagger_vs_cloning, tightrope_dagger
+from companion import one_blas_thread
 from companion.core.demos import Demonstrations, collect_demonstrations
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import onehot_states, row_col_onehot
-from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.core.planning import value_iteration
 from companion.core.rstats import RRandom
+from companion.methods.cloning import BehaviouralCloning
+from companion.methods.compounding import cost_gap, expert_error, own_distribution_error
+from companion.methods.dagger import (
+    DAgger,
+    as_expert,
+    best_round,
+    beta_schedule,
+    evaluate_rounds,
+    mixture_rollouts,
+    noisy_labeller,
+)
+from companion.studies.dagger import cloning_baseline, dagger_vs_cloning, tightrope_dagger
+from companion.worlds.corridor import Corridor
+from companion.worlds.features import onehot_states, row_col_onehot
+from companion.worlds.gridworld import GridWorld, source_gridworld
 
 HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))   # the cloning page's
 # Ten seeds (300-309) for the gridworld claims: the first half of the twenty (300-319) these

@@ -46,10 +46,12 @@ def test_the_tagged_cells_are_the_listed_ones():
     assert all(tags == ["nbval-ignore-output"] for tags in found.values()), found
 
 
-@pytest.mark.parametrize("name,index", sorted(TAGGED) or [pytest.param(None, None, marks=pytest.mark.skip(reason="no tagged cell"))])
+@pytest.mark.parametrize("name,index", sorted(TAGGED) or [
+    pytest.param(None, None, marks=pytest.mark.skip(reason="no tagged cell"))])
 def test_a_tagged_cell_asserts_its_claim(name, index):
     cell = next(c for n, i, c in _code_cells() if (n, i) == (name, index))
-    assert _has_assert(cell.source), f"{name} code cell {index} is tagged nbval-ignore-output but asserts nothing"
+    assert _has_assert(cell.source), (f"{name} code cell {index} is tagged nbval-ignore-output "
+                                      "but asserts nothing")
 
 
 def test_the_assertion_check_sees_an_assert_and_its_absence():

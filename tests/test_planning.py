@@ -7,19 +7,19 @@ import pytest
 from sklearn.exceptions import ConvergenceWarning
 
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.core.mdp import TabularMDP
 from companion.core.planning import (
+    PolicyIterationResult,
     ValueIterationResult,
     greedy_policy,
     plan,
-    policy_iteration,
-    PolicyIterationResult,
     policy_evaluation,
+    policy_iteration,
     q_values,
     terminal_values,
     value_iteration,
 )
+from companion.worlds.gridworld import GridWorld, source_gridworld
 
 # The source chapter's expert, printed 1-based (1 up, 2 down, 3 left, 4 right).
 SOURCE_POLICY_1BASED = np.array([[2, 2, 2, 2, 2],
@@ -432,7 +432,7 @@ def test_policy_iteration_errors(kwargs, exc, argname):
 def reference_value_iteration(mdp, fixed, tol=1e-8, max_iter=10_000):
     """The textbook sweep on the (S, A, K) table: ``q.max(axis=1)`` and an ``np.sum`` over K."""
     v = np.zeros(mdp.n_states)
-    for n_iter in range(1, max_iter + 1):
+    for n_iter in range(1, max_iter + 1):  # noqa: B007  (n_iter is returned after the loop)
         q = mdp.reward + mdp.gamma * np.sum(mdp.probs * v[mdp.next_states], axis=-1)
         v_new = np.where(mdp.terminal, fixed, q.max(axis=1))
         delta = np.max(np.abs(v_new - v))

@@ -10,9 +10,7 @@ import pytest  # noqa: E402
 from matplotlib.colors import to_rgba  # noqa: E402
 from matplotlib.text import Annotation  # noqa: E402
 
-from companion.worlds.gridworld import GridWorld  # noqa: E402
 from companion.core.planning import value_iteration  # noqa: E402
-
 from companion.support import plotting  # noqa: E402
 from companion.support.plotting import (  # noqa: E402
     COLOURS,
@@ -23,6 +21,7 @@ from companion.support.plotting import (  # noqa: E402
     plot_policy,
     plot_visit_counts,
 )
+from companion.worlds.gridworld import GridWorld  # noqa: E402
 
 UP, DOWN, LEFT, RIGHT = range(4)
 
@@ -440,7 +439,8 @@ def test_policy_arrows_and_letters_scale_with_the_cell(expert):
     g_big = [t for t in labels(big) if t.get_text() == "G"][0].get_fontsize()
     g_small = [t for t in labels(small) if t.get_text() == "G"][0].get_fontsize()
     assert 9 <= g_small <= g_big <= 15
-    assert arrows(small)[0].arrow_patch.get_mutation_scale() <= arrows(big)[0].arrow_patch.get_mutation_scale()
+    assert (arrows(small)[0].arrow_patch.get_mutation_scale()
+            <= arrows(big)[0].arrow_patch.get_mutation_scale())
 
 
 def test_notebook_figures_carry_width_and_text_size_through_the_kernel():

@@ -8,19 +8,24 @@ page's (the page uses 0-19).
 
 import numpy as np
 import pytest
-from sklearn.exceptions import NotFittedError
 from scipy.special import expit
+from sklearn.exceptions import NotFittedError
 
 from companion.core.demos import Trajectory
+from companion.core.occupancy import empirical_feature_expectations, trajectory_feature_counts
+from companion.core.planning import value_iteration
+from companion.core.rstats import RRandom
+from companion.methods.preferences import (
+    PreferenceRewardModel,
+    bradley_terry_loss,
+    bradley_terry_probability,
+    fit_bradley_terry,
+    sample_trajectory_pairs,
+    simulate_preferences,
+)
+from companion.studies.rl_and_rlhf import preference_sweep
 from companion.worlds.features import onehot_states
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.core.planning import value_iteration
-from companion.methods.preferences import (
-    PreferenceRewardModel, bradley_terry_loss, bradley_terry_probability,
-    fit_bradley_terry, sample_trajectory_pairs, simulate_preferences)
-from companion.core.occupancy import empirical_feature_expectations, trajectory_feature_counts
-from companion.studies.rl_and_rlhf import preference_sweep
-from companion.core.rstats import RRandom
 
 
 @pytest.fixture(scope="module")
@@ -547,6 +552,7 @@ def test_a_fit_cut_short_warns_and_says_so(world, policies):
 
 def test_fit_bradley_terry_warns_when_it_stops_at_max_iter():
     import warnings
+
     from sklearn.exceptions import ConvergenceWarning
     diffs, labels = [[1.0], [1.0], [-1.0]], [1, 0, 1]
     with pytest.warns(ConvergenceWarning, match=r"fit_bradley_terry stopped at max_iter=1 without "

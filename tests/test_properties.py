@@ -14,9 +14,8 @@ from hypothesis import strategies as st
 
 from companion.core.mdp import TabularMDP
 from companion.core.occupancy import absorbing_occupancy, state_action_occupancy
-from companion.core.planning import q_values, value_iteration
+from companion.core.planning import plan, q_values, value_iteration
 from companion.methods.rewards import potential_shaping
-from companion.core.planning import plan
 
 PROPERTY = settings(max_examples=25, deadline=None, derandomize=True, database=None)
 

@@ -5,13 +5,21 @@ import itertools
 import numpy as np
 import pytest
 
-from companion.worlds.features import goal_distance, onehot_states, row_col_onehot
-from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.core.mdp import TabularMDP
 from companion.core.planning import policy_evaluation, value_iteration
-from companion.methods.rewards import (RewardSpec, add_constant, features_from_function, fit_linear_reward,
-                               is_policy_optimal, linear_reward, potential_shaping, reward_spec,
-                               scale_reward)
+from companion.methods.rewards import (
+    RewardSpec,
+    add_constant,
+    features_from_function,
+    fit_linear_reward,
+    is_policy_optimal,
+    linear_reward,
+    potential_shaping,
+    reward_spec,
+    scale_reward,
+)
+from companion.worlds.features import goal_distance, onehot_states, row_col_onehot
+from companion.worlds.gridworld import GridWorld, source_gridworld
 
 
 def random_mdp(seed, n_states=6, n_actions=3, k=2, n_terminal=1, gamma=0.9):
@@ -80,7 +88,8 @@ def test_features_from_function_vectorised_equals_per_state():
         return [r == c, abs(r - 2) + abs(c - 2)]
 
     a = features_from_function(world, per_state)
-    b = features_from_function(world.n_states, lambda s: np.c_[rows == cols, np.abs(rows - 2) + np.abs(cols - 2)],
+    b = features_from_function(world.n_states,
+                               lambda s: np.c_[rows == cols, np.abs(rows - 2) + np.abs(cols - 2)],
                                vectorized=True)
     np.testing.assert_array_equal(a, b)
     one = features_from_function(4, lambda s: s * 2.0, vectorized=True)

@@ -13,18 +13,23 @@ import pytest
 from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
 from companion.core.demos import collect_demonstrations, draw_start
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import onehot_states, row_col_onehot
-from companion.worlds.gridworld import GridWorld, source_gridworld
 from companion.core.mdp import TabularMDP
 from companion.core.planning import greedy_policy, value_iteration
-from companion.studies.rl_and_rlhf import learning_curves
-from companion.methods.rl import (QLearning, epsilon_greedy_action, q_learning_update, steps_to_reach,
-                                  warm_start_q)
-from companion.worlds.shortcut import shortcut_worlds
 from companion.core.rstats import RRandom
+from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
+from companion.methods.rl import (
+    QLearning,
+    epsilon_greedy_action,
+    q_learning_update,
+    steps_to_reach,
+    warm_start_q,
+)
+from companion.studies.rl_and_rlhf import learning_curves
+from companion.worlds.features import onehot_states, row_col_onehot
+from companion.worlds.gridworld import GridWorld, source_gridworld
+from companion.worlds.shortcut import shortcut_worlds
 
 
 def chain(n=4, gamma=0.9):

@@ -545,19 +545,19 @@ def _dqrdc2_rule(X, tol):
     norm (1 for a zero column) is moved to the end and never tested again; only the first
     ``min(n, p)`` positions are tested; the rank is ``min(columns not moved, n)``."""
     n, p = X.shape
-    order, k, l = list(range(p)), p, 0
+    order, k, pos = list(range(p)), p, 0
     norms = np.linalg.norm(X, axis=0)
-    while l < min(n, p) and l < k:
-        j = order[l]
+    while pos < min(n, p) and pos < k:
+        j = order[pos]
         resid = X[:, j]
-        if l:
-            kept = X[:, order[:l]]
+        if pos:
+            kept = X[:, order[:pos]]
             resid = resid - kept @ np.linalg.lstsq(kept, resid, rcond=None)[0]
         if np.linalg.norm(resid) < tol * (norms[j] if norms[j] > 0 else 1.0):
-            order.append(order.pop(l))
+            order.append(order.pop(pos))
             k -= 1
         else:
-            l += 1
+            pos += 1
     return min(k, n), order
 
 

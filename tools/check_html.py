@@ -203,7 +203,8 @@ MEASURE_JS = r"""
     const mjx = div.querySelector('mjx-container');
     const src = mjx && texOf.has(mjx) ? texOf.get(mjx) : div.textContent;
     const tex = (src || '').replace(/\s+/g, ' ').trim();
-    const label = (num ? 'equation ' + num : 'display equation #' + (i + 1)) + ' "' + tex.slice(0, 50) + (tex.length > 50 ? '...' : '') + '"';
+    const label = (num ? 'equation ' + num : 'display equation #' + (i + 1)) + ' "' +
+                  tex.slice(0, 50) + (tex.length > 50 ? '...' : '') + '"';
     if (!mjx) { out.rawtex.push({label, text: tex.slice(0, 80)}); return; }
     const math = mjx.querySelector('mjx-math') || mjx;
     const content = math.getBoundingClientRect().width;
@@ -223,7 +224,8 @@ MEASURE_JS = r"""
     let longest = '';
     for (const l of lines) if (l.length > longest.length) longest = l;
     const cell = cellIndex(el);
-    const label = (cell ? 'output of cell ' + cell : 'output') + ' "' + longest.trim().slice(0, 60) + (longest.trim().length > 60 ? '...' : '') + '"';
+    const label = (cell ? 'output of cell ' + cell : 'output') + ' "' +
+                  longest.trim().slice(0, 60) + (longest.trim().length > 60 ? '...' : '') + '"';
     const sb = scrollBox(el);
     out.outputs.push({label, content, box, chars: longest.length,
                       scrolls: !!(sb && boxFits(sb) && sb.clientWidth <= box + 1)});
@@ -237,8 +239,10 @@ MEASURE_JS = r"""
     const host = fig || img.closest('div.cell_output') || img.parentElement;
     const box = host.clientWidth;
     const sb = scrollBox(img);
-    out.images.push({label: (num ? num.textContent.trim() : 'image #' + (i + 1)) + ' ' + img.getAttribute('src'),
-                     srcAttr: img.getAttribute('src') || '', src: img.currentSrc || img.src, complete: img.complete,
+    out.images.push({label: (num ? num.textContent.trim() : 'image #' + (i + 1)) + ' ' +
+                            img.getAttribute('src'),
+                     srcAttr: img.getAttribute('src') || '', src: img.currentSrc || img.src,
+                     complete: img.complete,
                      naturalWidth: img.naturalWidth, shownWidth: r.width, content: r.width, box,
                      scrolls: !!(sb && boxFits(sb) && sb.clientWidth <= box + 1),
                      alt: img.getAttribute('alt') || '', visible: r.width > 0 && r.height > 0});
@@ -255,7 +259,8 @@ MEASURE_JS = r"""
     if (m) out.rawtex.push({label: describe(p), text: m[0].slice(0, 80)});
   }
   document.querySelectorAll('span.math').forEach((s) => {
-    if (!s.querySelector('mjx-container')) out.rawtex.push({label: describe(s), text: s.textContent.slice(0, 80)});
+    if (!s.querySelector('mjx-container'))
+      out.rawtex.push({label: describe(s), text: s.textContent.slice(0, 80)});
   });
   // MyST left as typed: a directive fence or a role in what a reader sees. Code cells' source
   // and inline code literals may show such syntax on purpose; prose, literal blocks and
@@ -268,16 +273,23 @@ MEASURE_JS = r"""
     const p = n.parentElement;
     if (!p || p.closest(markupSkip)) continue;
     const m = n.textContent.match(markupPattern);
-    if (m) out.rawmarkup.push({label: describe(p.closest('pre, p, li, td, div') || p), text: m[0].slice(0, 80)});
+    if (m) out.rawmarkup.push({label: describe(p.closest('pre, p, li, td, div') || p),
+                               text: m[0].slice(0, 80)});
   }
   // A rich object printed as the text a notebook shows when it cannot render it: an
   // estimator's HTML-repr fallback, a default object repr, a figure's text stand-in.
-  const reprPattern = /In a Jupyter environment, please rerun this cell to show the HTML representation|On GitHub, the HTML representation is unable to render|<[\w.]+ object at 0x[0-9a-fA-F]+>|<Figure size [\d.]+x[\d.]+ with \d+ Axes>/;
+  const reprPattern = new RegExp([
+    /In a Jupyter environment, please rerun this cell to show the HTML representation/.source,
+    /On GitHub, the HTML representation is unable to render/.source,
+    /<[\w.]+ object at 0x[0-9a-fA-F]+>/.source,
+    /<Figure size [\d.]+x[\d.]+ with \d+ Axes>/.source,
+  ].join('|'));
   out.reprs = [];
   document.querySelectorAll('div.cell_output, div.output').forEach((el) => {
     if (el.parentElement && el.parentElement.closest('div.cell_output, div.output')) return;
     const m = (el.textContent || '').match(reprPattern);
-    if (m) out.reprs.push({label: (cellIndex(el) ? 'output of cell ' + cellIndex(el) : 'output'), text: m[0].slice(0, 80)});
+    if (m) out.reprs.push({label: (cellIndex(el) ? 'output of cell ' + cellIndex(el) : 'output'),
+                           text: m[0].slice(0, 80)});
   });
   // An index entry that lost its title: a link that is the whole of its table cell or list
   // item shows the bare number Sphinx falls back to ("Exercise 27"). In a sentence, "see
@@ -310,9 +322,15 @@ MEASURE_JS = r"""
       let hidden = false;
       for (let e = el; e && e !== document.body; e = e.parentElement) {
         const cs = getComputedStyle(e);
-        if (cs.position === 'fixed' || cs.visibility === 'hidden' || cs.display === 'none') { hidden = true; break; }
+        if (cs.position === 'fixed' || cs.visibility === 'hidden' || cs.display === 'none') {
+          hidden = true;
+          break;
+        }
         // clipped by an ancestor that itself fits: it cannot widen the page
-        if (e !== el && (cs.overflowX === 'hidden' || cs.overflowX === 'clip') && boxFits(e)) { hidden = true; break; }
+        if (e !== el && (cs.overflowX === 'hidden' || cs.overflowX === 'clip') && boxFits(e)) {
+          hidden = true;
+          break;
+        }
       }
       if (hidden) continue;
       culprits.push({el, right: r.right});
@@ -337,8 +355,10 @@ SETTLE_JS = r"""
 async ([startLimit, limit]) => {
   const frame = () => new Promise((resolve) => requestAnimationFrame(() => resolve()));
   const started = () => window.MathJax && MathJax.startup && MathJax.startup.promise;
-  for (const t = performance.now(); document.querySelector('script[src*="mathjax"]') && !started(); await frame())
-    if (performance.now() - t > startLimit) throw new Error('MathJax did not start in ' + startLimit + ' ms');
+  for (const t = performance.now(); document.querySelector('script[src*="mathjax"]') && !started();
+       await frame())
+    if (performance.now() - t > startLimit)
+      throw new Error('MathJax did not start in ' + startLimit + ' ms');
   if (started()) await MathJax.startup.promise;
   const t0 = performance.now();                                   // the settling limit starts here
   const signature = () => {
@@ -452,7 +472,8 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events, sc
         at desktop width any overflow, at phone width only one without its own scroll box."""
         widest = None
         for it in items:
-            if widest is None or it["content"] / max(it["box"], 1) > widest["content"] / max(widest["box"], 1):
+            if (widest is None
+                    or it["content"] / max(it["box"], 1) > widest["content"] / max(widest["box"], 1)):
                 widest = it
             if it["content"] > it["box"] + 1:
                 size = f"{it['content']:.0f} px wide in a {it['box']:.0f} px box"
@@ -472,8 +493,10 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events, sc
         m["outputs"], "output", lambda o: f" ({o['chars']} characters on its longest line)")
 
     if m["scrollWidth"] > m["vw"] + 1:
-        culprits = "; ".join(f"{c['label']} (to {c['right']:.0f} px)" for c in m["sideways"]) or "unknown element"
-        fail("sideways", "page", f"scrolls sideways: {m['scrollWidth']} px of content in a {m['vw']} px viewport; {culprits}")
+        culprits = ("; ".join(f"{c['label']} (to {c['right']:.0f} px)" for c in m["sideways"])
+                    or "unknown element")
+        fail("sideways", "page", f"scrolls sideways: {m['scrollWidth']} px of content in a "
+                                 f"{m['vw']} px viewport; {culprits}")
 
     result.n_images = sum(1 for i in m["images"] if i["visible"])
     widest_and_overflowing([i for i in m["images"] if i["visible"] and i["complete"]], "image-width",
@@ -489,7 +512,8 @@ def _check_page(page_obj, url, page, width, root, base, args, result, events, sc
             alt = None                                  # judged once, at the first width
         if alt is None:
             pass
-        elif not alt or alt == img["srcAttr"] or alt.lower().endswith((".png", ".jpg", ".jpeg", ".svg", ".gif")):
+        elif (not alt or alt == img["srcAttr"]
+              or alt.lower().endswith((".png", ".jpg", ".jpeg", ".svg", ".gif"))):
             fail("alt-text", img["label"], f"alt text {alt!r} does not say what the figure shows")
         path = _local_path(img["src"], base, root)
         if path is None or not path.is_file():
@@ -594,7 +618,8 @@ def main(argv=None):
     ap.add_argument("build", nargs="?", default="_build/html")
     ap.add_argument("--widths", default=f"{DESKTOP},{PHONE}",
                     help="comma-separated viewport widths in CSS px (default 1280,420)")
-    ap.add_argument("--pages", default=None, help="comma-separated pages (paths under BUILD, e.g. book/gail.html)")
+    ap.add_argument("--pages", default=None,
+                    help="comma-separated pages (paths under BUILD, e.g. book/gail.html)")
     ap.add_argument("--report", default=None, help="also write the report to this file")
     ap.add_argument("--json", default=None, help="write the measurements as JSON to this file")
     ap.add_argument("--screenshots", default=None, help="save a full-page screenshot of every page here")

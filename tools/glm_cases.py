@@ -36,9 +36,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from companion.core.demos import collect_demonstrations  # noqa: E402
-from companion.worlds.features import row_col_onehot  # noqa: E402
 from companion.core.planning import value_iteration  # noqa: E402
 from companion.core.rstats import RRandom  # noqa: E402
+from companion.worlds.features import row_col_onehot  # noqa: E402
 from companion.worlds.gridworld import source_gridworld  # noqa: E402
 
 SEED = 20240619

@@ -242,7 +242,8 @@ def as_index_array(x: npt.ArrayLike, name: str, *, n: int | None = None, ndim: i
     """Convert to an int64 array of indices in ``[0, n)``."""
     arr = np.asarray(x)
     if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or arr.size == 0):
-        if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
+        if (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr))
+                and np.all(arr == np.round(arr))):
             arr = arr.astype(np.int64)
         else:
             raise TypeError(f"{name} must hold integer indices, got dtype {arr.dtype}")

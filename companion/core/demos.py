@@ -52,7 +52,8 @@ from .checks import (
 from .mdp import TabularMDP, as_policy_matrix, check_mdp, sample_index, start_distribution
 
 __all__ = ["Trajectory", "Demonstrations", "check_demonstrations", "check_action_table",
-           "as_stream", "as_seeds", "draw_start", "uniform_start", "rollout", "collect_demonstrations", "make_actor", "epsilon_greedy"]
+           "as_stream", "as_seeds", "draw_start", "uniform_start", "rollout", "collect_demonstrations",
+           "make_actor", "epsilon_greedy"]
 
 #: A policy as the rollouts take it: an action per state (S,), a stochastic matrix (S, A), or a
 #: callable ``state -> action`` (:func:`make_actor`).
@@ -229,7 +230,8 @@ class Demonstrations:
         states = as_index_array(states, "states", ndim=1, allow_empty=False)
         actions = as_index_array(actions, "actions", ndim=1)
         if actions.shape != states.shape:
-            raise ValueError(f"actions must have the same length as states ({states.size}), got {actions.size}")
+            raise ValueError(f"actions must have the same length as states ({states.size}), "
+                             f"got {actions.size}")
         return cls(states, actions, np.zeros(states.size, dtype=np.int64), [])
 
     @property
@@ -287,7 +289,7 @@ def check_demonstrations(demos: Demonstrations, mdp: TabularMDP, name: str = "de
     Traceback (most recent call last):
     ...
     ValueError: demos holds state 30, but the MDP has 25 states (states 0 to 24): demonstrations from another MDP?
-    """
+    """  # noqa: E501  (a doctest's error message is one line)
     if not isinstance(demos, Demonstrations):
         raise TypeError(f"{name} must be a Demonstrations set, got {type(demos).__name__}")
     check_mdp(mdp)

@@ -223,7 +223,7 @@ def value_iteration(mdp: TabularMDP, *, tol: float = 1e-8, max_iter: int = 10_00
     v_new = np.empty_like(v)
     converged = False
     n_iter = 0
-    for n_iter in range(1, max_iter + 1):
+    for n_iter in range(1, max_iter + 1):  # noqa: B007  (n_iter is returned after the loop)
         delta = sweep(v, v_new)
         v, v_new = v_new, v
         if delta < tol:
@@ -388,7 +388,7 @@ def policy_iteration(mdp: TabularMDP, *, terminal_value: float | str | npt.Array
                              f"({mdp.n_states},), got {policy.shape}")
     rows = np.arange(mdp.n_states)
     converged = False
-    for n_iter in range(1, max_iter + 1):
+    for n_iter in range(1, max_iter + 1):  # noqa: B007  (n_iter is returned after the loop)
         v = policy_evaluation(mdp, policy, terminal_value=terminal_value)
         q = _q(mdp, v)
         best = greedy_policy(q)

@@ -415,39 +415,39 @@ def _dqrdc2(x, tol):
     work2 = qraux.copy()                        # work(j,2): original norm (1 if zero)
     work2[work2 == 0.0] = 1.0
     k = p                                       # Fortran's k - 1 (columns >= k cycled out)
-    for l in range(min(n, p)):
-        while l < k and qraux[l] < work2[l] * tol:
-            # move column l (with its bookkeeping) to the end, shifting the rest left
-            x[:, l:] = np.roll(x[:, l:], -1, axis=1)
+    for col in range(min(n, p)):                # Fortran's l
+        while col < k and qraux[col] < work2[col] * tol:
+            # move this column (with its bookkeeping) to the end, shifting the rest left
+            x[:, col:] = np.roll(x[:, col:], -1, axis=1)
             for arr in (pivot, qraux, work1, work2):
-                arr[l:] = np.roll(arr[l:], -1)
+                arr[col:] = np.roll(arr[col:], -1)
             k -= 1
-        if l == n - 1:
+        if col == n - 1:
             continue                            # last row: no transformation needed
-        nrmxl = _nrm2(x[l:, l])
+        nrmxl = _nrm2(x[col:, col])
         if nrmxl == 0.0:
             continue
-        if x[l, l] != 0.0:
-            nrmxl = math.copysign(nrmxl, x[l, l])
-        x[l:, l] *= 1.0 / nrmxl                 # dscal by the reciprocal, as LINPACK
-        x[l, l] += 1.0
-        if l + 1 < p:
-            v = x[l:, l]
-            t = -(v @ x[l:, l + 1:]) / x[l, l]
-            x[l:, l + 1:] += np.outer(v, t)
+        if x[col, col] != 0.0:
+            nrmxl = math.copysign(nrmxl, x[col, col])
+        x[col:, col] *= 1.0 / nrmxl             # dscal by the reciprocal, as LINPACK
+        x[col, col] += 1.0
+        if col + 1 < p:
+            v = x[col:, col]
+            t = -(v @ x[col:, col + 1:]) / x[col, col]
+            x[col:, col + 1:] += np.outer(v, t)
             # downdate the remaining column norms; recompute when cancellation threatens
-            for j in range(l + 1, p):
+            for j in range(col + 1, p):
                 if qraux[j] == 0.0:
                     continue
-                tt = 1.0 - (abs(x[l, j]) / qraux[j]) ** 2
+                tt = 1.0 - (abs(x[col, j]) / qraux[j]) ** 2
                 tt = max(tt, 0.0)
                 if abs(tt) < 1e-6:
-                    qraux[j] = _nrm2(x[l + 1:, j])
+                    qraux[j] = _nrm2(x[col + 1:, j])
                     work1[j] = qraux[j]
                 else:
                     qraux[j] *= math.sqrt(tt)
-        qraux[l] = x[l, l]
-        x[l, l] = -nrmxl
+        qraux[col] = x[col, col]
+        x[col, col] = -nrmxl
     return x, min(k, n), qraux, pivot
 
 

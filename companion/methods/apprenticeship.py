@@ -44,13 +44,23 @@ import numpy as np
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator
 
-from ..core.checks import (as_float_array, check_distribution, check_features, check_gamma, check_int,
-                      check_real, warn_not_converged)
+from ..core.checks import (
+    as_float_array,
+    check_distribution,
+    check_features,
+    check_gamma,
+    check_int,
+    check_real,
+    warn_not_converged,
+)
 from ..core.demos import Demonstrations, as_stream, rollout
 from ..core.evaluation import PolicyEvaluation, evaluate_policy
 from ..core.mdp import as_policy_matrix, check_mdp, sample_index
 from ..core.occupancy import feature_expectations
-from ..core.planning import plan, value_iteration
+from ..core.planning import (
+    plan,
+    value_iteration,  # noqa: F401  (used by the doctests)
+)
 from .rewards import linear_reward
 
 __all__ = [
@@ -125,7 +135,8 @@ class MixturePolicy:
                                                           gamma=gamma, start=start) for j in keep)
 
     def evaluate(self, mdp, **kwargs):
-        """Exact success probabilities and returns (mixture-weighted), as :func:`~companion.core.evaluation.evaluate_policy`."""
+        """Exact success probabilities and returns (mixture-weighted), as
+        :func:`~companion.core.evaluation.evaluate_policy`."""
         self._check(mdp)
         evs = [evaluate_policy(mdp, p, **kwargs) for p in self.policies]
         return PolicyEvaluation(starts=evs[0].starts,

@@ -23,10 +23,18 @@ from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.linear_model import LogisticRegression
 
-from ..core.checks import (as_float_array, as_index_array, check_classifier, check_fitted, check_int,
-                      check_n_features, check_real, warn_not_converged)
+from ..core.checks import (
+    as_float_array,
+    as_index_array,
+    check_classifier,
+    check_fitted,
+    check_int,
+    check_n_features,
+    check_real,
+    warn_not_converged,
+)
 from ..core.demos import Demonstrations, check_demonstrations
-from ..core.mdp import TabularMDP, check_mdp
+from ..core.mdp import TabularMDP
 from ..core.planning import TIE_TOL, greedy_policy
 
 __all__ = ["BehaviouralCloning", "default_classifier", "PenalisedOneVsRest", "first_best",
@@ -251,9 +259,9 @@ class TieBreakingLogisticRegression(LogisticRegression):
     of a row's best score among the rows predicted (the rule of
     :func:`~companion.core.planning.greedy_policy`), and the lowest class wins. The tolerance must
     lie between the solve's error and the smallest difference the data make: the Gymnasium
-    page's ``cloner`` (:mod:`companion.studies.beyond_gridworld`) solves by Newton steps to a gradient below ``1e-8``, which leaves
-    tied intercepts within about ``1e-7`` of each other, while intercepts the data set apart
-    differ by ``1e-2`` or more on the page's data sets.
+    page's ``cloner`` (:mod:`companion.studies.beyond_gridworld`) solves by Newton steps to a
+    gradient below ``1e-8``, which leaves tied intercepts within about ``1e-7`` of each other,
+    while intercepts the data set apart differ by ``1e-2`` or more on the page's data sets.
 
     Examples
     --------

@@ -44,18 +44,19 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from ..core.checks import (
-    as_float_array,
-    as_index_array,
-    check_int,
-    check_probability,
-    check_real,
+from ..core.checks import as_float_array, as_index_array, check_int, check_real
+from ..core.demos import (
+    Demonstrations,
+    check_action_table,
+    collect_demonstrations,  # noqa: F401  (used by the doctests)
 )
-from .cloning import BehaviouralCloning, default_classifier
-from ..core.demos import Demonstrations, check_action_table, collect_demonstrations, uniform_start
 from ..core.evaluation import evaluate_policy
 from ..core.mdp import TabularMDP, as_policy_matrix, check_mdp
-from ..core.occupancy import resolve_start, state_visitation   # resolve_start: the start distribution, validated
+from ..core.occupancy import (
+    resolve_start,  # the start distribution, validated
+    state_visitation,
+)
+from .cloning import BehaviouralCloning, default_classifier
 
 __all__ = [
     "expected_cost",
@@ -476,7 +477,8 @@ def history_features(features: npt.ArrayLike, n_actions: int) -> NDArray[np.floa
 # ---------------------------------------------------------------------------- the clone
 def clone_policy(demos: Demonstrations, features: npt.ArrayLike, n_actions: int,
                  classifier: Any = None) -> NDArray[np.float64]:
-    """Fit :class:`~companion.methods.cloning.BehaviouralCloning` and return the clone as a stochastic policy (S, A).
+    """Fit :class:`~companion.methods.cloning.BehaviouralCloning` and return the clone as a stochastic
+    policy (S, A).
 
     The clone acts by the classifier's predicted probabilities (``predict_proba``), so a
     classifier that puts probability ``eps`` on wrong actions errs at rate ``eps``; actions

@@ -33,19 +33,25 @@ Ross, S. & Bagnell, J. A. (2010). Efficient reductions for imitation learning. *
 from __future__ import annotations
 
 import numbers
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from sklearn.base import BaseEstimator
 
-from ..core.checks import (as_index_array, check_classifier, check_features, check_int,
-                      check_probability)
-from .cloning import BehaviouralCloning, default_classifier
-from ..core.demos import (Demonstrations, as_action_table, check_starts, rollout_loop, as_stream,
-                    check_demonstrations, make_actor)
+from ..core.checks import as_index_array, check_classifier, check_features, check_int, check_probability
+from ..core.demos import (
+    Demonstrations,
+    as_action_table,
+    as_stream,
+    check_demonstrations,
+    check_starts,
+    make_actor,
+    rollout_loop,
+)
 from ..core.evaluation import action_accuracy, evaluate_policy
 from ..core.mdp import check_mdp
 from ..core.planning import TIE_TOL
+from .cloning import BehaviouralCloning
 
 __all__ = [
     "as_expert",
@@ -246,8 +252,8 @@ class DAgger(BaseEstimator):
         ``rng.integers(len(starts))``); default ``mdp.start_dist``.
     stochastic : bool, default False
         Let the learner act by its classifier's predicted probabilities
-        (:meth:`~companion.methods.cloning.BehaviouralCloning.policy_matrix`) instead of its most probable action; the
-        policies are then (S, A).
+        (:meth:`~companion.methods.cloning.BehaviouralCloning.policy_matrix`) instead of its most
+        probable action; the policies are then (S, A).
     rng : None, int >= 0, numpy Generator or RRandom
         Random stream for start states, transitions, exploration and the mixture's coin flips.
         An int seeds numpy's Generator afresh at every ``fit``; a Generator or ``RRandom`` is
@@ -448,7 +454,7 @@ def _mixture_rollouts(mdp, pi_E, pi_hat, beta, m, rng, max_steps, epsilon, start
     for _ in range(m):
         answers = []                                     # pi_E(s) at each step (None: not asked)
 
-        def pi_i(s, rng):                                # the mixture, with exploration noise
+        def pi_i(s, rng, answers=answers):               # the mixture, with exploration noise
             if epsilon > 0 and rng.random() < epsilon:
                 answers.append(None)
                 return int(rng.integers(mdp.n_actions))

@@ -65,8 +65,8 @@ from scipy.special import expit
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
-from ..core.checks import (as_float_array, check_fitted, check_gamma, check_int, check_real,
-                      warn_not_converged)
+from ..core.checks import as_float_array, check_fitted, check_gamma, check_int, check_real, warn_not_converged
+
 # epsilon_greedy, episode_outcomes and the two occupancy estimators live in the general
 # modules; they are re-exported here because the GAIL page introduced them.
 from ..core.demos import Demonstrations, Trajectory, check_demonstrations, epsilon_greedy
@@ -464,12 +464,13 @@ class GAIL(BaseEstimator):
     steps). Each iteration ``k`` is then one :func:`gail_step`:
 
     1. the discriminator's reward ``r_k`` (``reward``, default its logit) gets a soft-optimal
-       policy with entropy weight ``entropy`` (:func:`~companion.core.soft.soft_value_iteration`), and the learner
-       moves part of the way to it, ``pi_{k+1} = (1 - eta_k) pi_k + eta_k * soft_opt(r_k)``, a
-       conservative policy update (Kakade & Langford 2002) that damps the oscillations of the
-       two-player game. With the default ``eta_k = 1 / (k + 2)`` the learner is the running
-       average of the initial policy and all soft best responses so far, as in fictitious
-       play; a constant ``eta`` keeps reacting to the latest discriminator and can cycle;
+       policy with entropy weight ``entropy`` (:func:`~companion.core.soft.soft_value_iteration`),
+       and the learner moves part of the way to it,
+       ``pi_{k+1} = (1 - eta_k) pi_k + eta_k * soft_opt(r_k)``, a conservative policy update
+       (Kakade & Langford 2002) that damps the oscillations of the two-player game. With the
+       default ``eta_k = 1 / (k + 2)`` the learner is the running average of the initial policy
+       and all soft best responses so far, as in fictitious play; a constant ``eta`` keeps
+       reacting to the latest discriminator and can cycle;
     2. the learner's occupancy ``rho_{k+1}`` is computed exactly, over the same step cap as
        the demonstrations (:func:`absorbing_occupancy`, or
        :func:`~companion.core.occupancy.state_action_occupancy` when ``absorbing=False``), and the

@@ -43,14 +43,21 @@ from scipy.special import expit
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
-from ..core.threads import one_blas_thread
-from ..core.checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
-                      check_probability, check_real, warn_not_converged)
-from ..core.demos import check_starts, draw_checked_start, rollout_loop, as_stream, make_actor
+from ..core.checks import (
+    as_float_array,
+    as_index_array,
+    check_fitted,
+    check_gamma,
+    check_int,
+    check_probability,
+    check_real,
+    warn_not_converged,
+)
+from ..core.demos import as_stream, check_starts, draw_checked_start, make_actor, rollout_loop
 from ..core.mdp import check_mdp
 from ..core.occupancy import trajectory_feature_counts
 from ..core.planning import TIE_TOL
-
+from ..core.threads import one_blas_thread
 
 __all__ = [
     "TrajectoryPairs",

@@ -33,7 +33,11 @@ from numpy.typing import NDArray
 
 from ..core.checks import as_float_array, as_index_array, check_features, check_int, check_real, check_reward
 from ..core.mdp import TabularMDP, as_policy_matrix, check_mdp
-from ..core.planning import plan, terminal_values, value_iteration
+from ..core.planning import (
+    plan,
+    terminal_values,
+    value_iteration,  # noqa: F401  (used by the doctests)
+)
 
 __all__ = [
     "RewardSpec",

@@ -27,7 +27,7 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from ..core.checks import as_float_array, as_index_array, check_int, check_probability, check_real
-from ..core.demos import check_starts, draw_checked_start, as_stream
+from ..core.demos import as_stream, check_starts, draw_checked_start
 from ..core.mdp import check_mdp
 from ..core.planning import TIE_TOL, greedy_policy
 

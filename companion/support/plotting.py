@@ -19,7 +19,8 @@ and then makes every figure with the size helpers, for example::
     from companion.support import plotting
     fig, ax = plotting.subplots()                      # one panel, 6.72 x 4.17 in
     fig, axes = plotting.subplots(2)                   # two side by side, 6.72 x 2.89 in
-    fig, axes = plotting.subplots(3)                   # 2 x 2 minus one (line plots: <= 2 columns), 6.72 x 5.78 in
+    fig, axes = plotting.subplots(3)                   # 2 x 2 minus one (line plots: <= 2 columns),
+                                                       # 6.72 x 5.78 in
     fig, ax = plotting.subplots(1, kind="grid")        # one gridworld, 3.6 x 3.9 in
     fig, axes = plotting.subplots(3, kind="grid")      # three gridworlds in a row (<= 3), 6.72 x 2.54 in
 

@@ -593,8 +593,8 @@ class MDPEnv(gym.Env):
 def make_gridworld(render_mode: str | None = None, desc: str | Sequence[str] | None = None,
                    **kwargs: Any) -> MDPEnv:
     """``companion/GridWorld-v0``: :class:`~companion.worlds.gridworld.GridWorld` (the source's 5 x 5
-    world by default); ``desc`` is an ASCII map for :meth:`~companion.worlds.gridworld.GridWorld.from_map`, the other
-    keywords go to the world."""
+    world by default); ``desc`` is an ASCII map for
+    :meth:`~companion.worlds.gridworld.GridWorld.from_map`, the other keywords go to the world."""
     from ..worlds.gridworld import GridWorld
     world = GridWorld(**kwargs) if desc is None else GridWorld.from_map(desc, **kwargs)
     return MDPEnv(world, render_mode=render_mode)
