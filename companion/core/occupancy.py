@@ -74,8 +74,12 @@ def resolve_start(mdp, start):
     return mdp.start_dist if start is None else start_distribution(start, mdp.n_states)
 
 
-def _policy_sequence(mdp, policy, horizon):
-    """Return a function t -> (S, A) policy matrix, validating ``policy`` once."""
+def _policy_table(mdp, policy, horizon):
+    """``policy`` validated once, as a table whose ``table[t]`` is the (S, A) policy of step t.
+
+    A time-varying policy (H, S, A) is its own table; a stationary one is broadcast over the
+    horizon without a copy (or returned as (S, A) for an infinite horizon).
+    """
     if np.ndim(policy) == 3:
         pis = as_float_array(policy, "policy")
         if pis.shape[1:] != (mdp.n_states, mdp.n_actions):
@@ -86,40 +90,11 @@ def _policy_sequence(mdp, policy, horizon):
         if pis.shape[0] < horizon:
             raise ValueError(f"policy covers {pis.shape[0]} steps, fewer than horizon={horizon}")
         check_distribution(pis, "policy", axis=2)
-        return lambda t: pis[t], True
+        return pis
     pi = as_policy_matrix(policy, mdp.n_states, mdp.n_actions)
-    return lambda t: pi, False
-
-
-class _Flow:
-    """The forward step ``d_{t+1}(s') = sum_{s, a, k} d_t(s) [s live] pi_t(a|s) p_k 1{s'_k = s'}``.
-
-    The weights are formed in one (S, A, K) buffer, allocated once, and scattered with one
-    ``np.bincount`` in the (s, a, k) order of the successor table, so the sums are those of the
-    textbook formula bit for bit; a multiplication by a probability of exactly one is skipped
-    (``x * 1.0 == x``).
-    """
-
-    def __init__(self, mdp):
-        self.n_states = mdp.n_states
-        self.live = ~mdp.terminal
-        self.succ = mdp.next_states.reshape(-1).astype(np.intp, copy=False)
-        self.probs = None if mdp._unit_probs else mdp.probs
-        self.w = np.empty(mdp.next_states.shape)
-        self.d_live = np.empty(mdp.n_states)
-        # Views made once: the arrays are small, so each call costs about its numpy calls.
-        self.d_column = self.d_live[:, None, None]
-        self.w_flat = self.w.reshape(-1)
-        self.w_pi = self.w[:, :, 0] if self.probs is None else None
-
-    def __call__(self, d, pi):
-        np.multiply(d, self.live, out=self.d_live)
-        if self.probs is None:                 # K = 1: the (S, A) product is the weights
-            np.multiply(self.d_column[:, :, 0], pi, out=self.w_pi)
-        else:
-            np.multiply(self.d_column, pi[:, :, None], out=self.w)
-            self.w *= self.probs
-        return np.bincount(self.succ, weights=self.w_flat, minlength=self.n_states)
+    if horizon is None:
+        return pi
+    return np.broadcast_to(pi, (horizon,) + pi.shape)
 
 
 def _discounts(g, n):
@@ -131,42 +106,76 @@ def _discounts(g, n):
     return disc
 
 
-def visitation_forward(mdp, pi_at, horizon, g, d0, per_step=False):
-    """``sum_{t=0}^{H} g^t d_t`` by the forward flow (and the per-step ``d_t`` if asked).
+def visitation_forward(mdp, policy, horizon, gamma, rho0):
+    """The forward pass on checked inputs: ``D = sum_{t=0}^{H} gamma^t D_t`` from ``D_0 = rho0``.
 
-    :func:`state_visitation` checks its arguments and calls this; a caller whose policy is
-    valid by construction (MaxEnt's evaluation, on a soft policy it has just computed) calls
-    it directly, so that an (H, S, A) policy is not re-validated on every evaluation.
-    Only the current ``d_t`` and the running total are kept (plus the rows, if asked), so
-    memory does not grow with the horizon unless ``per_step`` asks for it. Once every
-    episode has ended (``d_t`` exactly zero, checked every 16 steps) the pass stops: the
-    steps left would add exact zeros.
+    Each step pushes the mass of the non-terminal states through the policy and the dynamics,
+
+        D_{t+1}(s') = sum_{s live, a, k} D_t(s) pi_t(a|s) p_k(s, a) [s'_k(s, a) = s'],
+
+    with one ``np.bincount`` over the successor table in its (s, a, k) order. A terminal state
+    is counted at the step it is entered and its mass then leaves: its moves get probability
+    zero (``(D_t(s) pi_t(a|s)) * 0`` is the same zero as ``((D_t(s) * 0) pi_t(a|s)) p_k``).
+    Only ``D_t`` and the running total are kept, so memory does not grow with the horizon.
+    Once every episode has ended (``D_t`` exactly zero, checked every 16 steps) the pass
+    stops: the steps left would add exact zeros. :func:`state_visitation` checks the
+    arguments and calls this, as MaxEnt IRL does on the soft policy it has just computed.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    policy : ndarray (H', S, A), H' >= horizon
+        ``policy[t]`` is used at step ``t`` (a stationary policy broadcast over the steps).
+    horizon : int
+    gamma : float
+    rho0 : ndarray (S,)
+
+    Returns
+    -------
+    ndarray (S,)
     """
-    flow = _Flow(mdp)
-    d_t = np.array(d0, dtype=float)
-    total = d_t.copy()
-    steps = [d_t] if per_step else None
-    disc = 1.0
+    successors = mdp.next_states.ravel()             # s'_k(s, a), in (s, a, k) order
+    P = (~mdp.terminal)[:, None, None] * mdp.probs   # p_k(s, a); no move out of a terminal s
+    D_t = np.array(rho0, dtype=float)                # D_0 = rho0
+    D = D_t.copy()
+    discount = 1.0
     for t in range(horizon):
-        d_t = flow(d_t, pi_at(t))
-        disc *= g
-        total += disc * d_t
-        if per_step:
-            steps.append(d_t)
-        if t & 15 == 15 and not d_t.any():
-            # Every episode has ended: each remaining d_t is +0.0 everywhere (a sum of zero
-            # weights) and adds +0.0 to a total of non-negative entries, so stopping here
-            # returns the full pass's result bit for bit.
-            if per_step:
-                steps.extend([np.zeros_like(d_t)] * (horizon - 1 - t))
+        flow = D_t[:, None, None] * policy[t][:, :, None] * P      # D_t(s) pi_t(a|s) p_k(s, a)
+        D_t = np.bincount(successors, flow.ravel(), mdp.n_states)     # D_{t+1}
+        discount *= gamma
+        D += discount * D_t
+        if t % 16 == 15 and not D_t.any():           # every episode has ended
             break
-    return (total, np.array(steps)) if per_step else total
+    return D
+
+
+def visitation_per_step(mdp, policy, horizon, gamma, rho0):
+    """:func:`visitation_forward`'s ``D`` and the undiscounted ``D_t``, t = 0..H, as (H + 1, S).
+
+    The same steps, so the same bits; the rows after every episode has ended are zeros.
+    """
+    successors = mdp.next_states.ravel()
+    P = (~mdp.terminal)[:, None, None] * mdp.probs
+    D_t = np.array(rho0, dtype=float)
+    D = D_t.copy()
+    steps = np.zeros((horizon + 1, mdp.n_states))
+    steps[0] = D_t
+    discount = 1.0
+    for t in range(horizon):
+        flow = D_t[:, None, None] * policy[t][:, :, None] * P
+        D_t = np.bincount(successors, flow.ravel(), mdp.n_states)
+        discount *= gamma
+        D += discount * D_t
+        steps[t + 1] = D_t
+        if t % 16 == 15 and not D_t.any():
+            break
+    return D, steps
 
 
 _BLOCK_ENTRIES = 1 << 16                        # temporaries of at most 512 KiB
 
 
-def _action_occupancy(mdp, pi_at, varying, steps, horizon, g):
+def _action_occupancy(mdp, policy, steps, horizon, g):
     """``rho(s, a) = sum_{t<H} g^t d_t(s) pi_t(a|s) [s live]`` from the per-step ``d_t``.
 
     Each term is ``((disc_t * d_t(s)) * pi_t(a|s)) * live(s)``, formed for a block of steps
@@ -177,13 +186,11 @@ def _action_occupancy(mdp, pi_at, varying, steps, horizon, g):
     n_s, n_a = mdp.n_states, mdp.n_actions
     disc = _discounts(g, horizon)
     live = (~mdp.terminal)[:, None]
-    pi = None if varying else pi_at(0)
     rho = np.zeros((n_s, n_a))
     block = max(1, _BLOCK_ENTRIES // (n_s * n_a))
     for t0 in range(0, horizon, block):
         t1 = min(t0 + block, horizon)
-        pis = np.array([pi_at(t) for t in range(t0, t1)]) if varying else pi
-        terms = (steps[t0:t1] * disc[t0:t1, None])[:, :, None] * pis
+        terms = (steps[t0:t1] * disc[t0:t1, None])[:, :, None] * policy[t0:t1]
         terms *= live
         for term in terms:
             rho += term
@@ -242,13 +249,15 @@ def state_visitation(mdp, policy, *, horizon=None, gamma=None, start=None, per_s
         horizon = check_horizon(horizon, "horizon")
     g = _gamma(mdp, gamma, horizon)
     d0 = resolve_start(mdp, start)
-    pi_at, varying = _policy_sequence(mdp, policy, horizon)
+    table = _policy_table(mdp, policy, horizon)
 
     if horizon is None:
         if per_step:
             raise ValueError("per_step needs a finite horizon")
-        return visitation_solve(mdp, pi_at(0), g, d0)
-    return visitation_forward(mdp, pi_at, horizon, g, d0, per_step)
+        return visitation_solve(mdp, table, g, d0)
+    if per_step:
+        return visitation_per_step(mdp, table, horizon, g, d0)
+    return visitation_forward(mdp, table, horizon, g, d0)
 
 
 def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None):
@@ -261,13 +270,13 @@ def state_action_occupancy(mdp, policy, *, horizon=None, gamma=None, start=None)
     if horizon is not None:
         horizon = check_horizon(horizon, "horizon")
     g = _gamma(mdp, gamma, horizon)
-    pi_at, varying = _policy_sequence(mdp, policy, horizon)
+    table = _policy_table(mdp, policy, horizon)
     if horizon is None:
         live = (~mdp.terminal)[:, None]
-        d = state_visitation(mdp, pi_at(0), gamma=g, start=start)
-        return d[:, None] * pi_at(0) * live
-    _, steps = visitation_forward(mdp, pi_at, max(horizon - 1, 0), g, resolve_start(mdp, start), True)
-    return _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
+        d = state_visitation(mdp, table, gamma=g, start=start)
+        return d[:, None] * table * live
+    _, steps = visitation_per_step(mdp, table, max(horizon - 1, 0), g, resolve_start(mdp, start))
+    return _action_occupancy(mdp, table, steps, horizon, g)
 
 
 def feature_expectations(mdp, policy, phi, *, horizon=None, gamma=None, start=None):
@@ -461,10 +470,10 @@ def absorbing_occupancy(mdp, policy, *, horizon, gamma=None):
     check_mdp(mdp)
     horizon = check_horizon(horizon, "horizon", low=1, instead=None)
     g = mdp.gamma if gamma is None else check_gamma(gamma, finite_horizon=True)
-    pi_at, varying = _policy_sequence(mdp, policy, horizon)
+    table = _policy_table(mdp, policy, horizon)
     # One forward pass gives both parts: Pr(s_t = s) for t < H, and for a terminal s that is
     # the probability of entering it at step t.
-    _, steps = visitation_forward(mdp, pi_at, horizon - 1, g, mdp.start_dist, True)
-    rho = _action_occupancy(mdp, pi_at, varying, steps, horizon, g)
+    _, steps = visitation_per_step(mdp, table, horizon - 1, g, mdp.start_dist)
+    rho = _action_occupancy(mdp, table, steps, horizon, g)
     absorbed = (g ** np.arange(horizon)) @ np.cumsum(steps[:horizon], axis=0)
     return np.where(mdp.terminal[:, None], (absorbed * mdp.terminal)[:, None] / mdp.n_actions, rho)

@@ -190,14 +190,17 @@ def soft_value_iteration(mdp, reward, *, horizon=None, gamma=None, temperature=1
 
 
 class _SoftBackup:
-    """The soft backup on action-major tables (see :class:`companion.core.planning._Sweeper`).
+    """The soft backup of :func:`soft_fixed_point`'s sweeps, on preallocated action-major tables.
 
-    One call computes, from ``V_{t+1}``, ``Q_t = r + gamma E[V_{t+1}]`` as an (A, S) array,
+    The same backup as the loop of :func:`soft_backward_pass`, written for the thousands of
+    sweeps a stationary solve can take (see :class:`companion.core.planning._Sweeper`): the
+    buffers are allocated once and a factor of exactly one is skipped. One call computes, from
+    ``V_{t+1}``, ``Q_t = r + gamma E[V_{t+1}]`` as an (A, S) array,
     ``V_t = top + tau log sum_a exp((Q_t - top) / tau)`` with ``top = max_a Q_t`` (so no
     exponent is positive), and ``pi_t = exp((Q_t - top) / tau) / sum``. The operations and their
     order are those of the (S, A) formula with ``max(axis=1)`` and ``sum(axis=1)``, so the
-    results are bitwise the same; only the sums and maxima over actions run over the leading
-    axis, as element-wise passes over S.
+    results are bitwise the same (and those of :func:`soft_backward_pass`); only the sums and
+    maxima over actions run over the leading axis, as element-wise passes over S.
     """
 
     def __init__(self, mdp, r, fixed, gamma, temperature):
@@ -249,42 +252,57 @@ class _SoftBackup:
         return q
 
 
-def soft_backward_pass(mdp, r, fixed, horizon, gamma, temperature, keep=None):
-    """The finite-horizon backward pass on checked inputs.
+def soft_backward_pass(mdp, r, fixed, horizon, gamma, temperature):
+    """Soft value iteration over ``H`` steps on checked inputs: ``V_t`` and ``pi_t``, every ``t``.
 
-    Returns a :class:`SoftValueResult`, or, with ``keep`` (a sequence of time steps), the pair
-    ``(policy, {t: V_t})``: the policy and only the value rows asked for, which is what an
-    objective evaluation needs (the full (H + 1, S) table would add a quarter to its memory).
-    The policy is stored action-major, (H, A, S), and handed out as a transposed view of shape
-    (H, S, A): the backup writes it with contiguous passes, and the forward pass reads it so.
+    The backward pass of MaxEnt IRL (Ziebart et al. 2008, Algorithm 1; Ziebart 2010 for the
+    causal form): from ``V_H``, each step backs up
+
+        Q_t(s, a) = r(s) + gamma E[V_{t+1}(s') | s, a],
+        V_t(s) = tau log sum_a exp(Q_t(s, a) / tau),   pi_t(a|s) = exp((Q_t(s, a) - V_t(s)) / tau),
+
+    with the soft maximum shifted by ``max_a Q_t(s, a)`` so that no exponent is positive. A
+    terminal state keeps its ``fixed`` value at every ``t`` (its reward is counted once, then the
+    episode ends), and so does every state at ``t = H``, where no action follows: ``V_H = r``.
+    The tables are action-major, ``(A, S)`` per step, so that the sums and maxima over actions
+    are element-wise passes over the states; the policy is returned as an (H, S, A) view.
+    :func:`soft_value_iteration` checks the arguments and calls this.
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    r : ndarray (S,) or (S, A)
+        State reward ``r(s)``, or a state-action reward ``r(s, a)`` (then ``V_H = 0``).
+    fixed : ndarray (S,)
+        Values of the terminal states (other entries are not read).
+    horizon : int
+    gamma, temperature : float
+
+    Returns
+    -------
+    SoftValueResult
+        ``values`` (H + 1, S), ``q`` of the first step (S, A), ``policy`` (H, S, A).
     """
     n_states, n_actions = mdp.n_states, mdp.n_actions
-    term = mdp.terminal
-    fixed = np.where(term, fixed, 0.0)
-    backup = _SoftBackup(mdp, r, fixed, gamma, temperature)
-    store = np.empty((horizon, n_actions, n_states))
-    # At the last step no action follows: a state is worth its own reward (or its fixed
-    # terminal value); for an (S, A) reward nothing more is collected.
-    last = np.where(term, fixed, r if r.ndim == 1 else 0.0)
-    if keep is None:
-        values = np.empty((horizon + 1, n_states))
-        values[horizon] = last
-        q = None
-        for t in range(horizon - 1, -1, -1):
-            q = backup(values[t + 1], store[t], values[t])
-        q = (np.broadcast_to(r[:, None] if r.ndim == 1 else r, (n_states, n_actions)).copy()
-             if q is None else np.ascontiguousarray(q.T))
-        return SoftValueResult(values, q, store.transpose(0, 2, 1), r.copy(), horizon, gamma,
-                               temperature, horizon, True)
-    keep = set(keep)
-    kept = {horizon: last.copy()} if horizon in keep else {}
-    v_next, v_now = last.copy(), np.empty(n_states)
+    ends = np.flatnonzero(mdp.terminal)              # the terminal states
+    expect = SuccessorValues(mdp)                    # v -> E[v(s') | s, a], as (A, S)
+    r_as = r[None, :] if r.ndim == 1 else r.T        # r(s), or r(s, a) action-major
+    V = np.empty((horizon + 1, n_states))            # V[t] = V_t
+    pi = np.empty((horizon, n_actions, n_states))    # pi[t] = pi_t, action-major
+    V[horizon] = r if r.ndim == 1 else 0.0           # V_H: no action follows
+    V[horizon, ends] = fixed[ends]
+    Q = np.broadcast_to(r_as, (n_actions, n_states))
     for t in range(horizon - 1, -1, -1):
-        backup(v_next, store[t], v_now)
-        if t in keep:
-            kept[t] = v_now.copy()
-        v_next, v_now = v_now, v_next
-    return store.transpose(0, 2, 1), kept
+        Q = r_as + gamma * expect(V[t + 1])          # Q_t(s, a)
+        top = Q.max(axis=0)                          # the shift: every exponent is <= 0
+        z = np.exp((Q - top) / temperature, out=pi[t])
+        total = z.sum(axis=0)
+        z /= total                                   # pi_t(a|s), in place in pi[t]
+        V[t] = top + temperature * np.log(total)     # V_t(s), the soft maximum of Q_t(s, .)
+        V[t, ends] = fixed[ends]                     # counted once, then the episode ends
+    pi[:, :, ends] = 1.0 / n_actions                 # no action is taken in a terminal state
+    return SoftValueResult(V, np.ascontiguousarray(Q.T), pi.transpose(0, 2, 1), r.copy(), horizon,
+                           gamma, temperature, horizon, True)
 
 
 def soft_fixed_point(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_values):

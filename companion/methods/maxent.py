@@ -59,9 +59,8 @@ from ..core.demos import Demonstrations, Trajectory, check_demonstrations
 from ..core.mdp import TabularMDP, check_mdp, start_distribution
 from ..core.occupancy import visitation_forward, visitation_solve, state_visitation, trajectory_states
 from ..core.planning import plan
-from ..core.soft import SoftValueResult, soft_log_probs, soft_value_iteration
-from ..core.soft import soft_backward_pass as _soft_finite_horizon
-from ..core.soft import soft_fixed_point as _soft_stationary
+from ..core.soft import (SoftValueResult, soft_backward_pass, soft_fixed_point, soft_log_probs,
+                         soft_value_iteration)
 
 __all__ = [
     "trajectory_log_likelihood",
@@ -209,19 +208,27 @@ def _as_trajectories(demos):
 
 
 @dataclass(frozen=True)
-class _Evidence:
-    """What the demonstrations say, in the form the objective needs.
+class Evidence:
+    """What the demonstrations say, in the form the objective needs (built by ``fit``).
 
-    ``visitation`` is the discounted count of the *observed* states (divided by the number of
-    demonstrations); ``censored`` lists, per time step at which demonstrations were cut short,
-    the mass ``gamma^T / m`` put on the states they stopped in (their continuations are the
-    model's, so they enter through a forward pass started there); ``start`` is the start
-    distribution the model's own forward pass uses.
+    Attributes
+    ----------
+    mu_observed : ndarray (k,)
+        Discounted feature counts of the *observed* states, divided by the number ``m`` of
+        demonstrations: ``mu_hat`` itself when every demonstration is complete.
+    cut_short : tuple of (t, ndarray (S,))
+        Per time ``t`` at which demonstrations were cut short (sorted; ``None`` for an infinite
+        horizon), the mass ``gamma^t / m`` on the states they stopped in. Their continuations
+        are the model's, so they enter ``mu_hat`` through a forward pass started there.
+    rho0 : ndarray (S,)
+        The start distribution of the model's forward pass (the demonstrations' start states).
+    trajectories : tuple of Trajectory
+        The demonstrations (empty for a visitation or feature-expectation fit).
     """
 
-    mu_fixed: np.ndarray
-    censored: tuple
-    start: np.ndarray
+    mu_observed: np.ndarray
+    cut_short: tuple
+    rho0: np.ndarray
     trajectories: tuple
 
 
@@ -239,7 +246,7 @@ def _evidence(mdp, phi, horizon, gamma, demos, visitation, feature_expectations,
             mu = np.asarray(phi.T @ d, dtype=float).ravel()
         else:
             mu = as_float_array(feature_expectations, "feature_expectations", shape=(phi.shape[1],))
-        return _Evidence(mu, (), rho0, ())
+        return Evidence(mu, (), rho0, ())
 
     if start is not None:
         raise ValueError("start must be omitted with demos: the demonstrations' own start "
@@ -272,8 +279,8 @@ def _evidence(mdp, phi, horizon, gamma, demos, visitation, feature_expectations,
             mass = cut.setdefault(key, np.zeros(n))
             mass[states[-1]] += gamma ** steps / m
     mu = np.asarray(phi.T @ observed, dtype=float).ravel()
-    return _Evidence(mu, tuple(sorted(cut.items(), key=lambda kv: -1 if kv[0] is None else kv[0])),
-                     rho0, tuple(trajs))
+    return Evidence(mu, tuple(sorted(cut.items(), key=lambda kv: -1 if kv[0] is None else kv[0])),
+                    rho0, tuple(trajs))
 
 
 def demo_log_likelihood(mdp, soft, demos):
@@ -319,12 +326,110 @@ def demo_log_likelihood(mdp, soft, demos):
 
 
 @dataclass(frozen=True)
-class _Evaluation:
+class MCEEvaluation:
+    """The MCE dual objective at weights ``w`` and what it was computed from.
+
+    Attributes
+    ----------
+    objective : float
+        ``g(w) - (l2 / 2) |w|^2`` (see the module notes).
+    gradient : ndarray (k,)
+        ``(mu_hat - mu_model) / temperature - l2 w``.
+    visitation : ndarray (S,)
+        The model's discounted state visitation ``D`` from ``rho0``.
+    model_features, expert_features : ndarray (k,)
+        ``mu_model = phi^T D`` and ``mu_hat`` (the observed counts plus the model's
+        continuation of the demonstrations cut short).
+    """
+
     objective: float
     gradient: np.ndarray
     visitation: np.ndarray
     model_features: np.ndarray
     expert_features: np.ndarray
+
+
+def mce_evaluation(mdp, phi, w, evidence, horizon, gamma, temperature, l2):
+    """One evaluation of MaxEnt / MCE IRL over ``H`` steps, on checked inputs.
+
+    The backward pass (:func:`~companion.core.soft.soft_backward_pass`, soft value iteration
+    under ``r = phi w``) gives ``V_t`` and the soft policy ``pi_t``; the forward pass
+    (:func:`~companion.core.occupancy.visitation_forward`) gives the policy's discounted state
+    visitation ``D`` from ``rho0``, so ``mu_model = phi^T D``. A demonstration cut short at
+    time ``t`` (an observed prefix) adds ``V_t`` at its last state to the objective and the
+    model's continuation from there to ``mu_hat``. :meth:`MaxEntIRL.fit` checks the inputs
+    and calls this (or :func:`mce_evaluation_discounted` for an infinite horizon).
+
+    Parameters
+    ----------
+    mdp : TabularMDP
+    phi : ndarray (S, k) or scipy sparse matrix
+    w : ndarray (k,)
+    evidence : Evidence
+    horizon : int
+    gamma, temperature, l2 : float
+
+    Returns
+    -------
+    MCEEvaluation
+
+    References
+    ----------
+    Ziebart, Maas, Bagnell & Dey (2008), Algorithm 1; Ziebart, Bagnell & Dey (2010).
+    """
+    r = np.asarray(phi @ w, dtype=float).ravel()                         # r = phi w
+    soft = soft_backward_pass(mdp, r, r, horizon, gamma, temperature)    # backward pass
+    V, pi = soft.values, soft.policy
+    D = visitation_forward(mdp, pi, horizon, gamma, evidence.rho0)       # forward pass
+    mu_model = np.asarray(phi.T @ D, dtype=float).ravel()                # mu(pi_w)
+    value = float(w @ evidence.mu_observed - evidence.rho0 @ V[0])
+    D_cut = np.zeros(mdp.n_states)            # the model's continuations of the cut prefixes
+    for t, mass in evidence.cut_short:
+        value += float(mass @ V[t])
+        D_cut += mass.sum() * visitation_forward(mdp, pi[t:], horizon - t, gamma, mass / mass.sum())
+    mu_hat = evidence.mu_observed + np.asarray(phi.T @ D_cut, dtype=float).ravel()
+    objective = value / temperature - 0.5 * l2 * float(w @ w)               # J(w)
+    gradient = (mu_hat - mu_model) / temperature - l2 * w                   # its gradient
+    return MCEEvaluation(objective, gradient, D, mu_model, mu_hat)
+
+
+def mce_evaluation_discounted(mdp, phi, w, evidence, gamma, temperature, l2, tol, max_iter):
+    """:func:`mce_evaluation` for an infinite horizon: a stationary soft policy, ``gamma < 1``.
+
+    The backward pass is the soft fixed point
+    (:func:`~companion.core.soft.soft_fixed_point`, stopped at ``tol`` or ``max_iter``
+    sweeps) and the forward pass one sparse solve
+    (:func:`~companion.core.occupancy.visitation_solve`).
+    """
+    r = np.asarray(phi @ w, dtype=float).ravel()
+    soft = soft_fixed_point(mdp, r, r, gamma, temperature, tol, max_iter, None)
+    V, pi = soft.values, soft.policy
+    D = visitation_solve(mdp, pi, gamma, evidence.rho0)
+    mu_model = np.asarray(phi.T @ D, dtype=float).ravel()
+    value = float(w @ evidence.mu_observed - evidence.rho0 @ V)
+    D_cut = np.zeros(mdp.n_states)
+    for _, mass in evidence.cut_short:
+        value += float(mass @ V)
+        D_cut += mass.sum() * visitation_solve(mdp, pi, gamma, mass / mass.sum())
+    mu_hat = evidence.mu_observed + np.asarray(phi.T @ D_cut, dtype=float).ravel()
+    objective = value / temperature - 0.5 * l2 * float(w @ w)
+    gradient = (mu_hat - mu_model) / temperature - l2 * w
+    return MCEEvaluation(objective, gradient, D, mu_model, mu_hat)
+
+
+@dataclass(frozen=True)
+class _Settings:
+    """:class:`MaxEntIRL`'s hyper-parameters, checked once per fit."""
+
+    horizon: int | None
+    gamma: float
+    temperature: float
+    lr: float
+    n_iter: int
+    tol: float
+    l2: float
+    soft_tol: float
+    soft_max_iter: int
 
 
 class MaxEntIRL(BaseEstimator):
@@ -444,7 +549,7 @@ class MaxEntIRL(BaseEstimator):
         gamma = check_gamma(self.gamma, finite_horizon=horizon is not None)
         if self.optimizer not in ("lbfgs", "adam"):
             raise ValueError(f"optimizer must be 'lbfgs' or 'adam', got {self.optimizer!r}")
-        return dict(
+        return _Settings(
             horizon=horizon, gamma=gamma,
             temperature=check_real(self.temperature, "temperature", low=0.0, low_open=True),
             lr=check_real(self.lr, "lr", low=0.0, low_open=True),
@@ -456,52 +561,13 @@ class MaxEntIRL(BaseEstimator):
         )
 
     # ------------------------------------------------------------------ the objective
-    def _evaluate(self, mdp, phi, w, ev, p):
-        """Backward pass, forward pass(es), objective and gradient at weights ``w``.
-
-        Everything here was checked once by ``_setup``, so the passes run unchecked: the
-        backward pass keeps only the value rows the objective reads (times 0 and those at
-        which demonstrations were cut short), and the forward pass reads the soft policy it
-        was just given without re-validating it. Peak memory is then about the policy itself,
-        H x S x A floats.
-        """
-        tau, gamma, horizon = p["temperature"], p["gamma"], p["horizon"]
-        reward = np.asarray(phi @ w, dtype=float).ravel()
-        if horizon is None:
-            soft = _soft_stationary(mdp, reward, reward, gamma, tau, p["soft_tol"],
-                                    p["soft_max_iter"], None)
-            policy, values = soft.policy, soft.values
-
-            def forward(start):
-                return visitation_solve(mdp, policy, gamma, start)
-
-            value = float(w @ ev.mu_fixed - ev.start @ values)
-        else:
-            keep = {0} | {t for t, _ in ev.censored}
-            policy, values = _soft_finite_horizon(mdp, reward, reward, horizon, gamma, tau,
-                                                  keep=keep)
-
-            def forward(start, t0=0):
-                return visitation_forward(mdp, lambda t: policy[t0 + t], horizon - t0, gamma, start)
-
-            value = float(w @ ev.mu_fixed - ev.start @ values[0])
-        d_model = forward(ev.start)
-        d_cut = np.zeros(mdp.n_states)
-        for t_cut, mass in ev.censored:
-            # Cut-short demonstrations: the model continues them from where they stopped.
-            total = mass.sum()
-            if t_cut is None:
-                value += float(mass @ values)
-                d_cut += total * forward(mass / total)
-            else:
-                value += float(mass @ values[t_cut])
-                d_cut += total * forward(mass / total, t_cut)
-        mu_model = np.asarray(phi.T @ d_model, dtype=float).ravel()
-        mu_hat = ev.mu_fixed + np.asarray(phi.T @ d_cut, dtype=float).ravel() if ev.censored \
-            else ev.mu_fixed
-        objective = value / tau - 0.5 * p["l2"] * float(w @ w)
-        gradient = (mu_hat - mu_model) / tau - p["l2"] * w
-        return _Evaluation(objective, gradient, d_model, mu_model, mu_hat)
+    @staticmethod
+    def _evaluate(mdp, phi, w, evidence, p):
+        """:func:`mce_evaluation` at ``w`` (or its infinite-horizon form), inputs checked."""
+        if p.horizon is None:
+            return mce_evaluation_discounted(mdp, phi, w, evidence, p.gamma, p.temperature, p.l2,
+                                             p.soft_tol, p.soft_max_iter)
+        return mce_evaluation(mdp, phi, w, evidence, p.horizon, p.gamma, p.temperature, p.l2)
 
     def _setup(self, mdp, demos, visitation, feature_expectations, start):
         check_mdp(mdp)
@@ -515,8 +581,8 @@ class MaxEntIRL(BaseEstimator):
                 check_demonstrations(trajs, mdp, "demos")
             else:                                  # the indices must still be states and actions
                 as_index_array(trajs.actions, "demos actions", n=mdp.n_actions)
-        ev = _evidence(mdp, phi, p["horizon"], p["gamma"], demos, visitation,
-                       feature_expectations, start)
+        ev = _evidence(mdp, phi, p.horizon, p.gamma, demos, visitation, feature_expectations,
+                       start)
         return p, phi, ev
 
     def objective(self, mdp, weights, demos=None, *, visitation=None, feature_expectations=None,
@@ -599,35 +665,35 @@ class MaxEntIRL(BaseEstimator):
             # OpenBLAS spreads them over busy cores.
             with one_blas_thread():
                 res = minimize(neg, w0, jac=True, method="L-BFGS-B", callback=record,
-                               options=dict(maxiter=p["n_iter"], gtol=p["tol"], ftol=0.0,
+                               options=dict(maxiter=p.n_iter, gtol=p.tol, ftol=0.0,
                                             maxcor=20))
             w = res.x
             final = evaluate(w)
-            converged = bool(np.max(np.abs(final.gradient)) < p["tol"])
+            converged = bool(np.max(np.abs(final.gradient)) < p.tol)
         else:
             w = w0.copy()
             m1, m2 = np.zeros(k), np.zeros(k)
             b1, b2 = 0.9, 0.999
             final = first
-            converged = bool(np.max(np.abs(first.gradient)) < p["tol"])
-            for it in range(1, p["n_iter"] + 1):
+            converged = bool(np.max(np.abs(first.gradient)) < p.tol)
+            for it in range(1, p.n_iter + 1):
                 if converged:
                     break
                 g = final.gradient
                 m1 = b1 * m1 + (1 - b1) * g
                 m2 = b2 * m2 + (1 - b2) * g * g
-                w = w + p["lr"] * (m1 / (1 - b1 ** it)) / (np.sqrt(m2 / (1 - b2 ** it)) + 1e-8)
+                w = w + p.lr * (m1 / (1 - b1 ** it)) / (np.sqrt(m2 / (1 - b2 ** it)) + 1e-8)
                 final = evaluate(w)
                 history.append((final.objective, float(np.linalg.norm(final.gradient))))
-                converged = bool(np.max(np.abs(final.gradient)) < p["tol"])
+                converged = bool(np.max(np.abs(final.gradient)) < p.tol)
 
         self.weights_ = np.asarray(w, dtype=float).copy()
         self.reward_ = np.asarray(phi @ self.weights_, dtype=float).ravel()
-        # The evaluations kept only what the objective needs; the fitted model keeps the full
-        # soft solution of the final reward (the same arithmetic, so the same policy).
-        self.soft_ = soft_value_iteration(mdp, self.reward_, horizon=p["horizon"],
-                                          gamma=p["gamma"], temperature=p["temperature"],
-                                          tol=p["soft_tol"], max_iter=p["soft_max_iter"])
+        # The evaluations kept only their results; the fitted model keeps the full soft
+        # solution of the final reward (the same arithmetic, so the same policy).
+        self.soft_ = soft_value_iteration(mdp, self.reward_, horizon=p.horizon,
+                                          gamma=p.gamma, temperature=p.temperature,
+                                          tol=p.soft_tol, max_iter=p.soft_max_iter)
         self.policy_ = self.soft_.policy
         self.values_ = self.soft_.values
         self.visitation_ = final.visitation
@@ -640,9 +706,9 @@ class MaxEntIRL(BaseEstimator):
         self.log_likelihood_ = (demo_log_likelihood(mdp, self.soft_, list(ev.trajectories))
                                 if ev.trajectories else None)
         if not converged:           # the cap is called n_iter here, so not warn_not_converged
-            warnings.warn(f"MaxEntIRL stopped at n_iter={p['n_iter']} without converging: the "
+            warnings.warn(f"MaxEntIRL stopped at n_iter={p.n_iter} without converging: the "
                           f"gradient's largest entry is still {np.max(np.abs(final.gradient)):.3g}"
-                          f" >= tol={p['tol']:g}; raise n_iter, or l2 (without a penalty the "
+                          f" >= tol={p.tol:g}; raise n_iter, or l2 (without a penalty the "
                           "weights may have no finite optimum)", ConvergenceWarning, stacklevel=2)
         return self
 
