@@ -15,14 +15,13 @@ time-indexed policy the method must store is H x S x A floats.
 """
 
 import numpy as np
+from _timing import median_time, peak_mib
 from scipy import sparse
 
-from companion.worlds import GridWorld
-from companion.methods.maxent import MaxEntIRL
 from companion.core.occupancy import state_visitation
 from companion.core.soft import soft_value_iteration
-
-from _timing import median_time, peak_mib
+from companion.methods.maxent import MaxEntIRL
+from companion.worlds import GridWorld
 
 
 def reference_backward(world, r, horizon):
@@ -59,38 +58,39 @@ def reference_evaluation(world, phi, w, mu_expert, horizon):
 
 
 def maxent_rows(sizes=(10, 20, 40, 80), repeats=None):
-    rows = []
     rng = np.random.default_rng(0)
-    for n in sizes:
-        world = GridWorld((n, n), start=(0, 0), goals=[(n - 1, n - 1)], traps=[(n // 2, n // 2)])
-        horizon = 2 * n
-        phi = sparse.identity(world.n_states, format="csr")
-        irl = MaxEntIRL(phi, horizon=horizon, gamma=1.0, l2=0.0)     # the reference has no penalty
-        w = rng.normal(scale=0.1, size=world.n_states)
-        r = phi @ w
-        true = soft_value_iteration(world, world.state_reward, horizon=horizon, gamma=1.0)
-        target = state_visitation(world, true.policy, horizon=horizon, gamma=1.0)
-        mu_e = np.asarray(phi.T @ target, dtype=float).ravel()
-        reps = repeats or (15 if n <= 40 else 5)
+    return [maxent_row(n, rng, repeats or (15 if n <= 40 else 5)) for n in sizes]
 
-        def ours():
-            return irl.objective(world, w, visitation=target)
 
-        def theirs():
-            return reference_evaluation(world, phi, w, mu_e, horizon)
+def maxent_row(n, rng, reps):
+    """The row of the n x n grid, each pass timed ``reps`` times; ``rng`` draws the reward."""
+    world = GridWorld((n, n), start=(0, 0), goals=[(n - 1, n - 1)], traps=[(n // 2, n // 2)])
+    horizon = 2 * n
+    phi = sparse.identity(world.n_states, format="csr")
+    irl = MaxEntIRL(phi, horizon=horizon, gamma=1.0, l2=0.0)     # the reference has no penalty
+    w = rng.normal(scale=0.1, size=world.n_states)
+    r = phi @ w
+    true = soft_value_iteration(world, world.state_reward, horizon=horizon, gamma=1.0)
+    target = state_visitation(world, true.policy, horizon=horizon, gamma=1.0)
+    mu_e = np.asarray(phi.T @ target, dtype=float).ravel()
 
-        t_soft, soft = median_time(lambda: soft_value_iteration(world, r, horizon=horizon,
-                                                                gamma=1.0), reps)
-        t_soft_ref, (pi_ref, _) = median_time(lambda: reference_backward(world, r, horizon), reps)
-        t_eval, (obj, grad) = median_time(ours, reps)
-        t_ref, (obj_ref, grad_ref) = median_time(theirs, reps)
-        policy_mib = horizon * world.n_states * world.n_actions * 8 / 2**20
-        rows.append(dict(n=n, states=world.n_states, horizon=horizon, soft=t_soft,
-                         soft_ref=t_soft_ref, eval=t_eval, eval_ref=t_ref,
-                         peak=peak_mib(ours), peak_ref=peak_mib(theirs), policy_mib=policy_mib,
-                         soft_equal=bool(np.array_equal(soft.policy, pi_ref)),
-                         eval_diff=max(abs(obj - obj_ref), float(np.max(np.abs(grad - grad_ref))))))
-    return rows
+    def ours():
+        return irl.objective(world, w, visitation=target)
+
+    def theirs():
+        return reference_evaluation(world, phi, w, mu_e, horizon)
+
+    t_soft, soft = median_time(lambda: soft_value_iteration(world, r, horizon=horizon,
+                                                            gamma=1.0), reps)
+    t_soft_ref, (pi_ref, _) = median_time(lambda: reference_backward(world, r, horizon), reps)
+    t_eval, (obj, grad) = median_time(ours, reps)
+    t_ref, (obj_ref, grad_ref) = median_time(theirs, reps)
+    policy_mib = horizon * world.n_states * world.n_actions * 8 / 2**20
+    return dict(n=n, states=world.n_states, horizon=horizon, soft=t_soft,
+                soft_ref=t_soft_ref, eval=t_eval, eval_ref=t_ref,
+                peak=peak_mib(ours), peak_ref=peak_mib(theirs), policy_mib=policy_mib,
+                soft_equal=bool(np.array_equal(soft.policy, pi_ref)),
+                eval_diff=max(abs(obj - obj_ref), float(np.max(np.abs(grad - grad_ref)))))
 
 
 def print_maxent(rows):

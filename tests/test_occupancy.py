@@ -4,12 +4,17 @@ import numpy as np
 import pytest
 
 from companion.core.demos import collect_demonstrations
-from companion.worlds.gridworld import GridWorld
 from companion.core.mdp import TabularMDP
-from companion.core.occupancy import (absorbing_occupancy, empirical_feature_expectations,
-                                 feature_expectations, state_action_occupancy, state_visitation,
-                                 trajectory_states)
+from companion.core.occupancy import (
+    absorbing_occupancy,
+    empirical_feature_expectations,
+    feature_expectations,
+    state_action_occupancy,
+    state_visitation,
+    trajectory_states,
+)
 from companion.core.planning import value_iteration
+from companion.worlds.gridworld import GridWorld
 
 
 def random_mdp(seed, n_states=6, n_actions=3, k=2, n_terminal=0, gamma=0.9):
