@@ -11,26 +11,29 @@ import copy
 
 import numpy as np
 import pytest
-from sklearn.exceptions import NotFittedError
 from scipy import sparse
 from scipy.special import logsumexp
-from sklearn.exceptions import ConvergenceWarning
+from sklearn.exceptions import ConvergenceWarning, NotFittedError
 from sklearn.linear_model import LogisticRegression
+from test_occupancy import random_mdp  # random stochastic MDPs with a start distribution
 
-from companion.methods.cloning import BehaviouralCloning
 from companion.core.demos import Demonstrations, Trajectory, collect_demonstrations, rollout
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import onehot_states, row_col_onehot
-from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.methods.maxent import (
-    MaxEntIRL, demo_log_likelihood, finite_difference_gradient, trajectory_gradient,
-    trajectory_log_likelihood)
-from companion.studies.maxent_irl import compare_with_cloning
 from companion.core.mdp import TabularMDP
 from companion.core.occupancy import state_visitation
 from companion.core.planning import value_iteration
 from companion.core.soft import soft_log_probs, soft_value_iteration, softmax_policy
-from test_occupancy import random_mdp      # random stochastic MDPs with a start distribution
+from companion.methods.cloning import BehaviouralCloning
+from companion.methods.maxent import (
+    MaxEntIRL,
+    demo_log_likelihood,
+    finite_difference_gradient,
+    trajectory_gradient,
+    trajectory_log_likelihood,
+)
+from companion.studies.maxent_irl import compare_with_cloning
+from companion.worlds.features import onehot_states, row_col_onehot
+from companion.worlds.gridworld import GridWorld, source_gridworld
 
 
 # ------------------------------------------------------------------------------ helpers

@@ -13,8 +13,12 @@ import pytest
 
 import companion.methods.maxent as maxent
 from companion.core.demos import Trajectory, collect_demonstrations
-from companion.core.occupancy import (state_visitation, trajectory_feature_counts,
-                                      visitation_forward, visitation_per_step)
+from companion.core.occupancy import (
+    state_visitation,
+    trajectory_feature_counts,
+    visitation_forward,
+    visitation_per_step,
+)
 from companion.core.planning import value_iteration
 from companion.core.soft import soft_backward_pass, soft_value_iteration
 from companion.methods.maxent import MaxEntIRL, mce_evaluation

@@ -29,7 +29,12 @@ from scipy.sparse.linalg import spsolve
 
 from .checks import as_float_array, check_distribution, check_gamma, check_int
 from .demos import Demonstrations, Trajectory
-from .mdp import TabularMDP, as_policy_matrix, check_mdp, start_distribution
+from .mdp import (
+    TabularMDP,  # noqa: F401  (used by the doctests)
+    as_policy_matrix,
+    check_mdp,
+    start_distribution,
+)
 
 __all__ = [
     "state_visitation",

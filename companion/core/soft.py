@@ -35,9 +35,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import (as_float_array, as_index_array, check_gamma, check_int, check_real,
-                      check_reward, warn_not_converged)
-from .mdp import TabularMDP, SuccessorValues, check_mdp
+from .checks import (
+    as_float_array,
+    as_index_array,
+    check_gamma,
+    check_int,
+    check_real,
+    check_reward,
+    warn_not_converged,
+)
+from .mdp import (
+    SuccessorValues,
+    TabularMDP,  # noqa: F401  (used by the doctests)
+    check_mdp,
+)
 
 __all__ = ["SoftValueResult", "soft_value_iteration", "softmax_policy", "soft_log_probs"]
 
@@ -319,7 +330,7 @@ def soft_fixed_point(mdp, r, fixed, gamma, temperature, tol, max_iter, initial_v
     pi = np.empty((mdp.n_actions, mdp.n_states))
     n_iter, delta = 0, np.inf
     diff = np.empty(mdp.n_states)
-    for n_iter in range(1, max_iter + 1):
+    for n_iter in range(1, max_iter + 1):  # noqa: B007  (n_iter is returned after the loop)
         backup(v, pi, v_new, policy=False)           # only the values drive the sweeps
         np.subtract(v_new, v, out=diff)
         delta = float(np.maximum.reduce(np.abs(diff, out=diff)))

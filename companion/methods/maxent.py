@@ -52,15 +52,28 @@ from scipy.optimize import minimize
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 
-from ..core.threads import one_blas_thread
-from ..core.checks import (as_float_array, as_index_array, check_fitted, check_gamma, check_int,
-                      check_real)
+from ..core.checks import as_float_array, as_index_array, check_fitted, check_gamma, check_int, check_real
 from ..core.demos import Demonstrations, Trajectory, check_demonstrations
-from ..core.mdp import TabularMDP, check_mdp, start_distribution
-from ..core.occupancy import visitation_forward, visitation_solve, state_visitation, trajectory_states
+from ..core.mdp import (
+    TabularMDP,  # noqa: F401  (used by the doctests)
+    check_mdp,
+    start_distribution,
+)
+from ..core.occupancy import (
+    state_visitation,  # noqa: F401  (used by the doctests)
+    trajectory_states,
+    visitation_forward,
+    visitation_solve,
+)
 from ..core.planning import plan
-from ..core.soft import (SoftValueResult, soft_backward_pass, soft_fixed_point, soft_log_probs,
-                         soft_value_iteration)
+from ..core.soft import (
+    SoftValueResult,
+    soft_backward_pass,
+    soft_fixed_point,
+    soft_log_probs,
+    soft_value_iteration,
+)
+from ..core.threads import one_blas_thread
 
 __all__ = [
     "trajectory_log_likelihood",
