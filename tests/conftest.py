@@ -2,8 +2,8 @@
 
 import pytest
 
-from companion.worlds.gridworld import GridWorld
 from companion.core.planning import value_iteration
+from companion.worlds.gridworld import GridWorld
 
 
 @pytest.fixture(scope="session")

@@ -9,8 +9,18 @@ import pytest
 
 from companion.methods.cloning import BehaviouralCloning
 from companion.studies.beyond_gridworld import (
-    TRANSFER_TARGETS, budget_sweep, cloner, fit_policy, lake_task, make_task, performance,
-    slip_study, slippery_cliff_task, taxi_clones, transfer_study)
+    TRANSFER_TARGETS,
+    budget_sweep,
+    cloner,
+    fit_policy,
+    lake_task,
+    make_task,
+    performance,
+    slip_study,
+    slippery_cliff_task,
+    taxi_clones,
+    transfer_study,
+)
 from companion.support.toy_text import record_episodes
 
 SEEDS = (101, 102)

@@ -6,16 +6,30 @@ the claims of book/behavioural_cloning on seeds other than the page's.
 
 import numpy as np
 import pytest
-from companion import one_blas_thread
 
-from companion.methods.compounding import (
-    clone_policy, cost_gap, expected_cost, expert_error, fit_loglog_slope, gap_curve,
-    history_features, lift_to_history, with_previous_action)
-from companion.studies.behavioural_cloning import (
-    CloningProtocol, compounding_experiment, history_input, more_demonstrations,
-    noise_injection, recovery_demonstrations, run_protocol)
-from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
+from companion import one_blas_thread
 from companion.core.demos import Demonstrations
+from companion.methods.compounding import (
+    clone_policy,
+    cost_gap,
+    expected_cost,
+    expert_error,
+    fit_loglog_slope,
+    gap_curve,
+    history_features,
+    lift_to_history,
+    with_previous_action,
+)
+from companion.studies.behavioural_cloning import (
+    CloningProtocol,
+    compounding_experiment,
+    history_input,
+    more_demonstrations,
+    noise_injection,
+    recovery_demonstrations,
+    run_protocol,
+)
+from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
 from companion.worlds.gridworld import GridWorld
 
 # Seeds the page does not use (it uses 0..19).
@@ -277,14 +291,13 @@ def test_gridworld_accuracy_does_not_predict_success():
     from sklearn.linear_model import LogisticRegression
     from sklearn.tree import DecisionTreeClassifier
 
-    from companion.methods.cloning import PenalisedOneVsRest
     from companion.core.demos import collect_demonstrations
     from companion.core.evaluation import action_accuracy
+    from companion.core.planning import value_iteration
+    from companion.methods.cloning import PenalisedOneVsRest, TiedKNeighborsClassifier
     from companion.studies.gridworld_demo import cloning_sweep
-    from companion.methods.cloning import TiedKNeighborsClassifier
     from companion.worlds.features import onehot_states, row_col_onehot
     from companion.worlds.gridworld import source_gridworld
-    from companion.core.planning import value_iteration
 
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy

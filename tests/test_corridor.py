@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from companion.core.mdp import TabularMDP
 from companion.methods.compounding import expected_cost
 from companion.worlds.corridor import FORWARD, LEFT, RIGHT, Corridor
-from companion.core.mdp import TabularMDP
 
 
 def dense_finite_horizon_cost(mdp, policy, horizon, start_dist):

@@ -11,11 +11,11 @@ is small (0.017 on the page), and over 40 seeds it changes sign from one window 
 import numpy as np
 import pytest
 
+from companion.core.planning import value_iteration
 from companion.methods.cloning import PenalisedOneVsRest
 from companion.studies.gridworld_demo import SWEEP_ALPHA, cloning_sweep, sweep_classifier
 from companion.worlds.features import row_col_onehot
 from companion.worlds.gridworld import source_gridworld
-from companion.core.planning import value_iteration
 
 BUDGETS = [5, 10, 40, 160]
 SEEDS = range(1000, 1200)
@@ -99,9 +99,9 @@ def test_sweep_validates_arguments():
 
 def test_sweep_entries_are_each_clones_own_evaluation():
     """The sweep evaluates each distinct clone once; every entry is still that clone's."""
-    from companion.methods.cloning import BehaviouralCloning
     from companion.core.demos import collect_demonstrations
     from companion.core.evaluation import action_accuracy, evaluate_policy
+    from companion.methods.cloning import BehaviouralCloning
 
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy

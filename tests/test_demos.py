@@ -11,9 +11,9 @@ from companion.core.demos import (
     make_actor,
     rollout,
 )
-from companion.worlds.gridworld import GridWorld
 from companion.core.mdp import TabularMDP
 from companion.core.planning import value_iteration
+from companion.worlds.gridworld import GridWorld
 
 UP, DOWN, LEFT, RIGHT = range(4)
 

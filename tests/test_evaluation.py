@@ -5,9 +5,9 @@ import pytest
 
 from companion.core.demos import collect_demonstrations, rollout
 from companion.core.evaluation import PolicyEvaluation, action_accuracy, evaluate_policy
-from companion.worlds.gridworld import GridWorld
 from companion.core.mdp import TabularMDP
 from companion.core.planning import value_iteration
+from companion.worlds.gridworld import GridWorld
 
 LEFT, RIGHT = 0, 1
 

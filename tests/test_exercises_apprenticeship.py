@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from companion.methods.apprenticeship import Apprenticeship, MixturePolicy, hoeffding_radius
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import row_col_onehot, stack_features
 from companion.core.occupancy import feature_expectations
 from companion.core.planning import value_iteration
+from companion.methods.apprenticeship import Apprenticeship, MixturePolicy, hoeffding_radius
 from companion.methods.rewards import fit_linear_reward
 from companion.studies.apprenticeship import occupancy_policy
+from companion.worlds.features import row_col_onehot, stack_features
 from companion.worlds.gridworld import GridWorld, source_gridworld
 
 

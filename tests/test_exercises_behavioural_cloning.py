@@ -9,8 +9,7 @@ import pytest
 from sklearn.tree import DecisionTreeClassifier
 
 from companion.methods.compounding import gap_curve
-from companion.studies.behavioural_cloning import (CloningProtocol, compounding_experiment,
-                                                   run_protocol)
+from companion.studies.behavioural_cloning import CloningProtocol, compounding_experiment, run_protocol
 from companion.worlds.corridor import Corridor
 
 HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))

@@ -4,8 +4,8 @@ fitted for 10 iterations and DAgger for one round, since no claim is about them.
 """
 
 import pytest
-from companion import one_blas_thread
 
+from companion import one_blas_thread
 from companion.studies.comparison import suboptimal_experts, transfer, transfer_worlds
 
 SEEDS = [300, 301]

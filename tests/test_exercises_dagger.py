@@ -4,12 +4,11 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.studies.dagger import tightrope_dagger
 from companion.core.demos import rollout
-from companion.worlds.features import row_col_onehot
 from companion.core.planning import value_iteration
-from companion.studies.dagger import dagger_vs_cloning
+from companion.studies.dagger import dagger_vs_cloning, tightrope_dagger
 from companion.worlds.corridor import Corridor
+from companion.worlds.features import row_col_onehot
 from companion.worlds.gridworld import source_gridworld
 
 HORIZONS = np.unique(np.round(np.geomspace(5, 500, 21)).astype(int))

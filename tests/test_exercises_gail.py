@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from companion.core.evaluation import episode_outcomes
-from companion.methods.gail import GAIL, OccupancyDiscriminator, absorbing_occupancy
 from companion.core.soft import soft_value_iteration
+from companion.methods.gail import GAIL, OccupancyDiscriminator, absorbing_occupancy
 from companion.studies.gail import one_state_saddle
 
 P = np.array([0.85, 0.05, 0.05, 0.05])

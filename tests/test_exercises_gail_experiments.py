@@ -8,13 +8,17 @@ import numpy as np
 import pytest
 from sklearn.linear_model import LogisticRegression
 
-from companion.methods.cloning import BehaviouralCloning
 from companion.core.evaluation import episode_outcomes, evaluate_policy
-from companion.worlds.features import onehot_states
-from companion.methods.gail import (REWARD_KINDS, OccupancyDiscriminator, empirical_occupancy,
-                            learner_occupancy)
 from companion.core.planning import greedy_policy
 from companion.core.soft import soft_value_iteration
+from companion.methods.cloning import BehaviouralCloning
+from companion.methods.gail import (
+    REWARD_KINDS,
+    OccupancyDiscriminator,
+    empirical_occupancy,
+    learner_occupancy,
+)
+from companion.worlds.features import onehot_states
 
 MAX_STEPS = 50
 

@@ -11,13 +11,13 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.tree import DecisionTreeClassifier
 
-from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
 from companion.core.demos import collect_demonstrations
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import onehot_states, row_col_onehot
 from companion.core.planning import value_iteration
 from companion.core.rstats import OneVsRestGLM, RRandom
+from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
 from companion.studies.gridworld_demo import cloning_sweep
+from companion.worlds.features import onehot_states, row_col_onehot
 from companion.worlds.gridworld import source_gridworld
 
 ABOVE_TRAP = 7          # row 2, column 3: the expert's one right turn off the bottom row

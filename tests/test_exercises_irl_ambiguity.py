@@ -4,10 +4,15 @@ import numpy as np
 import pytest
 
 from companion.core.planning import value_iteration
-from companion.methods.rewards import (RewardSpec, add_constant, is_policy_optimal, potential_shaping,
-                               reward_spec, scale_reward)
-from companion.studies.irl_ambiguity import (constant_window, exit_constant, fixed_length_q,
-                                             loiter_constant)
+from companion.methods.rewards import (
+    RewardSpec,
+    add_constant,
+    is_policy_optimal,
+    potential_shaping,
+    reward_spec,
+    scale_reward,
+)
+from companion.studies.irl_ambiguity import constant_window, exit_constant, fixed_length_q, loiter_constant
 from companion.worlds.gridworld import GridWorld, source_gridworld
 
 

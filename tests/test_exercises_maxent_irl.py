@@ -5,13 +5,17 @@ import pytest
 from sklearn.exceptions import NotFittedError
 
 from companion.core.demos import collect_demonstrations
-from companion.worlds.features import onehot_states
-from companion.methods.maxent import (MaxEntIRL, finite_difference_gradient, trajectory_gradient,
-                              trajectory_log_likelihood)
 from companion.core.occupancy import trajectory_states
 from companion.core.planning import value_iteration
 from companion.core.soft import soft_value_iteration, softmax_policy
+from companion.methods.maxent import (
+    MaxEntIRL,
+    finite_difference_gradient,
+    trajectory_gradient,
+    trajectory_log_likelihood,
+)
 from companion.methods.trajectory_maxent import TrajectoryMaxEntIRL, trajectory_soft_backward
+from companion.worlds.features import onehot_states
 from companion.worlds.gridworld import GridWorld, source_gridworld
 
 

@@ -6,13 +6,12 @@ not use (the page uses 0-19; these tests use 200 and up).
 import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
-from companion import one_blas_thread
 
-from companion.methods.cloning import BehaviouralCloning
+from companion import one_blas_thread
 from companion.core.demos import collect_demonstrations, uniform_start
 from companion.core.planning import value_iteration
-from companion.studies.pitfalls import (
-    clone_ceiling_study, hidden_state_study, noisy_demonstrator_study)
+from companion.methods.cloning import BehaviouralCloning
+from companion.studies.pitfalls import clone_ceiling_study, hidden_state_study, noisy_demonstrator_study
 from companion.worlds.cue_maze import CueMaze
 from companion.worlds.gridworld import source_gridworld
 from companion.worlds.shortcut import shortcut_worlds

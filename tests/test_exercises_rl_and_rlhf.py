@@ -15,15 +15,14 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
 from companion.core.demos import collect_demonstrations
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import row_col_onehot
 from companion.core.planning import greedy_policy, value_iteration
-from companion.methods.preferences import (fit_bradley_terry, sample_trajectory_pairs,
-                                   simulate_preferences)
+from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
+from companion.methods.preferences import fit_bradley_terry, sample_trajectory_pairs, simulate_preferences
 from companion.methods.rl import steps_to_reach
 from companion.studies.rl_and_rlhf import learning_curves
+from companion.worlds.features import row_col_onehot
 from companion.worlds.gridworld import source_gridworld
 
 

@@ -25,8 +25,8 @@ def test_item4_stationary_policy_matches_the_mixture():
     # expectations; the share of episodes that never arrive is w_0 + w_1 = 0.069.
     import numpy as np
 
-    from companion.methods.apprenticeship import Apprenticeship
     from companion.core.occupancy import feature_expectations
+    from companion.methods.apprenticeship import Apprenticeship
     from companion.methods.rewards import features_from_function
     from companion.studies.apprenticeship import occupancy_policy
 
@@ -54,9 +54,9 @@ def test_item8_boundary_counts_have_no_stationary_point():
     import numpy as np
 
     from companion.core.demos import collect_demonstrations
-    from companion.worlds.features import onehot_states
-    from companion.methods.maxent import MaxEntIRL
     from companion.core.rstats import RRandom
+    from companion.methods.maxent import MaxEntIRL
+    from companion.worlds.features import onehot_states
 
     world = source_gridworld()
     expert = value_iteration(world, terminal_value="reward").policy
@@ -83,9 +83,9 @@ def test_runaway_weights_are_reported_only_as_above_the_threshold(monkeypatch):
 
     from companion.core.checks import PERTURB_ENV
     from companion.core.demos import collect_demonstrations
-    from companion.worlds.features import onehot_states
-    from companion.methods.maxent import MaxEntIRL
     from companion.core.soft import softmax_policy
+    from companion.methods.maxent import MaxEntIRL
+    from companion.worlds.features import onehot_states
     from companion.worlds.gridworld import GridWorld
 
     slippery = GridWorld(slip=0.2)

@@ -10,19 +10,19 @@ import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 from sklearn.tree import DecisionTreeClassifier
-from companion import one_blas_thread
 
+from companion import one_blas_thread
 from companion.core.demos import collect_demonstrations, rollout
 from companion.core.evaluation import evaluate_policy
 from companion.core.occupancy import state_visitation
-from companion.worlds.braking_road import BRAKE, DRIVE, BrakingRoad
-from companion.worlds.cue_maze import CueMaze
+from companion.core.planning import value_iteration
 from companion.methods.cloning import TieBreakingLogisticRegression, TiedKNeighborsClassifier
 from companion.studies.gridworld_demo import cloning_sweep
 from companion.studies.pitfalls import causal_confusion_study, clone_ceiling_study, hidden_state_study
+from companion.worlds.braking_road import BRAKE, DRIVE, BrakingRoad
+from companion.worlds.cue_maze import CueMaze
 from companion.worlds.features import row_col_onehot
 from companion.worlds.gridworld import source_gridworld
-from companion.core.planning import value_iteration
 from companion.worlds.shortcut import shortcut_worlds
 
 SEEDS = list(range(100, 110))

@@ -7,13 +7,13 @@ longer matches the R code it was checked against.
 import numpy as np
 import pytest
 
-from companion.methods.cloning import BehaviouralCloning
 from companion.core.demos import collect_demonstrations
 from companion.core.evaluation import action_accuracy, evaluate_policy
-from companion.worlds.features import row_col_onehot
-from companion.worlds.gridworld import source_gridworld
 from companion.core.planning import value_iteration
 from companion.core.rstats import OneVsRestGLM, RRandom
+from companion.methods.cloning import BehaviouralCloning
+from companion.worlds.features import row_col_onehot
+from companion.worlds.gridworld import source_gridworld
 
 SOURCE_EXPERT = np.array([[2, 2, 2, 2, 2],
                           [2, 2, 4, 2, 2],

@@ -15,8 +15,14 @@ from companion.core.demos import rollout
 from companion.core.evaluation import evaluate_policy
 from companion.core.mdp import TabularMDP
 from companion.core.planning import policy_evaluation, value_iteration
-from companion.support.toy_text import (COMPANION_ENV_IDS, GymnasiumMDP, MDPEnv, from_gymnasium, record_episodes,
-                                register_envs)
+from companion.support.toy_text import (
+    COMPANION_ENV_IDS,
+    GymnasiumMDP,
+    MDPEnv,
+    from_gymnasium,
+    record_episodes,
+    register_envs,
+)
 from companion.worlds import BrakingRoad, Corridor, CueMaze, GridWorld
 
 UP, DOWN, LEFT, RIGHT = range(4)

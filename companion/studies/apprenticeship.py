@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.checks import as_float_array, as_index_array, check_int
-from ..core.occupancy import trajectory_feature_counts
+from ..core.checks import as_float_array, as_index_array, check_int, check_real
+from ..core.mdp import check_mdp
+from ..core.occupancy import state_action_occupancy, trajectory_feature_counts
+from ..methods.apprenticeship import MixturePolicy
 
-
-__all__ = ["feature_expectation_errors"]
+__all__ = ["feature_expectation_errors", "occupancy_policy"]
 
 
 def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_blocks=None):
@@ -57,12 +58,6 @@ def feature_expectation_errors(trajectories, phi, gamma, mu_true, sizes, *, max_
 # ---------------------------------------------------------------------------------------------
 # The stationary policy with a mixture's occupancy (hence its feature expectations)
 # ---------------------------------------------------------------------------------------------
-from ..core.checks import check_real as _check_real
-from ..methods.apprenticeship import MixturePolicy as _MixturePolicy
-from ..core.mdp import check_mdp as _check_mdp
-from ..core.occupancy import state_action_occupancy as _state_action_occupancy
-
-__all__ += ["occupancy_policy"]
 
 
 def occupancy_policy(mdp, mixture, *, gamma=None):
@@ -99,12 +94,12 @@ def occupancy_policy(mdp, mixture, *, gamma=None):
     >>> bool(np.allclose(feature_expectations(world, pi, phi), mix.feature_expectations(world, phi)))
     True
     """
-    _check_mdp(mdp)
-    if not isinstance(mixture, _MixturePolicy):
+    check_mdp(mdp)
+    if not isinstance(mixture, MixturePolicy):
         raise TypeError(f"mixture must be a MixturePolicy, got {type(mixture).__name__}")
     if gamma is not None:
-        gamma = _check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
-    rho = sum(w * _state_action_occupancy(mdp, p, gamma=gamma)
+        gamma = check_real(gamma, "gamma", low=0.0, high=1.0, high_open=True)
+    rho = sum(w * state_action_occupancy(mdp, p, gamma=gamma)
               for w, p in zip(mixture.weights, mixture.policies) if w > 0)
     mass = rho.sum(axis=1, keepdims=True)
     uniform = np.full_like(rho, 1.0 / mdp.n_actions)

@@ -18,16 +18,22 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.checks import check_int, check_probability
-from ..core.demos import Demonstrations, collect_demonstrations, uniform_start
+from ..core.demos import Demonstrations, as_seeds, collect_demonstrations, uniform_start
 from ..core.mdp import TabularMDP
-from ..methods.compounding import (clone_policy, cost_gap, expert_error, gap_curve,
-                                   history_features, lift_to_history, with_previous_action)
+from ..methods.compounding import (
+    clone_policy,
+    cost_gap,
+    expert_error,
+    gap_curve,
+    history_features,
+    lift_to_history,
+    with_previous_action,
+)
 from ..worlds.corridor import Corridor
-from ..core.demos import as_seeds
-
 
 __all__ = ["CloningProtocol", "ProtocolRun", "run_protocol", "compounding_experiment",
-           "RemedyEffect", "more_demonstrations", "noise_injection", "recovery_demonstrations", "history_input", "compare_remedies"]
+           "RemedyEffect", "more_demonstrations", "noise_injection", "recovery_demonstrations",
+           "history_input", "compare_remedies"]
 
 
 # ---------------------------------------------------------------------------- the protocol
@@ -55,10 +61,13 @@ class CloningProtocol:
     recovery_length : int, default 5
         Steps per recovery take.
     observation : {"lateral", "contact"}, default "lateral"
-        The clone's features: the lateral offset (:meth:`~companion.worlds.corridor.Corridor.lateral_features`), or only
-        rope-versus-ground underfoot (:meth:`~companion.worlds.corridor.Corridor.contact_features`), which hides the side.
+        The clone's features: the lateral offset
+        (:meth:`~companion.worlds.corridor.Corridor.lateral_features`), or only rope-versus-ground
+        underfoot (:meth:`~companion.worlds.corridor.Corridor.contact_features`), which hides the
+        side.
     previous_action : bool, default False
-        Give the clone the previous action as well (the MDP of :func:`companion.methods.compounding.with_previous_action`).
+        Give the clone the previous action as well (the MDP of
+        :func:`companion.methods.compounding.with_previous_action`).
     """
 
     n_episodes: int = 50
@@ -158,7 +167,11 @@ def run_protocol(corridor, protocol=None, seed=0, *, classifier=None):
 
 def compounding_experiment(corridor, horizons, seed=0, *, protocol=None, classifier=None,
                            saturation=0.1):
-    """Clone under ``protocol`` and measure its :class:`companion.methods.compounding.GapCurve` over ``horizons``.
+    """Clone under ``protocol``; measure its exact gap curve over ``horizons``.
+
+    Returns
+    -------
+    companion.methods.compounding.GapCurve
 
     Examples
     --------

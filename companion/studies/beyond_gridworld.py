@@ -28,13 +28,13 @@ from gymnasium.envs.toy_text.frozen_lake import generate_random_map
 from sklearn.exceptions import ConvergenceWarning
 
 from ..core.checks import as_index_array, check_int
-from ..methods.cloning import BehaviouralCloning, TieBreakingLogisticRegression
-from ..methods.dagger import DAgger
 from ..core.evaluation import evaluate_policy
-from ..methods.gail import GAIL
-from ..methods.maxent import MaxEntIRL
 from ..core.occupancy import state_visitation
 from ..core.planning import value_iteration
+from ..methods.cloning import BehaviouralCloning, TieBreakingLogisticRegression
+from ..methods.dagger import DAgger
+from ..methods.gail import GAIL
+from ..methods.maxent import MaxEntIRL
 from ..support.toy_text import from_gymnasium, record_episodes
 
 __all__ = ["GAMMA", "MAX_STEPS", "METHODS", "Task", "make_task", "lake_task",

@@ -14,7 +14,6 @@ import numpy as np
 
 from ..core.checks import as_float_array, check_real
 
-
 __all__ = ["OneStateSaddle", "one_state_saddle"]
 
 

@@ -13,10 +13,9 @@ import numpy as np
 from ..core.checks import as_float_array, as_index_array, check_int, check_real
 from ..core.demos import as_seeds, collect_demonstrations, epsilon_greedy
 from ..core.evaluation import episode_outcomes, evaluate_policy
-from ..methods.gail import occupancy_distance
 from ..core.mdp import check_mdp
 from ..core.occupancy import absorbing_occupancy
-
+from ..methods.gail import occupancy_distance
 
 __all__ = ["ImitationStudy", "imitation_study", "TailBehaviour", "tail_behaviour"]
 
@@ -35,7 +34,8 @@ class ImitationStudy:
         protocol).
     start_success, other_terminal, length : ndarray
         From the start distribution: probability of reaching a goal, of ending in another
-        terminal state (the trap), and expected episode length (:func:`~companion.core.evaluation.episode_outcomes`).
+        terminal state (the trap), and expected episode length
+        (:func:`~companion.core.evaluation.episode_outcomes`).
     tv : ndarray
         Total variation between the method's occupancy and the demonstrator's *exact*
         occupancy (:func:`~companion.core.occupancy.absorbing_occupancy`, normalised), not the sample's.

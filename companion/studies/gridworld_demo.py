@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.checks import as_index_array, check_features, check_int, check_probability
-from ..methods.cloning import BehaviouralCloning, PenalisedOneVsRest
 from ..core.demos import as_seeds, check_action_table, collect_demonstrations
 from ..core.evaluation import action_accuracy, evaluate_policy
 from ..core.mdp import check_mdp
+from ..methods.cloning import BehaviouralCloning, PenalisedOneVsRest
 
 __all__ = ["SWEEP_ALPHA", "sweep_classifier", "CloningSweep", "cloning_sweep"]
 

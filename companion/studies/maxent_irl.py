@@ -11,13 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.base import clone
 
-from ..core.checks import as_index_array, check_fitted, check_int
-from ..methods.cloning import BehaviouralCloning
+from ..core.checks import check_int
 from ..core.demos import as_seeds, collect_demonstrations
 from ..core.evaluation import evaluate_policy
-from ..methods.maxent import MaxEntIRL
 from ..core.mdp import check_mdp
-
+from ..methods.cloning import BehaviouralCloning
+from ..methods.maxent import MaxEntIRL
 
 __all__ = ["CloningComparison", "compare_with_cloning"]
 
@@ -57,8 +56,8 @@ def compare_with_cloning(mdp, expert, irl, cloner, n_episodes, seeds, *, max_ste
 
     For each seed, ``n_episodes`` demonstrations of the stochastic ``expert`` are drawn with
     numpy's Generator seeded by ``(seed, n_episodes)``; clones
-    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`~companion.methods.maxent.MaxEntIRL`) and of ``cloner`` (a
-    :class:`~companion.methods.cloning.BehaviouralCloning`) are fitted to them, and both are
+    (:func:`sklearn.base.clone`) of ``irl`` (a :class:`~companion.methods.maxent.MaxEntIRL`) and of
+    ``cloner`` (a :class:`~companion.methods.cloning.BehaviouralCloning`) are fitted to them, and both are
     evaluated on ``mdp``'s true task with :func:`~companion.core.evaluation.evaluate_policy`.
 
     Parameters

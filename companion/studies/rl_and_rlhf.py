@@ -6,6 +6,7 @@
 """
 
 from __future__ import annotations
+
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -16,10 +17,14 @@ from ..core.demos import as_seeds
 from ..core.evaluation import evaluate_policy
 from ..core.mdp import check_mdp
 from ..core.planning import TIE_TOL, plan, value_iteration
-from ..methods.preferences import (PreferenceRewardModel, check_temperature, count_differences,
-                           sample_trajectory_pairs, simulate_preferences)
+from ..methods.preferences import (
+    PreferenceRewardModel,
+    check_temperature,
+    count_differences,
+    sample_trajectory_pairs,
+    simulate_preferences,
+)
 from ..methods.rl import QLearning
-
 
 __all__ = ["LearningCurves", "learning_curves", "PreferenceSweep", "preference_sweep"]
 
@@ -178,7 +183,8 @@ def preference_sweep(mdp, policies, features, n_comparisons, seeds, *, temperatu
     mdp : TabularMDP
         Must carry an entering-state reward (``mdp.state_reward``), which the annotator uses.
     policies, epsilon, starts, max_steps
-        As in :func:`~companion.methods.preferences.sample_trajectory_pairs` (``max_steps`` is also the evaluation cap).
+        As in :func:`~companion.methods.preferences.sample_trajectory_pairs` (``max_steps`` is also
+        the evaluation cap).
     features : array (S, k), or mapping of name to array (S, k)
         The reward model's state features; a mapping sweeps every feature map on the same
         comparisons.
