@@ -7,18 +7,30 @@ The page uses seeds 0-4 on the tightrope and 0-9 on the gridworld; these tests u
 
 import numpy as np
 import pytest
-from companion import one_blas_thread
 
+from companion import one_blas_thread
+from companion.core.demos import collect_demonstrations
+from companion.core.evaluation import evaluate_policy
+from companion.core.planning import value_iteration
 from companion.methods.apprenticeship import MixturePolicy
 from companion.methods.gail import GAIL
 from companion.studies.comparison import (
-    GAIL_ENTROPY, METHODS, MethodCost, cost_table, distribution_shift, evaluate_any,
-    fit_methods, method_policies, suboptimal_experts, task_features, transfer, transfer_worlds)
-from companion.core.demos import collect_demonstrations
-from companion.core.evaluation import evaluate_policy
+    GAIL_ENTROPY,
+    METHODS,
+    MethodCost,
+    TransferEvidence,
+    cost_table,
+    distribution_shift,
+    evaluate_any,
+    fit_methods,
+    method_policies,
+    suboptimal_experts,
+    task_features,
+    transfer,
+    transfer_worlds,
+)
 from companion.worlds.features import onehot_states
 from companion.worlds.gridworld import GridWorld, source_gridworld
-from companion.core.planning import value_iteration
 
 SHIFT_SEEDS = [5, 6, 7]
 GRID_SEEDS = list(range(100, 110))
@@ -273,7 +285,8 @@ def test_transfer_costs_orderings(moved):
         for key in ("apprenticeship", "maxent_onehot", "maxent_task", "gail"):
             assert c[key].expert_queries == c[key].env_steps == 0 < c[key].planner_calls
         assert c["apprenticeship"].planner_calls <= 3
-        assert c["maxent_onehot"].planner_calls > c["maxent_task"].planner_calls > c["apprenticeship"].planner_calls
+        assert (c["maxent_onehot"].planner_calls > c["maxent_task"].planner_calls
+                > c["apprenticeship"].planner_calls)
         assert c["gail"].planner_calls == 100
     assert np.all(moved.expert_success > 0.999)
 
@@ -322,8 +335,12 @@ def test_input_validation(small_fit):
         task_features(onehot_states(3))
     with pytest.raises(TypeError, match="costs"):
         cost_table({"x": 1})
+    # the metric is checked on the evidence itself: one made by hand, no fits needed
+    one = np.zeros((1, 1, 1))
+    evidence = TransferEvidence(("source",), ("Cloning, sampled",), np.array([0]), one, one, one,
+                                np.ones(1), np.ones(1), [])
     with pytest.raises(ValueError, match="metric"):
-        transfer([0], gail_iter=2, dagger_rounds=1).mean("accuracy")
+        evidence.mean("accuracy")
 
 
 def test_about_is_a_round_figure_that_last_bits_cannot_move():

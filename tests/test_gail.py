@@ -8,25 +8,31 @@ method and not of one draw.
 
 import numpy as np
 import pytest
-from sklearn.exceptions import NotFittedError
 from scipy.special import expit
-from sklearn.exceptions import ConvergenceWarning
+from sklearn.exceptions import ConvergenceWarning, NotFittedError
 from sklearn.linear_model import LogisticRegression
 
-from companion.methods.cloning import BehaviouralCloning
 from companion.core.demos import Demonstrations, collect_demonstrations
 from companion.core.evaluation import evaluate_policy
-from companion.worlds.features import onehot_states, row_col_onehot
-from companion.methods.gail import (
-    GAIL, REWARD_KINDS, OccupancyDiscriminator, absorbing_occupancy, empirical_occupancy,
-    episode_outcomes, epsilon_greedy, normalise_occupancy, occupancy_distance,
-    optimal_discriminator)
-from companion.studies.gail_experiments import imitation_study, tail_behaviour
-from companion.worlds.gridworld import GridWorld
 from companion.core.occupancy import state_action_occupancy
 from companion.core.planning import greedy_policy, policy_evaluation, value_iteration
-from companion.methods.cloning import PenalisedOneVsRest
 from companion.core.soft import soft_value_iteration
+from companion.methods.cloning import BehaviouralCloning, PenalisedOneVsRest
+from companion.methods.gail import (
+    GAIL,
+    REWARD_KINDS,
+    OccupancyDiscriminator,
+    absorbing_occupancy,
+    empirical_occupancy,
+    episode_outcomes,
+    epsilon_greedy,
+    normalise_occupancy,
+    occupancy_distance,
+    optimal_discriminator,
+)
+from companion.studies.gail_experiments import imitation_study, tail_behaviour
+from companion.worlds.features import onehot_states, row_col_onehot
+from companion.worlds.gridworld import GridWorld
 
 MAX_STEPS = 50
 EPSILON = 0.15
@@ -390,9 +396,13 @@ def test_only_the_averaging_step_settles_and_constant_steps_are_chaotic(world, e
     uniform = np.full((world.n_states, world.n_actions), 1.0 / world.n_actions)
     moved = uniform * (1.0 + 1e-12 * np.random.default_rng(0).uniform(-1, 1, uniform.shape))
     moved /= moved.sum(axis=1, keepdims=True)
-    tail = {s: GAIL(step_size=s, max_steps=MAX_STEPS).fit(world, demos).history_
+    # Only eta = 1's start success is read: the other runs record the game alone, whose history
+    # is bit for bit the full run's (test_recording_only_the_game_leaves_the_fit_bitwise_unchanged).
+    tail = {s: GAIL(step_size=s, max_steps=MAX_STEPS,
+                    record_task=(s == 1.0)).fit(world, demos).history_
             for s in (1.0, 0.5, "harmonic")}
-    twin = {s: GAIL(step_size=s, max_steps=MAX_STEPS, init_policy=moved).fit(world, demos).history_
+    twin = {s: GAIL(step_size=s, max_steps=MAX_STEPS, init_policy=moved,
+                    record_task=False).fit(world, demos).history_
             for s in (1.0, 0.5)}
     kinds = {s: tail_behaviour(h["tv"]) for s, h in tail.items()}
     assert (kinds[1.0].kind, kinds[1.0].period) == ("cycle", 2)
@@ -621,7 +631,7 @@ def test_gail_refuses_demonstrations_without_a_step(world, expert):
                                                  r"\d episode\(s\), all of zero steps"):
                 GAIL(n_iter=1, absorbing=absorbing).fit(world, demos)
     with pytest.raises(ValueError, match=r"expert must be a Demonstrations set, a list of "
-                                         r"Trajectory or an \(S, A\) = \(25, 4\) occupancy, got an empty list"):
+                                         r"Trajectory or an \(S, A\) = \(25, 4\) occupancy, got an empty list"):  # noqa: E501
         GAIL(n_iter=1).fit(world, [])
     with pytest.raises(ValueError, match="expert must have positive total mass"):
         GAIL(n_iter=1).fit(world, np.zeros((25, 4)))

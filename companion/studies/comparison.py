@@ -43,25 +43,25 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.checks import as_index_array, check_int, check_real
-from ..methods.apprenticeship import Apprenticeship, MixturePolicy, best_response
-from ..methods.cloning import BehaviouralCloning, default_classifier
-from ..methods.compounding import cost_gap
-from ..worlds.corridor import Corridor
-from ..methods.dagger import DAgger
-from .behavioural_cloning import run_protocol
-from .dagger import tightrope_dagger
 from ..core.demos import Demonstrations, as_seeds, as_stream, collect_demonstrations, make_actor
 from ..core.evaluation import evaluate_policy
-from ..worlds.features import onehot_states
-from ..methods.gail import GAIL
-from ..worlds.gridworld import GridWorld, source_gridworld
-from ..core.threads import one_blas_thread
-from ..methods.maxent import MaxEntIRL
 from ..core.mdp import as_policy_matrix, check_mdp
 from ..core.occupancy import empirical_feature_expectations
 from ..core.planning import plan, value_iteration
-from ..support.reporting import about
 from ..core.soft import softmax_policy
+from ..core.threads import one_blas_thread
+from ..methods.apprenticeship import Apprenticeship, MixturePolicy, best_response
+from ..methods.cloning import BehaviouralCloning, default_classifier
+from ..methods.compounding import cost_gap
+from ..methods.dagger import DAgger
+from ..methods.gail import GAIL
+from ..methods.maxent import MaxEntIRL
+from ..support.reporting import about
+from ..worlds.corridor import Corridor
+from ..worlds.features import onehot_states
+from ..worlds.gridworld import GridWorld, source_gridworld
+from .behavioural_cloning import run_protocol
+from .dagger import tightrope_dagger
 
 __all__ = [
     "ShiftEvidence",
@@ -516,14 +516,27 @@ def evaluate_any(mdp, policy, **kwargs):
     return evaluate_policy(mdp, policy, **kwargs)
 
 
-def _scores(world, policies, max_steps):
-    """Success from every cell, success from the start cell, return from every cell."""
+def _scores(world, policies, max_steps, evaluated=None):
+    """Success from every cell, success from the start cell, return from every cell.
+
+    ``evaluated`` (a dict kept by the caller) holds the evaluations already made in ``world``:
+    the same policy (two methods, or two seeds, that end with the same table) is evaluated
+    once.
+    """
     out = []
     start = np.flatnonzero(world.start_dist)
     every, live = np.arange(world.n_states), world.nonterminal_states
+    evaluated = {} if evaluated is None else evaluated
     for pol in policies.values():
         # one exact evaluation from every state serves both sets of starts
-        ev = evaluate_any(world, pol, starts=every, max_steps=max_steps)
+        if isinstance(pol, MixturePolicy):
+            ev = evaluate_any(world, pol, starts=every, max_steps=max_steps)
+        else:
+            arr = np.asarray(pol)
+            key = (id(world), arr.dtype.str, arr.shape, arr.tobytes())
+            if key not in evaluated:
+                evaluated[key] = evaluate_any(world, pol, starts=every, max_steps=max_steps)
+            ev = evaluated[key]
         out.append((float(np.mean(ev.success[live])),
                     float(world.start_dist[start] @ ev.success[start]),
                     float(np.mean(ev.returns[live]))))
@@ -629,14 +642,14 @@ def suboptimal_experts(seeds, *, temperature=2.0, n_episodes=20, max_steps=50, w
     max_steps = check_int(max_steps, "max_steps", low=1)
     solution = value_iteration(world)
     demonstrator = softmax_policy(solution.q, temperature)
-    table, fits = [], []
+    table, fits, evaluated = [], [], {}
     for seed in seeds.tolist():
         demos = collect_demonstrations(world, demonstrator, n_episodes,
                                        np.random.default_rng([seed, n_episodes]), max_steps=max_steps)
         fitted = fit_methods(world, demos, demonstrator,
                              rng=np.random.default_rng([seed, n_episodes, 1]),
                              horizon=max_steps, **fit_kwargs)
-        table.append(_scores(world, method_policies(fitted), max_steps))
+        table.append(_scores(world, method_policies(fitted), max_steps, evaluated))
         fits.append(fitted)
     table = np.array(table)                                  # (seed, method, 3)
     return SuboptimalEvidence(tuple(name for name, _ in METHODS), seeds, temperature, n_episodes,
@@ -753,13 +766,14 @@ def transfer(seeds, *, worlds=None, n_episodes=40, epsilon=0.15, max_steps=50, *
     names = tuple(worlds)
     source = worlds[names[0]]
     expert = value_iteration(source).policy
-    table, fits = [], []
+    table, fits, evaluated = [], [], {}
     for seed in seeds.tolist():
         demos = collect_demonstrations(source, expert, n_episodes, np.random.default_rng(seed),
                                        epsilon=epsilon, max_steps=max_steps)
         fitted = fit_methods(source, demos, expert, rng=np.random.default_rng([seed, 1]),
                              horizon=max_steps, **fit_kwargs)
-        table.append([_scores(w, method_policies(fitted, w), max_steps) for w in worlds.values()])
+        table.append([_scores(w, method_policies(fitted, w), max_steps, evaluated)
+                      for w in worlds.values()])
         fits.append(fitted)
     table = np.moveaxis(np.array(table), 0, -1)             # (world, method, 3, seed)
     refs = [_reference(w, value_iteration(w).policy, max_steps) for w in worlds.values()]

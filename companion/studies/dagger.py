@@ -13,20 +13,24 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.checks import as_index_array, check_features, check_int, check_probability
-from ..methods.cloning import BehaviouralCloning
-from ..methods.dagger import DAgger, evaluate_rounds
-from ..core.demos import (Demonstrations, as_seeds, check_action_table, check_demonstrations,
-                     collect_demonstrations, uniform_start)
+from ..core.demos import (
+    Demonstrations,
+    as_seeds,
+    check_action_table,
+    check_demonstrations,
+    collect_demonstrations,
+    uniform_start,
+)
 from ..core.evaluation import evaluate_policy
 from ..core.mdp import check_mdp
-from ..methods.cloning import default_classifier
+from ..methods.cloning import BehaviouralCloning, default_classifier
 from ..methods.compounding import fit_loglog_slope, gap_curve, own_distribution_error
-from ..methods.dagger import noisy_labeller
+from ..methods.dagger import DAgger, evaluate_rounds, noisy_labeller
 from ..worlds.corridor import Corridor
 from .behavioural_cloning import CloningProtocol, run_protocol
 
-
-__all__ = ["TightropeDagger", "tightrope_dagger", "CloningBaseline", "cloning_baseline", "GridComparison", "dagger_vs_cloning"]
+__all__ = ["TightropeDagger", "tightrope_dagger", "CloningBaseline", "cloning_baseline",
+           "GridComparison", "dagger_vs_cloning"]
 
 
 # ---------------------------------------------------------------------------- the tightrope
@@ -66,7 +70,8 @@ def tightrope_dagger(corridor, horizons, seed=0, *, protocol=None, n_iter=4,
     protocol, seed and classifier, so the same clone as the cloning page). The DAgger rounds
     roll out the learner, which acts by its predicted probabilities, for episodes of the
     protocol's length, and put their questions to a labeller with the protocol's label noise
-    (:func:`companion.methods.dagger.noisy_labeller`), so the expert is no better than the demonstrator was. Both
+    (:func:`companion.methods.dagger.noisy_labeller`), so the expert is no better than the
+    demonstrator was. Both
     the clone and DAgger's final policy are then measured with
     :func:`companion.methods.compounding.gap_curve` on the same horizons.
 
@@ -202,10 +207,15 @@ def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochas
                          f"{demos.n_pairs}; record more demonstrations")
     phi = check_features(features, mdp.n_states)
     success, returns, policies = [], [], []
+    evaluated = {}          # budgets a few labels apart often give the same clone: evaluate it once
     for n in budgets.tolist():
         bc = BehaviouralCloning(phi, classifier).fit(demos.states[:n], demos.actions[:n])
         pi = bc.policy_matrix(mdp.n_actions) if stochastic else bc.policy_
-        ev = evaluate_policy(mdp, pi, starts=eval_starts, max_steps=eval_max_steps, gamma=gamma)
+        key = (pi.dtype.str, pi.shape, pi.tobytes())
+        if key not in evaluated:
+            evaluated[key] = evaluate_policy(mdp, pi, starts=eval_starts,
+                                             max_steps=eval_max_steps, gamma=gamma)
+        ev = evaluated[key]
         success.append(ev.success_rate)
         returns.append(ev.mean_return)
         policies.append(pi)
@@ -283,7 +293,8 @@ def dagger_vs_cloning(mdp, expert, features, classifier, seeds, *, beta="pure", 
 
     Per seed: the expert records demonstrations from ``mdp.start_dist`` with execution noise
     ``demo_epsilon`` (labels are its intended actions, see
-    :func:`companion.core.demos.collect_demonstrations` with ``labels="intended"``) on ``Generator([seed, 0])``. DAgger
+    :func:`companion.core.demos.collect_demonstrations` with ``labels="intended"``) on
+    ``Generator([seed, 0])``. DAgger
     clones its first ``n_initial`` episodes (round 0) and then rolls its learner out from
     ``starts`` (on ``Generator([seed, 1])``). After every round, behavioural cloning is fitted
     on as many pairs of the expert's recording (continued as needed) as DAgger has labels

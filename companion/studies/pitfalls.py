@@ -3,14 +3,16 @@
 Three failure modes of the practical-guidance page need worlds of their own; everything else on
 that page reuses the experiments of the earlier pages.
 
-- **Hidden state.** :class:`~companion.worlds.cue_maze.CueMaze` is a T-maze whose correct arm is announced by a cue that
-  is visible only in the first cell. The expert remembers the cue; a clone that sees only the
-  current observation cannot (:meth:`~companion.worlds.cue_maze.CueMaze.observation_features`), and one given enough
+- **Hidden state.** :class:`~companion.worlds.cue_maze.CueMaze` is a T-maze whose correct arm
+  is announced by a cue that is visible only in the first cell. The expert remembers the cue; a
+  clone that sees only the current observation cannot
+  (:meth:`~companion.worlds.cue_maze.CueMaze.observation_features`), and one given enough
   history can (:meth:`~companion.worlds.cue_maze.CueMaze.window_features`,
   :meth:`~companion.worlds.cue_maze.CueMaze.memory_features`).
   :func:`hidden_state_study` clones the expert under several feature maps, over data sizes and
   seeds.
-- **Causal confusion** (de Haan, Jayaraman & Levine 2019). :class:`~companion.worlds.braking_road.BrakingRoad` is a car
+- **Causal confusion** (de Haan, Jayaraman & Levine 2019).
+  :class:`~companion.worlds.braking_road.BrakingRoad` is a car
   approaching an obstacle. The expert reacts at a random distance and then brakes until the car
   halts; the clone sees the stretch of road it is on and a *brake light* that is on exactly when
   the previous action was "brake". In the expert's data the light predicts the action at every
@@ -38,14 +40,19 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.tree import DecisionTreeClassifier
 
-from ..core.checks import (as_float_array, as_index_array, check_classifier, check_features, check_int,
-                       check_probability)
-from ..methods.cloning import BehaviouralCloning, TiedKNeighborsClassifier
-from ..methods.dagger import DAgger
+from ..core.checks import (
+    as_index_array,
+    check_classifier,
+    check_features,
+    check_int,
+    check_probability,
+)
 from ..core.demos import as_seeds, check_action_table, collect_demonstrations, uniform_start
 from ..core.evaluation import evaluate_policy
-from ..methods.maxent import MaxEntIRL
 from ..core.planning import value_iteration
+from ..methods.cloning import BehaviouralCloning
+from ..methods.dagger import DAgger
+from ..methods.maxent import MaxEntIRL
 from ..worlds.braking_road import BrakingRoad
 from ..worlds.cue_maze import CueMaze
 
@@ -70,6 +77,23 @@ def _sizes(sizes, name="sizes"):
 
 def _seeds(seeds):
     return as_seeds(seeds)
+
+
+def _once_per_policy(evaluate):
+    """``evaluate(policy)``, computed once per distinct policy and reused for its repeats.
+
+    Many data sets give the same clone; the evaluation is exact and deterministic, so a repeat
+    would only compute the same numbers again.
+    """
+    done = {}
+
+    def cached(policy):
+        pi = np.asarray(policy)
+        key = (pi.dtype.str, pi.shape, pi.tobytes())
+        if key not in done:
+            done[key] = evaluate(policy)
+        return done[key]
+    return cached
 
 
 def _classifier(classifier, proba=True):
@@ -157,6 +181,8 @@ def hidden_state_study(maze, feature_maps, sizes, seeds, *, classifier=None):
     shape = (len(maps), sizes.size, seeds.size)
     success, stochastic = np.zeros(shape), np.zeros(shape)
     fork = np.zeros(shape + (2, maze.n_actions))
+    success_of = _once_per_policy(lambda pi: evaluate_policy(
+        maze, pi, starts=maze.start_states, max_steps=steps).success_rate)
     for i, n in enumerate(sizes.tolist()):
         for j, seed in enumerate(seeds.tolist()):
             demos = collect_demonstrations(maze, expert, n, np.random.default_rng([seed, n]),
@@ -164,10 +190,8 @@ def hidden_state_study(maze, feature_maps, sizes, seeds, *, classifier=None):
             for m, phi in enumerate(maps.values()):
                 bc = BehaviouralCloning(phi, clf).fit(demos)
                 probs = bc.policy_matrix(maze.n_actions)
-                success[m, i, j] = evaluate_policy(maze, bc.policy_, starts=maze.start_states,
-                                                   max_steps=steps).success_rate
-                stochastic[m, i, j] = evaluate_policy(maze, probs, starts=maze.start_states,
-                                                      max_steps=steps).success_rate
+                success[m, i, j] = success_of(bc.policy_)
+                stochastic[m, i, j] = success_of(probs)
                 fork[m, i, j] = probs[maze.junction_states]
     ev = evaluate_policy(maze, expert, starts=maze.start_states, max_steps=steps)
     return HiddenStateStudy(list(maps), sizes, seeds, success, stochastic, fork, ev.success_rate)
@@ -222,7 +246,8 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
     seeded by ``(seed, n)``. On the same data, clones are fitted on (stretch, light), on the
     stretch alone and on (exact distance, light); DAgger (:class:`companion.methods.dagger.DAgger`)
     starts from the first clone's data and runs ``n_rounds`` rounds of
-    ``episodes_per_round`` learner episodes, labelled by :meth:`~companion.worlds.braking_road.BrakingRoad.labeller` on
+    ``episodes_per_round`` learner episodes, labelled by
+    :meth:`~companion.worlds.braking_road.BrakingRoad.labeller` on
     ``Generator([seed, n, 1])``. Every policy is evaluated exactly from the start.
 
     Parameters
@@ -260,8 +285,8 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
     phi_exact = road.features(stretch=1)
     live = ~road.terminal
 
-    def success(policy):
-        return evaluate_policy(road, policy, starts=start, max_steps=steps).success_rate
+    success = _once_per_policy(lambda policy: evaluate_policy(
+        road, policy, starts=start, max_steps=steps).success_rate)
 
     shape = (sizes.size, seeds.size)
     out = {k: np.zeros(shape) for k in ("confused", "no_light", "exact", "dagger", "imp", "copy")}
@@ -381,19 +406,20 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     irl_weights = np.zeros(shape + (psi.shape[1],)) if irl is not None else None
     clones = np.zeros(shape + (mdp.n_states,), dtype=np.int64)
     plans = clones.copy() if irl is not None else None
+    evaluation = _once_per_policy(lambda pi: evaluate_policy(mdp, pi, max_steps=max_steps))
     for i, n in enumerate(sizes.tolist()):
         for j, seed in enumerate(seeds.tolist()):
             demos = collect_demonstrations(mdp, teacher, n, np.random.default_rng([seed, n]),
                                            max_steps=max_steps, epsilon=noise, labels="intended",
                                            start=start)
             clones[i, j] = BehaviouralCloning(phi, clf).fit(demos).policy_
-            ev = evaluate_policy(mdp, clones[i, j], max_steps=max_steps)
+            ev = evaluation(clones[i, j])
             returns[i, j], succ[i, j] = ev.mean_return, ev.success_rate
             if irl is not None:
                 model = clone(irl, safe=False).fit(mdp, demos)
                 irl_weights[i, j] = model.weights_
                 plans[i, j] = model.planned_policy(mdp)
-                irl_returns[i, j] = evaluate_policy(mdp, plans[i, j], max_steps=max_steps).mean_return
+                irl_returns[i, j] = evaluation(plans[i, j]).mean_return
     teacher_return = evaluate_policy(mdp, teacher, max_steps=max_steps).mean_return
     optimal_return = evaluate_policy(mdp, value_iteration(mdp).policy, max_steps=max_steps).mean_return
     return CeilingStudy(sizes, seeds, returns, succ, irl_returns, irl_weights, clones, plans,
@@ -488,14 +514,17 @@ def noisy_demonstrator_study(mdp, expert, n_episodes, seeds, *, epsilon=0.15, fe
     demonstrator = epsilon_greedy(expert, mdp.n_actions, epsilon)
     succ, succ0 = np.zeros(seeds.size), np.zeros(seeds.size)
     clones = np.zeros((seeds.size, mdp.n_states), dtype=np.int64)
+    everywhere = _once_per_policy(lambda pi: evaluate_policy(
+        mdp, pi, max_steps=max_steps).success_rate)
+    at_start = _once_per_policy(lambda pi: evaluate_policy(
+        mdp, pi, starts=s0, max_steps=max_steps).success_rate)
     for j, seed in enumerate(seeds.tolist()):
         demos = collect_demonstrations(mdp, expert, n_episodes,
                                        np.random.default_rng([seed, n_episodes]),
                                        max_steps=max_steps, epsilon=epsilon, labels="executed",
                                        start=start)
         clones[j] = BehaviouralCloning(phi, clf).fit(demos).policy_
-        succ[j] = evaluate_policy(mdp, clones[j], max_steps=max_steps).success_rate
-        succ0[j] = evaluate_policy(mdp, clones[j], starts=s0, max_steps=max_steps).success_rate
+        succ[j], succ0[j] = everywhere(clones[j]), at_start(clones[j])
     return NoisyDemonstratorStudy(
         seeds, n_episodes, epsilon,
         evaluate_policy(mdp, demonstrator, max_steps=max_steps).success_rate,
