@@ -11,8 +11,9 @@ the expectation that Monte-Carlo episodes would only estimate.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -22,7 +23,10 @@ from .checks import as_float_array, as_index_array, check_distribution, check_in
 from .mdp import TabularMDP, as_policy_matrix, check_mdp
 from .occupancy import check_horizon, state_visitation
 
-__all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy", "episode_outcomes"]
+__all__ = ["PolicyEvaluation", "evaluate_policy", "action_accuracy", "episode_outcomes",
+           "once_per_policy"]
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -273,3 +277,28 @@ def episode_outcomes(mdp: TabularMDP, policy: npt.ArrayLike, *, max_steps: int =
     return {"goal": float(entered @ mdp.goals),
             "other_terminal": float(entered @ (mdp.terminal & ~mdp.goals)),
             "length": float(steps[:max_steps, ~mdp.terminal].sum())}
+
+
+def once_per_policy(evaluate: Callable[[npt.ArrayLike], T]) -> Callable[[npt.ArrayLike], T]:
+    """``evaluate(policy)``, computed once per distinct policy table and reused for its repeats.
+
+    A study that fits many clones often gets the same table back (two data sets, two seeds);
+    an exact, deterministic evaluation of a repeat would only compute the same numbers again.
+    Tables are told apart by their dtype, shape and bytes.
+
+    Examples
+    --------
+    >>> calls = []
+    >>> size = once_per_policy(lambda pi: calls.append(1) or len(pi))
+    >>> size([0, 1]), size([0, 1]), size([1, 1]), len(calls)
+    (2, 2, 2, 2)
+    """
+    done: dict[tuple[str, tuple[int, ...], bytes], T] = {}
+
+    def cached(policy: npt.ArrayLike) -> T:
+        pi = np.asarray(policy)
+        key = (pi.dtype.str, pi.shape, pi.tobytes())
+        if key not in done:
+            done[key] = evaluate(policy)
+        return done[key]
+    return cached

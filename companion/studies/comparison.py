@@ -44,7 +44,7 @@ import numpy as np
 
 from ..core.checks import as_index_array, check_int, check_real
 from ..core.demos import Demonstrations, as_seeds, as_stream, collect_demonstrations, make_actor
-from ..core.evaluation import evaluate_policy
+from ..core.evaluation import evaluate_policy, once_per_policy
 from ..core.mdp import as_policy_matrix, check_mdp
 from ..core.occupancy import empirical_feature_expectations
 from ..core.planning import plan, value_iteration
@@ -519,24 +519,22 @@ def evaluate_any(mdp, policy, **kwargs):
 def _scores(world, policies, max_steps, evaluated=None):
     """Success from every cell, success from the start cell, return from every cell.
 
-    ``evaluated`` (a dict kept by the caller) holds the evaluations already made in ``world``:
-    the same policy (two methods, or two seeds, that end with the same table) is evaluated
-    once.
+    ``evaluated`` (a dict kept by the caller, one evaluator per world) makes the same policy
+    (two methods, or two seeds, that end with the same table) evaluated once per world
+    (:func:`companion.core.evaluation.once_per_policy`).
     """
     out = []
     start = np.flatnonzero(world.start_dist)
     every, live = np.arange(world.n_states), world.nonterminal_states
     evaluated = {} if evaluated is None else evaluated
+    tables = evaluated.setdefault(id(world), once_per_policy(
+        lambda pol: evaluate_any(world, pol, starts=every, max_steps=max_steps)))
     for pol in policies.values():
         # one exact evaluation from every state serves both sets of starts
         if isinstance(pol, MixturePolicy):
             ev = evaluate_any(world, pol, starts=every, max_steps=max_steps)
         else:
-            arr = np.asarray(pol)
-            key = (id(world), arr.dtype.str, arr.shape, arr.tobytes())
-            if key not in evaluated:
-                evaluated[key] = evaluate_any(world, pol, starts=every, max_steps=max_steps)
-            ev = evaluated[key]
+            ev = tables(pol)
         out.append((float(np.mean(ev.success[live])),
                     float(world.start_dist[start] @ ev.success[start]),
                     float(np.mean(ev.returns[live]))))

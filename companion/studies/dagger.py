@@ -21,7 +21,7 @@ from ..core.demos import (
     collect_demonstrations,
     uniform_start,
 )
-from ..core.evaluation import evaluate_policy
+from ..core.evaluation import evaluate_policy, once_per_policy
 from ..core.mdp import check_mdp
 from ..methods.cloning import BehaviouralCloning, default_classifier
 from ..methods.compounding import fit_loglog_slope, gap_curve, own_distribution_error
@@ -207,15 +207,13 @@ def cloning_baseline(mdp, demos, features, n_labels, classifier=None, *, stochas
                          f"{demos.n_pairs}; record more demonstrations")
     phi = check_features(features, mdp.n_states)
     success, returns, policies = [], [], []
-    evaluated = {}          # budgets a few labels apart often give the same clone: evaluate it once
+    # budgets a few labels apart often give the same clone: evaluate it once
+    evaluate = once_per_policy(lambda pi: evaluate_policy(mdp, pi, starts=eval_starts,
+                                                          max_steps=eval_max_steps, gamma=gamma))
     for n in budgets.tolist():
         bc = BehaviouralCloning(phi, classifier).fit(demos.states[:n], demos.actions[:n])
         pi = bc.policy_matrix(mdp.n_actions) if stochastic else bc.policy_
-        key = (pi.dtype.str, pi.shape, pi.tobytes())
-        if key not in evaluated:
-            evaluated[key] = evaluate_policy(mdp, pi, starts=eval_starts,
-                                             max_steps=eval_max_steps, gamma=gamma)
-        ev = evaluated[key]
+        ev = evaluate(pi)
         success.append(ev.success_rate)
         returns.append(ev.mean_return)
         policies.append(pi)

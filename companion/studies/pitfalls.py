@@ -48,7 +48,7 @@ from ..core.checks import (
     check_probability,
 )
 from ..core.demos import as_seeds, check_action_table, collect_demonstrations, uniform_start
-from ..core.evaluation import evaluate_policy
+from ..core.evaluation import evaluate_policy, once_per_policy
 from ..core.planning import value_iteration
 from ..methods.cloning import BehaviouralCloning
 from ..methods.dagger import DAgger
@@ -77,23 +77,6 @@ def _sizes(sizes, name="sizes"):
 
 def _seeds(seeds):
     return as_seeds(seeds)
-
-
-def _once_per_policy(evaluate):
-    """``evaluate(policy)``, computed once per distinct policy and reused for its repeats.
-
-    Many data sets give the same clone; the evaluation is exact and deterministic, so a repeat
-    would only compute the same numbers again.
-    """
-    done = {}
-
-    def cached(policy):
-        pi = np.asarray(policy)
-        key = (pi.dtype.str, pi.shape, pi.tobytes())
-        if key not in done:
-            done[key] = evaluate(policy)
-        return done[key]
-    return cached
 
 
 def _classifier(classifier, proba=True):
@@ -181,7 +164,7 @@ def hidden_state_study(maze, feature_maps, sizes, seeds, *, classifier=None):
     shape = (len(maps), sizes.size, seeds.size)
     success, stochastic = np.zeros(shape), np.zeros(shape)
     fork = np.zeros(shape + (2, maze.n_actions))
-    success_of = _once_per_policy(lambda pi: evaluate_policy(
+    success_of = once_per_policy(lambda pi: evaluate_policy(
         maze, pi, starts=maze.start_states, max_steps=steps).success_rate)
     for i, n in enumerate(sizes.tolist()):
         for j, seed in enumerate(seeds.tolist()):
@@ -285,7 +268,7 @@ def causal_confusion_study(road, sizes, seeds, *, classifier=None, n_rounds=3,
     phi_exact = road.features(stretch=1)
     live = ~road.terminal
 
-    success = _once_per_policy(lambda policy: evaluate_policy(
+    success = once_per_policy(lambda policy: evaluate_policy(
         road, policy, starts=start, max_steps=steps).success_rate)
 
     shape = (sizes.size, seeds.size)
@@ -406,7 +389,7 @@ def clone_ceiling_study(mdp, teacher, sizes, seeds, *, features=None, classifier
     irl_weights = np.zeros(shape + (psi.shape[1],)) if irl is not None else None
     clones = np.zeros(shape + (mdp.n_states,), dtype=np.int64)
     plans = clones.copy() if irl is not None else None
-    evaluation = _once_per_policy(lambda pi: evaluate_policy(mdp, pi, max_steps=max_steps))
+    evaluation = once_per_policy(lambda pi: evaluate_policy(mdp, pi, max_steps=max_steps))
     for i, n in enumerate(sizes.tolist()):
         for j, seed in enumerate(seeds.tolist()):
             demos = collect_demonstrations(mdp, teacher, n, np.random.default_rng([seed, n]),
@@ -514,9 +497,9 @@ def noisy_demonstrator_study(mdp, expert, n_episodes, seeds, *, epsilon=0.15, fe
     demonstrator = epsilon_greedy(expert, mdp.n_actions, epsilon)
     succ, succ0 = np.zeros(seeds.size), np.zeros(seeds.size)
     clones = np.zeros((seeds.size, mdp.n_states), dtype=np.int64)
-    everywhere = _once_per_policy(lambda pi: evaluate_policy(
+    everywhere = once_per_policy(lambda pi: evaluate_policy(
         mdp, pi, max_steps=max_steps).success_rate)
-    at_start = _once_per_policy(lambda pi: evaluate_policy(
+    at_start = once_per_policy(lambda pi: evaluate_policy(
         mdp, pi, starts=s0, max_steps=max_steps).success_rate)
     for j, seed in enumerate(seeds.tolist()):
         demos = collect_demonstrations(mdp, expert, n_episodes,
